@@ -1,0 +1,85 @@
+# spikerecon - build, test and demo. `make help` lists the targets.
+CC      ?= cc
+CXX     ?= c++
+OPT     ?= -O2 -g
+WARN    := -std=c99 -Wall -Wextra -pedantic -Wshadow -Wstrict-prototypes
+# -ffp-contract=off: no fused multiply-add, so float results match the
+# scalar reference on every compiler and machine (the simulator promises this).
+CFLAGS  ?= $(OPT)
+ALL_CFLAGS = $(WARN) -ffp-contract=off $(CFLAGS) $(EXTRA_CFLAGS)
+LDLIBS  = -lm
+STB_DIR ?= /usr/include/stb
+STB_INC = -isystem $(STB_DIR)
+DATA    ?= ../shared/data
+BUILD   := build
+
+CLI_SRC = examples/spikerecon.c examples/cli.c examples/cmd_info.c examples/cmd_simulate.c \
+          examples/cmd_reconstruct.c examples/cmd_flow.c examples/cmd_demo.c
+TEST_SRC = $(sort $(wildcard tests/test_*.c))
+HDR     = spikerecon.h
+
+.PHONY: all test test-data demo deps clean help examples
+
+all: $(BUILD)/spikerecon
+
+help:
+	@echo "make            build build/spikerecon (the command-line tool)"
+	@echo "make test       build and run the unit tests (needs only this repo)"
+	@echo "make test-data  also check the shared data files: make test-data DATA=../shared/data"
+	@echo "make demo       simulate a moving scene, reconstruct it, write build/demo.png"
+	@echo "make bench-decode  decoding throughput (MB/s, frames/s)"
+
+# stb_image / stb_image_write (Debian libstb-dev) for the examples and tests.
+# Installs it when missing and allowed to, otherwise says what to install.
+deps: $(BUILD)/.deps
+$(BUILD)/.deps:
+	@mkdir -p $(BUILD)
+	@if [ ! -f $(STB_DIR)/stb_image.h ] || [ ! -f $(STB_DIR)/stb_image_write.h ]; then \
+	  echo "stb_image.h not found in $(STB_DIR): installing Debian package libstb-dev"; \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    (apt-get install -y libstb-dev || (apt-get update && apt-get install -y libstb-dev)) >/dev/null || exit 1; \
+	  elif command -v sudo >/dev/null && sudo -n true 2>/dev/null; then \
+	    (sudo apt-get install -y libstb-dev || (sudo apt-get update && sudo apt-get install -y libstb-dev)) >/dev/null || exit 1; \
+	  else \
+	    echo "error: please install stb: 'sudo apt-get install libstb-dev' (Debian/Ubuntu)," ; \
+	    echo "       or pass STB_DIR=/path/to/dir/with/stb_image.h"; exit 1; \
+	  fi; \
+	fi
+	@touch $@
+
+# stb's implementation in a file of its own, compiled without our warning set
+$(BUILD)/stb_impl.o: examples/stb_impl.c $(BUILD)/.deps
+	$(CC) $(OPT) $(STB_INC) -c $< -o $@
+
+$(BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
+	$(CC) $(ALL_CFLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+$(BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
+	$(CC) $(ALL_CFLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+test: $(BUILD)/test_runner $(BUILD)/spikerecon compile-matrix
+	$(BUILD)/test_runner
+	sh tests/cli_test.sh $(BUILD)/spikerecon
+
+test-data: $(BUILD)/test_runner $(BUILD)/spikerecon
+	$(BUILD)/test_runner --data $(DATA)
+	sh tests/cli_data_test.sh $(BUILD)/spikerecon $(DATA)
+
+# The header must compile as C99, as C++, static, and without stdio.
+compile-matrix: $(BUILD)/.matrix
+$(BUILD)/.matrix: $(HDR) tests/compile_check.c
+	@mkdir -p $(BUILD)
+	$(CC) $(WARN) -Werror -c tests/compile_check.c -o $(BUILD)/cc_c99.o
+	$(CC) $(WARN) -Werror -DSPIKERECON_STATIC -c tests/compile_check.c -o $(BUILD)/cc_static.o
+	$(CC) $(WARN) -Werror -DSPKR_NO_STDIO -c tests/compile_check.c -o $(BUILD)/cc_nostdio.o
+	$(CXX) -x c++ -std=c++11 -Wall -Wextra -pedantic -Werror -c tests/compile_check.c -o $(BUILD)/cc_cpp.o
+	@touch $@
+
+demo: $(BUILD)/spikerecon
+	$(BUILD)/spikerecon demo -o $(BUILD)/demo.png
+
+clean:
+	rm -rf $(BUILD)
+
+# parts with make rules of their own (flow benchmark, fuzzing, ...)
+-include mk/*.mk

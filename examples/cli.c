@@ -1,0 +1,176 @@
+/* cli.c - shared helpers of the `spikerecon` tool (see cli.h). This file also
+   holds the one copy of the spikerecon implementation the tool links. */
+#define SPIKERECON_IMPLEMENTATION
+#include "cli.h"
+#include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <stb_image.h>
+#include <stb_image_write.h>
+
+static int cli_error(int status, const char *fmt, va_list ap) {
+    fputs("spikerecon: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    return status;
+}
+int cli_usage_error(const char *fmt, ...) {
+    va_list ap;
+    int r;
+    va_start(ap, fmt);
+    r = cli_error(CLI_USAGE, fmt, ap);
+    va_end(ap);
+    return r;
+}
+int cli_data_error(const char *fmt, ...) {
+    va_list ap;
+    int r;
+    va_start(ap, fmt);
+    r = cli_error(CLI_DATA, fmt, ap);
+    va_end(ap);
+    return r;
+}
+
+int cli_parse_int(const char *flag, const char *text, long lo, long hi, int *out) {
+    char *end;
+    long v;
+    if (!text) return cli_usage_error("%s needs a value", flag), 0;
+    errno = 0;
+    v = strtol(text, &end, 10);
+    if (end == text || *end || errno || v < lo || v > hi)
+        return cli_usage_error("%s: '%s' is not a whole number in [%ld, %ld]", flag, text, lo, hi), 0;
+    *out = (int)v;
+    return 1;
+}
+
+int cli_parse_double(const char *flag, const char *text, double lo, double hi, double *out) {
+    char *end;
+    double v;
+    if (!text) return cli_usage_error("%s needs a value", flag), 0;
+    errno = 0;
+    v = strtod(text, &end);
+    if (end == text || *end || errno || !(v >= lo && v <= hi))
+        return cli_usage_error("%s: '%s' is not a number in [%g, %g]", flag, text, lo, hi), 0;
+    *out = v;
+    return 1;
+}
+
+int cli_parse_int_list(const char *flag, const char *text, int *out, int cap) {
+    int n = 0;
+    const char *p = text;
+    if (!text || !*text) return cli_usage_error("%s needs a list like 10,20,30", flag), -1;
+    while (*p) {
+        char *end;
+        long v;
+        errno = 0;
+        v = strtol(p, &end, 10);
+        if (end == p || errno || v < 0 || v > 2147483647L || (*end && *end != ',') || n >= cap)
+            return cli_usage_error("%s: '%s' is not a list of at most %d whole numbers >= 0", flag, text, cap), -1;
+        out[n++] = (int)v;
+        p = *end ? end + 1 : end;
+    }
+    return n;
+}
+
+int cli_parse_flip(const char *text, spkr_orientation *out) {
+    if (!text) return cli_usage_error("--flip needs a value: vertical, none or rot180"), 0;
+    if (!strcmp(text, "vertical")) *out = SPKR_ORIENT_FLIP_VERTICAL;
+    else if (!strcmp(text, "none")) *out = SPKR_ORIENT_NONE;
+    else if (!strcmp(text, "rot180")) *out = SPKR_ORIENT_ROTATE_180;
+    else return cli_usage_error("--flip: '%s' is not one of vertical, none, rot180", text), 0;
+    return 1;
+}
+
+float *cli_load_gray(const char *path, int *width, int *height, char *err, size_t err_size) {
+    int w, h, c;
+    size_t i, n;
+    float *out;
+    unsigned char *px = stbi_load(path, &w, &h, &c, 0);
+    if (!px) {
+        snprintf(err, err_size, "%s: cannot read image (%s)", path, stbi_failure_reason());
+        return NULL;
+    }
+    n = (size_t)w * (size_t)h;
+    out = (float *)malloc(n * sizeof(float));
+    if (!out) {
+        stbi_image_free(px);
+        snprintf(err, err_size, "%s: out of memory", path);
+        return NULL;
+    }
+    for (i = 0; i < n; i++) {
+        const unsigned char *p = px + i * (size_t)c;
+        if (c >= 3) out[i] = 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2]; /* Rec. 601 luma */
+        else out[i] = p[0];
+    }
+    stbi_image_free(px);
+    *width = w;
+    *height = h;
+    return out;
+}
+
+int cli_write_png_atomic(const char *path, const unsigned char *gray, int width, int height, int channels) {
+    size_t len = strlen(path);
+    char *tmp = (char *)malloc(len + 5);
+    int ok;
+    if (!tmp) return -1;
+    memcpy(tmp, path, len);
+    memcpy(tmp + len, ".tmp", 5);
+    ok = stbi_write_png(tmp, width, height, channels, gray, width * channels);
+    if (ok && rename(tmp, path) == 0) {
+        free(tmp);
+        return 0;
+    }
+    remove(tmp);
+    free(tmp);
+    return -1;
+}
+
+int cli_format_path(char *out, size_t out_size, const char *pattern, int value) {
+    const char *p = strchr(pattern, '%');
+    int n;
+    if (!p) n = snprintf(out, out_size, "%s", pattern);
+    else {
+        /* accept exactly one conversion of the form %[0][width]d */
+        const char *q = p + 1;
+        if (*q == '0') q++;
+        while (*q >= '0' && *q <= '9') q++;
+        if (*q != 'd' || strchr(q, '%')) return -1;
+        n = snprintf(out, out_size, pattern, value);
+    }
+    return (n < 0 || (size_t)n >= out_size) ? -1 : 0;
+}
+
+int cli_load_stream(const char *path, const spkr_format *format, int keep_whole_frames, spkr_stream *out) {
+    spkr_decode_desc dd;
+    spkr_decode_info info;
+    spkr_result r;
+    size_t frame_bytes;
+    memset(&dd, 0, sizeof(dd));
+    dd.format = *format;
+    dd.keep_whole_frames = keep_whole_frames;
+    r = spkr_format_frame_bytes(format, &frame_bytes);
+    if (r == SPKR_ERROR_BAD_DIMENSIONS)
+        return cli_data_error("%s: %dx%d is not a valid frame size: width*height must be a positive multiple of 8 "
+                              "(and with row tags, width a multiple of 8)", path, format->width, format->height);
+    if (r != SPKR_OK) return cli_data_error("%s: frame size %dx%d: %s", path, format->width, format->height,
+                                            spkr_result_string(r));
+    r = spkr_decode_file(path, &dd, out, &info);
+    if (r == SPKR_ERROR_IO) return cli_data_error("%s: cannot read: %s", path, errno ? strerror(errno) : "read error");
+    if (r == SPKR_ERROR_TRUNCATED)
+        return cli_data_error("%s: size is not a whole number of %zu-byte frames (%dx%d): %d whole frames and %zu bytes "
+                              "left over; pass --keep-whole-frames to use the %d whole frames",
+                              path, info.stored_frame_bytes, format->width, format->height, info.frames,
+                              info.trailing_bytes, info.frames);
+    if (r != SPKR_OK) return cli_data_error("%s: %s", path, spkr_result_string(r));
+    if (out->frames == 0) {
+        spkr_stream_free(out);
+        return cli_data_error("%s: no frames (an empty file, or smaller than one %zu-byte frame)", path,
+                              info.stored_frame_bytes);
+    }
+    if (info.trailing_bytes > 0)
+        fprintf(stderr, "spikerecon: %s: %zu trailing bytes after %d whole frames ignored\n", path,
+                info.trailing_bytes, info.frames);
+    return CLI_OK;
+}

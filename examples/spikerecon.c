@@ -1,0 +1,40 @@
+/* spikerecon.c - the `spikerecon` command-line tool: one subcommand a job.
+   Run `spikerecon help` for the list; each subcommand lives in cmd_<name>.c. */
+#include "cli.h"
+#include <stdio.h>
+#include <string.h>
+
+int cmd_info(int argc, char **argv);
+int cmd_simulate(int argc, char **argv);
+int cmd_reconstruct(int argc, char **argv);
+int cmd_flow(int argc, char **argv);
+int cmd_demo(int argc, char **argv);
+
+typedef struct command { const char *name; int (*run)(int argc, char **argv); const char *usage; } command;
+
+static const command commands[] = {
+    {"info", cmd_info, "info FILE [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS]"},
+    {"simulate", cmd_simulate, "simulate IMAGE -o OUT.dat [--frames N --vx --vy --rot --zoom --rate --photons --dark --seed --gt-at LIST --gt-prefix P]"},
+    {"reconstruct", cmd_reconstruct, "reconstruct FILE --method tfi|tfp [--window L] [--rate R] --at T -o OUT.png  (or --from A --to B --step S -o frame_%05d.png)"},
+    {"flow", cmd_flow, "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"},
+    {"demo", cmd_demo, "demo [-o demo.png]: simulate a moving built-in scene, reconstruct it, compare"},
+};
+
+static void usage(FILE *f) {
+    size_t i;
+    fprintf(f, "spikerecon %s - spike camera reconstruction\nusage:\n", spkr_version());
+    for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++) fprintf(f, "  spikerecon %s\n", commands[i].usage);
+    fprintf(f, "exit status: 0 success, 1 bad usage, 2 bad input data\n");
+}
+
+int main(int argc, char **argv) {
+    size_t i;
+    if (argc < 2) { usage(stderr); return CLI_USAGE; }
+    if (!strcmp(argv[1], "help") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) { usage(stdout); return CLI_OK; }
+    if (!strcmp(argv[1], "--version")) { printf("spikerecon %s\n", spkr_version()); return CLI_OK; }
+    for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++)
+        if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc - 2, argv + 2);
+    fprintf(stderr, "spikerecon: unknown command '%s'\n", argv[1]);
+    usage(stderr);
+    return CLI_USAGE;
+}

@@ -1,0 +1,928 @@
+/* spikerecon.h - v0.1.0 - spike camera image reconstruction - MIT licence (end of file)
+
+   Turns the binary output of a spike camera (integrate-and-fire pixels read
+   at 20-40 kHz, e.g. the PKU 400x250 camera) into images of high-speed scenes.
+
+   Do this:
+       #define SPIKERECON_IMPLEMENTATION
+   before you include this file in *one* C or C++ file to create the
+   implementation. Every other file includes it without the define.
+
+   QUICK START
+       spkr_stream s = {0};
+       spkr_decode_desc dd = {0};                 // zero = 400x250, vertical flip
+       spkr_decode_info info;
+       if (spkr_decode_file("scene.dat", &dd, &s, &info) != SPKR_OK) ...;
+       float *rate = malloc(sizeof(float) * s.width * s.height);
+       unsigned char *gray = malloc(s.width * s.height);
+       spkr_tfp(&s, 150, 41, rate);               // spikes per poll, window of 41 polls
+       spkr_rate_to_gray(rate, s.width * s.height, 0.6f, gray);  // 0.6 = rate of white
+       spkr_stream_free(&s);
+
+   CONFIGURATION MACROS (define before including)
+       SPIKERECON_IMPLEMENTATION  emit the implementation (one translation unit)
+       SPIKERECON_STATIC          make every function static (private copy)
+       SPKR_NO_STDIO              drop the file helpers (spkr_*_file); the rest
+                                  works from memory, callbacks and push decoding
+       SPKR_MAX_DIMENSION         largest accepted width or height (default 16384)
+       SPKR_MAX_PIXELS            largest accepted width*height (default 1<<26)
+       SPKR_MAX_FRAMES            largest accepted frame count (default 1<<24)
+       SPKR_ASSERT(x)             internal assertion (default: assert.h)
+
+   UNITS
+       Time is counted in polls (one camera read-out, 25 us at 40 kHz). Light is
+       inferred in spikes per poll (0..1). Images are gray levels 0..255: a pixel
+       of gray g fires about rate_white * g / 255 spikes per poll.
+
+   MEMORY
+       Every allocation goes through an spkr_allocator (malloc/free when its
+       functions are NULL). Structures filled by the library (spkr_stream,
+       spkr_decoder, spkr_sim) own their memory until their *_free function.
+       On failure, outputs are left untouched and partial allocations freed.
+       There is no global or thread-local state: distinct objects may be used
+       from distinct threads at once.
+
+   SECTIONS (the data flows one way through them)
+       1. common: results, allocator, limits
+       2. spike streams: format, decoding (memory, callback, push), writing
+       3. simulator: integrate-and-fire sensor over a moving scene
+       4. light inference: TFI, multi-cycle TFI, TFP, gray conversion
+       5. optical flow
+       6. temporal filtering: STF, LTF, MAHTF
+       7. camera capture (SPIKERECON_WITH_HIDAPI)
+*/
+#ifndef SPIKERECON_H
+#define SPIKERECON_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define SPKR_VERSION_MAJOR 0
+#define SPKR_VERSION_MINOR 1
+#define SPKR_VERSION_PATCH 0
+#define SPKR_VERSION_STRING "0.1.0"
+
+#ifndef SPKRDEF
+#ifdef SPIKERECON_STATIC
+#if defined(__GNUC__) || defined(__clang__)
+#define SPKRDEF static __attribute__((unused)) /* a private copy need not use every function */
+#else
+#define SPKRDEF static
+#endif
+#else
+#define SPKRDEF extern
+#endif
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ======================================================================== */
+/* 1. Common: results, allocator, limits                                    */
+/* ======================================================================== */
+
+typedef enum spkr_result {
+    SPKR_OK = 0,
+    SPKR_ERROR_INVALID_ARGUMENT, /* a NULL pointer, a negative size, a bad option */
+    SPKR_ERROR_BAD_DIMENSIONS,   /* zero size, or width*height not a multiple of 8 */
+    SPKR_ERROR_TOO_BIG,          /* beyond SPKR_MAX_* or size arithmetic would overflow */
+    SPKR_ERROR_TRUNCATED,        /* input ends inside a frame */
+    SPKR_ERROR_OUT_OF_MEMORY,
+    SPKR_ERROR_IO,               /* a read or write failed */
+    SPKR_ERROR_DEVICE,           /* the camera failed or went away */
+    SPKR_ERROR_UNSUPPORTED,      /* a valid request this build cannot serve */
+    SPKR_ERROR_OUT_OF_RANGE,     /* a poll index outside the stream */
+    SPKR_ERROR_CANCELLED,        /* a progress callback asked to stop */
+    SPKR_RESULT_COUNT
+} spkr_result;
+
+/* A short English description; never NULL, also for unknown values. */
+SPKRDEF const char *spkr_result_string(spkr_result r);
+SPKRDEF const char *spkr_version(void);
+
+/* Allocator hook: both NULL means malloc/free. alloc_fn returns NULL on failure. */
+typedef struct spkr_allocator {
+    void *(*alloc_fn)(size_t size, void *user);
+    void (*free_fn)(void *ptr, void *user);
+    void *user;
+} spkr_allocator;
+
+/* Progress report for long work: `done` steps out of `total`. Return nonzero
+   to cancel; a cancelled call returns SPKR_ERROR_CANCELLED. */
+typedef int (*spkr_progress_fn)(void *user, int done, int total);
+
+/* ======================================================================== */
+/* 2. Spike streams: format, decoding, writing                              */
+/* ======================================================================== */
+
+/* How stored rows map to the upright image. Orientation belongs to a data set,
+   not to the .dat layout: PKU captures and REDS-based sets store the bottom row
+   first (vertical flip, the default), SPCS-made sets are upright, and some raw
+   camera dumps are rotated by 180 degrees. */
+typedef enum spkr_orientation {
+    SPKR_ORIENT_DEFAULT = 0,    /* = SPKR_ORIENT_FLIP_VERTICAL */
+    SPKR_ORIENT_FLIP_VERTICAL,  /* first stored row is the bottom of the image */
+    SPKR_ORIENT_NONE,           /* stored upright */
+    SPKR_ORIENT_ROTATE_180      /* stored pixel k is upright pixel W*H-1-k */
+} spkr_orientation;
+
+/* The on-disk layout of a stream. Zero fields mean the PKU defaults. A stored
+   frame is width*height bits in raster order, LSB first (pixel k is bit k%8 of
+   byte k/8), frames back to back, no header. With row_tag_bits > 0 (the raw
+   400x250 camera output uses 16) every stored row of width bits is followed by
+   that many tag bits, which decoding drops and writing sets to zero; width and
+   row_tag_bits must then be multiples of 8. */
+typedef struct spkr_format {
+    int width;                    /* pixels; 0 = 400 */
+    int height;                   /* pixels; 0 = 250 */
+    spkr_orientation orientation; /* 0 = vertical flip */
+    int row_tag_bits;             /* 0 = none */
+} spkr_format;
+
+/* Checks a format and returns the size of one stored frame in bytes. */
+SPKRDEF spkr_result spkr_format_frame_bytes(const spkr_format *format, size_t *stored_frame_bytes);
+
+/* Spikes in memory: one bit per pixel per poll, upright, packed. Frame t,
+   pixel (x, y) (y = 0 at the top) is bit k%8 of bits[t*frame_bytes + k/8],
+   k = y*width + x. A 301-frame 400x250 stream takes 3.8 MB. */
+typedef struct spkr_stream {
+    int width, height;        /* pixels */
+    int frames;               /* polls held */
+    size_t frame_bytes;       /* ceil(width*height/8) */
+    uint8_t *bits;            /* frames * frame_bytes bytes */
+    int capacity;             /* frames allocated */
+    spkr_allocator allocator;
+} spkr_stream;
+
+/* Empty stream of the given size (any width, height >= 1 within the limits). */
+SPKRDEF spkr_result spkr_stream_init(spkr_stream *s, int width, int height, const spkr_allocator *allocator);
+SPKRDEF spkr_result spkr_stream_reserve(spkr_stream *s, int frames);
+/* Appends one upright packed frame of s->frame_bytes bytes (NULL: all zero). */
+SPKRDEF spkr_result spkr_stream_append(spkr_stream *s, const uint8_t *frame_bits);
+SPKRDEF void spkr_stream_free(spkr_stream *s);
+
+/* Bit at (x, y, t); no bounds check (callers check, this is the hot path). */
+static inline int spkr_spike(const spkr_stream *s, int x, int y, int t) {
+    size_t k = (size_t)y * (size_t)s->width + (size_t)x;
+    return (s->bits[(size_t)t * s->frame_bytes + (k >> 3)] >> (k & 7)) & 1;
+}
+/* counts[k] = spikes of pixel k over polls [t0, t1); t0, t1 are clipped to the stream. */
+SPKRDEF spkr_result spkr_stream_count(const spkr_stream *s, int t0, int t1, uint16_t *counts);
+
+typedef struct spkr_decode_desc {
+    spkr_format format;
+    int keep_whole_frames;   /* nonzero: a trailing partial frame is dropped and
+                                reported in info->trailing_bytes instead of failing */
+    int max_frames;          /* 0 = all (up to SPKR_MAX_FRAMES) */
+    spkr_allocator allocator;
+} spkr_decode_desc;
+
+typedef struct spkr_decode_info {
+    int frames;                 /* frames decoded */
+    size_t stored_frame_bytes;  /* bytes per stored frame */
+    size_t bytes_used;          /* bytes consumed by whole frames */
+    size_t trailing_bytes;      /* bytes after the last whole frame */
+} spkr_decode_info;
+
+/* Decodes a whole stream into *out (initialised by the call; free with
+   spkr_stream_free). info may be NULL; it is filled on success and on
+   SPKR_ERROR_TRUNCATED, so a caller can say what was left over. */
+SPKRDEF spkr_result spkr_decode_memory(const void *data, size_t size, const spkr_decode_desc *desc,
+                                       spkr_stream *out, spkr_decode_info *info);
+/* read returns the bytes it put in buf (0 at the end), or (size_t)-1 on error. */
+typedef size_t (*spkr_read_fn)(void *user, void *buf, size_t size);
+SPKRDEF spkr_result spkr_decode_callback(spkr_read_fn read, void *user, const spkr_decode_desc *desc,
+                                         spkr_stream *out, spkr_decode_info *info);
+
+/* Push decoder: feed bytes in chunks of any size, get whole upright frames. */
+typedef int (*spkr_frame_fn)(void *user, const uint8_t *frame_bits, int64_t index); /* nonzero: stop */
+typedef struct spkr_decoder {
+    spkr_format format;         /* resolved (no zero fields) */
+    size_t stored_frame_bytes;  /* bytes per stored frame */
+    size_t frame_bytes;         /* bytes per upright frame in memory */
+    uint8_t *pending;           /* partial stored frame */
+    size_t pending_size;
+    uint8_t *frame;             /* upright frame being emitted */
+    int64_t frames_out;         /* frames emitted so far */
+    spkr_allocator allocator;
+} spkr_decoder;
+SPKRDEF spkr_result spkr_decoder_init(spkr_decoder *d, const spkr_format *format, const spkr_allocator *allocator);
+/* Emits every frame completed by these bytes. If on_frame asks to stop, the
+   push ends right after that frame; *consumed (may be NULL) says how many of
+   the bytes were taken, the rest are the caller's to push again. */
+SPKRDEF spkr_result spkr_decoder_push(spkr_decoder *d, const void *data, size_t size,
+                                      spkr_frame_fn on_frame, void *user, size_t *consumed);
+/* Bytes held back that do not yet make a whole frame. */
+SPKRDEF size_t spkr_decoder_pending(const spkr_decoder *d);
+SPKRDEF void spkr_decoder_free(spkr_decoder *d);
+
+/* Writing: the exact inverse of decoding with the same format. frames
+   [first, first+count) of s are written; count < 0 means to the end. */
+typedef size_t (*spkr_write_fn)(void *user, const void *data, size_t size); /* returns bytes written */
+SPKRDEF spkr_result spkr_encoded_size(const spkr_stream *s, const spkr_format *format, int first, int count, size_t *size);
+/* Writes into buf of capacity bytes (use spkr_encoded_size first). */
+SPKRDEF spkr_result spkr_encode_memory(const spkr_stream *s, const spkr_format *format, int first, int count,
+                                       void *buf, size_t capacity);
+SPKRDEF spkr_result spkr_encode_callback(const spkr_stream *s, const spkr_format *format, int first, int count,
+                                         spkr_write_fn write, void *user);
+
+#ifndef SPKR_NO_STDIO
+SPKRDEF spkr_result spkr_decode_file(const char *path, const spkr_decode_desc *desc, spkr_stream *out,
+                                     spkr_decode_info *info);
+/* Writes to path.tmp and renames it over path, so a failed write leaves no
+   half-written file. */
+SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, const spkr_format *format,
+                                     int first, int count);
+#endif
+
+/* ======================================================================== */
+/* 3. Simulator: integrate-and-fire sensor over a moving scene               */
+/* ======================================================================== */
+
+/* A gray image, gray levels 0..255, row-major, upright. */
+typedef struct spkr_image {
+    int width, height;
+    const float *pixels;
+} spkr_image;
+
+/* Motion of the scene under the sensor, per poll. At poll n the scene is
+   scaled by (1 + zoom*n) and rotated by rotation*n radians about the sensor
+   centre, then moved by (vx*n, vy*n) pixels, so a scene point seen at p at
+   poll 0 is seen near p + (vx, vy)*n: the optical flow from poll a to poll b
+   of a pure translation is (vx, vy)*(b - a). */
+typedef struct spkr_motion {
+    double vx, vy;     /* pixels per poll */
+    double rotation;   /* radians per poll, counter-clockwise on screen (y down) */
+    double zoom;       /* relative scale change per poll */
+} spkr_motion;
+
+typedef struct spkr_sim_desc {
+    int width, height;        /* sensor size; 0 = size of the first image */
+    const spkr_image *images; /* scene; more than one: a sequence, image i shown at */
+    int image_count;          /* poll i*polls_per_image, linearly interpolated in time */
+    int polls_per_image;      /* 0 = 1 */
+    spkr_motion motion;
+    float rate;               /* spikes per poll of a white (255) pixel; 0 = 0.6 */
+    float photons;            /* photons per threshold: Poisson photon noise; 0 = none */
+    float dark;               /* dark current, thresholds per poll; 0 = none */
+    float gain_spread;        /* per-pixel gain, relative standard deviation (fixed pattern) */
+    float threshold_spread;   /* per-pixel threshold, relative standard deviation */
+    float hot_fraction;       /* fraction of pixels that fire at every poll */
+    uint64_t seed;            /* same seed, same stream, on every platform */
+    spkr_allocator allocator;
+} spkr_sim_desc;
+
+/* Sensor state. Charge is fixed point (SPKR_SIM_ONE units per threshold) so
+   that spike generation is exact integer arithmetic. */
+#define SPKR_SIM_ONE 1048576u
+typedef struct spkr_sim {
+    spkr_sim_desc desc;       /* resolved copy (images are not copied: keep them alive) */
+    int width, height;
+    int64_t poll;             /* next poll to simulate */
+    uint32_t *charge;         /* per pixel, SPKR_SIM_ONE = one threshold */
+    uint32_t *threshold;      /* per pixel threshold (fixed point) */
+    float *gain;              /* per pixel gain */
+    uint8_t *hot;             /* per pixel: fires at every poll */
+    float *light;             /* scratch: scene gray levels of the current poll */
+} spkr_sim;
+
+SPKRDEF spkr_result spkr_sim_init(spkr_sim *sim, const spkr_sim_desc *desc);
+/* Simulates the next poll into frame_bits (upright packed, ceil(W*H/8) bytes). */
+SPKRDEF spkr_result spkr_sim_step(spkr_sim *sim, uint8_t *frame_bits);
+/* The exact light of poll n in gray levels (what drives the charge, before
+   gain and noise): the ground truth of that poll. n may be any poll. */
+SPKRDEF spkr_result spkr_sim_ground_truth(const spkr_sim *sim, int64_t poll, float *gray);
+SPKRDEF void spkr_sim_free(spkr_sim *sim);
+/* Convenience: simulate polls [0, frames) into *out (initialised by the call). */
+SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out);
+
+/* ======================================================================== */
+/* 4. Light inference: TFI, multi-cycle TFI, TFP, gray conversion           */
+/* ======================================================================== */
+
+/* TFP: spikes per poll averaged over the window of `window` polls centred on
+   poll t, [t - window/2, t - window/2 + window), clipped to the stream (the
+   average is then over the polls that exist). window 0 = 41. */
+SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rate);
+
+/* TFI (paper eq. 8-11): with P the m-th spike before t (k < t) and N the m-th
+   spike at or after t (k >= t), rate = (2m-1) / (N - P) spikes per poll.
+   m 0 = 1 (eq. 8). The search goes at most `search` polls each way (0 = 40).
+   Where fewer than m spikes are found on a side, the spikes found inside the
+   search window are used: (count-1) / (last - first) for count >= 2, and
+   1 / (2*search) for a single spike (the longest interval); no spike at all
+   gives 0. */
+SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate);
+
+/* gray = 255 * rate / white_rate, rounded and clamped to 0..255. */
+SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray);
+/* Automatic exposure for streams of unknown white rate: the 99.5th percentile
+   of the per-pixel mean firing rate over the whole stream, ignoring pixels that
+   fire at more than 95% of polls (hot pixels). One value per stream, so the
+   brightness of reconstructed frames does not flicker over time. Never returns
+   less than 1e-6 (an empty stream). */
+SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
+
+/* [[SPKR_FLOW_API]] section 5 declarations go here */
+
+/* [[SPKR_FILTER_API]] section 6 declarations go here */
+
+/* [[SPKR_CAMERA_API]] section 7 declarations go here */
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* SPIKERECON_H */
+
+/* ######################################################################## */
+/*                              IMPLEMENTATION                              */
+/* ######################################################################## */
+#ifdef SPIKERECON_IMPLEMENTATION
+#ifndef SPIKERECON_IMPLEMENTATION_DONE
+#define SPIKERECON_IMPLEMENTATION_DONE
+
+#include <string.h>
+#include <math.h>
+#ifndef SPKR_NO_STDIO
+#include <stdio.h>
+#endif
+#ifndef SPKR_ASSERT
+#include <assert.h>
+#define SPKR_ASSERT(x) assert(x)
+#endif
+#include <stdlib.h>
+
+#ifndef SPKR_MAX_DIMENSION
+#define SPKR_MAX_DIMENSION 16384
+#endif
+#ifndef SPKR_MAX_PIXELS
+#define SPKR_MAX_PIXELS (1 << 26)
+#endif
+#ifndef SPKR_MAX_FRAMES
+#define SPKR_MAX_FRAMES (1 << 24)
+#endif
+
+/* ======================================================================== */
+/* 1. Common                                                                */
+/* ======================================================================== */
+
+SPKRDEF const char *spkr_result_string(spkr_result r) {
+    switch (r) {
+    case SPKR_OK: return "ok";
+    case SPKR_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case SPKR_ERROR_BAD_DIMENSIONS: return "bad dimensions (zero, or width*height not a multiple of 8)";
+    case SPKR_ERROR_TOO_BIG: return "too big (beyond the size limits or size arithmetic would overflow)";
+    case SPKR_ERROR_TRUNCATED: return "truncated (the data ends inside a frame)";
+    case SPKR_ERROR_OUT_OF_MEMORY: return "out of memory";
+    case SPKR_ERROR_IO: return "input/output error";
+    case SPKR_ERROR_DEVICE: return "device error";
+    case SPKR_ERROR_UNSUPPORTED: return "unsupported";
+    case SPKR_ERROR_OUT_OF_RANGE: return "poll index out of range";
+    case SPKR_ERROR_CANCELLED: return "cancelled";
+    default: return "unknown result";
+    }
+}
+
+SPKRDEF const char *spkr_version(void) { return SPKR_VERSION_STRING; }
+
+static void *spkr__alloc(const spkr_allocator *a, size_t size) {
+    if (size == 0) size = 1;
+    if (a && a->alloc_fn) return a->alloc_fn(size, a->user);
+    return malloc(size);
+}
+static void spkr__free(const spkr_allocator *a, void *p) {
+    if (!p) return;
+    if (a && a->free_fn) a->free_fn(p, a->user);
+    else free(p);
+}
+/* a*b into *out; 0 when it would overflow size_t. */
+static int spkr__mul_size(size_t a, size_t b, size_t *out) {
+    if (b != 0 && a > SIZE_MAX / b) return 0;
+    *out = a * b;
+    return 1;
+}
+/* Allocates count*elem bytes, zeroed; NULL on overflow or failure. */
+static void *spkr__calloc(const spkr_allocator *a, size_t count, size_t elem) {
+    size_t n;
+    void *p;
+    if (!spkr__mul_size(count, elem, &n)) return NULL;
+    p = spkr__alloc(a, n);
+    if (p) memset(p, 0, n);
+    return p;
+}
+static int spkr__clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+/* ======================================================================== */
+/* 2. Spike streams                                                         */
+/* ======================================================================== */
+
+static spkr_result spkr__check_size(int width, int height) {
+    if (width <= 0 || height <= 0) return SPKR_ERROR_BAD_DIMENSIONS;
+    if (width > SPKR_MAX_DIMENSION || height > SPKR_MAX_DIMENSION) return SPKR_ERROR_TOO_BIG;
+    if ((int64_t)width * (int64_t)height > (int64_t)SPKR_MAX_PIXELS) return SPKR_ERROR_TOO_BIG;
+    return SPKR_OK;
+}
+
+static spkr_result spkr__resolve_format(const spkr_format *in, spkr_format *out) {
+    spkr_format f;
+    spkr_result r;
+    if (!in) return SPKR_ERROR_INVALID_ARGUMENT;
+    f = *in;
+    if (f.width == 0) f.width = 400;
+    if (f.height == 0) f.height = 250;
+    if (f.orientation == SPKR_ORIENT_DEFAULT) f.orientation = SPKR_ORIENT_FLIP_VERTICAL;
+    if (f.orientation < SPKR_ORIENT_DEFAULT || f.orientation > SPKR_ORIENT_ROTATE_180) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr__check_size(f.width, f.height);
+    if (r != SPKR_OK) return r;
+    if (((int64_t)f.width * f.height) % 8 != 0) return SPKR_ERROR_BAD_DIMENSIONS;
+    if (f.row_tag_bits < 0 || f.row_tag_bits > 4096) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (f.row_tag_bits > 0 && (f.width % 8 != 0 || f.row_tag_bits % 8 != 0)) return SPKR_ERROR_BAD_DIMENSIONS;
+    *out = f;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_format_frame_bytes(const spkr_format *format, size_t *stored_frame_bytes) {
+    spkr_format f;
+    spkr_result r = spkr__resolve_format(format, &f);
+    if (r != SPKR_OK) return r;
+    if (!stored_frame_bytes) return SPKR_ERROR_INVALID_ARGUMENT;
+    *stored_frame_bytes = (size_t)f.height * (((size_t)f.width + (size_t)f.row_tag_bits) / 8u);
+    if (f.row_tag_bits == 0) *stored_frame_bytes = (size_t)f.width * (size_t)f.height / 8u;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_stream_init(spkr_stream *s, int width, int height, const spkr_allocator *allocator) {
+    spkr_result r;
+    if (!s) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr__check_size(width, height);
+    if (r != SPKR_OK) return r;
+    memset(s, 0, sizeof(*s));
+    s->width = width;
+    s->height = height;
+    s->frame_bytes = ((size_t)width * (size_t)height + 7u) / 8u;
+    if (allocator) s->allocator = *allocator;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_stream_reserve(spkr_stream *s, int frames) {
+    size_t bytes;
+    uint8_t *nb;
+    if (!s || frames < 0 || s->frame_bytes == 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (frames <= s->capacity) return SPKR_OK;
+    if (frames > SPKR_MAX_FRAMES) return SPKR_ERROR_TOO_BIG;
+    if (!spkr__mul_size((size_t)frames, s->frame_bytes, &bytes)) return SPKR_ERROR_TOO_BIG;
+    nb = (uint8_t *)spkr__alloc(&s->allocator, bytes);
+    if (!nb) return SPKR_ERROR_OUT_OF_MEMORY;
+    if (s->bits) memcpy(nb, s->bits, (size_t)s->frames * s->frame_bytes);
+    spkr__free(&s->allocator, s->bits);
+    s->bits = nb;
+    s->capacity = frames;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_stream_append(spkr_stream *s, const uint8_t *frame_bits) {
+    uint8_t *dst;
+    if (!s || s->frame_bytes == 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (s->frames >= s->capacity) {
+        int64_t want = s->capacity < 16 ? 16 : (int64_t)s->capacity * 2;
+        spkr_result r;
+        if (s->frames >= SPKR_MAX_FRAMES) return SPKR_ERROR_TOO_BIG;
+        if (want > SPKR_MAX_FRAMES) want = SPKR_MAX_FRAMES;
+        r = spkr_stream_reserve(s, (int)want);
+        if (r != SPKR_OK) return r;
+    }
+    dst = s->bits + (size_t)s->frames * s->frame_bytes;
+    if (frame_bits) memcpy(dst, frame_bits, s->frame_bytes);
+    else memset(dst, 0, s->frame_bytes);
+    s->frames++;
+    return SPKR_OK;
+}
+
+SPKRDEF void spkr_stream_free(spkr_stream *s) {
+    if (!s) return;
+    spkr__free(&s->allocator, s->bits);
+    s->bits = NULL;
+    s->frames = s->capacity = 0;
+}
+
+SPKRDEF spkr_result spkr_stream_count(const spkr_stream *s, int t0, int t1, uint16_t *counts) {
+    size_t n, k;
+    int t;
+    if (!s || !counts || !s->bits) return SPKR_ERROR_INVALID_ARGUMENT;
+    n = (size_t)s->width * (size_t)s->height;
+    memset(counts, 0, n * sizeof(uint16_t));
+    t0 = spkr__clampi(t0, 0, s->frames);
+    t1 = spkr__clampi(t1, 0, s->frames);
+    if (t1 - t0 > 65535) return SPKR_ERROR_TOO_BIG; /* uint16 counts */
+    for (t = t0; t < t1; t++) {
+        const uint8_t *f = s->bits + (size_t)t * s->frame_bytes;
+        for (k = 0; k + 8 <= n; k += 8) {
+            unsigned b = f[k >> 3];
+            if (!b) continue; /* most bytes of dim scenes are empty */
+            counts[k + 0] += (uint16_t)(b & 1);        counts[k + 1] += (uint16_t)((b >> 1) & 1);
+            counts[k + 2] += (uint16_t)((b >> 2) & 1); counts[k + 3] += (uint16_t)((b >> 3) & 1);
+            counts[k + 4] += (uint16_t)((b >> 4) & 1); counts[k + 5] += (uint16_t)((b >> 5) & 1);
+            counts[k + 6] += (uint16_t)((b >> 6) & 1); counts[k + 7] += (uint16_t)((b >> 7) & 1);
+        }
+        for (; k < n; k++) counts[k] += (uint16_t)((f[k >> 3] >> (k & 7)) & 1);
+    }
+    return SPKR_OK;
+}
+
+/* --- frame conversion between stored and upright layouts --------------- */
+
+static uint8_t spkr__reverse_bits8(uint8_t b) {
+    b = (uint8_t)(((b & 0xF0u) >> 4) | ((b & 0x0Fu) << 4));
+    b = (uint8_t)(((b & 0xCCu) >> 2) | ((b & 0x33u) << 2));
+    b = (uint8_t)(((b & 0xAAu) >> 1) | ((b & 0x55u) << 1));
+    return b;
+}
+static int spkr__get_bit(const uint8_t *p, size_t k) { return (p[k >> 3] >> (k & 7)) & 1; }
+static void spkr__put_bit(uint8_t *p, size_t k, int v) {
+    if (v) p[k >> 3] = (uint8_t)(p[k >> 3] | (1u << (k & 7)));
+    else p[k >> 3] = (uint8_t)(p[k >> 3] & ~(1u << (k & 7)));
+}
+
+/* Index in the stored data bits (tags removed) of upright pixel (x, y). */
+static size_t spkr__stored_index(const spkr_format *f, size_t x, size_t y) {
+    size_t w = (size_t)f->width, h = (size_t)f->height;
+    switch (f->orientation) {
+    case SPKR_ORIENT_NONE: return y * w + x;
+    case SPKR_ORIENT_ROTATE_180: return w * h - 1u - (y * w + x);
+    default: return (h - 1u - y) * w + x; /* vertical flip */
+    }
+}
+
+/* Stored frame -> upright frame. data_bits is the stored frame without tags;
+   when the format has row tags, `stored` is first compacted into `scratch`. */
+static void spkr__stored_to_upright(const spkr_format *f, const uint8_t *stored, uint8_t *upright, uint8_t *scratch) {
+    size_t w = (size_t)f->width, h = (size_t)f->height, n = w * h, nb = n / 8u, x, y;
+    const uint8_t *data = stored;
+    if (f->row_tag_bits > 0) { /* width and tags are whole bytes: drop the tag bytes of each row */
+        size_t row = w / 8u, stride = row + (size_t)f->row_tag_bits / 8u;
+        for (y = 0; y < h; y++) memcpy(scratch + y * row, stored + y * stride, row);
+        data = scratch;
+    }
+    if (f->orientation == SPKR_ORIENT_NONE) {
+        memcpy(upright, data, nb);
+    } else if (f->orientation == SPKR_ORIENT_ROTATE_180) {
+        size_t j; /* pixel k <-> W*H-1-k: reverse the byte order and the bits in each byte */
+        for (j = 0; j < nb; j++) upright[j] = spkr__reverse_bits8(data[nb - 1u - j]);
+    } else if (w % 8u == 0) {
+        size_t row = w / 8u;
+        for (y = 0; y < h; y++) memcpy(upright + y * row, data + (h - 1u - y) * row, row);
+    } else { /* rows are not byte aligned: move bit by bit */
+        memset(upright, 0, nb);
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++)
+                if (spkr__get_bit(data, spkr__stored_index(f, x, y))) spkr__put_bit(upright, y * w + x, 1);
+    }
+}
+
+/* Upright frame -> stored frame (tags zero). scratch holds W*H/8 bytes. */
+static void spkr__upright_to_stored(const spkr_format *f, const uint8_t *upright, uint8_t *stored, uint8_t *scratch) {
+    size_t w = (size_t)f->width, h = (size_t)f->height, n = w * h, nb = n / 8u, x, y;
+    uint8_t *data = f->row_tag_bits > 0 ? scratch : stored;
+    if (f->orientation == SPKR_ORIENT_NONE) {
+        memcpy(data, upright, nb);
+    } else if (f->orientation == SPKR_ORIENT_ROTATE_180) {
+        size_t j;
+        for (j = 0; j < nb; j++) data[j] = spkr__reverse_bits8(upright[nb - 1u - j]);
+    } else if (w % 8u == 0) {
+        size_t row = w / 8u;
+        for (y = 0; y < h; y++) memcpy(data + (h - 1u - y) * row, upright + y * row, row);
+    } else {
+        memset(data, 0, nb);
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++)
+                if (spkr__get_bit(upright, y * w + x)) spkr__put_bit(data, spkr__stored_index(f, x, y), 1);
+    }
+    if (f->row_tag_bits > 0) {
+        size_t row = w / 8u, tag = (size_t)f->row_tag_bits / 8u;
+        for (y = 0; y < h; y++) {
+            memcpy(stored + y * (row + tag), scratch + y * row, row);
+            memset(stored + y * (row + tag) + row, 0, tag);
+        }
+    }
+}
+
+/* --- push decoder ------------------------------------------------------ */
+
+SPKRDEF spkr_result spkr_decoder_init(spkr_decoder *d, const spkr_format *format, const spkr_allocator *allocator) {
+    spkr_decoder nd;
+    spkr_result r;
+    if (!d || !format) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&nd, 0, sizeof(nd));
+    if (allocator) nd.allocator = *allocator;
+    r = spkr__resolve_format(format, &nd.format);
+    if (r != SPKR_OK) return r;
+    r = spkr_format_frame_bytes(&nd.format, &nd.stored_frame_bytes);
+    if (r != SPKR_OK) return r;
+    nd.frame_bytes = (size_t)nd.format.width * (size_t)nd.format.height / 8u;
+    /* pending holds one stored frame plus, behind it, the tag-free scratch */
+    nd.pending = (uint8_t *)spkr__alloc(&nd.allocator, nd.stored_frame_bytes + nd.frame_bytes);
+    nd.frame = (uint8_t *)spkr__alloc(&nd.allocator, nd.frame_bytes);
+    if (!nd.pending || !nd.frame) {
+        spkr__free(&nd.allocator, nd.pending);
+        spkr__free(&nd.allocator, nd.frame);
+        return SPKR_ERROR_OUT_OF_MEMORY;
+    }
+    *d = nd;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_decoder_push(spkr_decoder *d, const void *data, size_t size, spkr_frame_fn on_frame, void *user,
+                                      size_t *consumed) {
+    const uint8_t *p = (const uint8_t *)data;
+    uint8_t *scratch;
+    if (consumed) *consumed = 0;
+    if (!d || !d->pending || (!data && size) || !on_frame) return SPKR_ERROR_INVALID_ARGUMENT;
+    scratch = d->pending + d->stored_frame_bytes;
+    while (size > 0) {
+        const uint8_t *whole;
+        if (d->pending_size > 0 || size < d->stored_frame_bytes) { /* assemble a frame from pieces */
+            size_t take = d->stored_frame_bytes - d->pending_size;
+            if (take > size) take = size;
+            memcpy(d->pending + d->pending_size, p, take);
+            d->pending_size += take;
+            p += take;
+            size -= take;
+            if (d->pending_size < d->stored_frame_bytes) break;
+            whole = d->pending;
+        } else { /* a whole frame in the input: convert in place, no copy */
+            whole = p;
+            p += d->stored_frame_bytes;
+            size -= d->stored_frame_bytes;
+        }
+        spkr__stored_to_upright(&d->format, whole, d->frame, scratch);
+        d->pending_size = 0;
+        if (on_frame(user, d->frame, d->frames_out++)) break;
+    }
+    if (consumed) *consumed = (size_t)(p - (const uint8_t *)data);
+    return SPKR_OK;
+}
+
+SPKRDEF size_t spkr_decoder_pending(const spkr_decoder *d) { return d ? d->pending_size : 0; }
+
+SPKRDEF void spkr_decoder_free(spkr_decoder *d) {
+    if (!d) return;
+    spkr__free(&d->allocator, d->pending);
+    spkr__free(&d->allocator, d->frame);
+    d->pending = d->frame = NULL;
+    d->pending_size = 0;
+}
+
+/* --- whole-stream decoding: a push decoder appending to a stream ------- */
+
+typedef struct spkr__append_ctx {
+    spkr_stream *s;
+    int max_frames;
+    spkr_result r;
+} spkr__append_ctx;
+
+static int spkr__append_frame(void *user, const uint8_t *frame, int64_t index) {
+    spkr__append_ctx *c = (spkr__append_ctx *)user;
+    (void)index;
+    c->r = spkr_stream_append(c->s, frame);
+    return c->r != SPKR_OK || c->s->frames >= c->max_frames;
+}
+
+typedef struct spkr__decode_job {
+    spkr_decoder dec;
+    spkr_stream s;
+    spkr__append_ctx ctx;
+    size_t bytes_seen;
+    int full; /* max_frames reached */
+} spkr__decode_job;
+
+static spkr_result spkr__decode_begin(spkr__decode_job *j, const spkr_decode_desc *desc) {
+    spkr_result r;
+    memset(j, 0, sizeof(*j));
+    if (!desc) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (desc->max_frames < 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr_decoder_init(&j->dec, &desc->format, &desc->allocator);
+    if (r != SPKR_OK) return r;
+    r = spkr_stream_init(&j->s, j->dec.format.width, j->dec.format.height, &desc->allocator);
+    if (r != SPKR_OK) { spkr_decoder_free(&j->dec); return r; }
+    j->ctx.s = &j->s;
+    j->ctx.max_frames = desc->max_frames > 0 && desc->max_frames < SPKR_MAX_FRAMES ? desc->max_frames : SPKR_MAX_FRAMES;
+    j->ctx.r = SPKR_OK;
+    return SPKR_OK;
+}
+
+/* Feeds bytes; stops taking input once max_frames frames are held. */
+static spkr_result spkr__decode_feed(spkr__decode_job *j, const uint8_t *p, size_t size) {
+    spkr_result r;
+    size_t room;
+    if (j->full || size == 0) return SPKR_OK;
+    /* never hand the decoder more than it may turn into frames, so that stopping is exact */
+    if (!spkr__mul_size((size_t)(j->ctx.max_frames - j->s.frames), j->dec.stored_frame_bytes, &room)) room = SIZE_MAX;
+    room -= j->dec.pending_size;
+    if (size > room) { size = room; j->full = 1; }
+    j->bytes_seen += size;
+    r = spkr_decoder_push(&j->dec, p, size, spkr__append_frame, &j->ctx, NULL);
+    if (j->ctx.r != SPKR_OK) return j->ctx.r;
+    if (j->s.frames >= j->ctx.max_frames) j->full = 1;
+    return r;
+}
+
+static spkr_result spkr__decode_end(spkr__decode_job *j, spkr_result r, int keep_whole, spkr_stream *out, spkr_decode_info *info) {
+    spkr_decode_info in;
+    in.frames = j->s.frames;
+    in.stored_frame_bytes = j->dec.stored_frame_bytes;
+    in.bytes_used = (size_t)j->s.frames * j->dec.stored_frame_bytes;
+    in.trailing_bytes = j->full ? 0 : j->dec.pending_size;
+    if (r == SPKR_OK && in.trailing_bytes > 0 && !keep_whole) r = SPKR_ERROR_TRUNCATED;
+    if (info && (r == SPKR_OK || r == SPKR_ERROR_TRUNCATED)) *info = in;
+    spkr_decoder_free(&j->dec);
+    if (r == SPKR_OK) *out = j->s;
+    else spkr_stream_free(&j->s);
+    return r;
+}
+
+SPKRDEF spkr_result spkr_decode_memory(const void *data, size_t size, const spkr_decode_desc *desc,
+                                       spkr_stream *out, spkr_decode_info *info) {
+    spkr__decode_job j;
+    spkr_result r;
+    if (!out || (!data && size)) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr__decode_begin(&j, desc);
+    if (r != SPKR_OK) return r;
+    if (j.dec.stored_frame_bytes > 0 && size / j.dec.stored_frame_bytes > (size_t)SPKR_MAX_FRAMES && desc->max_frames == 0)
+        r = SPKR_ERROR_TOO_BIG;
+    if (r == SPKR_OK) {
+        size_t whole = size / j.dec.stored_frame_bytes;
+        if (whole > (size_t)j.ctx.max_frames) whole = (size_t)j.ctx.max_frames;
+        r = spkr_stream_reserve(&j.s, (int)whole); /* one allocation for the whole file */
+    }
+    if (r == SPKR_OK) r = spkr__decode_feed(&j, (const uint8_t *)data, size);
+    return spkr__decode_end(&j, r, desc->keep_whole_frames, out, info);
+}
+
+SPKRDEF spkr_result spkr_decode_callback(spkr_read_fn read, void *user, const spkr_decode_desc *desc,
+                                         spkr_stream *out, spkr_decode_info *info) {
+    spkr__decode_job j;
+    spkr_result r;
+    uint8_t buf[65536];
+    if (!out || !read) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr__decode_begin(&j, desc);
+    if (r != SPKR_OK) return r;
+    while (r == SPKR_OK && !j.full) {
+        size_t got = read(user, buf, sizeof(buf));
+        if (got == (size_t)-1 || got > sizeof(buf)) { r = SPKR_ERROR_IO; break; }
+        if (got == 0) break;
+        r = spkr__decode_feed(&j, buf, got);
+    }
+    return spkr__decode_end(&j, r, desc->keep_whole_frames, out, info);
+}
+
+/* --- writing ----------------------------------------------------------- */
+
+static spkr_result spkr__encode_range(const spkr_stream *s, const spkr_format *format, int first, int *count, spkr_format *f, size_t *stored) {
+    spkr_format want;
+    spkr_result r;
+    if (!s || !s->bits || !format || first < 0 || first > s->frames) return SPKR_ERROR_INVALID_ARGUMENT;
+    want = *format;
+    if (want.width == 0) want.width = s->width;
+    if (want.height == 0) want.height = s->height;
+    r = spkr__resolve_format(&want, f);
+    if (r != SPKR_OK) return r;
+    if (f->width != s->width || f->height != s->height) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (*count < 0 || *count > s->frames - first) *count = s->frames - first;
+    return spkr_format_frame_bytes(f, stored);
+}
+
+SPKRDEF spkr_result spkr_encoded_size(const spkr_stream *s, const spkr_format *format, int first, int count, size_t *size) {
+    spkr_format f;
+    size_t stored;
+    spkr_result r = spkr__encode_range(s, format, first, &count, &f, &stored);
+    if (r != SPKR_OK) return r;
+    if (!size) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (!spkr__mul_size(stored, (size_t)count, size)) return SPKR_ERROR_TOO_BIG;
+    return SPKR_OK;
+}
+
+typedef struct spkr__mem_writer { uint8_t *p; size_t left; } spkr__mem_writer;
+static size_t spkr__write_memory(void *user, const void *data, size_t size) {
+    spkr__mem_writer *w = (spkr__mem_writer *)user;
+    if (size > w->left) return 0;
+    memcpy(w->p, data, size);
+    w->p += size;
+    w->left -= size;
+    return size;
+}
+
+SPKRDEF spkr_result spkr_encode_callback(const spkr_stream *s, const spkr_format *format, int first, int count,
+                                         spkr_write_fn write, void *user) {
+    spkr_format f;
+    size_t stored;
+    uint8_t *buf;
+    int t;
+    spkr_result r = spkr__encode_range(s, format, first, &count, &f, &stored);
+    if (r != SPKR_OK) return r;
+    if (!write) return SPKR_ERROR_INVALID_ARGUMENT;
+    buf = (uint8_t *)spkr__alloc(&s->allocator, stored + s->frame_bytes); /* stored frame + scratch */
+    if (!buf) return SPKR_ERROR_OUT_OF_MEMORY;
+    for (t = first; t < first + count && r == SPKR_OK; t++) {
+        spkr__upright_to_stored(&f, s->bits + (size_t)t * s->frame_bytes, buf, buf + stored);
+        if (write(user, buf, stored) != stored) r = SPKR_ERROR_IO;
+    }
+    spkr__free(&s->allocator, buf);
+    return r;
+}
+
+SPKRDEF spkr_result spkr_encode_memory(const spkr_stream *s, const spkr_format *format, int first, int count,
+                                       void *buf, size_t capacity) {
+    size_t need;
+    spkr__mem_writer w;
+    spkr_result r = spkr_encoded_size(s, format, first, count, &need);
+    if (r != SPKR_OK) return r;
+    if (!buf || capacity < need) return SPKR_ERROR_INVALID_ARGUMENT;
+    w.p = (uint8_t *)buf;
+    w.left = capacity;
+    return spkr_encode_callback(s, format, first, count, spkr__write_memory, &w);
+}
+
+#ifndef SPKR_NO_STDIO
+static size_t spkr__read_file(void *user, void *buf, size_t size) {
+    FILE *f = (FILE *)user;
+    size_t got = fread(buf, 1, size, f);
+    if (got == 0 && ferror(f)) return (size_t)-1;
+    return got;
+}
+static size_t spkr__write_file(void *user, const void *data, size_t size) {
+    return fwrite(data, 1, size, (FILE *)user);
+}
+
+SPKRDEF spkr_result spkr_decode_file(const char *path, const spkr_decode_desc *desc, spkr_stream *out, spkr_decode_info *info) {
+    FILE *f;
+    spkr_result r;
+    if (!path) return SPKR_ERROR_INVALID_ARGUMENT;
+    f = fopen(path, "rb");
+    if (!f) return SPKR_ERROR_IO;
+    r = spkr_decode_callback(spkr__read_file, f, desc, out, info);
+    fclose(f);
+    return r;
+}
+
+SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, const spkr_format *format, int first, int count) {
+    FILE *f;
+    spkr_result r;
+    char *tmp;
+    size_t len, tmp_size;
+    if (!path || !s) return SPKR_ERROR_INVALID_ARGUMENT;
+    len = strlen(path);
+    tmp_size = len + 5;
+    tmp = (char *)spkr__alloc(&s->allocator, tmp_size);
+    if (!tmp) return SPKR_ERROR_OUT_OF_MEMORY;
+    memcpy(tmp, path, len);
+    memcpy(tmp + len, ".tmp", 5);
+    f = fopen(tmp, "wb");
+    if (!f) { spkr__free(&s->allocator, tmp); return SPKR_ERROR_IO; }
+    r = spkr_encode_callback(s, format, first, count, spkr__write_file, f);
+    if (fclose(f) != 0 && r == SPKR_OK) r = SPKR_ERROR_IO;
+    if (r == SPKR_OK && rename(tmp, path) != 0) r = SPKR_ERROR_IO;
+    if (r != SPKR_OK) remove(tmp);
+    spkr__free(&s->allocator, tmp);
+    return r;
+}
+#endif /* SPKR_NO_STDIO */
+
+/* [[SPKR_SIM_IMPL]] */
+
+/* [[SPKR_INFER_IMPL]] */
+
+/* [[SPKR_FLOW_IMPL]] section 5 implementation goes here */
+
+/* [[SPKR_FILTER_IMPL]] section 6 implementation goes here */
+
+/* [[SPKR_CAMERA_IMPL]] section 7 implementation goes here */
+
+#endif /* SPIKERECON_IMPLEMENTATION_DONE */
+#endif /* SPIKERECON_IMPLEMENTATION */
+
+/*
+------------------------------------------------------------------------------
+MIT License
+
+Copyright (c) 2026 the spikerecon authors
+
+Permission is hereby granted, free of charge, to any person obtaining a copy of
+this software and associated documentation files (the "Software"), to deal in
+the Software without restriction, including without limitation the rights to
+use, copy, modify, merge, publish, distribute, sublicense, and/or sell copies
+of the Software, and to permit persons to whom the Software is furnished to do
+so, subject to the following conditions:
+
+The above copyright notice and this permission notice shall be included in all
+copies or substantial portions of the Software.
+
+THE SOFTWARE IS PROVIDED "AS IS", WITHOUT WARRANTY OF ANY KIND, EXPRESS OR
+IMPLIED, INCLUDING BUT NOT LIMITED TO THE WARRANTIES OF MERCHANTABILITY,
+FITNESS FOR A PARTICULAR PURPOSE AND NONINFRINGEMENT. IN NO EVENT SHALL THE
+AUTHORS OR COPYRIGHT HOLDERS BE LIABLE FOR ANY CLAIM, DAMAGES OR OTHER
+LIABILITY, WHETHER IN AN ACTION OF CONTRACT, TORT OR OTHERWISE, ARISING FROM,
+OUT OF OR IN CONNECTION WITH THE SOFTWARE OR THE USE OR OTHER DEALINGS IN THE
+SOFTWARE.
+------------------------------------------------------------------------------
+*/
