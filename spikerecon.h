@@ -324,7 +324,97 @@ SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, ui
    less than 1e-6 (an empty stream). */
 SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
 
-/* [[SPKR_FLOW_API]] section 5 declarations go here */
+/* ======================================================================== */
+/* 5. Optical flow: dense variational flow, warping, .flo files, colours     */
+/* ======================================================================== */
+
+/* Motion between two gray images, for aligning preliminary reconstructions
+   along motion trajectories (paper IV-B). The solver minimises a robust
+   energy, coarse to fine over an anti-aliased pyramid:
+       E(u,v) = sum Psi_d( (I1(x+u, y+v) - I0(x,y))^2 / (|grad I|^2 + zeta^2) )
+              + smoothness * sum Psi_s( |grad u|^2 + |grad v|^2 ),
+   Psi(s^2) = sqrt(s^2 + eps^2) (Charbonnier, close to L1 / TV), linearised
+   around the current flow at each warp and solved by red-black SOR on the
+   lagged Euler-Lagrange equations. Details and figures: docs/flow.md.
+
+   Flow convention: I1(x + u(x,y), y + v(x,y)) ~= I0(x, y). Images are gray
+   levels 0..255, row-major, width*height floats; u, v and confidence are
+   width*height floats. Results are finite for every finite input, and the
+   solver is single-threaded and deterministic (same input, same bits). */
+typedef struct spkr_flow_desc {
+    int levels;          /* pyramid levels; 0 = auto (halve while the smaller side stays >= 16 px, at most 6) */
+    int warps;           /* warps (relinearisations) per level; 0 = default 2 */
+    int iterations;      /* SOR sweeps per warp; 0 = default 10 */
+    float smoothness;    /* regularisation weight (dimensionless: data term is in px^2); 0 = default */
+    float presmooth;     /* Gaussian pre-smoothing sigma in px; 0 = default 0.8, <0 = none; at most 10 */
+    int use_initial;     /* nonzero: u, v on input hold a warm start (full resolution) */
+    spkr_allocator allocator;
+    float zeta;          /* gradient floor of the data normalisation, gray levels/px; 0 = default 3 */
+    float data_epsilon;  /* Charbonnier epsilon of the data term, px; 0 = default 0.05 */
+    float smooth_epsilon;/* Charbonnier epsilon of the smoothness term, px/px; 0 = default 0.01 */
+    int finest_level;    /* 0 = solve down to full resolution; k > 0: stop at level k (1/2^k size)
+                            and upsample (about 4^k times cheaper at the finest level, less detail) */
+    int confidence_fb;   /* nonzero: the confidence map also uses a forward-backward check
+                            (a second, backward solve: about twice the time) */
+} spkr_flow_desc;
+
+/* One-shot flow. confidence may be NULL; otherwise it receives values in
+   [0, 1], 1 = trustworthy: 0 where the match falls outside I1, lowered where
+   the warped residual is large against the image's own noise level and (with
+   confidence_fb) where the backward flow disagrees. On failure u, v and
+   confidence are untouched. Allocates and frees a workspace per call. */
+SPKRDEF spkr_result spkr_flow(const float *i0, const float *i1, int width, int height, const spkr_flow_desc *desc,
+                              float *u, float *v, float *confidence);
+
+/* Reusable workspace for repeated calls at one size: no allocation per call,
+   and the pyramid of a fixed reference image can be kept. */
+struct spkr__flow_ws;
+typedef struct spkr_flow_workspace {
+    int width, height;
+    struct spkr__flow_ws *impl; /* owned; NULL before init and after free */
+} spkr_flow_workspace;
+SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width, int height, const spkr_allocator *allocator);
+SPKRDEF void spkr_flow_workspace_free(spkr_flow_workspace *ws);
+/* Builds and keeps the pyramid of i0 (pre-smoothing, levels and gradients)
+   for later spkr_flow_ws calls with i0 == NULL (MAHTF: the key frame is fixed,
+   the neighbours vary). desc must have the same levels / presmooth / finest_level
+   in those calls (else SPKR_ERROR_INVALID_ARGUMENT). */
+SPKRDEF spkr_result spkr_flow_set_reference(spkr_flow_workspace *ws, const float *i0, const spkr_flow_desc *desc);
+/* Flow with a workspace of the images' size. i0 NULL: the reference set last. */
+SPKRDEF spkr_result spkr_flow_ws(spkr_flow_workspace *ws, const float *i0, const float *i1, const spkr_flow_desc *desc,
+                                 float *u, float *v, float *confidence);
+
+/* dst(x,y) = src(x + u(x,y), y + v(x,y)), bilinear interpolation of the four
+   neighbouring pixels; positions outside [0, w-1] x [0, h-1] are clamped to
+   the border (so dst is always finite for finite src) and marked 0 in valid
+   (1 inside) when valid is not NULL. Non-finite u, v count as outside. */
+SPKRDEF spkr_result spkr_warp_bilinear(const float *src, int width, int height, const float *u, const float *v,
+                                       float *dst, uint8_t *valid);
+
+/* Middlebury .flo: float 202021.25 tag, int32 width, int32 height, then
+   float32 (u, v) pairs row by row, all little-endian. */
+SPKRDEF spkr_result spkr_flo_size(int width, int height, size_t *bytes);
+/* Writes into buf of capacity >= spkr_flo_size bytes. */
+SPKRDEF spkr_result spkr_flo_encode(const float *u, const float *v, int width, int height, void *buf, size_t capacity);
+/* Reads the header: checks the tag, the dimensions (within SPKR_MAX_*) and that
+   size holds the whole payload (SPKR_ERROR_TRUNCATED otherwise). */
+SPKRDEF spkr_result spkr_flo_info(const void *data, size_t size, int *width, int *height);
+/* Decodes into u, v of pixel_capacity floats each (>= width*height). */
+SPKRDEF spkr_result spkr_flo_decode(const void *data, size_t size, float *u, float *v, size_t pixel_capacity);
+#ifndef SPKR_NO_STDIO
+/* Writes path.tmp and renames it over path (no half-written file on failure). */
+SPKRDEF spkr_result spkr_flo_save_file(const char *path, const float *u, const float *v, int width, int height);
+/* Allocates *u and *v with allocator (NULL = malloc); free them with it. */
+SPKRDEF spkr_result spkr_flo_load_file(const char *path, const spkr_allocator *allocator, float **u, float **v,
+                                       int *width, int *height);
+#endif
+
+/* Middlebury colour wheel: hue = direction, saturation = magnitude / max_flow
+   (max_flow <= 0: the largest finite magnitude in the field). Non-finite
+   vectors and |flow| > 1e9 (Middlebury "unknown") are black. rgb gets
+   3*width*height bytes. */
+SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, int height, float max_flow,
+                                     uint8_t *rgb);
 
 /* [[SPKR_FILTER_API]] section 6 declarations go here */
 
@@ -892,7 +982,793 @@ SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, con
 
 /* [[SPKR_INFER_IMPL]] */
 
-/* [[SPKR_FLOW_IMPL]] section 5 implementation goes here */
+/* ======================================================================== */
+/* 5. Optical flow                                                          */
+/* ======================================================================== */
+/* Dense variational flow (robust data and smoothness terms, coarse to fine,
+   warping with a relinearised increment, red-black SOR), the bilinear warp,
+   .flo files and the colour wheel. docs/flow.md explains the choices.
+
+   Numerical guards of this section (units, reason):
+   - SPKR__FLOW_IMG_CLAMP: input gray levels are clamped to +-1e6 and NaN
+     becomes 0, so squares of gradients (<= ~1e13) stay far from FLT_MAX.
+   - SPKR__FLOW_EPS_REG (1e-6 px^-2): Tikhonov pull towards the flow of the
+     current warp; keeps every SOR diagonal > 0 where there is no data and no
+     neighbour (1x1 images, out-of-frame pixels of a 1-pixel-wide image).
+   - data_epsilon >= 1e-4 px, smooth_epsilon >= 1e-5 px/px: bound the lagged
+     Charbonnier weights 1/sqrt(s^2+eps^2) by 1e4 / 1e5 (no division by 0).
+   - zeta^2 + 1e-6 (gray levels/px)^2 in the normalisation: no division by
+     zero on flat images even with zeta = tiny.
+   - SPKR__FLOW_MAX_DISP: flow values are clamped to +-(2 * larger side + 16)
+     px after each warp: a diverging or absurd warm start cannot overflow, and
+     no true motion between two frames of the image can be larger. */
+
+#define SPKR__FLOW_MAX_LEVELS 16
+#define SPKR__FLOW_IMG_CLAMP 1e6f
+#define SPKR__FLOW_EPS_REG 1e-6f
+#ifndef SPKR__FLOW_OMEGA
+#define SPKR__FLOW_OMEGA 1.95f       /* SOR over-relaxation (1 = Gauss-Seidel, < 2 for convergence) */
+#endif
+#ifndef SPKR__FLOW_ITER_GROWTH
+#define SPKR__FLOW_ITER_GROWTH 3     /* sweeps double per coarser level, at most 2^3 times */
+#endif
+#ifndef SPKR__FLOW_RELIN
+#define SPKR__FLOW_RELIN 5           /* SOR sweeps between updates of the lagged weights */
+#endif
+
+struct spkr__flow_ws {
+    spkr_allocator allocator;
+    int nlev;                                  /* levels with storage */
+    int w[SPKR__FLOW_MAX_LEVELS], h[SPKR__FLOW_MAX_LEVELS];
+    float *pyr[2][3][SPKR__FLOW_MAX_LEVELS];   /* [slot][image, d/dx, d/dy][level] */
+    /* full-size working arrays (coarser levels use their first w*h entries) */
+    float *u, *v, *uc, *vc, *u0, *v0, *nx, *ny, *nt, *a12, *c1, *c2, *d1, *d2, *wx, *wy, *t0, *t1, *ub, *vb;
+    int ref_ready;                             /* slot 0 holds a reference pyramid */
+    int ref_levels, ref_finest;
+    float ref_presmooth;
+    void *block;
+};
+
+typedef struct spkr__flow_params {
+    int levels, warps, iters, finest, fb, use_initial;
+    float alpha, presmooth, zeta, eps_d, eps_s;
+} spkr__flow_params;
+
+static int spkr__flow_finite(float x) { return x == x && x - x == 0.0f; }
+
+static int spkr__flow_auto_levels(const struct spkr__flow_ws *W) {
+    int l = 1;
+    while (l < 6 && l < W->nlev && (W->w[l] < W->h[l] ? W->w[l] : W->h[l]) >= 16) l++;
+    return l;
+}
+
+static spkr_result spkr__flow_resolve(const struct spkr__flow_ws *W, const spkr_flow_desc *d, spkr__flow_params *p) {
+    if (!d) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (d->levels < 0 || d->warps < 0 || d->warps > 1000 || d->iterations < 0 || d->iterations > 100000 ||
+        d->finest_level < 0)
+        return SPKR_ERROR_INVALID_ARGUMENT;
+    if (!(d->smoothness >= 0 && d->smoothness <= 1e6f) || !(d->presmooth <= 10.0f) || !(d->zeta >= 0 && d->zeta <= 1e6f) ||
+        !(d->data_epsilon >= 0 && d->data_epsilon <= 1e6f) || !(d->smooth_epsilon >= 0 && d->smooth_epsilon <= 1e6f))
+        return SPKR_ERROR_INVALID_ARGUMENT;
+    p->levels = d->levels ? d->levels : spkr__flow_auto_levels(W);
+    if (p->levels > W->nlev) p->levels = W->nlev;
+    p->finest = d->finest_level < p->levels - 1 ? d->finest_level : p->levels - 1;
+    p->warps = d->warps ? d->warps : 2;
+    p->iters = d->iterations ? d->iterations : 10;
+    p->alpha = d->smoothness > 0 ? d->smoothness : 0.06f;
+    p->presmooth = d->presmooth == 0 ? 0.8f : d->presmooth;
+    p->zeta = d->zeta > 0 ? d->zeta : 3.0f;
+    p->eps_d = d->data_epsilon > 0 ? d->data_epsilon : 0.05f;
+    if (p->eps_d < 1e-4f) p->eps_d = 1e-4f;   /* px: bounds the data weight by 1e4 */
+    p->eps_s = d->smooth_epsilon > 0 ? d->smooth_epsilon : 0.01f;
+    if (p->eps_s < 1e-5f) p->eps_s = 1e-5f;   /* px/px: bounds the smoothness weight by 1e5 */
+    p->fb = d->confidence_fb != 0;
+    p->use_initial = d->use_initial != 0;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width, int height, const spkr_allocator *allocator) {
+    struct spkr__flow_ws *W;
+    spkr_allocator al;
+    size_t n, total = 0, off = 0;
+    int l, s, c, k;
+    float **work;
+    spkr_result r;
+    if (!ws) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr__check_size(width, height);
+    if (r != SPKR_OK) return r;
+    memset(&al, 0, sizeof(al));
+    if (allocator) al = *allocator;
+    W = (struct spkr__flow_ws *)spkr__calloc(&al, 1, sizeof(*W));
+    if (!W) return SPKR_ERROR_OUT_OF_MEMORY;
+    W->allocator = al;
+    W->w[0] = width;
+    W->h[0] = height;
+    W->nlev = 1;
+    while (W->nlev < SPKR__FLOW_MAX_LEVELS && (W->w[W->nlev - 1] > 1 || W->h[W->nlev - 1] > 1)) {
+        W->w[W->nlev] = (W->w[W->nlev - 1] + 1) / 2;
+        W->h[W->nlev] = (W->h[W->nlev - 1] + 1) / 2;
+        W->nlev++;
+    }
+    n = (size_t)width * (size_t)height; /* <= SPKR_MAX_PIXELS: the sums below cannot overflow */
+    for (l = 0; l < W->nlev; l++) total += 6u * (size_t)W->w[l] * (size_t)W->h[l];
+    total += 20u * n;
+    W->block = spkr__alloc(&al, total * sizeof(float));
+    if (!W->block) { spkr__free(&al, W); return SPKR_ERROR_OUT_OF_MEMORY; }
+    for (l = 0; l < W->nlev; l++)
+        for (s = 0; s < 2; s++)
+            for (c = 0; c < 3; c++) {
+                W->pyr[s][c][l] = (float *)W->block + off;
+                off += (size_t)W->w[l] * (size_t)W->h[l];
+            }
+    work = &W->u;
+    for (k = 0; k < 20; k++) { work[k] = (float *)W->block + off; off += n; } /* the 20 pointers u..vb in order */
+    ws->width = width;
+    ws->height = height;
+    ws->impl = W;
+    return SPKR_OK;
+}
+
+SPKRDEF void spkr_flow_workspace_free(spkr_flow_workspace *ws) {
+    spkr_allocator al;
+    if (!ws || !ws->impl) return;
+    al = ws->impl->allocator;
+    spkr__free(&al, ws->impl->block);
+    spkr__free(&al, ws->impl);
+    ws->impl = NULL;
+}
+
+/* Separable Gaussian blur with clamped borders; tmp holds w*h floats. src may equal dst. */
+static void spkr__flow_blur(const float *src, float *dst, float *tmp, int w, int h, float sigma) {
+    float k[65], sum = 0;
+    int R = (int)ceilf(3.0f * sigma), i, x, y;
+    if (R > 32) R = 32;
+    if (R < 1) { if (src != dst) memcpy(dst, src, sizeof(float) * (size_t)w * (size_t)h); return; }
+    for (i = -R; i <= R; i++) { k[i + R] = expf(-0.5f * (float)(i * i) / (sigma * sigma)); sum += k[i + R]; }
+    for (i = 0; i <= 2 * R; i++) k[i] /= sum;
+    for (y = 0; y < h; y++) {
+        const float *s = src + (size_t)y * w;
+        float *t = tmp + (size_t)y * w;
+        for (x = 0; x < w; x++) {
+            float acc = 0;
+            if (x >= R && x < w - R) for (i = -R; i <= R; i++) acc += k[i + R] * s[x + i];
+            else for (i = -R; i <= R; i++) acc += k[i + R] * s[spkr__clampi(x + i, 0, w - 1)];
+            t[x] = acc;
+        }
+    }
+    for (y = 0; y < h; y++) {
+        float *d = dst + (size_t)y * w;
+        for (x = 0; x < w; x++) d[x] = 0;
+        for (i = -R; i <= R; i++) {
+            const float *t = tmp + (size_t)spkr__clampi(y + i, 0, h - 1) * w;
+            float kk = k[i + R];
+            for (x = 0; x < w; x++) d[x] += kk * t[x];
+        }
+    }
+}
+
+/* 2x2 mean (clamped at odd borders) times scale: coarse pixel X covers fine 2X, 2X+1. */
+static void spkr__flow_down2(const float *src, int sw, int sh, float *dst, int dw, int dh, float scale) {
+    int x, y;
+    for (y = 0; y < dh; y++) {
+        const float *r0 = src + (size_t)(2 * y) * sw, *r1 = src + (size_t)(2 * y + 1 < sh ? 2 * y + 1 : sh - 1) * sw;
+        for (x = 0; x < dw; x++) {
+            int x0 = 2 * x, x1 = 2 * x + 1 < sw ? 2 * x + 1 : sw - 1;
+            dst[(size_t)y * dw + x] = 0.25f * scale * (r0[x0] + r0[x1] + r1[x0] + r1[x1]);
+        }
+    }
+}
+
+/* Anti-aliased halving: the binomial filter (1 3 3 1)/8 in each direction
+   (= ((1+z)/2)^3: a zero at the Nyquist frequency, close to a Gaussian of
+   sigma 0.87 px), evaluated only at the coarse pixels. Coarse X is centred on
+   fine 2X + 0.5 and reads fine 2X-1 .. 2X+2 (clamped). tmp: dw*sh floats. */
+static void spkr__flow_down_aa(const float *src, int sw, int sh, float *tmp, float *dst, int dw, int dh) {
+    int x, y;
+    for (y = 0; y < sh; y++) {
+        const float *r = src + (size_t)y * sw;
+        float *t = tmp + (size_t)y * dw;
+        for (x = 0; x < dw; x++) {
+            int a = 2 * x - 1 < 0 ? 0 : 2 * x - 1, b = 2 * x, c = 2 * x + 1 < sw ? 2 * x + 1 : sw - 1;
+            int d = 2 * x + 2 < sw ? 2 * x + 2 : sw - 1;
+            t[x] = 0.125f * (r[a] + r[d]) + 0.375f * (r[b] + r[c]);
+        }
+    }
+    for (y = 0; y < dh; y++) {
+        const float *ra = tmp + (size_t)(2 * y - 1 < 0 ? 0 : 2 * y - 1) * dw, *rb = tmp + (size_t)(2 * y) * dw;
+        const float *rc = tmp + (size_t)(2 * y + 1 < sh ? 2 * y + 1 : sh - 1) * dw;
+        const float *rd = tmp + (size_t)(2 * y + 2 < sh ? 2 * y + 2 : sh - 1) * dw;
+        float *o = dst + (size_t)y * dw;
+        for (x = 0; x < dw; x++) o[x] = 0.125f * (ra[x] + rd[x]) + 0.375f * (rb[x] + rc[x]);
+    }
+}
+
+/* Bilinear upsampling by the inverse mapping x_c = (x_f + 0.5)/2 - 0.5
+   (clamped to the coarse image), times scale. */
+static void spkr__flow_up2(const float *src, int sw, int sh, float *dst, int dw, int dh, float scale) {
+    int x, y;
+    for (y = 0; y < dh; y++) {
+        float fy = 0.5f * (float)y - 0.25f, ay;
+        int y0, y1;
+        if (fy < 0) fy = 0;
+        if (fy > (float)(sh - 1)) fy = (float)(sh - 1);
+        y0 = (int)fy; /* fy >= 0: truncation is floor */
+        y1 = y0 + 1 < sh ? y0 + 1 : sh - 1;
+        ay = fy - (float)y0;
+        for (x = 0; x < dw; x++) {
+            float fx = 0.5f * (float)x - 0.25f, ax, a, b;
+            int x0, x1;
+            if (fx < 0) fx = 0;
+            if (fx > (float)(sw - 1)) fx = (float)(sw - 1);
+            x0 = (int)fx;
+            x1 = x0 + 1 < sw ? x0 + 1 : sw - 1;
+            ax = fx - (float)x0;
+            a = src[(size_t)y0 * sw + x0] + ax * (src[(size_t)y0 * sw + x1] - src[(size_t)y0 * sw + x0]);
+            b = src[(size_t)y1 * sw + x0] + ax * (src[(size_t)y1 * sw + x1] - src[(size_t)y1 * sw + x0]);
+            dst[(size_t)y * dw + x] = scale * (a + ay * (b - a));
+        }
+    }
+}
+
+/* Derivatives by the 5-point stencil (-1, 8, 0, -8, 1)/12, borders clamped. */
+static void spkr__flow_gradient(const float *im, int w, int h, float *gx, float *gy) {
+    int x, y;
+    for (y = 0; y < h; y++) {
+        const float *r = im + (size_t)y * w;
+        const float *rm1 = im + (size_t)spkr__clampi(y - 1, 0, h - 1) * w, *rm2 = im + (size_t)spkr__clampi(y - 2, 0, h - 1) * w;
+        const float *rp1 = im + (size_t)spkr__clampi(y + 1, 0, h - 1) * w, *rp2 = im + (size_t)spkr__clampi(y + 2, 0, h - 1) * w;
+        float *ox = gx + (size_t)y * w, *oy = gy + (size_t)y * w;
+        for (x = 0; x < w; x++) {
+            int xm1 = x > 0 ? x - 1 : 0, xm2 = x > 1 ? x - 2 : 0, xp1 = x + 1 < w ? x + 1 : w - 1, xp2 = x + 2 < w ? x + 2 : w - 1;
+            ox[x] = (r[xm2] - 8.0f * r[xm1] + 8.0f * r[xp1] - r[xp2]) * (1.0f / 12.0f);
+            oy[x] = (rm2[x] - 8.0f * rm1[x] + 8.0f * rp1[x] - rp2[x]) * (1.0f / 12.0f);
+        }
+    }
+}
+
+/* Pyramid of one image into slot s: clamp, pre-smooth, then blur + 2x2 mean per level. */
+static void spkr__flow_build(struct spkr__flow_ws *W, int s, const float *img, const spkr__flow_params *p) {
+    size_t i, n = (size_t)W->w[0] * (size_t)W->h[0];
+    float *l0 = W->pyr[s][0][0];
+    int l;
+    for (i = 0; i < n; i++) {
+        float g = img[i];
+        if (!(g >= -SPKR__FLOW_IMG_CLAMP)) g = g == g ? -SPKR__FLOW_IMG_CLAMP : 0.0f; /* NaN -> 0 */
+        if (g > SPKR__FLOW_IMG_CLAMP) g = SPKR__FLOW_IMG_CLAMP;
+        l0[i] = g;
+    }
+    if (p->presmooth > 0) spkr__flow_blur(l0, l0, W->t0, W->w[0], W->h[0], p->presmooth);
+    for (l = 1; l < p->levels; l++)
+        spkr__flow_down_aa(W->pyr[s][0][l - 1], W->w[l - 1], W->h[l - 1], W->t0, W->pyr[s][0][l], W->w[l], W->h[l]);
+    for (l = p->finest; l < p->levels; l++)
+        spkr__flow_gradient(W->pyr[s][0][l], W->w[l], W->h[l], W->pyr[s][1][l], W->pyr[s][2][l]);
+}
+
+/* Bilinear sample position: clamps (x, y) into the image, returns 1 when it was inside. */
+static int spkr__flow_bil_pos(float px, float py, int w, int h, int *i00, int *dx, int *dy, float *ax, float *ay) {
+    int inside = px >= 0 && px <= (float)(w - 1) && py >= 0 && py <= (float)(h - 1); /* NaN: outside */
+    int x0, y0;
+    if (!(px >= 0)) px = 0;
+    if (px > (float)(w - 1)) px = (float)(w - 1);
+    if (!(py >= 0)) py = 0;
+    if (py > (float)(h - 1)) py = (float)(h - 1);
+    x0 = (int)px;
+    y0 = (int)py;
+    if (x0 > w - 2) x0 = w > 1 ? w - 2 : 0;
+    if (y0 > h - 2) y0 = h > 1 ? h - 2 : 0;
+    *ax = px - (float)x0; /* in [0, 1]; 0 for a 1-wide image */
+    *ay = py - (float)y0;
+    *dx = w > 1 ? 1 : 0;
+    *dy = h > 1 ? w : 0;
+    *i00 = y0 * w + x0;
+    return inside;
+}
+
+static float spkr__flow_bil(const float *im, int i00, int dx, int dy, float ax, float ay) {
+    float a = im[i00] + ax * (im[i00 + dx] - im[i00]);
+    float b = im[i00 + dy] + ax * (im[i00 + dy + dx] - im[i00 + dy]);
+    return a + ay * (b - a);
+}
+
+SPKRDEF spkr_result spkr_warp_bilinear(const float *src, int width, int height, const float *u, const float *v,
+                                       float *dst, uint8_t *valid) {
+    int x, y;
+    spkr_result r = spkr__check_size(width, height);
+    if (r != SPKR_OK) return r;
+    if (!src || !u || !v || !dst) return SPKR_ERROR_INVALID_ARGUMENT;
+    for (y = 0; y < height; y++)
+        for (x = 0; x < width; x++) {
+            size_t p = (size_t)y * width + x;
+            int i00, dx, dy, in;
+            float ax, ay;
+            in = spkr__flow_bil_pos((float)x + u[p], (float)y + v[p], width, height, &i00, &dx, &dy, &ax, &ay);
+            dst[p] = spkr__flow_bil(src, i00, dx, dy, ax, ay);
+            if (valid) valid[p] = (uint8_t)in;
+        }
+    return SPKR_OK;
+}
+
+/* Linearised, normalised data term at one warp: nx, ny, nt such that the
+   residual in px is nt + nx du + ny dv; zero out of frame. */
+static void spkr__flow_data(struct spkr__flow_ws *W, int ref, int tgt, int l, const spkr__flow_params *p) {
+    int w = W->w[l], h = W->h[l], x, y;
+    const float *I0 = W->pyr[ref][0][l], *X0 = W->pyr[ref][1][l], *Y0 = W->pyr[ref][2][l];
+    const float *I1 = W->pyr[tgt][0][l], *X1 = W->pyr[tgt][1][l], *Y1 = W->pyr[tgt][2][l];
+    float z2 = p->zeta * p->zeta + 1e-6f;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            size_t q = (size_t)y * w + x;
+            int i00, dx, dy;
+            float ax, ay, ix, iy, s;
+            if (!spkr__flow_bil_pos((float)x + W->u[q], (float)y + W->v[q], w, h, &i00, &dx, &dy, &ax, &ay)) {
+                W->nx[q] = W->ny[q] = W->nt[q] = 0;
+                continue;
+            }
+            ix = 0.5f * (X0[q] + spkr__flow_bil(X1, i00, dx, dy, ax, ay));
+            iy = 0.5f * (Y0[q] + spkr__flow_bil(Y1, i00, dx, dy, ax, ay));
+            s = 1.0f / sqrtf(ix * ix + iy * iy + z2);
+            W->nx[q] = ix * s;
+            W->ny[q] = iy * s;
+            W->nt[q] = (spkr__flow_bil(I1, i00, dx, dy, ax, ay) - I0[q]) * s;
+        }
+}
+
+/* Lagged weights of both Charbonnier terms around the current flow, folded
+   into the coefficients of the SOR update. */
+static void spkr__flow_weights(struct spkr__flow_ws *W, int l, const spkr__flow_params *p) {
+    int w = W->w[l], h = W->h[l], x, y;
+    float ed2 = p->eps_d * p->eps_d, es2 = p->eps_s * p->eps_s;
+    const float *u = W->u, *v = W->v;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            size_t q = (size_t)y * w + x;
+            float ux = x + 1 < w ? u[q + 1] - u[q] : 0, vx = x + 1 < w ? v[q + 1] - v[q] : 0;
+            float uy = y + 1 < h ? u[q + w] - u[q] : 0, vy = y + 1 < h ? v[q + w] - v[q] : 0;
+            float ps = 1.0f / sqrtf(ux * ux + uy * uy + vx * vx + vy * vy + es2);
+            float nx = W->nx[q], ny = W->ny[q], nt = W->nt[q];
+            float r = nt + nx * (u[q] - W->u0[q]) + ny * (v[q] - W->v0[q]);
+            float pd = 1.0f / sqrtf(r * r + ed2);
+            float a11 = pd * nx * nx, a12 = pd * nx * ny, a22 = pd * ny * ny;
+            W->wx[q] = ps;
+            W->a12[q] = a12;
+            W->c1[q] = (a11 + SPKR__FLOW_EPS_REG) * W->u0[q] + a12 * W->v0[q] - pd * nx * nt;
+            W->c2[q] = a12 * W->u0[q] + (a22 + SPKR__FLOW_EPS_REG) * W->v0[q] - pd * ny * nt;
+            W->d1[q] = a11; /* finished below once all edge weights are known */
+            W->d2[q] = a22;
+        }
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            size_t q = (size_t)y * w + x;
+            float sw = (x + 1 < w ? W->wx[q] : 0) + (y + 1 < h ? W->wx[q] : 0) + (x > 0 ? W->wx[q - 1] : 0) +
+                       (y > 0 ? W->wx[q - w] : 0);
+            W->d1[q] = 1.0f / (W->d1[q] + p->alpha * sw + SPKR__FLOW_EPS_REG);
+            W->d2[q] = 1.0f / (W->d2[q] + p->alpha * sw + SPKR__FLOW_EPS_REG);
+        }
+}
+
+/* One pixel of the coupled point SOR update (any position: border checks). */
+static void spkr__flow_sor_px(struct spkr__flow_ws *W, size_t q, int x, int y, int w, int h, float alpha) {
+    float *u = W->u, *v = W->v;
+    const float *ps = W->wx;
+    float su = 0, sv = 0, un, vn, wt;
+    if (x > 0) { wt = ps[q - 1]; su += wt * u[q - 1]; sv += wt * v[q - 1]; }
+    if (x + 1 < w) { wt = ps[q]; su += wt * u[q + 1]; sv += wt * v[q + 1]; }
+    if (y > 0) { wt = ps[q - w]; su += wt * u[q - w]; sv += wt * v[q - w]; }
+    if (y + 1 < h) { wt = ps[q]; su += wt * u[q + w]; sv += wt * v[q + w]; }
+    un = (W->c1[q] + alpha * su - W->a12[q] * v[q]) * W->d1[q];
+    u[q] += SPKR__FLOW_OMEGA * (un - u[q]);
+    vn = (W->c2[q] + alpha * sv - W->a12[q] * u[q]) * W->d2[q];
+    v[q] += SPKR__FLOW_OMEGA * (vn - v[q]);
+}
+
+/* The red (colour 0) or black (1) pixels of one row; interior pixels without
+   branches. Edge (p, p+1) and edge (p, p+w) both carry the weight wx[p]. */
+static void spkr__flow_sor_row(struct spkr__flow_ws *W, int w, int h, int y, int colour, float alpha) {
+    float *u = W->u, *v = W->v;
+    const float *ps = W->wx, *c1 = W->c1, *c2 = W->c2, *a12 = W->a12, *d1 = W->d1, *d2 = W->d2;
+    int x0 = (y + colour) & 1, x;
+    if (y == 0 || y == h - 1 || w < 3) {
+        for (x = x0; x < w; x += 2) spkr__flow_sor_px(W, (size_t)y * w + x, x, y, w, h, alpha);
+        return;
+    }
+    if (x0 == 0) spkr__flow_sor_px(W, (size_t)y * w, 0, y, w, h, alpha);
+    for (x = x0 == 0 ? 2 : 1; x < w - 1; x += 2) {
+        size_t q = (size_t)y * w + x;
+        float wl = ps[q - 1], wc = ps[q], wu = ps[q - w];
+        float su = wl * u[q - 1] + wc * (u[q + 1] + u[q + w]) + wu * u[q - w];
+        float sv = wl * v[q - 1] + wc * (v[q + 1] + v[q + w]) + wu * v[q - w];
+        float un = (c1[q] + alpha * su - a12[q] * v[q]) * d1[q], vn;
+        u[q] += SPKR__FLOW_OMEGA * (un - u[q]);
+        vn = (c2[q] + alpha * sv - a12[q] * u[q]) * d2[q];
+        v[q] += SPKR__FLOW_OMEGA * (vn - v[q]);
+    }
+    if (((w - 1 + y + colour) & 1) == 0) spkr__flow_sor_px(W, (size_t)y * w + (w - 1), w - 1, y, w, h, alpha);
+}
+
+/* One red-black sweep in a single pass over memory: the black pixels of row
+   y-1 follow the red pixels of row y (they need red rows y-2..y), which gives
+   exactly the result of a red pass followed by a black pass. */
+static void spkr__flow_sor(struct spkr__flow_ws *W, int l, float alpha) {
+    int w = W->w[l], h = W->h[l], y;
+    for (y = 0; y < h; y++) {
+        spkr__flow_sor_row(W, w, h, y, 0, alpha);
+        if (y > 0) spkr__flow_sor_row(W, w, h, y - 1, 1, alpha);
+    }
+    spkr__flow_sor_row(W, w, h, h - 1, 1, alpha);
+}
+
+/* Coarse-to-fine solve of the flow from slot ref to slot tgt; result at full size in out_u, out_v. */
+static void spkr__flow_solve(struct spkr__flow_ws *W, int ref, int tgt, const spkr__flow_params *p,
+                             const float *init_u, const float *init_v, float *out_u, float *out_v) {
+    int l, k, it, L = p->levels;
+    size_t n0 = (size_t)W->w[0] * (size_t)W->h[0], i;
+    float lim = 2.0f * (float)(W->w[0] > W->h[0] ? W->w[0] : W->h[0]) + 16.0f; /* px at full size */
+    if (init_u) { /* warm start: 2x2 means down to the coarsest level, halving the vectors */
+        memcpy(W->u, init_u, n0 * sizeof(float));
+        memcpy(W->v, init_v, n0 * sizeof(float));
+        for (i = 0; i < n0; i++) { /* guard: non-finite or absurd warm starts become 0 / the limit */
+            if (!(W->u[i] >= -lim && W->u[i] <= lim)) W->u[i] = W->u[i] > 0 ? lim : (W->u[i] < 0 ? -lim : 0);
+            if (!(W->v[i] >= -lim && W->v[i] <= lim)) W->v[i] = W->v[i] > 0 ? lim : (W->v[i] < 0 ? -lim : 0);
+        }
+        for (l = 1; l < L; l++) {
+            spkr__flow_down2(W->u, W->w[l - 1], W->h[l - 1], W->t0, W->w[l], W->h[l], 0.5f);
+            spkr__flow_down2(W->v, W->w[l - 1], W->h[l - 1], W->t1, W->w[l], W->h[l], 0.5f);
+            memcpy(W->u, W->t0, (size_t)W->w[l] * W->h[l] * sizeof(float));
+            memcpy(W->v, W->t1, (size_t)W->w[l] * W->h[l] * sizeof(float));
+        }
+    } else {
+        memset(W->u, 0, (size_t)W->w[L - 1] * W->h[L - 1] * sizeof(float));
+        memset(W->v, 0, (size_t)W->w[L - 1] * W->h[L - 1] * sizeof(float));
+    }
+    for (l = L - 1; l >= p->finest; l--) {
+        size_t nl = (size_t)W->w[l] * (size_t)W->h[l];
+        float ll = lim / (float)(1 << l);
+        if (l < L - 1) {
+            float *t;
+            spkr__flow_up2(W->u, W->w[l + 1], W->h[l + 1], W->uc, W->w[l], W->h[l], 2.0f);
+            spkr__flow_up2(W->v, W->w[l + 1], W->h[l + 1], W->vc, W->w[l], W->h[l], 2.0f);
+            t = W->u; W->u = W->uc; W->uc = t;
+            t = W->v; W->v = W->vc; W->vc = t;
+        }
+        for (k = 0; k < p->warps; k++) {
+            /* coarser levels get more sweeps (x2 per level, up to x8): they are cheap
+               (1/4 the pixels per level) and the flow must travel far there */
+            int iters = p->iters << (l < SPKR__FLOW_ITER_GROWTH ? l : SPKR__FLOW_ITER_GROWTH);
+            memcpy(W->u0, W->u, nl * sizeof(float));
+            memcpy(W->v0, W->v, nl * sizeof(float));
+            spkr__flow_data(W, ref, tgt, l, p);
+            for (it = 0; it < iters; it++) {
+                if (it % SPKR__FLOW_RELIN == 0) spkr__flow_weights(W, l, p);
+                spkr__flow_sor(W, l, p->alpha);
+            }
+            for (i = 0; i < nl; i++) { /* guard: see the section comment (also turns NaN into 0) */
+                if (!(W->u[i] >= -ll && W->u[i] <= ll)) W->u[i] = W->u[i] > 0 ? ll : (W->u[i] < 0 ? -ll : 0);
+                if (!(W->v[i] >= -ll && W->v[i] <= ll)) W->v[i] = W->v[i] > 0 ? ll : (W->v[i] < 0 ? -ll : 0);
+            }
+        }
+    }
+    for (l = p->finest - 1; l >= 0; l--) { /* below the finest solved level: upsample only */
+        float *t;
+        spkr__flow_up2(W->u, W->w[l + 1], W->h[l + 1], W->uc, W->w[l], W->h[l], 2.0f);
+        spkr__flow_up2(W->v, W->w[l + 1], W->h[l + 1], W->vc, W->w[l], W->h[l], 2.0f);
+        t = W->u; W->u = W->uc; W->uc = t;
+        t = W->v; W->v = W->vc; W->vc = t;
+    }
+    memcpy(out_u, W->u, n0 * sizeof(float));
+    memcpy(out_v, W->v, n0 * sizeof(float));
+}
+
+/* Confidence in [0, 1] from the frame test, the warped residual against a
+   robust noise estimate, and optionally the forward-backward check. */
+static void spkr__flow_confidence(struct spkr__flow_ws *W, const spkr__flow_params *p, const float *u, const float *v,
+                                  float *conf) {
+    enum { BINS = 1280 };             /* 0.05 gray-level bins up to 64 gray levels */
+    int hist[BINS], w = W->w[0], h = W->h[0], x, y, b, count = 0, acc = 0;
+    const float *I0 = W->pyr[0][0][0], *I1 = W->pyr[1][0][0];
+    float sigma, inv;
+    size_t q;
+    memset(hist, 0, sizeof(hist));
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            int i00, dx, dy;
+            float ax, ay, r;
+            q = (size_t)y * w + x;
+            if (!spkr__flow_bil_pos((float)x + u[q], (float)y + v[q], w, h, &i00, &dx, &dy, &ax, &ay)) {
+                conf[q] = -1.0f; /* marks out of frame */
+                continue;
+            }
+            r = fabsf(spkr__flow_bil(I1, i00, dx, dy, ax, ay) - I0[q]);
+            conf[q] = r;
+            b = r < 64.0f ? (int)(r * 20.0f) : BINS - 1;
+            hist[b]++;
+            count++;
+        }
+    for (b = 0; b < BINS - 1 && 2 * (acc + hist[b]) < count; b++) acc += hist[b];
+    /* robust residual scale: 1.4826 * median |r|; floor 0.5 gray levels so that
+       noise-free pairs (median ~0) do not turn rounding errors into distrust */
+    sigma = 1.4826f * 0.05f * ((float)b + 0.5f);
+    if (sigma < 0.5f) sigma = 0.5f;
+    inv = 1.0f / (3.0f * sigma);
+    for (q = 0; q < (size_t)w * h; q++) {
+        if (conf[q] < 0) { conf[q] = 0; continue; }
+        conf[q] = 1.0f / (1.0f + conf[q] * inv * conf[q] * inv);
+    }
+    if (!p->fb) return;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            int i00, dx, dy;
+            float ax, ay, bu, bv, eu, ev, t;
+            q = (size_t)y * w + x;
+            spkr__flow_bil_pos((float)x + u[q], (float)y + v[q], w, h, &i00, &dx, &dy, &ax, &ay);
+            bu = spkr__flow_bil(W->ub, i00, dx, dy, ax, ay);
+            bv = spkr__flow_bil(W->vb, i00, dx, dy, ax, ay);
+            eu = u[q] + bu;
+            ev = v[q] + bv;
+            /* Sundaram et al.: consistent when |e|^2 < 0.01 (|w|^2 + |w_b|^2) + 0.5 px^2 */
+            t = 0.01f * (u[q] * u[q] + v[q] * v[q] + bu * bu + bv * bv) + 0.5f;
+            conf[q] *= t / (t + eu * eu + ev * ev);
+        }
+}
+
+SPKRDEF spkr_result spkr_flow_set_reference(spkr_flow_workspace *ws, const float *i0, const spkr_flow_desc *desc) {
+    spkr__flow_params p;
+    spkr_result r;
+    if (!ws || !ws->impl || !i0) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr__flow_resolve(ws->impl, desc, &p);
+    if (r != SPKR_OK) return r;
+    spkr__flow_build(ws->impl, 0, i0, &p);
+    ws->impl->ref_ready = 1;
+    ws->impl->ref_levels = p.levels;
+    ws->impl->ref_finest = p.finest;
+    ws->impl->ref_presmooth = p.presmooth;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_flow_ws(spkr_flow_workspace *ws, const float *i0, const float *i1, const spkr_flow_desc *desc,
+                                 float *u, float *v, float *confidence) {
+    struct spkr__flow_ws *W;
+    spkr__flow_params p;
+    spkr_result r;
+    if (!ws || !ws->impl || !i1 || !u || !v) return SPKR_ERROR_INVALID_ARGUMENT;
+    W = ws->impl;
+    r = spkr__flow_resolve(W, desc, &p);
+    if (r != SPKR_OK) return r;
+    if (!i0 && (!W->ref_ready || W->ref_levels != p.levels || W->ref_finest != p.finest || W->ref_presmooth != p.presmooth))
+        return SPKR_ERROR_INVALID_ARGUMENT;
+    if (i0) { spkr__flow_build(W, 0, i0, &p); W->ref_ready = 0; }
+    spkr__flow_build(W, 1, i1, &p);
+    if (i0 == NULL && W->ref_ready) { /* slot 0 still holds the reference */ }
+    spkr__flow_solve(W, 0, 1, &p, p.use_initial ? u : NULL, p.use_initial ? v : NULL, u, v);
+    if (confidence) {
+        if (p.fb) spkr__flow_solve(W, 1, 0, &p, NULL, NULL, W->ub, W->vb);
+        spkr__flow_confidence(W, &p, u, v, confidence);
+    }
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_flow(const float *i0, const float *i1, int width, int height, const spkr_flow_desc *desc,
+                              float *u, float *v, float *confidence) {
+    spkr_flow_workspace ws;
+    spkr_result r;
+    if (!i0 || !i1 || !u || !v || !desc) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr_flow_workspace_init(&ws, width, height, &desc->allocator);
+    if (r != SPKR_OK) return r;
+    r = spkr_flow_ws(&ws, i0, i1, desc, u, v, confidence);
+    spkr_flow_workspace_free(&ws);
+    return r;
+}
+
+/* --- .flo files -------------------------------------------------------- */
+
+#define SPKR__FLO_TAG 202021.25f
+
+static void spkr__put_le32(uint8_t *p, uint32_t x) {
+    p[0] = (uint8_t)x; p[1] = (uint8_t)(x >> 8); p[2] = (uint8_t)(x >> 16); p[3] = (uint8_t)(x >> 24);
+}
+static uint32_t spkr__get_le32(const uint8_t *p) {
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+static uint32_t spkr__f2u(float f) { uint32_t x; memcpy(&x, &f, 4); return x; }
+static float spkr__u2f(uint32_t x) { float f; memcpy(&f, &x, 4); return f; }
+
+SPKRDEF spkr_result spkr_flo_size(int width, int height, size_t *bytes) {
+    spkr_result r = spkr__check_size(width, height);
+    if (r != SPKR_OK) return r;
+    if (!bytes) return SPKR_ERROR_INVALID_ARGUMENT;
+    *bytes = 12u + 8u * (size_t)width * (size_t)height; /* <= 12 + 8 * SPKR_MAX_PIXELS */
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_flo_encode(const float *u, const float *v, int width, int height, void *buf, size_t capacity) {
+    size_t need, i, n;
+    uint8_t *p = (uint8_t *)buf;
+    spkr_result r = spkr_flo_size(width, height, &need);
+    if (r != SPKR_OK) return r;
+    if (!u || !v || !buf || capacity < need) return SPKR_ERROR_INVALID_ARGUMENT;
+    spkr__put_le32(p, spkr__f2u(SPKR__FLO_TAG));
+    spkr__put_le32(p + 4, (uint32_t)width);
+    spkr__put_le32(p + 8, (uint32_t)height);
+    n = (size_t)width * (size_t)height;
+    for (i = 0; i < n; i++) {
+        spkr__put_le32(p + 12 + 8 * i, spkr__f2u(u[i]));
+        spkr__put_le32(p + 16 + 8 * i, spkr__f2u(v[i]));
+    }
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_flo_info(const void *data, size_t size, int *width, int *height) {
+    const uint8_t *p = (const uint8_t *)data;
+    uint32_t w, h;
+    spkr_result r;
+    if (!data || !width || !height) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (size < 12) return size >= 4 && spkr__u2f(spkr__get_le32(p)) != SPKR__FLO_TAG ? SPKR_ERROR_UNSUPPORTED
+                                                                                      : SPKR_ERROR_TRUNCATED;
+    if (spkr__u2f(spkr__get_le32(p)) != SPKR__FLO_TAG) return SPKR_ERROR_UNSUPPORTED; /* not a .flo file */
+    w = spkr__get_le32(p + 4);
+    h = spkr__get_le32(p + 8);
+    if (w == 0 || h == 0 || w > 0x7fffffffu || h > 0x7fffffffu) return SPKR_ERROR_BAD_DIMENSIONS;
+    r = spkr__check_size((int)w, (int)h);
+    if (r != SPKR_OK) return r;
+    if ((size - 12u) / 8u < (size_t)w * (size_t)h) return SPKR_ERROR_TRUNCATED;
+    *width = (int)w;
+    *height = (int)h;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_flo_decode(const void *data, size_t size, float *u, float *v, size_t pixel_capacity) {
+    int w, h;
+    size_t i, n;
+    const uint8_t *p = (const uint8_t *)data;
+    spkr_result r = spkr_flo_info(data, size, &w, &h);
+    if (r != SPKR_OK) return r;
+    n = (size_t)w * (size_t)h;
+    if (!u || !v || pixel_capacity < n) return SPKR_ERROR_INVALID_ARGUMENT;
+    for (i = 0; i < n; i++) {
+        u[i] = spkr__u2f(spkr__get_le32(p + 12 + 8 * i));
+        v[i] = spkr__u2f(spkr__get_le32(p + 16 + 8 * i));
+    }
+    return SPKR_OK;
+}
+
+#ifndef SPKR_NO_STDIO
+SPKRDEF spkr_result spkr_flo_save_file(const char *path, const float *u, const float *v, int width, int height) {
+    spkr_allocator al;
+    size_t need, len;
+    char *tmp;
+    uint8_t *buf;
+    FILE *f;
+    spkr_result r = spkr_flo_size(width, height, &need);
+    if (r != SPKR_OK) return r;
+    if (!path || !u || !v) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&al, 0, sizeof(al));
+    len = strlen(path);
+    buf = (uint8_t *)spkr__alloc(&al, need);
+    tmp = (char *)spkr__alloc(&al, len + 5);
+    if (!buf || !tmp) { spkr__free(&al, buf); spkr__free(&al, tmp); return SPKR_ERROR_OUT_OF_MEMORY; }
+    spkr_flo_encode(u, v, width, height, buf, need);
+    memcpy(tmp, path, len);
+    memcpy(tmp + len, ".tmp", 5);
+    f = fopen(tmp, "wb");
+    if (!f) r = SPKR_ERROR_IO;
+    else {
+        if (fwrite(buf, 1, need, f) != need) r = SPKR_ERROR_IO;
+        if (fclose(f) != 0) r = SPKR_ERROR_IO;
+        if (r == SPKR_OK && rename(tmp, path) != 0) r = SPKR_ERROR_IO;
+        if (r != SPKR_OK) remove(tmp);
+    }
+    spkr__free(&al, buf);
+    spkr__free(&al, tmp);
+    return r;
+}
+
+SPKRDEF spkr_result spkr_flo_load_file(const char *path, const spkr_allocator *allocator, float **u, float **v,
+                                       int *width, int *height) {
+    spkr_allocator al;
+    uint8_t head[12];
+    size_t got, n, body;
+    uint8_t *buf = NULL;
+    float *pu, *pv;
+    int w, h;
+    FILE *f;
+    spkr_result r;
+    if (!path || !u || !v || !width || !height) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&al, 0, sizeof(al));
+    if (allocator) al = *allocator;
+    f = fopen(path, "rb");
+    if (!f) return SPKR_ERROR_IO;
+    got = fread(head, 1, 12, f);
+    if (got < 12 && ferror(f)) { fclose(f); return SPKR_ERROR_IO; }
+    /* check the header with a pretend payload size: the real size is checked by reading */
+    r = spkr_flo_info(head, got < 12 ? got : (size_t)12 + 8u * (size_t)SPKR_MAX_PIXELS, &w, &h);
+    if (r != SPKR_OK) { fclose(f); return r; }
+    n = (size_t)w * (size_t)h;
+    body = 8u * n;
+    buf = (uint8_t *)spkr__alloc(&al, 12u + body);
+    pu = (float *)spkr__calloc(&al, n, sizeof(float));
+    pv = (float *)spkr__calloc(&al, n, sizeof(float));
+    if (!buf || !pu || !pv) r = SPKR_ERROR_OUT_OF_MEMORY;
+    else {
+        memcpy(buf, head, 12);
+        got = fread(buf + 12, 1, body, f);
+        if (got < body) r = ferror(f) ? SPKR_ERROR_IO : SPKR_ERROR_TRUNCATED;
+        else r = spkr_flo_decode(buf, 12u + body, pu, pv, n);
+    }
+    fclose(f);
+    spkr__free(&al, buf);
+    if (r != SPKR_OK) { spkr__free(&al, pu); spkr__free(&al, pv); return r; }
+    *u = pu;
+    *v = pv;
+    *width = w;
+    *height = h;
+    return SPKR_OK;
+}
+#endif /* SPKR_NO_STDIO */
+
+/* --- colour wheel ------------------------------------------------------ */
+
+/* The Middlebury wheel: 55 hues in six ramps (red-yellow 15, yellow-green 6,
+   green-cyan 4, cyan-blue 11, blue-magenta 13, magenta-red 6). */
+static void spkr__flow_wheel(float wheel[55][3]) {
+    static const int ramp[6] = {15, 6, 4, 11, 13, 6};
+    int s, i, k = 0;
+    for (s = 0; s < 6; s++)
+        for (i = 0; i < ramp[s]; i++, k++) {
+            float t = (float)i / (float)ramp[s];
+            float *c = wheel[k];
+            switch (s) {
+            case 0: c[0] = 1; c[1] = t; c[2] = 0; break;
+            case 1: c[0] = 1 - t; c[1] = 1; c[2] = 0; break;
+            case 2: c[0] = 0; c[1] = 1; c[2] = t; break;
+            case 3: c[0] = 0; c[1] = 1 - t; c[2] = 1; break;
+            case 4: c[0] = t; c[1] = 0; c[2] = 1; break;
+            default: c[0] = 1; c[1] = 0; c[2] = 1 - t; break;
+            }
+        }
+}
+
+SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, int height, float max_flow, uint8_t *rgb) {
+    float wheel[55][3];
+    size_t i, n;
+    spkr_result r = spkr__check_size(width, height);
+    if (r != SPKR_OK) return r;
+    if (!u || !v || !rgb || max_flow != max_flow) return SPKR_ERROR_INVALID_ARGUMENT;
+    n = (size_t)width * (size_t)height;
+    spkr__flow_wheel(wheel);
+    if (!(max_flow > 0) || !spkr__flow_finite(max_flow)) {
+        max_flow = 0;
+        for (i = 0; i < n; i++)
+            if (spkr__flow_finite(u[i]) && spkr__flow_finite(v[i]) && fabsf(u[i]) <= 1e9f && fabsf(v[i]) <= 1e9f) {
+                float m = sqrtf(u[i] * u[i] + v[i] * v[i]);
+                if (m > max_flow) max_flow = m;
+            }
+        if (max_flow < 1e-6f) max_flow = 1e-6f; /* px: an all-zero field is white, not 0/0 */
+    }
+    for (i = 0; i < n; i++) {
+        uint8_t *o = rgb + 3 * i;
+        float fx, fy, rad, a, fk, f;
+        int k0, k1, c;
+        if (!spkr__flow_finite(u[i]) || !spkr__flow_finite(v[i]) || fabsf(u[i]) > 1e9f || fabsf(v[i]) > 1e9f) {
+            o[0] = o[1] = o[2] = 0;
+            continue;
+        }
+        fx = u[i] / max_flow;
+        fy = v[i] / max_flow;
+        rad = sqrtf(fx * fx + fy * fy);
+        a = atan2f(-fy, -fx) / 3.14159265f;            /* -1..1 */
+        fk = (a + 1.0f) * 0.5f * 54.0f;                /* 0..54 */
+        k0 = (int)fk;
+        if (k0 > 54) k0 = 54;
+        if (k0 < 0) k0 = 0;
+        k1 = k0 + 1 == 55 ? 0 : k0 + 1;
+        f = fk - (float)k0;
+        for (c = 0; c < 3; c++) {
+            float col = (1 - f) * wheel[k0][c] + f * wheel[k1][c];
+            col = rad <= 1 ? 1 - rad * (1 - col) : col * 0.75f; /* out of range: darker */
+            o[c] = (uint8_t)(255.0f * col + 0.5f);
+        }
+    }
+    return SPKR_OK;
+}
 
 /* [[SPKR_FILTER_IMPL]] section 6 implementation goes here */
 
