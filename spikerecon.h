@@ -343,17 +343,19 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
    solver is single-threaded and deterministic (same input, same bits). */
 typedef struct spkr_flow_desc {
     int levels;          /* pyramid levels; 0 = auto (halve while the smaller side stays >= 16 px, at most 6) */
-    int warps;           /* warps (relinearisations) per level; 0 = default 2 */
-    int iterations;      /* SOR sweeps per warp; 0 = default 10 */
-    float smoothness;    /* regularisation weight (dimensionless: data term is in px^2); 0 = default */
+    int warps;           /* warps (relinearisations) per level; 0 = default 1 */
+    int iterations;      /* SOR sweeps per warp at the finest solved level (x2 per coarser
+                            level, at most x8); 0 = default 20 */
+    float smoothness;    /* regularisation weight (dimensionless: the data term is in px); 0 = default 3 */
     float presmooth;     /* Gaussian pre-smoothing sigma in px; 0 = default 0.8, <0 = none; at most 10 */
     int use_initial;     /* nonzero: u, v on input hold a warm start (full resolution) */
     spkr_allocator allocator;
     float zeta;          /* gradient floor of the data normalisation, gray levels/px; 0 = default 3 */
     float data_epsilon;  /* Charbonnier epsilon of the data term, px; 0 = default 0.05 */
-    float smooth_epsilon;/* Charbonnier epsilon of the smoothness term, px/px; 0 = default 0.01 */
-    int finest_level;    /* 0 = solve down to full resolution; k > 0: stop at level k (1/2^k size)
-                            and upsample (about 4^k times cheaper at the finest level, less detail) */
+    float smooth_epsilon;/* Charbonnier epsilon of the smoothness term, px/px; 0 = default 0.02 */
+    int finest_level;    /* finest level solved, then upsampled bilinearly: 0 = auto (1, i.e. half
+                            resolution, when the smaller side is >= 64 px, else full); -1 = full
+                            resolution; k > 0 = level k (1/2^k size; 4^k times fewer pixels) */
     int confidence_fb;   /* nonzero: the confidence map also uses a forward-backward check
                             (a second, backward solve: about twice the time) */
 } spkr_flow_desc;
@@ -1045,22 +1047,24 @@ static int spkr__flow_auto_levels(const struct spkr__flow_ws *W) {
 static spkr_result spkr__flow_resolve(const struct spkr__flow_ws *W, const spkr_flow_desc *d, spkr__flow_params *p) {
     if (!d) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d->levels < 0 || d->warps < 0 || d->warps > 1000 || d->iterations < 0 || d->iterations > 100000 ||
-        d->finest_level < 0)
+        d->finest_level < -1)
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (!(d->smoothness >= 0 && d->smoothness <= 1e6f) || !(d->presmooth <= 10.0f) || !(d->zeta >= 0 && d->zeta <= 1e6f) ||
         !(d->data_epsilon >= 0 && d->data_epsilon <= 1e6f) || !(d->smooth_epsilon >= 0 && d->smooth_epsilon <= 1e6f))
         return SPKR_ERROR_INVALID_ARGUMENT;
     p->levels = d->levels ? d->levels : spkr__flow_auto_levels(W);
     if (p->levels > W->nlev) p->levels = W->nlev;
-    p->finest = d->finest_level < p->levels - 1 ? d->finest_level : p->levels - 1;
-    p->warps = d->warps ? d->warps : 2;
-    p->iters = d->iterations ? d->iterations : 10;
-    p->alpha = d->smoothness > 0 ? d->smoothness : 0.06f;
+    p->finest = d->finest_level > 0 ? d->finest_level : 0;
+    if (d->finest_level == 0 && (W->w[0] < W->h[0] ? W->w[0] : W->h[0]) >= 64) p->finest = 1;
+    if (p->finest > p->levels - 1) p->finest = p->levels - 1;
+    p->warps = d->warps ? d->warps : 1;
+    p->iters = d->iterations ? d->iterations : 20;
+    p->alpha = d->smoothness > 0 ? d->smoothness : 3.0f;
     p->presmooth = d->presmooth == 0 ? 0.8f : d->presmooth;
     p->zeta = d->zeta > 0 ? d->zeta : 3.0f;
     p->eps_d = d->data_epsilon > 0 ? d->data_epsilon : 0.05f;
     if (p->eps_d < 1e-4f) p->eps_d = 1e-4f;   /* px: bounds the data weight by 1e4 */
-    p->eps_s = d->smooth_epsilon > 0 ? d->smooth_epsilon : 0.01f;
+    p->eps_s = d->smooth_epsilon > 0 ? d->smooth_epsilon : 0.02f;
     if (p->eps_s < 1e-5f) p->eps_s = 1e-5f;   /* px/px: bounds the smoothness weight by 1e5 */
     p->fb = d->confidence_fb != 0;
     p->use_initial = d->use_initial != 0;
@@ -1433,7 +1437,7 @@ static void spkr__flow_solve(struct spkr__flow_ws *W, int ref, int tgt, const sp
         for (k = 0; k < p->warps; k++) {
             /* coarser levels get more sweeps (x2 per level, up to x8): they are cheap
                (1/4 the pixels per level) and the flow must travel far there */
-            int iters = p->iters << (l < SPKR__FLOW_ITER_GROWTH ? l : SPKR__FLOW_ITER_GROWTH);
+            int up = l - p->finest, iters = p->iters << (up < SPKR__FLOW_ITER_GROWTH ? up : SPKR__FLOW_ITER_GROWTH);
             memcpy(W->u0, W->u, nl * sizeof(float));
             memcpy(W->v0, W->v, nl * sizeof(float));
             spkr__flow_data(W, ref, tgt, l, p);
