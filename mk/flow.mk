@@ -50,5 +50,20 @@ $(BUILD)/flow_test_stubs.c:
 $(BUILD)/test_flow_runner: $(TEST_SRC) tests/test.h tests/flow_cases.h $(HDR) $(BUILD)/stb_impl.o $(BUILD)/flow_test_stubs.c
 	$(CC) $(ALL_CFLAGS) -Wno-missing-prototypes $(STB_INC) $(TEST_SRC) $(BUILD)/flow_test_stubs.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
-test-flow: $(BUILD)/test_flow_runner
+
+# The tool with only the flow command (weak stubs for the commands of other
+# branches), for tests/cli_flow_test.sh on this branch alone.
+$(BUILD)/flow_cmd_stubs.c:
+	@mkdir -p $(BUILD)
+	@for c in info simulate reconstruct demo; do \
+	  echo "int cli_usage_error(const char *fmt, ...); __attribute__((weak)) int cmd_$$c(int c, char **v);"; \
+	  echo "__attribute__((weak)) int cmd_$$c(int c, char **v) { (void)c; (void)v; return cli_usage_error(\"not in this build\"); }"; \
+	done > $@
+
+$(BUILD)/spikerecon_flow: examples/spikerecon.c examples/cli.c examples/cmd_flow.c examples/cli.h $(HDR) $(BUILD)/stb_impl.o $(BUILD)/flow_cmd_stubs.c
+	$(CC) $(ALL_CFLAGS) $(STB_INC) examples/spikerecon.c examples/cli.c examples/cmd_flow.c $(wildcard examples/cmd_info.c examples/cmd_simulate.c examples/cmd_reconstruct.c examples/cmd_demo.c) \
+	  $(BUILD)/flow_cmd_stubs.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+test-flow: $(BUILD)/test_flow_runner $(BUILD)/spikerecon_flow
 	$(BUILD)/test_flow_runner --only flow
+	sh tests/cli_flow_test.sh $(BUILD)/spikerecon_flow
