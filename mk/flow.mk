@@ -2,14 +2,19 @@
 #   make bench-flow   timing and EPE table (with OpenCV DIS / Farneback side by side when installed)
 #   make test-flow    the flow tests alone (links stubs for parts not on this branch yet)
 
-OPENCV_OK := $(shell pkg-config --exists opencv4 2>/dev/null && echo 1)
+# OpenCV through pkg-config (opencv4.pc comes with libopencv-dev), else the
+# Debian -dev packages of the three modules used (core, imgproc, video).
+OPENCV_HDR = /usr/include/opencv4/opencv2/video/tracking.hpp
+OPENCV_FOUND = pkg-config --exists opencv4 2>/dev/null || [ -f $(OPENCV_HDR) ]
+OPENCV_CFLAGS = $$(pkg-config --cflags opencv4 2>/dev/null || echo -I/usr/include/opencv4)
+OPENCV_LIBS = $$(pkg-config --libs opencv4 2>/dev/null || echo -lopencv_video -lopencv_imgproc -lopencv_core)
 
 .PHONY: bench-flow test-flow opencv-deps
 
 # OpenCV (C++) for the comparison columns: installs libopencv-video-dev when
 # missing and root, otherwise says how; the benchmark runs without it.
 opencv-deps:
-	@if ! pkg-config --exists opencv4 2>/dev/null; then \
+	@if ! ($(OPENCV_FOUND)); then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	    echo "OpenCV not found: installing libopencv-video-dev"; \
 	    (apt-get install -y libopencv-video-dev || (apt-get update && apt-get install -y libopencv-video-dev)) >/dev/null || \
@@ -21,18 +26,21 @@ opencv-deps:
 
 $(BUILD)/bench_flow_cv.o: bench/bench_flow_opencv.cpp
 	@mkdir -p $(BUILD)
-	$(CXX) -O2 -std=c++11 $$(pkg-config --cflags opencv4) -c $< -o $@
+	$(CXX) -O2 -std=c++11 $(OPENCV_CFLAGS) -c $< -o $@
+
+# Spike-derived pairs need the simulator (section 3): on when the header defines spkr_simulate.
+BENCH_SIM = $$([ $$(grep -c '^SPKRDEF spkr_result spkr_simulate(' $(HDR)) -ge 2 ] && echo -DBENCH_WITH_SIM)
 
 $(BUILD)/bench_flow: bench/bench_flow.c tests/flow_cases.h $(HDR)
 	@mkdir -p $(BUILD)
-	@if pkg-config --exists opencv4 2>/dev/null; then \
+	@if $(OPENCV_FOUND); then \
 	  $(MAKE) --no-print-directory $(BUILD)/bench_flow_cv.o && \
-	  echo "$(CC) $(ALL_CFLAGS) -DBENCH_WITH_OPENCV bench/bench_flow.c $(BUILD)/bench_flow_cv.o -o $@" && \
-	  $(CC) $(ALL_CFLAGS) -DBENCH_WITH_OPENCV bench/bench_flow.c $(BUILD)/bench_flow_cv.o -o $@ \
-	    $$(pkg-config --libs opencv4) -lstdc++ $(LDLIBS); \
+	  echo "$(CC) $(ALL_CFLAGS) $(BENCH_SIM) -DBENCH_WITH_OPENCV bench/bench_flow.c $(BUILD)/bench_flow_cv.o -o $@" && \
+	  $(CC) $(ALL_CFLAGS) $(BENCH_SIM) -DBENCH_WITH_OPENCV bench/bench_flow.c $(BUILD)/bench_flow_cv.o -o $@ \
+	    $(OPENCV_LIBS) -lstdc++ $(LDLIBS); \
 	else \
-	  echo "$(CC) $(ALL_CFLAGS) bench/bench_flow.c -o $@"; \
-	  $(CC) $(ALL_CFLAGS) bench/bench_flow.c -o $@ $(LDLIBS); \
+	  echo "$(CC) $(ALL_CFLAGS) $(BENCH_SIM) bench/bench_flow.c -o $@"; \
+	  $(CC) $(ALL_CFLAGS) $(BENCH_SIM) bench/bench_flow.c -o $@ $(LDLIBS); \
 	fi
 
 bench-flow: opencv-deps
