@@ -888,9 +888,367 @@ SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, con
 }
 #endif /* SPKR_NO_STDIO */
 
-/* [[SPKR_SIM_IMPL]] */
+/* ======================================================================== */
+/* 3. Simulator: integrate-and-fire sensor over a moving scene               */
+/* ======================================================================== */
+/* Portable randomness: a counter-based hash (splitmix64 finaliser) of
+   (seed, pixel, poll, draw), so every value depends only on its coordinates:
+   the same seed gives the same stream on every platform and in any order.
+   Only integer arithmetic and correctly rounded IEEE operations (+ - * / sqrt,
+   ldexp) are used, never the platform's exp/log/rand. */
 
-/* [[SPKR_INFER_IMPL]] */
+static uint64_t spkr__mix64(uint64_t z) {
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+static uint64_t spkr__hash4(uint64_t seed, uint64_t a, uint64_t b, uint64_t c) {
+    return spkr__mix64(spkr__mix64(spkr__mix64(seed ^ spkr__mix64(a)) ^ b) ^ c);
+}
+/* uniform in [0, 1) with 53 bits */
+static double spkr__uniform(uint64_t h) { return (double)(h >> 11) * (1.0 / 9007199254740992.0); }
+/* approximately standard normal: Irwin-Hall sum of 12 uniforms minus 6 (bounded to +-6) */
+static double spkr__normal(uint64_t seed, uint64_t a, uint64_t b) {
+    double s = 0.0;
+    uint64_t i;
+    for (i = 0; i < 12; i++) s += spkr__uniform(spkr__hash4(seed, a, b, 100u + i));
+    return s - 6.0;
+}
+/* exp(x) for x <= 0 without libm: x = -k ln2 + r, r in (-ln2, 0], Taylor series
+   of exp(r) to 1e-17, then an exact scaling by 2^-k. */
+static double spkr__exp_nonpositive(double x) {
+    const double ln2 = 0.69314718055994530942;
+    double r, term = 1.0, sum = 1.0;
+    int k, i;
+    if (x < -700.0) return 0.0;
+    k = (int)(-x / ln2);
+    r = x + k * ln2;
+    for (i = 1; i < 20; i++) { term *= r / i; sum += term; }
+    return ldexp(sum, -k);
+}
+/* Poisson(mean) sample from the hash stream of one (pixel, poll): inversion
+   for small means, rounded normal approximation (mean >= 64) otherwise. */
+static uint32_t spkr__poisson(uint64_t seed, uint64_t pixel, uint64_t poll, double mean) {
+    if (mean <= 0.0) return 0;
+    if (mean < 64.0) {
+        double u = spkr__uniform(spkr__hash4(seed, pixel, poll, 1u));
+        double p = spkr__exp_nonpositive(-mean), cdf = p;
+        uint32_t k = 0;
+        while (u > cdf && k < 1000u) { k++; p *= mean / k; cdf += p; }
+        return k;
+    } else {
+        double z = spkr__normal(seed ^ 0x5DEECE66Dull, pixel, poll);
+        double k = mean + sqrt(mean) * z + 0.5;
+        return k <= 0.0 ? 0u : (uint32_t)k;
+    }
+}
+
+/* Bilinear sample of image at (x, y), coordinates clamped to the image
+   (the scene's edge pixels extend outwards). */
+static float spkr__sample_bilinear(const spkr_image *im, double x, double y) {
+    int x0, y0, x1, y1;
+    double fx, fy;
+    const float *p = im->pixels;
+    if (x < 0.0) x = 0.0;
+    if (y < 0.0) y = 0.0;
+    if (x > im->width - 1) x = im->width - 1;
+    if (y > im->height - 1) y = im->height - 1;
+    x0 = (int)x; y0 = (int)y;
+    x1 = x0 + 1 < im->width ? x0 + 1 : x0;
+    y1 = y0 + 1 < im->height ? y0 + 1 : y0;
+    fx = x - x0; fy = y - y0;
+    return (float)((1 - fy) * ((1 - fx) * p[(size_t)y0 * im->width + x0] + fx * p[(size_t)y0 * im->width + x1]) +
+                   fy * ((1 - fx) * p[(size_t)y1 * im->width + x0] + fx * p[(size_t)y1 * im->width + x1]));
+}
+
+/* Scene gray levels seen by the sensor at poll n (the ground truth). */
+static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_t poll, float *out) {
+    double n = (double)poll;
+    double scale = 1.0 + d->motion.zoom * n;
+    double ang = d->motion.rotation * n, ca = cos(ang), sa = sin(ang);
+    double csx = (width - 1) * 0.5, csy = (height - 1) * 0.5;
+    double dx = d->motion.vx * n, dy = d->motion.vy * n;
+    int ppi = d->polls_per_image > 0 ? d->polls_per_image : 1;
+    int64_t seg = poll < 0 ? 0 : poll / ppi;
+    double frac = poll < 0 ? 0.0 : (double)(poll - seg * ppi) / ppi;
+    const spkr_image *a, *b;
+    int x, y;
+    if (seg >= d->image_count - 1) { seg = d->image_count - 1; frac = 0.0; }
+    a = &d->images[seg];
+    b = frac > 0.0 ? &d->images[seg + 1] : a;
+    if (scale < 1e-3) scale = 1e-3; /* a zoom that shrinks the scene to nothing: keep the map invertible */
+    for (y = 0; y < height; y++) {
+        for (x = 0; x < width; x++) {
+            /* undo the move, the rotation and the scale to find the scene point */
+            double px = x - csx - dx, py = y - csy - dy;
+            double qx = (ca * px + sa * py) / scale, qy = (-sa * px + ca * py) / scale;
+            float va = spkr__sample_bilinear(a, qx + (a->width - 1) * 0.5, qy + (a->height - 1) * 0.5);
+            float g = va;
+            if (b != a) {
+                float vb = spkr__sample_bilinear(b, qx + (b->width - 1) * 0.5, qy + (b->height - 1) * 0.5);
+                g = (float)((1.0 - frac) * va + frac * vb);
+            }
+            out[(size_t)y * width + x] = g < 0.0f ? 0.0f : (g > 255.0f ? 255.0f : g);
+        }
+    }
+}
+
+static spkr_result spkr__sim_check(const spkr_sim_desc *d, spkr_sim_desc *out, int *w, int *h) {
+    int i;
+    spkr_result r;
+    if (!d || !d->images || d->image_count <= 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    for (i = 0; i < d->image_count; i++) {
+        const spkr_image *im = &d->images[i];
+        if (!im->pixels) return SPKR_ERROR_INVALID_ARGUMENT;
+        r = spkr__check_size(im->width, im->height);
+        if (r != SPKR_OK) return r;
+    }
+    *out = *d;
+    *w = d->width > 0 ? d->width : d->images[0].width;
+    *h = d->height > 0 ? d->height : d->images[0].height;
+    if (d->width < 0 || d->height < 0) return SPKR_ERROR_BAD_DIMENSIONS;
+    r = spkr__check_size(*w, *h);
+    if (r != SPKR_OK) return r;
+    if (out->rate == 0.0f) out->rate = 0.6f;
+    /* finite, non-negative parameters only: NaN would poison every charge */
+    if (!(out->rate > 0.0f && out->rate <= 1.0f) || !(out->photons >= 0.0f && out->photons <= 1e6f) ||
+        !(out->dark >= 0.0f && out->dark <= 1.0f) || !(out->gain_spread >= 0.0f && out->gain_spread <= 1.0f) ||
+        !(out->threshold_spread >= 0.0f && out->threshold_spread <= 0.5f) ||
+        !(out->hot_fraction >= 0.0f && out->hot_fraction <= 1.0f) || out->polls_per_image < 0)
+        return SPKR_ERROR_INVALID_ARGUMENT;
+    if (!(fabs(out->motion.vx) < 1e6 && fabs(out->motion.vy) < 1e6 && fabs(out->motion.rotation) < 1e3 &&
+          fabs(out->motion.zoom) < 1e3))
+        return SPKR_ERROR_INVALID_ARGUMENT;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_sim_init(spkr_sim *sim, const spkr_sim_desc *desc) {
+    spkr_sim s;
+    spkr_result r;
+    size_t n, k;
+    const spkr_allocator *al;
+    if (!sim) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&s, 0, sizeof(s));
+    r = spkr__sim_check(desc, &s.desc, &s.width, &s.height);
+    if (r != SPKR_OK) return r;
+    al = &s.desc.allocator;
+    n = (size_t)s.width * (size_t)s.height;
+    s.charge = (uint32_t *)spkr__calloc(al, n, sizeof(uint32_t));
+    s.threshold = (uint32_t *)spkr__calloc(al, n, sizeof(uint32_t));
+    s.gain = (float *)spkr__calloc(al, n, sizeof(float));
+    s.hot = (uint8_t *)spkr__calloc(al, n, 1);
+    s.light = (float *)spkr__calloc(al, n, sizeof(float));
+    if (!s.charge || !s.threshold || !s.gain || !s.hot || !s.light) {
+        spkr_sim_free(&s);
+        return SPKR_ERROR_OUT_OF_MEMORY;
+    }
+    for (k = 0; k < n; k++) {
+        uint64_t seed = s.desc.seed;
+        double th = 1.0 + s.desc.threshold_spread * spkr__normal(seed, k, (uint64_t)-1);
+        double g = 1.0 + s.desc.gain_spread * spkr__normal(seed, k, (uint64_t)-2);
+        if (th < 0.25) th = 0.25; /* spreads above 12% could give tiny thresholds: keep 1/4 of nominal */
+        if (g < 0.0) g = 0.0;     /* a gain cannot be negative */
+        s.threshold[k] = (uint32_t)(th * SPKR_SIM_ONE + 0.5);
+        s.gain[k] = (float)g;
+        /* initial charge uniform in [0, threshold) */
+        s.charge[k] = (uint32_t)(spkr__uniform(spkr__hash4(seed, k, (uint64_t)-3, 0)) * s.threshold[k]);
+        s.hot[k] = s.desc.hot_fraction > 0.0f && spkr__uniform(spkr__hash4(seed, k, (uint64_t)-4, 0)) < s.desc.hot_fraction;
+    }
+    *sim = s;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_sim_step(spkr_sim *sim, uint8_t *frame_bits) {
+    size_t n, k;
+    const spkr_sim_desc *d;
+    double unit, photons;
+    if (!sim || !sim->charge || !frame_bits) return SPKR_ERROR_INVALID_ARGUMENT;
+    d = &sim->desc;
+    n = (size_t)sim->width * (size_t)sim->height;
+    spkr__scene_at(d, sim->width, sim->height, sim->poll, sim->light);
+    memset(frame_bits, 0, (n + 7u) / 8u);
+    photons = d->photons;
+    unit = photons > 0.0 ? SPKR_SIM_ONE / photons : 0.0; /* charge of one photon */
+    for (k = 0; k < n; k++) {
+        /* expected charge this poll, in thresholds: photo-current plus dark current */
+        double mean = d->rate * sim->gain[k] * (sim->light[k] / 255.0) + d->dark;
+        uint64_t add;
+        if (photons > 0.0) add = (uint64_t)(spkr__poisson(d->seed, k, (uint64_t)sim->poll, mean * photons) * unit + 0.5);
+        else add = (uint64_t)(mean * SPKR_SIM_ONE + 0.5);
+        add += sim->charge[k];
+        if (sim->hot[k] || add >= sim->threshold[k]) {
+            frame_bits[k >> 3] = (uint8_t)(frame_bits[k >> 3] | (1u << (k & 7)));
+            if (add >= sim->threshold[k]) add -= sim->threshold[k]; /* keep the residual charge */
+        }
+        /* one spike per poll at most: the flag is binary, so a pixel brighter
+           than one threshold per poll saturates (charge capped below threshold) */
+        if (add >= sim->threshold[k]) add = sim->threshold[k] - 1u;
+        sim->charge[k] = (uint32_t)add;
+    }
+    sim->poll++;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_sim_ground_truth(const spkr_sim *sim, int64_t poll, float *gray) {
+    if (!sim || !sim->charge || !gray) return SPKR_ERROR_INVALID_ARGUMENT;
+    spkr__scene_at(&sim->desc, sim->width, sim->height, poll, gray);
+    return SPKR_OK;
+}
+
+SPKRDEF void spkr_sim_free(spkr_sim *sim) {
+    const spkr_allocator *al;
+    if (!sim) return;
+    al = &sim->desc.allocator;
+    spkr__free(al, sim->charge);
+    spkr__free(al, sim->threshold);
+    spkr__free(al, sim->gain);
+    spkr__free(al, sim->hot);
+    spkr__free(al, sim->light);
+    sim->charge = sim->threshold = NULL;
+    sim->gain = sim->light = NULL;
+    sim->hot = NULL;
+}
+
+SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out) {
+    spkr_sim sim;
+    spkr_stream s;
+    spkr_result r;
+    int t;
+    if (!out || frames < 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr_sim_init(&sim, desc);
+    if (r != SPKR_OK) return r;
+    r = spkr_stream_init(&s, sim.width, sim.height, &sim.desc.allocator);
+    if (r == SPKR_OK) r = spkr_stream_reserve(&s, frames);
+    for (t = 0; t < frames && r == SPKR_OK; t++) {
+        r = spkr_sim_step(&sim, s.bits + (size_t)t * s.frame_bytes);
+        if (r == SPKR_OK) s.frames++;
+    }
+    spkr_sim_free(&sim);
+    if (r != SPKR_OK) { spkr_stream_free(&s); return r; }
+    *out = s;
+    return SPKR_OK;
+}
+
+/* ======================================================================== */
+/* 4. Light inference: TFI, multi-cycle TFI, TFP, gray conversion           */
+/* ======================================================================== */
+/* Turns spikes around one poll into light in spikes per poll, pixel by pixel,
+   without looking at neighbours or motion: the preliminary estimates that the
+   temporal filters refine, and the baselines they are measured against. */
+
+static spkr_result spkr__check_poll(const spkr_stream *s, int t, const void *out) {
+    if (!s || !s->bits || !out) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (t < 0 || t >= s->frames) return SPKR_ERROR_OUT_OF_RANGE;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rate) {
+    size_t n, k;
+    int t0, t1, tt;
+    float inv;
+    spkr_result r = spkr__check_poll(s, t, rate);
+    if (r != SPKR_OK) return r;
+    if (window < 0 || window > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (window == 0) window = 41;
+    n = (size_t)s->width * (size_t)s->height;
+    t0 = spkr__clampi(t - window / 2, 0, s->frames);
+    t1 = spkr__clampi(t - window / 2 + window, 0, s->frames);
+    memset(rate, 0, n * sizeof(float));
+    for (tt = t0; tt < t1; tt++) {
+        const uint8_t *f = s->bits + (size_t)tt * s->frame_bytes;
+        for (k = 0; k < n; k++) rate[k] += (float)((f[k >> 3] >> (k & 7)) & 1);
+    }
+    inv = 1.0f / (float)(t1 - t0); /* t1 > t0: t is inside the stream and window >= 1 */
+    for (k = 0; k < n; k++) rate[k] *= inv;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate) {
+    size_t n, k;
+    int lo, hi;
+    spkr_result r = spkr__check_poll(s, t, rate);
+    if (r != SPKR_OK) return r;
+    if (m < 0 || search < 0 || m > 65535 || search > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (m == 0) m = 1;
+    if (search == 0) search = 40;
+    n = (size_t)s->width * (size_t)s->height;
+    lo = t - search < 0 ? 0 : t - search;                          /* earliest poll searched */
+    hi = t + search - 1 >= s->frames ? s->frames - 1 : t + search - 1; /* latest poll searched */
+    for (k = 0; k < n; k++) {
+        size_t byte = k >> 3;
+        unsigned bit = (unsigned)(k & 7);
+        int before = 0, after = 0, first = -1, last = -1, q;
+        /* m-th spike before t (k < t) */
+        for (q = t - 1; q >= lo && before < m; q--)
+            if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { before++; first = q; }
+        /* m-th spike at or after t */
+        for (q = t; q <= hi && after < m; q++)
+            if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { after++; last = q; }
+        if (before == m && after == m) rate[k] = (float)(2 * m - 1) / (float)(last - first);
+        else {
+            int count = before + after;
+            if (count >= 2) {
+                if (first < 0) { /* all found spikes after t: first is the earliest of them */
+                    for (q = t; q <= hi; q++)
+                        if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { first = q; break; }
+                }
+                if (last < 0) { /* all before t: last is the latest of them */
+                    for (q = t - 1; q >= lo; q--)
+                        if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { last = q; break; }
+                }
+                rate[k] = (float)(count - 1) / (float)(last - first);
+            } else if (count == 1) {
+                rate[k] = 1.0f / (float)(2 * search); /* one spike in the window: the longest interval */
+            } else {
+                rate[k] = 0.0f;
+            }
+        }
+    }
+    return SPKR_OK;
+}
+
+SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray) {
+    size_t k;
+    /* a zero, negative or NaN white rate would divide by nothing: fall back to 1 spike per poll */
+    float scale = 255.0f / (white_rate > 1e-6f ? white_rate : 1.0f);
+    for (k = 0; k < n; k++) {
+        float g = rate[k] * scale + 0.5f;
+        gray[k] = (uint8_t)(g >= 255.0f ? 255 : (g > 0.0f ? (int)g : 0)); /* NaN compares false: 0 */
+    }
+}
+
+SPKRDEF float spkr_auto_white_rate(const spkr_stream *s) {
+    size_t n, k, hist_total = 0, target, acc = 0;
+    uint32_t *count, hot_limit;
+    uint32_t hist[1025];
+    int t, b;
+    if (!s || !s->bits || s->frames <= 0) return 1e-6f;
+    n = (size_t)s->width * (size_t)s->height;
+    count = (uint32_t *)spkr__calloc(&s->allocator, n, sizeof(uint32_t));
+    if (!count) return 1.0f; /* no memory for the statistics: assume the full scale */
+    for (t = 0; t < s->frames; t++) {
+        const uint8_t *f = s->bits + (size_t)t * s->frame_bytes;
+        for (k = 0; k < n; k++) count[k] += (uint32_t)((f[k >> 3] >> (k & 7)) & 1);
+    }
+    /* histogram of per-pixel rates in 1/1024 steps; hot pixels left out */
+    memset(hist, 0, sizeof(hist));
+    hot_limit = (uint32_t)(0.95 * s->frames);
+    for (k = 0; k < n; k++) {
+        if (s->frames >= 20 && count[k] > hot_limit) continue;
+        hist[(size_t)((double)count[k] / s->frames * 1024.0)]++;
+        hist_total++;
+    }
+    spkr__free(&s->allocator, count);
+    if (hist_total == 0) return 1.0f; /* every pixel hot */
+    target = (size_t)(0.995 * (double)hist_total);
+    for (b = 0; b <= 1024; b++) {
+        acc += hist[b];
+        if (acc > target) break;
+    }
+    if (b > 1024) b = 1024;
+    return (b + 1) / 1024.0f > 1e-6f ? (float)(b + 1) / 1024.0f : 1e-6f;
+}
 
 /* [[SPKR_FLOW_IMPL]] section 5 implementation goes here */
 
