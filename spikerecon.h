@@ -50,6 +50,7 @@
        5. optical flow
        6. temporal filtering: STF, LTF, MAHTF
        7. camera capture (SPIKERECON_WITH_HIDAPI)
+       8. evaluation: PSNR and SSIM against ground truth
 */
 #ifndef SPIKERECON_H
 #define SPIKERECON_H
@@ -329,6 +330,19 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
 /* [[SPKR_FILTER_API]] section 6 declarations go here */
 
 /* [[SPKR_CAMERA_API]] section 7 declarations go here */
+
+/* ======================================================================== */
+/* 8. Evaluation: PSNR and SSIM against a ground truth                      */
+/* ======================================================================== */
+
+/* PSNR in dB of a against b (gray levels 0..255, n values); identical images
+   give 100 dB (the cap keeps the figure finite). */
+SPKRDEF double spkr_psnr(const float *a, const float *b, size_t n);
+SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n);
+/* SSIM as Wang et al. 2004: 11x11 Gaussian window (sigma 1.5), K1 0.01,
+   K2 0.03, L 255, mean over the positions where the window fits (the whole
+   image when it is smaller than 11 px: the window is then clipped). */
+SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height);
 
 #ifdef __cplusplus
 }
@@ -1255,6 +1269,88 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s) {
 /* [[SPKR_FILTER_IMPL]] section 6 implementation goes here */
 
 /* [[SPKR_CAMERA_IMPL]] section 7 implementation goes here */
+
+/* ======================================================================== */
+/* 8. Evaluation                                                            */
+/* ======================================================================== */
+
+SPKRDEF double spkr_psnr(const float *a, const float *b, size_t n) {
+    double se = 0.0, mse;
+    size_t k;
+    if (!a || !b || n == 0) return 0.0;
+    for (k = 0; k < n; k++) { double d = (double)a[k] - b[k]; se += d * d; }
+    mse = se / (double)n;
+    if (mse < 255.0 * 255.0 * 1e-10) return 100.0; /* 100 dB cap for (near) identical images */
+    return 10.0 * log10(255.0 * 255.0 / mse);
+}
+
+SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n) {
+    double se = 0.0, mse;
+    size_t k;
+    if (!a || !b || n == 0) return 0.0;
+    for (k = 0; k < n; k++) { double d = (double)a[k] - b[k]; se += d * d; }
+    mse = se / (double)n;
+    if (mse < 255.0 * 255.0 * 1e-10) return 100.0;
+    return 10.0 * log10(255.0 * 255.0 / mse);
+}
+
+/* Separable Gaussian SSIM: window sums of a, b, a^2, b^2, ab by two 1-D passes. */
+SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height) {
+    const double c1 = (0.01 * 255) * (0.01 * 255), c2 = (0.03 * 255) * (0.03 * 255);
+    double g[11], gs = 0.0, total = 0.0;
+    size_t n;
+    double *buf, *tmp;
+    int x, y, i, ch, x0, x1, y0, y1, count = 0;
+    if (!a || !b || width <= 0 || height <= 0) return 0.0;
+    for (i = 0; i < 11; i++) { g[i] = exp(-(i - 5) * (i - 5) / (2.0 * 1.5 * 1.5)); gs += g[i]; }
+    for (i = 0; i < 11; i++) g[i] /= gs;
+    if (!spkr__mul_size((size_t)width, (size_t)height, &n) || n > SIZE_MAX / (6 * sizeof(double))) return 0.0;
+    buf = (double *)malloc(n * 5 * sizeof(double));
+    tmp = (double *)malloc(n * sizeof(double));
+    if (!buf || !tmp) { free(buf); free(tmp); return 0.0; }
+    /* window fits: centres [5, size-6]; for images under 11 px use every pixel and clip */
+    x0 = width >= 11 ? 5 : 0;  x1 = width >= 11 ? width - 6 : width - 1;
+    y0 = height >= 11 ? 5 : 0; y1 = height >= 11 ? height - 6 : height - 1;
+    for (ch = 0; ch < 5; ch++) {
+        double *out = buf + (size_t)ch * n;
+        for (y = 0; y < height; y++)
+            for (x = 0; x < width; x++) {
+                double s = 0.0, ws = 0.0;
+                for (i = -5; i <= 5; i++) {
+                    int xx = x + i;
+                    size_t k;
+                    double va, vb, v;
+                    if (xx < 0 || xx >= width) continue;
+                    k = (size_t)y * width + xx;
+                    va = a[k]; vb = b[k];
+                    v = ch == 0 ? va : ch == 1 ? vb : ch == 2 ? va * va : ch == 3 ? vb * vb : va * vb;
+                    s += g[i + 5] * v; ws += g[i + 5];
+                }
+                tmp[(size_t)y * width + x] = s / ws;
+            }
+        for (y = y0; y <= y1; y++)
+            for (x = x0; x <= x1; x++) {
+                double s = 0.0, ws = 0.0;
+                for (i = -5; i <= 5; i++) {
+                    int yy = y + i;
+                    if (yy < 0 || yy >= height) continue;
+                    s += g[i + 5] * tmp[(size_t)yy * width + x]; ws += g[i + 5];
+                }
+                out[(size_t)y * width + x] = s / ws;
+            }
+    }
+    for (y = y0; y <= y1; y++)
+        for (x = x0; x <= x1; x++) {
+            size_t k = (size_t)y * width + x;
+            double ma = buf[k], mb = buf[n + k];
+            double va = buf[2 * n + k] - ma * ma, vb = buf[3 * n + k] - mb * mb, cov = buf[4 * n + k] - ma * mb;
+            total += ((2 * ma * mb + c1) * (2 * cov + c2)) / ((ma * ma + mb * mb + c1) * (va + vb + c2));
+            count++;
+        }
+    free(buf);
+    free(tmp);
+    return count ? total / count : 0.0;
+}
 
 #endif /* SPIKERECON_IMPLEMENTATION_DONE */
 #endif /* SPIKERECON_IMPLEMENTATION */
