@@ -297,6 +297,10 @@ SPKRDEF spkr_result spkr_sim_ground_truth(const spkr_sim *sim, int64_t poll, flo
 SPKRDEF void spkr_sim_free(spkr_sim *sim);
 /* Convenience: simulate polls [0, frames) into *out (initialised by the call). */
 SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out);
+/* A built-in test scene of any size, gray levels 16..240: a large "F" (so
+   flips and transposes show), a gradient, rings, bars of several spatial
+   frequencies and a fine texture. Deterministic; for demos and tests. */
+SPKRDEF void spkr_sim_test_scene(int width, int height, float *gray);
 
 /* ======================================================================== */
 /* 4. Light inference: TFI, multi-cycle TFI, TFP, gray conversion           */
@@ -1122,6 +1126,32 @@ SPKRDEF void spkr_sim_free(spkr_sim *sim) {
     sim->charge = sim->threshold = NULL;
     sim->gain = sim->light = NULL;
     sim->hot = NULL;
+}
+
+SPKRDEF void spkr_sim_test_scene(int width, int height, float *gray) {
+    int x, y;
+    double sx, sy;
+    if (!gray || width <= 0 || height <= 0) return;
+    sx = 1.0 / width;
+    sy = 1.0 / height;
+    for (y = 0; y < height; y++) {
+        for (x = 0; x < width; x++) {
+            double u = x * sx, v = y * sy, g;
+            double cx = u - 0.72, cy = (v - 0.35) * height * sx, rr = sqrt(cx * cx + cy * cy);
+            /* background: diagonal gradient plus a fine deterministic texture */
+            g = 60.0 + 110.0 * (0.6 * u + 0.4 * v);
+            g += 14.0 * ((spkr__mix64((uint64_t)(x / 2) * 7919u + (uint64_t)(y / 2) * 104729u) >> 40) / 16777216.0 - 0.5);
+            /* rings, upper right */
+            if (rr < 0.2) g = 128.0 + 90.0 * cos(rr * 80.0);
+            /* bars of rising frequency, bottom strip */
+            if (v > 0.78) g = 128.0 + 100.0 * (sin(u * u * 180.0) > 0 ? 1.0 : -1.0) * (v > 0.89 ? 0.5 : 1.0);
+            /* the F: a vertical stroke, a top bar and a shorter middle bar */
+            if ((u > 0.10 && u < 0.16 && v > 0.12 && v < 0.70) || (u > 0.10 && u < 0.40 && v > 0.12 && v < 0.22) ||
+                (u > 0.10 && u < 0.30 && v > 0.37 && v < 0.46))
+                g = 230.0;
+            gray[(size_t)y * width + x] = (float)(g < 16.0 ? 16.0 : (g > 240.0 ? 240.0 : g));
+        }
+    }
 }
 
 SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out) {

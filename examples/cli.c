@@ -174,3 +174,60 @@ int cli_load_stream(const char *path, const spkr_format *format, int keep_whole_
                 info.trailing_bytes, info.frames);
     return CLI_OK;
 }
+
+void cli_stream_options_default(cli_stream_options *o) {
+    memset(o, 0, sizeof(*o));
+    o->format.width = 400;
+    o->format.height = 250;
+    o->format.orientation = SPKR_ORIENT_FLIP_VERTICAL;
+}
+
+int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status) {
+    const char *a = argv[*i], *val = *i + 1 < argc ? argv[*i + 1] : NULL;
+    int ok = 1;
+    if (!strcmp(a, "-W")) ok = cli_parse_int("-W", val, 1, 16384, &o->format.width);
+    else if (!strcmp(a, "-H")) ok = cli_parse_int("-H", val, 1, 16384, &o->format.height);
+    else if (!strcmp(a, "--flip")) ok = cli_parse_flip(val, &o->format.orientation);
+    else if (!strcmp(a, "--row-tags")) ok = cli_parse_int("--row-tags", val, 0, 4096, &o->format.row_tag_bits);
+    else if (!strcmp(a, "--keep-whole-frames")) { o->keep_whole_frames = 1; return 1; }
+    else return 0;
+    (*i)++;
+    if (!ok) *status = CLI_USAGE;
+    return 1;
+}
+
+int cli_parse_method(const char *text, cli_method *out) {
+    if (text && !strcmp(text, "tfi")) *out = CLI_METHOD_TFI;
+    else if (text && !strcmp(text, "tfp")) *out = CLI_METHOD_TFP;
+    else return cli_usage_error("--method: '%s' is not one of tfi, tfp", text ? text : ""), 0;
+    return 1;
+}
+
+const char *cli_method_name(cli_method m) {
+    switch (m) {
+    case CLI_METHOD_TFI: return "tfi";
+    case CLI_METHOD_TFP: return "tfp";
+    }
+    return "?";
+}
+
+int cli_parse_recon_option(int argc, char **argv, int *i, cli_recon_options *o, int *status) {
+    const char *a = argv[*i], *val = *i + 1 < argc ? argv[*i + 1] : NULL;
+    int ok;
+    if (!strcmp(a, "--method")) ok = cli_parse_method(val, &o->method);
+    else if (!strcmp(a, "--window")) ok = cli_parse_int("--window", val, 1, 65535, &o->window);
+    else if (!strcmp(a, "--tfi-m")) ok = cli_parse_int("--tfi-m", val, 1, 1000, &o->tfi_m);
+    else if (!strcmp(a, "--search")) ok = cli_parse_int("--search", val, 1, 65535, &o->tfi_search);
+    else return 0;
+    (*i)++;
+    if (!ok) *status = CLI_USAGE;
+    return 1;
+}
+
+spkr_result cli_reconstruct_frame(const spkr_stream *s, int t, const cli_recon_options *o, float *rate) {
+    switch (o->method) {
+    case CLI_METHOD_TFI: return spkr_tfi(s, t, o->tfi_m, o->tfi_search, rate);
+    case CLI_METHOD_TFP: return spkr_tfp(s, t, o->window, rate);
+    }
+    return SPKR_ERROR_INVALID_ARGUMENT;
+}

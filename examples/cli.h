@@ -35,3 +35,29 @@ int cli_load_stream(const char *path, const spkr_format *format, int keep_whole_
 int cli_parse_flip(const char *text, spkr_orientation *out);
 
 #endif
+
+/* Stream-format flags shared by the subcommands that read spike files:
+   -W, -H, --flip, --row-tags, --keep-whole-frames. If argv[*i] is one of them,
+   consumes it (and its value), sets *status on a bad value and returns 1. */
+typedef struct cli_stream_options {
+    spkr_format format;
+    int keep_whole_frames;
+} cli_stream_options;
+void cli_stream_options_default(cli_stream_options *o);
+int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status);
+
+/* Reconstruction methods, shared by `reconstruct` and `demo`. */
+typedef enum cli_method { CLI_METHOD_TFI, CLI_METHOD_TFP } cli_method;
+typedef struct cli_recon_options {
+    cli_method method;
+    int window;     /* TFP window, polls (0 = 41) */
+    int tfi_m;      /* TFI spikes on each side (0 = 1) */
+    int tfi_search; /* TFI search radius, polls (0 = 40) */
+} cli_recon_options;
+/* Parses a method name; returns 0 (after a usage error) when unknown. */
+int cli_parse_method(const char *text, cli_method *out);
+const char *cli_method_name(cli_method m);
+/* If argv[*i] is a reconstruction flag, consumes it and returns 1. */
+int cli_parse_recon_option(int argc, char **argv, int *i, cli_recon_options *o, int *status);
+/* Light of poll t in spikes per poll, width*height floats. */
+spkr_result cli_reconstruct_frame(const spkr_stream *s, int t, const cli_recon_options *o, float *rate);
