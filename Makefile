@@ -18,7 +18,7 @@ CLI_SRC = examples/spikerecon.c examples/cli.c examples/cmd_info.c examples/cmd_
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 HDR     = spikerecon.h
 
-.PHONY: all test test-data demo deps clean help examples
+.PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode
 
 all: $(BUILD)/spikerecon
 
@@ -83,3 +83,10 @@ clean:
 
 # parts with make rules of their own (flow benchmark, fuzzing, ...)
 -include mk/*.mk
+
+$(BUILD)/bench_decode: bench/bench_decode.c $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(ALL_CFLAGS) -O2 $< -o $@ $(LDLIBS)
+
+bench-decode: $(BUILD)/bench_decode
+	$(BUILD)/bench_decode

@@ -63,6 +63,17 @@
 #define SPKR_VERSION_PATCH 0
 #define SPKR_VERSION_STRING "0.1.0"
 
+/* Limits on untrusted sizes (override by defining them first). */
+#ifndef SPKR_MAX_DIMENSION
+#define SPKR_MAX_DIMENSION 16384
+#endif
+#ifndef SPKR_MAX_PIXELS
+#define SPKR_MAX_PIXELS (1 << 26)
+#endif
+#ifndef SPKR_MAX_FRAMES
+#define SPKR_MAX_FRAMES (1 << 24)
+#endif
+
 #ifndef SPKRDEF
 #ifdef SPIKERECON_STATIC
 #if defined(__GNUC__) || defined(__clang__)
@@ -314,8 +325,8 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
 /* TFI (paper eq. 8-11): with P the m-th spike before t (k < t) and N the m-th
    spike at or after t (k >= t), rate = (2m-1) / (N - P) spikes per poll.
    m 0 = 1 (eq. 8). The search goes at most `search` polls each way (0 = 40).
-   Where fewer than m spikes are found on a side, the spikes found inside the
-   search window are used: (count-1) / (last - first) for count >= 2, and
+   Where fewer than m spikes are found on a side, the spikes found (at most m
+   on each side, inside the search window) are used: (count-1) / (last - first) for count >= 2, and
    1 / (2*search) for a single spike (the longest interval); no spike at all
    gives 0. */
 SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate);
@@ -371,15 +382,6 @@ SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height);
 #endif
 #include <stdlib.h>
 
-#ifndef SPKR_MAX_DIMENSION
-#define SPKR_MAX_DIMENSION 16384
-#endif
-#ifndef SPKR_MAX_PIXELS
-#define SPKR_MAX_PIXELS (1 << 26)
-#endif
-#ifndef SPKR_MAX_FRAMES
-#define SPKR_MAX_FRAMES (1 << 24)
-#endif
 
 /* ======================================================================== */
 /* 1. Common                                                                */
@@ -998,9 +1000,9 @@ static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_
     if (scale < 1e-3) scale = 1e-3; /* a zoom that shrinks the scene to nothing: keep the map invertible */
     for (y = 0; y < height; y++) {
         for (x = 0; x < width; x++) {
-            /* undo the move, the rotation and the scale to find the scene point */
+            /* undo the move, the rotation (counter-clockwise as seen: right turns to up) and the scale */
             double px = x - csx - dx, py = y - csy - dy;
-            double qx = (ca * px + sa * py) / scale, qy = (-sa * px + ca * py) / scale;
+            double qx = (ca * px - sa * py) / scale, qy = (sa * px + ca * py) / scale;
             float va = spkr__sample_bilinear(a, qx + (a->width - 1) * 0.5, qy + (a->height - 1) * 0.5);
             float g = va;
             if (b != a) {

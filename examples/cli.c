@@ -151,13 +151,17 @@ int cli_load_stream(const char *path, const spkr_format *format, int keep_whole_
     dd.format = *format;
     dd.keep_whole_frames = keep_whole_frames;
     r = spkr_format_frame_bytes(format, &frame_bytes);
-    if (r == SPKR_ERROR_BAD_DIMENSIONS)
-        return cli_data_error("%s: %dx%d is not a valid frame size: width*height must be a positive multiple of 8 "
+    if (r == SPKR_ERROR_BAD_DIMENSIONS) /* the sizes come from the flags: a usage error */
+        return cli_usage_error("%s: %dx%d is not a valid frame size: width*height must be a positive multiple of 8 "
                               "(and with row tags, width a multiple of 8)", path, format->width, format->height);
-    if (r != SPKR_OK) return cli_data_error("%s: frame size %dx%d: %s", path, format->width, format->height,
-                                            spkr_result_string(r));
+    if (r != SPKR_OK) return cli_usage_error("%s: frame size %dx%d: %s", path, format->width, format->height,
+                                             spkr_result_string(r));
+    errno = 0;
     r = spkr_decode_file(path, &dd, out, &info);
     if (r == SPKR_ERROR_IO) return cli_data_error("%s: cannot read: %s", path, errno ? strerror(errno) : "read error");
+    if (r == SPKR_ERROR_TRUNCATED && info.frames == 0)
+        return cli_data_error("%s: %zu bytes is less than one %zu-byte frame of %dx%d (wrong -W/-H?)", path,
+                              info.trailing_bytes, info.stored_frame_bytes, format->width, format->height);
     if (r == SPKR_ERROR_TRUNCATED)
         return cli_data_error("%s: size is not a whole number of %zu-byte frames (%dx%d): %d whole frames and %zu bytes "
                               "left over; pass --keep-whole-frames to use the %d whole frames",

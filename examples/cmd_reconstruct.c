@@ -93,11 +93,11 @@ int cmd_reconstruct(int argc, char **argv) {
         spkr_result r = cli_reconstruct_frame(&s, t, &ro, light);
         if (r != SPKR_OK) { status = cli_data_error("%s: poll %d: %s", path, t, spkr_result_string(r)); break; }
         spkr_rate_to_gray(light, n, (float)rate, gray);
+        if (gt && (status = report_quality(gt, gray, s.width, s.height, t)) != CLI_OK) break; /* before writing */
         if (cli_format_path(file, sizeof(file), out, t) != 0) { status = cli_usage_error("-o: bad pattern '%s'", out); break; }
         if (cli_write_png_atomic(file, gray, s.width, s.height, 1) != 0) { status = cli_data_error("%s: cannot write", file); break; }
         done++;
         if (total > 1) fprintf(stderr, "\rreconstruct: %d / %d frames (%s)", done, total, cli_method_name(ro.method));
-        if (gt) status = report_quality(gt, gray, s.width, s.height, t);
     }
     if (total > 1) fputc('\n', stderr);
     free(light);

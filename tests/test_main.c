@@ -44,9 +44,10 @@ int main(int argc, char **argv) {
         if (parts[i].needs_data != (spkr_test_data_dir != NULL)) continue;
         if (only && strcmp(only, parts[i].name)) continue;
         parts[i].run();
-        fprintf(stderr, "%-12s %d passed, %d failed\n", parts[i].name, spkr_test_passed - before_pass,
+        fprintf(stderr, "[%s] checks: %d passed, %d failed\n", parts[i].name, spkr_test_passed - before_pass,
                 spkr_test_failed - before_fail);
     }
+    fflush(stderr);
     printf("%d passed, %d failed\n", spkr_test_passed, spkr_test_failed);
     return spkr_test_failed ? 1 : 0;
 }

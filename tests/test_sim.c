@@ -1,4 +1,193 @@
-/* test_sim.c - tests of section "sim". */
+/* test_sim.c - section 3: the simulator's statistics, determinism, motion
+   and ground truth. */
 #include "test.h"
+#include <stdlib.h>
+#include <string.h>
 
-void test_sim(void) {}
+static uint64_t fnv1a(const uint8_t *p, size_t n) {
+    uint64_t h = 1469598103934665603ull;
+    size_t i;
+    for (i = 0; i < n; i++) { h ^= p[i]; h *= 1099511628211ull; }
+    return h;
+}
+
+static void fill(float *img, size_t n, float v) { size_t k; for (k = 0; k < n; k++) img[k] = v; }
+
+static double mean_rate(const spkr_stream *s) {
+    uint64_t total = 0;
+    int t, x, y;
+    for (t = 0; t < s->frames; t++)
+        for (y = 0; y < s->height; y++)
+            for (x = 0; x < s->width; x++) total += (uint64_t)spkr_spike(s, x, y, t);
+    return (double)total / ((double)s->frames * s->width * s->height);
+}
+
+/* Mean firing rate is rate * I / 255 (plus dark current), with and without photon noise. */
+static void statistics(void) {
+    static const float grays[] = {10.0f, 100.0f, 200.0f, 255.0f};
+    float img[16 * 16];
+    spkr_image im = {16, 16, img};
+    spkr_sim_desc d;
+    spkr_stream s;
+    size_t g;
+    for (g = 0; g < sizeof(grays) / sizeof(grays[0]); g++) {
+        double want, got;
+        fill(img, 256, grays[g]);
+        memset(&d, 0, sizeof(d));
+        d.images = &im; d.image_count = 1; d.rate = 0.6f; d.seed = 5;
+        want = 0.6 * grays[g] / 255.0;
+        CHECK_OK(spkr_simulate(&d, 2000, &s));
+        got = mean_rate(&s);
+        /* noise-free: each pixel's count is within one spike of polls * rate */
+        CHECKF(fabs(got - want) < 1.0 / 2000 + 1e-6, "gray %g: mean rate %g, want %g", grays[g], got, want);
+        spkr_stream_free(&s);
+        d.photons = 20.0f; /* Poisson photon noise: same mean, within 3 standard errors and then some */
+        CHECK_OK(spkr_simulate(&d, 2000, &s));
+        got = mean_rate(&s);
+        CHECKF(fabs(got - want) < 0.01 * want + 0.002, "gray %g with photon noise: mean rate %g, want %g", grays[g], got, want);
+        spkr_stream_free(&s);
+    }
+    /* dark current adds its rate; a black scene then fires at exactly that rate */
+    fill(img, 256, 0.0f);
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.dark = 0.01f;
+    CHECK_OK(spkr_simulate(&d, 2000, &s));
+    CHECKF(fabs(mean_rate(&s) - 0.01) < 0.001, "dark rate %g", mean_rate(&s));
+    spkr_stream_free(&s);
+    /* hot pixels fire at every poll; about hot_fraction of them */
+    d.dark = 0.0f; d.hot_fraction = 0.1f;
+    CHECK_OK(spkr_simulate(&d, 50, &s));
+    {
+        int x, y, hot = 0;
+        for (y = 0; y < 16; y++)
+            for (x = 0; x < 16; x++) {
+                int t, c = 0;
+                for (t = 0; t < 50; t++) c += spkr_spike(&s, x, y, t);
+                CHECK(c == 0 || c == 50);
+                hot += c == 50;
+            }
+        CHECKF(hot >= 12 && hot <= 42, "%d hot pixels of 256 at 10%%", hot);
+    }
+    spkr_stream_free(&s);
+    /* the fixed-pattern spreads change single pixels but not the mean much */
+    fill(img, 256, 128.0f);
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.gain_spread = 0.05f; d.threshold_spread = 0.05f;
+    CHECK_OK(spkr_simulate(&d, 1000, &s));
+    CHECKF(fabs(mean_rate(&s) - 0.6 * 128 / 255) < 0.02, "mean with spreads %g", mean_rate(&s));
+    spkr_stream_free(&s);
+}
+
+static void determinism(void) {
+    float img[40 * 16];
+    spkr_image im = {40, 16, img};
+    spkr_sim_desc d;
+    spkr_stream a, b;
+    spkr_sim_test_scene(40, 16, img);
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.seed = 42; d.photons = 8.0f; d.dark = 0.002f;
+    d.gain_spread = 0.02f; d.threshold_spread = 0.03f; d.hot_fraction = 0.01f;
+    d.motion.vx = 0.3; d.motion.rotation = 0.001; d.motion.zoom = 0.0005;
+    CHECK_OK(spkr_simulate(&d, 64, &a));
+    CHECK_OK(spkr_simulate(&d, 64, &b));
+    CHECK(memcmp(a.bits, b.bits, (size_t)64 * a.frame_bytes) == 0);
+    /* The stream of this seed on every platform: a checksum recorded once
+       (x86-64 gcc); it changes only when the simulator's model changes. */
+    CHECKF(fnv1a(a.bits, (size_t)64 * a.frame_bytes) == 0x64a433ce87132549ull, "checksum %016llx",
+           (unsigned long long)fnv1a(a.bits, (size_t)64 * a.frame_bytes));
+    spkr_stream_free(&b);
+    d.seed = 43;
+    CHECK_OK(spkr_simulate(&d, 64, &b));
+    CHECK(memcmp(a.bits, b.bits, (size_t)64 * a.frame_bytes) != 0);
+    spkr_stream_free(&a);
+    spkr_stream_free(&b);
+}
+
+/* Ground truth follows the motion convention: content moves by (vx, vy) per poll. */
+static void motion_and_ground_truth(void) {
+    enum { W = 48, H = 32 };
+    float img[W * H], g0[W * H], g3[W * H], g5[W * H];
+    float black[W * H], white[W * H];
+    spkr_image im = {W, H, img};
+    spkr_image seq[2] = {{W, H, black}, {W, H, white}};
+    spkr_sim_desc d;
+    spkr_sim sim;
+    int x, y, ok = 1;
+    spkr_sim_test_scene(W, H, img);
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.motion.vx = 1.0; d.motion.vy = -2.0;
+    CHECK_OK(spkr_sim_init(&sim, &d));
+    CHECK_OK(spkr_sim_ground_truth(&sim, 0, g0));
+    CHECK(memcmp(g0, img, sizeof(img)) == 0); /* poll 0 is the image itself */
+    CHECK_OK(spkr_sim_ground_truth(&sim, 3, g3));
+    for (y = 8; y < H - 8; y++)
+        for (x = 8; x < W - 8; x++) ok &= g3[y * W + x] == img[(y + 6) * W + (x - 3)];
+    CHECK(ok);
+    spkr_sim_free(&sim);
+    /* a half-pixel move is the average of the neighbours (bilinear sampling) */
+    d.motion.vx = 0.5; d.motion.vy = 0.0;
+    CHECK_OK(spkr_sim_init(&sim, &d));
+    CHECK_OK(spkr_sim_ground_truth(&sim, 1, g3));
+    ok = 1;
+    for (y = 1; y < H - 1; y++)
+        for (x = 1; x < W - 1; x++) ok &= fabsf(g3[y * W + x] - 0.5f * (img[y * W + x - 1] + img[y * W + x])) < 1e-3f;
+    CHECK(ok);
+    spkr_sim_free(&sim);
+    /* a quarter turn about the centre maps columns to rows */
+    d.motion.vx = 0.0; d.motion.rotation = 3.14159265358979323846 / 2;
+    {
+        float sq[32 * 32], r1[32 * 32];
+        spkr_image ims = {32, 32, sq};
+        spkr_sim_test_scene(32, 32, sq);
+        d.images = &ims;
+        CHECK_OK(spkr_sim_init(&sim, &d));
+        CHECK_OK(spkr_sim_ground_truth(&sim, 1, r1));
+        ok = 1;
+        /* screen y points down: a counter-clockwise turn sends (x, y) to (y, 31 - x) about the centre */
+        for (y = 0; y < 32; y++)
+            for (x = 0; x < 32; x++) ok &= fabsf(r1[(31 - x) * 32 + y] - sq[y * 32 + x]) < 1e-2f;
+        CHECK(ok);
+        spkr_sim_free(&sim);
+    }
+    /* an image sequence is interpolated linearly in time */
+    fill(black, W * H, 0.0f);
+    fill(white, W * H, 200.0f);
+    memset(&d, 0, sizeof(d));
+    d.images = seq; d.image_count = 2; d.polls_per_image = 10;
+    CHECK_OK(spkr_sim_init(&sim, &d));
+    CHECK_OK(spkr_sim_ground_truth(&sim, 5, g5));
+    CHECK(fabsf(g5[100] - 100.0f) < 1e-3f);
+    CHECK_OK(spkr_sim_ground_truth(&sim, 50, g5)); /* after the last image: the last image */
+    CHECK(fabsf(g5[100] - 200.0f) < 1e-3f);
+    spkr_sim_free(&sim);
+}
+
+static void bad_desc(void) {
+    float img[8];
+    spkr_image im = {8, 1, img};
+    spkr_sim_desc d;
+    spkr_sim sim;
+    fill(img, 8, 1.0f);
+    memset(&d, 0, sizeof(d));
+    CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_INVALID_ARGUMENT); /* no images */
+    d.images = &im; d.image_count = 1;
+    d.rate = 1.5f;
+    CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.rate = (float)NAN;
+    CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.rate = 0.5f; d.photons = -1.0f;
+    CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.photons = 0.0f; d.motion.vx = INFINITY;
+    CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.motion.vx = 0.0; d.width = -3;
+    CHECK(spkr_sim_init(&sim, &d) != SPKR_OK);
+    d.width = 0; im.width = 0;
+    CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_BAD_DIMENSIONS);
+}
+
+void test_sim(void) {
+    statistics();
+    determinism();
+    motion_and_ground_truth();
+    bad_desc();
+}
