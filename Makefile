@@ -35,13 +35,16 @@ deps: $(BUILD)/.deps
 $(BUILD)/.deps:
 	@mkdir -p $(BUILD)
 	@if [ ! -f $(STB_DIR)/stb_image.h ] || [ ! -f $(STB_DIR)/stb_image_write.h ]; then \
-	  echo "stb_image.h not found in $(STB_DIR): installing Debian package libstb-dev"; \
+	  echo "stb_image.h / stb_image_write.h not found in $(STB_DIR)"; \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing the Debian package libstb-dev"; \
 	    (apt-get install -y libstb-dev || (apt-get update && apt-get install -y libstb-dev)) >/dev/null || exit 1; \
 	  elif command -v sudo >/dev/null && sudo -n true 2>/dev/null; then \
+	    echo "installing the Debian package libstb-dev (sudo)"; \
 	    (sudo apt-get install -y libstb-dev || (sudo apt-get update && sudo apt-get install -y libstb-dev)) >/dev/null || exit 1; \
-	  else \
-	    echo "error: please install stb: 'sudo apt-get install libstb-dev' (Debian/Ubuntu)," ; \
+	  fi; \
+	  if [ ! -f $(STB_DIR)/stb_image.h ] || [ ! -f $(STB_DIR)/stb_image_write.h ]; then \
+	    echo "error: please install stb: 'sudo apt-get install libstb-dev' (Debian/Ubuntu),"; \
 	    echo "       or pass STB_DIR=/path/to/dir/with/stb_image.h"; exit 1; \
 	  fi; \
 	fi
