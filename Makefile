@@ -20,7 +20,11 @@ HDR     = spikerecon.h
 
 .PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode
 
-all: $(BUILD)/spikerecon
+all: $(BUILD)/spikerecon $(BUILD)/minimal
+
+$(BUILD)/minimal: examples/minimal.c $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(ALL_CFLAGS) $< -o $@ $(LDLIBS)
 
 help:
 	@echo "make            build build/spikerecon (the command-line tool)"
@@ -60,7 +64,7 @@ $(BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 $(BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
 	$(CC) $(ALL_CFLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
-test: $(BUILD)/test_runner $(BUILD)/spikerecon compile-matrix
+test: $(BUILD)/test_runner $(BUILD)/spikerecon $(BUILD)/minimal compile-matrix
 	$(BUILD)/test_runner
 	sh tests/cli_test.sh $(BUILD)/spikerecon
 

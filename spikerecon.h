@@ -269,12 +269,22 @@ typedef struct spkr_motion {
     double zoom;       /* relative scale change per poll */
 } spkr_motion;
 
+/* Where the scene is at one poll, for arbitrary paths: moved by (dx, dy)
+   pixels, rotated by `angle` radians and scaled by `scale` about the sensor
+   centre (a pose of {0, 0, 0, 1} shows the scene as it is). */
+typedef struct spkr_pose {
+    double dx, dy, angle, scale;
+} spkr_pose;
+typedef spkr_pose (*spkr_path_fn)(void *user, int64_t poll);
+
 typedef struct spkr_sim_desc {
     int width, height;        /* sensor size; 0 = size of the first image */
     const spkr_image *images; /* scene; more than one: a sequence, image i shown at */
     int image_count;          /* poll i*polls_per_image, linearly interpolated in time */
     int polls_per_image;      /* 0 = 1 */
-    spkr_motion motion;
+    spkr_motion motion;       /* constant motion, or: */
+    spkr_path_fn path;        /* a pose per poll (non-NULL overrides motion) */
+    void *path_user;
     float rate;               /* spikes per poll of a white (255) pixel; 0 = 0.6 */
     float photons;            /* photons per threshold: Poisson photon noise; 0 = none */
     float dark;               /* dark current, thresholds per poll; 0 = none */
@@ -982,13 +992,32 @@ static float spkr__sample_bilinear(const spkr_image *im, double x, double y) {
                    fy * ((1 - fx) * p[(size_t)y1 * im->width + x0] + fx * p[(size_t)y1 * im->width + x1]));
 }
 
+/* Pose of the scene at a poll: the path's, or constant motion times the poll. */
+static spkr_pose spkr__pose_at(const spkr_sim_desc *d, int64_t poll) {
+    spkr_pose p;
+    double n = (double)poll;
+    if (d->path) {
+        p = d->path(d->path_user, poll);
+        /* a path that returns NaN or Inf would poison every sample: hold the scene still */
+        if (!(fabs(p.dx) < 1e9 && fabs(p.dy) < 1e9 && fabs(p.angle) < 1e9 && fabs(p.scale) < 1e9)) {
+            p.dx = p.dy = p.angle = 0.0;
+            p.scale = 1.0;
+        }
+        return p;
+    }
+    p.dx = d->motion.vx * n;
+    p.dy = d->motion.vy * n;
+    p.angle = d->motion.rotation * n;
+    p.scale = 1.0 + d->motion.zoom * n;
+    return p;
+}
+
 /* Scene gray levels seen by the sensor at poll n (the ground truth). */
 static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_t poll, float *out) {
-    double n = (double)poll;
-    double scale = 1.0 + d->motion.zoom * n;
-    double ang = d->motion.rotation * n, ca = cos(ang), sa = sin(ang);
+    spkr_pose pose = spkr__pose_at(d, poll);
+    double scale = pose.scale, ca = cos(pose.angle), sa = sin(pose.angle);
     double csx = (width - 1) * 0.5, csy = (height - 1) * 0.5;
-    double dx = d->motion.vx * n, dy = d->motion.vy * n;
+    double dx = pose.dx, dy = pose.dy;
     int ppi = d->polls_per_image > 0 ? d->polls_per_image : 1;
     int64_t seg = poll < 0 ? 0 : poll / ppi;
     double frac = poll < 0 ? 0.0 : (double)(poll - seg * ppi) / ppi;

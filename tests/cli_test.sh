@@ -34,6 +34,15 @@ expect 0 "5 / 5 frames" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --method
 check "range: five files" test "$(ls "$T" | grep -c '^f_0[1-5]0\.png$')" -eq 5
 expect 0 "automatic exposure" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 5 -o "$T/auto.png"
 
+# the dependency-free example program
+MINIMAL=$(dirname "$TOOL")/minimal
+if [ -x "$MINIMAL" ]; then
+    expect 0 "wrote" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 250 --frames 50 -o "$T/pku.dat"
+    expect 0 "poll 25 written" -- "$MINIMAL" "$T/pku.dat" 25 "$T/m.pgm"
+    check "minimal: a 400x250 PGM" test "$(wc -c <"$T/m.pgm")" -eq $((100000 + 15))
+    expect 2 "out of range" -- "$MINIMAL" "$T/pku.dat" 50 "$T/m2.pgm"
+fi
+
 # bad usage: exit 1
 expect 1 "usage" -- "$TOOL"
 expect 1 "unknown command" -- "$TOOL" frobnicate

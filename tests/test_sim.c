@@ -162,6 +162,34 @@ static void motion_and_ground_truth(void) {
     spkr_sim_free(&sim);
 }
 
+/* A path callback: poll n is moved by (n, 0) until 4, then held. */
+static spkr_pose step_path(void *user, int64_t poll) {
+    spkr_pose p = {0.0, 0.0, 0.0, 1.0};
+    (void)user;
+    p.dx = (double)(poll < 4 ? poll : 4);
+    return p;
+}
+
+static void path(void) {
+    enum { W = 24, H = 16 };
+    float img[W * H], g2[W * H], g9[W * H];
+    spkr_image im = {W, H, img};
+    spkr_sim_desc d;
+    spkr_sim sim;
+    int x, y, ok = 1;
+    spkr_sim_test_scene(W, H, img);
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.path = step_path;
+    d.motion.vx = 100.0; /* ignored: the path wins */
+    CHECK_OK(spkr_sim_init(&sim, &d));
+    CHECK_OK(spkr_sim_ground_truth(&sim, 2, g2));
+    CHECK_OK(spkr_sim_ground_truth(&sim, 9, g9));
+    for (y = 0; y < H; y++)
+        for (x = 4; x < W; x++) ok &= g2[y * W + x] == img[y * W + x - 2] && g9[y * W + x] == img[y * W + x - 4];
+    CHECK(ok);
+    spkr_sim_free(&sim);
+}
+
 static void bad_desc(void) {
     float img[8];
     spkr_image im = {8, 1, img};
@@ -189,5 +217,6 @@ void test_sim(void) {
     statistics();
     determinism();
     motion_and_ground_truth();
+    path();
     bad_desc();
 }
