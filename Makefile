@@ -91,7 +91,7 @@ clean:
 # parts with make rules of their own (flow benchmark, fuzzing, ...)
 -include mk/*.mk
 
-$(BUILD)/bench_decode: bench/bench_decode.c $(HDR)
+$(BUILD)/bench_decode: bench/bench_decode.c bench/bench_util.h $(HDR)
 	@mkdir -p $(BUILD)
 	$(CC) $(ALL_CFLAGS) -O2 $< -o $@ $(LDLIBS)
 

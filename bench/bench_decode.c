@@ -9,32 +9,15 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
+#include "bench_util.h"
 
 #define FRAMES 2000
 #define REPEATS 9
 
-static double now_s(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-static int cmp_double(const void *a, const void *b) {
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
 static int count_frame(void *user, const uint8_t *frame, int64_t index) {
     (void)index;
     *(unsigned *)user += frame[0];
     return 0;
-}
-
-typedef struct timing { double median, min, max; } timing;
-static timing summarise(double *t, int n) {
-    timing r;
-    qsort(t, (size_t)n, sizeof(double), cmp_double);
-    r.median = t[n / 2]; r.min = t[0]; r.max = t[n - 1];
-    return r;
 }
 
 int main(void) {
@@ -63,18 +46,20 @@ int main(void) {
     printf("%-26s %10s %12s %14s %10s\n", "case", "MB/s", "frames/s", "x camera(500)", "min..max ms");
     for (c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
         spkr_format f;
-        size_t size;
+        size_t size = 0;
         uint8_t *buf;
         double times[REPEATS];
-        timing tm;
+        bench_stats tm;
         memset(&f, 0, sizeof(f));
         f.orientation = cases[c].o;
         f.row_tag_bits = cases[c].tags;
-        spkr_encoded_size(&src, &f, 0, -1, &size);
-        buf = (uint8_t *)malloc(size);
-        spkr_encode_memory(&src, &f, 0, -1, buf, size);
+        if (spkr_encoded_size(&src, &f, 0, -1, &size) != SPKR_OK || !(buf = (uint8_t *)malloc(size)) ||
+            spkr_encode_memory(&src, &f, 0, -1, buf, size) != SPKR_OK) {
+            printf("encoding failed\n");
+            return 1;
+        }
         for (i = 0; i < REPEATS; i++) {
-            double t0 = now_s();
+            double t0 = bench_now();
             spkr_decode_desc dd;
             spkr_stream s;
             memset(&dd, 0, sizeof(dd));
@@ -93,9 +78,9 @@ int main(void) {
                 if (memcmp(s.bits, src.bits, src.frame_bytes) != 0) { printf("decode mismatch\n"); return 1; }
                 spkr_stream_free(&s);
             }
-            times[i] = now_s() - t0;
+            times[i] = bench_now() - t0;
         }
-        tm = summarise(times, REPEATS);
+        tm = bench_summarise(times, REPEATS);
         printf("%-26s %10.0f %12.0f %14.2f %5.1f..%.1f\n", cases[c].name, size / tm.median / 1e6, FRAMES / tm.median,
                size / tm.median / 500e6, tm.min * 1e3, tm.max * 1e3);
         free(buf);
@@ -105,16 +90,16 @@ int main(void) {
     for (c = 0; c < 4; c++) {
         static const char *names[] = {"TFP, 41 polls", "TFP, 13 polls", "TFI, m=1, search 40", "TFI, m=4, search 40"};
         double times[REPEATS];
-        timing tm;
+        bench_stats tm;
         for (i = 0; i < REPEATS; i++) {
-            double t0 = now_s();
+            double t0 = bench_now();
             if (c == 0) spkr_tfp(&src, 1000 + i, 41, rate);
             else if (c == 1) spkr_tfp(&src, 1000 + i, 13, rate);
             else if (c == 2) spkr_tfi(&src, 1000 + i, 1, 40, rate);
             else spkr_tfi(&src, 1000 + i, 4, 40, rate);
-            times[i] = now_s() - t0;
+            times[i] = bench_now() - t0;
         }
-        tm = summarise(times, REPEATS);
+        tm = bench_summarise(times, REPEATS);
         printf("%-26s %10.2f %12.0f %14.3f\n", names[c], tm.median * 1e3, 1.0 / tm.median, 1.0 / tm.median / 40000.0);
     }
     spkr_stream_free(&src);
