@@ -50,6 +50,7 @@
        5. optical flow
        6. temporal filtering: STF, LTF, MAHTF
        7. camera capture (SPIKERECON_WITH_HIDAPI)
+       8. evaluation: PSNR and SSIM against ground truth
 */
 #ifndef SPIKERECON_H
 #define SPIKERECON_H
@@ -61,6 +62,17 @@
 #define SPKR_VERSION_MINOR 1
 #define SPKR_VERSION_PATCH 0
 #define SPKR_VERSION_STRING "0.1.0"
+
+/* Limits on untrusted sizes (override by defining them first). */
+#ifndef SPKR_MAX_DIMENSION
+#define SPKR_MAX_DIMENSION 16384
+#endif
+#ifndef SPKR_MAX_PIXELS
+#define SPKR_MAX_PIXELS (1 << 26)
+#endif
+#ifndef SPKR_MAX_FRAMES
+#define SPKR_MAX_FRAMES (1 << 24)
+#endif
 
 #ifndef SPKRDEF
 #ifdef SPIKERECON_STATIC
@@ -257,12 +269,22 @@ typedef struct spkr_motion {
     double zoom;       /* relative scale change per poll */
 } spkr_motion;
 
+/* Where the scene is at one poll, for arbitrary paths: moved by (dx, dy)
+   pixels, rotated by `angle` radians and scaled by `scale` about the sensor
+   centre (a pose of {0, 0, 0, 1} shows the scene as it is). */
+typedef struct spkr_pose {
+    double dx, dy, angle, scale;
+} spkr_pose;
+typedef spkr_pose (*spkr_path_fn)(void *user, int64_t poll);
+
 typedef struct spkr_sim_desc {
     int width, height;        /* sensor size; 0 = size of the first image */
     const spkr_image *images; /* scene; more than one: a sequence, image i shown at */
     int image_count;          /* poll i*polls_per_image, linearly interpolated in time */
     int polls_per_image;      /* 0 = 1 */
-    spkr_motion motion;
+    spkr_motion motion;       /* constant motion, or: */
+    spkr_path_fn path;        /* a pose per poll (non-NULL overrides motion) */
+    void *path_user;
     float rate;               /* spikes per poll of a white (255) pixel; 0 = 0.6 */
     float photons;            /* photons per threshold: Poisson photon noise; 0 = none */
     float dark;               /* dark current, thresholds per poll; 0 = none */
@@ -296,6 +318,10 @@ SPKRDEF spkr_result spkr_sim_ground_truth(const spkr_sim *sim, int64_t poll, flo
 SPKRDEF void spkr_sim_free(spkr_sim *sim);
 /* Convenience: simulate polls [0, frames) into *out (initialised by the call). */
 SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out);
+/* A built-in test scene of any size, gray levels 16..240: a large "F" (so
+   flips and transposes show), a gradient, rings, bars of several spatial
+   frequencies and a fine texture. Deterministic; for demos and tests. */
+SPKRDEF void spkr_sim_test_scene(int width, int height, float *gray);
 
 /* ======================================================================== */
 /* 4. Light inference: TFI, multi-cycle TFI, TFP, gray conversion           */
@@ -309,8 +335,8 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
 /* TFI (paper eq. 8-11): with P the m-th spike before t (k < t) and N the m-th
    spike at or after t (k >= t), rate = (2m-1) / (N - P) spikes per poll.
    m 0 = 1 (eq. 8). The search goes at most `search` polls each way (0 = 40).
-   Where fewer than m spikes are found on a side, the spikes found inside the
-   search window are used: (count-1) / (last - first) for count >= 2, and
+   Where fewer than m spikes are found on a side, the spikes found (at most m
+   on each side, inside the search window) are used: (count-1) / (last - first) for count >= 2, and
    1 / (2*search) for a single spike (the longest interval); no spike at all
    gives 0. */
 SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate);
@@ -422,6 +448,19 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 
 /* [[SPKR_CAMERA_API]] section 7 declarations go here */
 
+/* ======================================================================== */
+/* 8. Evaluation: PSNR and SSIM against a ground truth                      */
+/* ======================================================================== */
+
+/* PSNR in dB of a against b (gray levels 0..255, n values); identical images
+   give 100 dB (the cap keeps the figure finite). */
+SPKRDEF double spkr_psnr(const float *a, const float *b, size_t n);
+SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n);
+/* SSIM as Wang et al. 2004: 11x11 Gaussian window (sigma 1.5), K1 0.01,
+   K2 0.03, L 255, mean over the positions where the window fits (the whole
+   image when it is smaller than 11 px: the window is then clipped). */
+SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height);
+
 #ifdef __cplusplus
 }
 #endif
@@ -445,15 +484,6 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 #endif
 #include <stdlib.h>
 
-#ifndef SPKR_MAX_DIMENSION
-#define SPKR_MAX_DIMENSION 16384
-#endif
-#ifndef SPKR_MAX_PIXELS
-#define SPKR_MAX_PIXELS (1 << 26)
-#endif
-#ifndef SPKR_MAX_FRAMES
-#define SPKR_MAX_FRAMES (1 << 24)
-#endif
 
 /* ======================================================================== */
 /* 1. Common                                                                */
@@ -980,9 +1010,412 @@ SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, con
 }
 #endif /* SPKR_NO_STDIO */
 
-/* [[SPKR_SIM_IMPL]] */
+/* ======================================================================== */
+/* 3. Simulator: integrate-and-fire sensor over a moving scene               */
+/* ======================================================================== */
+/* Portable randomness: a counter-based hash (splitmix64 finaliser) of
+   (seed, pixel, poll, draw), so every value depends only on its coordinates:
+   the same seed gives the same stream on every platform and in any order.
+   Only integer arithmetic and correctly rounded IEEE operations (+ - * / sqrt,
+   ldexp) are used, never the platform's exp/log/rand. */
 
-/* [[SPKR_INFER_IMPL]] */
+static uint64_t spkr__mix64(uint64_t z) {
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+static uint64_t spkr__hash4(uint64_t seed, uint64_t a, uint64_t b, uint64_t c) {
+    return spkr__mix64(spkr__mix64(spkr__mix64(seed ^ spkr__mix64(a)) ^ b) ^ c);
+}
+/* uniform in [0, 1) with 53 bits */
+static double spkr__uniform(uint64_t h) { return (double)(h >> 11) * (1.0 / 9007199254740992.0); }
+/* approximately standard normal: Irwin-Hall sum of 12 uniforms minus 6 (bounded to +-6) */
+static double spkr__normal(uint64_t seed, uint64_t a, uint64_t b) {
+    double s = 0.0;
+    uint64_t i;
+    for (i = 0; i < 12; i++) s += spkr__uniform(spkr__hash4(seed, a, b, 100u + i));
+    return s - 6.0;
+}
+/* exp(x) for x <= 0 without libm: x = -k ln2 + r, r in (-ln2, 0], Taylor series
+   of exp(r) to 1e-17, then an exact scaling by 2^-k. */
+static double spkr__exp_nonpositive(double x) {
+    const double ln2 = 0.69314718055994530942;
+    double r, term = 1.0, sum = 1.0;
+    int k, i;
+    if (x < -700.0) return 0.0;
+    k = (int)(-x / ln2);
+    r = x + k * ln2;
+    for (i = 1; i < 20; i++) { term *= r / i; sum += term; }
+    return ldexp(sum, -k);
+}
+/* Poisson(mean) sample from the hash stream of one (pixel, poll): inversion
+   for small means, rounded normal approximation (mean >= 64) otherwise. */
+static uint32_t spkr__poisson(uint64_t seed, uint64_t pixel, uint64_t poll, double mean) {
+    if (mean <= 0.0) return 0;
+    if (mean < 64.0) {
+        double u = spkr__uniform(spkr__hash4(seed, pixel, poll, 1u));
+        double p = spkr__exp_nonpositive(-mean), cdf = p;
+        uint32_t k = 0;
+        while (u > cdf && k < 1000u) { k++; p *= mean / k; cdf += p; }
+        return k;
+    } else {
+        double z = spkr__normal(seed ^ 0x5DEECE66Dull, pixel, poll);
+        double k = mean + sqrt(mean) * z + 0.5;
+        return k <= 0.0 ? 0u : (uint32_t)k;
+    }
+}
+
+/* Bilinear sample of image at (x, y), coordinates clamped to the image
+   (the scene's edge pixels extend outwards). */
+static float spkr__sample_bilinear(const spkr_image *im, double x, double y) {
+    int x0, y0, x1, y1;
+    double fx, fy;
+    const float *p = im->pixels;
+    if (x < 0.0) x = 0.0;
+    if (y < 0.0) y = 0.0;
+    if (x > im->width - 1) x = im->width - 1;
+    if (y > im->height - 1) y = im->height - 1;
+    x0 = (int)x; y0 = (int)y;
+    x1 = x0 + 1 < im->width ? x0 + 1 : x0;
+    y1 = y0 + 1 < im->height ? y0 + 1 : y0;
+    fx = x - x0; fy = y - y0;
+    return (float)((1 - fy) * ((1 - fx) * p[(size_t)y0 * im->width + x0] + fx * p[(size_t)y0 * im->width + x1]) +
+                   fy * ((1 - fx) * p[(size_t)y1 * im->width + x0] + fx * p[(size_t)y1 * im->width + x1]));
+}
+
+/* Pose of the scene at a poll: the path's, or constant motion times the poll. */
+static spkr_pose spkr__pose_at(const spkr_sim_desc *d, int64_t poll) {
+    spkr_pose p;
+    double n = (double)poll;
+    if (d->path) {
+        p = d->path(d->path_user, poll);
+        /* a path that returns NaN or Inf would poison every sample: hold the scene still */
+        if (!(fabs(p.dx) < 1e9 && fabs(p.dy) < 1e9 && fabs(p.angle) < 1e9 && fabs(p.scale) < 1e9)) {
+            p.dx = p.dy = p.angle = 0.0;
+            p.scale = 1.0;
+        }
+        return p;
+    }
+    p.dx = d->motion.vx * n;
+    p.dy = d->motion.vy * n;
+    p.angle = d->motion.rotation * n;
+    p.scale = 1.0 + d->motion.zoom * n;
+    return p;
+}
+
+/* Scene gray levels seen by the sensor at poll n (the ground truth). */
+static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_t poll, float *out) {
+    spkr_pose pose = spkr__pose_at(d, poll);
+    double scale = pose.scale, ca = cos(pose.angle), sa = sin(pose.angle);
+    double csx = (width - 1) * 0.5, csy = (height - 1) * 0.5;
+    double dx = pose.dx, dy = pose.dy;
+    int ppi = d->polls_per_image > 0 ? d->polls_per_image : 1;
+    int64_t seg = poll < 0 ? 0 : poll / ppi;
+    double frac = poll < 0 ? 0.0 : (double)(poll - seg * ppi) / ppi;
+    const spkr_image *a, *b;
+    int x, y;
+    if (seg >= d->image_count - 1) { seg = d->image_count - 1; frac = 0.0; }
+    a = &d->images[seg];
+    b = frac > 0.0 ? &d->images[seg + 1] : a;
+    if (scale < 1e-3) scale = 1e-3; /* a zoom that shrinks the scene to nothing: keep the map invertible */
+    for (y = 0; y < height; y++) {
+        for (x = 0; x < width; x++) {
+            /* undo the move, the rotation (counter-clockwise as seen: right turns to up) and the scale */
+            double px = x - csx - dx, py = y - csy - dy;
+            double qx = (ca * px - sa * py) / scale, qy = (sa * px + ca * py) / scale;
+            float va = spkr__sample_bilinear(a, qx + (a->width - 1) * 0.5, qy + (a->height - 1) * 0.5);
+            float g = va;
+            if (b != a) {
+                float vb = spkr__sample_bilinear(b, qx + (b->width - 1) * 0.5, qy + (b->height - 1) * 0.5);
+                g = (float)((1.0 - frac) * va + frac * vb);
+            }
+            out[(size_t)y * width + x] = g < 0.0f ? 0.0f : (g > 255.0f ? 255.0f : g);
+        }
+    }
+}
+
+static spkr_result spkr__sim_check(const spkr_sim_desc *d, spkr_sim_desc *out, int *w, int *h) {
+    int i;
+    spkr_result r;
+    if (!d || !d->images || d->image_count <= 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    for (i = 0; i < d->image_count; i++) {
+        const spkr_image *im = &d->images[i];
+        if (!im->pixels) return SPKR_ERROR_INVALID_ARGUMENT;
+        r = spkr__check_size(im->width, im->height);
+        if (r != SPKR_OK) return r;
+    }
+    *out = *d;
+    *w = d->width > 0 ? d->width : d->images[0].width;
+    *h = d->height > 0 ? d->height : d->images[0].height;
+    if (d->width < 0 || d->height < 0) return SPKR_ERROR_BAD_DIMENSIONS;
+    r = spkr__check_size(*w, *h);
+    if (r != SPKR_OK) return r;
+    if (out->rate == 0.0f) out->rate = 0.6f;
+    /* finite, non-negative parameters only: NaN would poison every charge */
+    if (!(out->rate > 0.0f && out->rate <= 1.0f) || !(out->photons >= 0.0f && out->photons <= 1e6f) ||
+        !(out->dark >= 0.0f && out->dark <= 1.0f) || !(out->gain_spread >= 0.0f && out->gain_spread <= 1.0f) ||
+        !(out->threshold_spread >= 0.0f && out->threshold_spread <= 0.5f) ||
+        !(out->hot_fraction >= 0.0f && out->hot_fraction <= 1.0f) || out->polls_per_image < 0)
+        return SPKR_ERROR_INVALID_ARGUMENT;
+    if (!(fabs(out->motion.vx) < 1e6 && fabs(out->motion.vy) < 1e6 && fabs(out->motion.rotation) < 1e3 &&
+          fabs(out->motion.zoom) < 1e3))
+        return SPKR_ERROR_INVALID_ARGUMENT;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_sim_init(spkr_sim *sim, const spkr_sim_desc *desc) {
+    spkr_sim s;
+    spkr_result r;
+    size_t n, k;
+    const spkr_allocator *al;
+    if (!sim) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&s, 0, sizeof(s));
+    r = spkr__sim_check(desc, &s.desc, &s.width, &s.height);
+    if (r != SPKR_OK) return r;
+    al = &s.desc.allocator;
+    n = (size_t)s.width * (size_t)s.height;
+    s.charge = (uint32_t *)spkr__calloc(al, n, sizeof(uint32_t));
+    s.threshold = (uint32_t *)spkr__calloc(al, n, sizeof(uint32_t));
+    s.gain = (float *)spkr__calloc(al, n, sizeof(float));
+    s.hot = (uint8_t *)spkr__calloc(al, n, 1);
+    s.light = (float *)spkr__calloc(al, n, sizeof(float));
+    if (!s.charge || !s.threshold || !s.gain || !s.hot || !s.light) {
+        spkr_sim_free(&s);
+        return SPKR_ERROR_OUT_OF_MEMORY;
+    }
+    for (k = 0; k < n; k++) {
+        uint64_t seed = s.desc.seed;
+        double th = 1.0 + s.desc.threshold_spread * spkr__normal(seed, k, (uint64_t)-1);
+        double g = 1.0 + s.desc.gain_spread * spkr__normal(seed, k, (uint64_t)-2);
+        if (th < 0.25) th = 0.25; /* spreads above 12% could give tiny thresholds: keep 1/4 of nominal */
+        if (g < 0.0) g = 0.0;     /* a gain cannot be negative */
+        s.threshold[k] = (uint32_t)(th * SPKR_SIM_ONE + 0.5);
+        s.gain[k] = (float)g;
+        /* initial charge uniform in [0, threshold) */
+        s.charge[k] = (uint32_t)(spkr__uniform(spkr__hash4(seed, k, (uint64_t)-3, 0)) * s.threshold[k]);
+        s.hot[k] = s.desc.hot_fraction > 0.0f && spkr__uniform(spkr__hash4(seed, k, (uint64_t)-4, 0)) < s.desc.hot_fraction;
+    }
+    *sim = s;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_sim_step(spkr_sim *sim, uint8_t *frame_bits) {
+    size_t n, k;
+    const spkr_sim_desc *d;
+    double unit, photons;
+    if (!sim || !sim->charge || !frame_bits) return SPKR_ERROR_INVALID_ARGUMENT;
+    d = &sim->desc;
+    n = (size_t)sim->width * (size_t)sim->height;
+    spkr__scene_at(d, sim->width, sim->height, sim->poll, sim->light);
+    memset(frame_bits, 0, (n + 7u) / 8u);
+    photons = d->photons;
+    unit = photons > 0.0 ? SPKR_SIM_ONE / photons : 0.0; /* charge of one photon */
+    for (k = 0; k < n; k++) {
+        /* expected charge this poll, in thresholds: photo-current plus dark current */
+        double mean = d->rate * sim->gain[k] * (sim->light[k] / 255.0) + d->dark;
+        uint64_t add;
+        if (photons > 0.0) add = (uint64_t)(spkr__poisson(d->seed, k, (uint64_t)sim->poll, mean * photons) * unit + 0.5);
+        else add = (uint64_t)(mean * SPKR_SIM_ONE + 0.5);
+        add += sim->charge[k];
+        if (sim->hot[k] || add >= sim->threshold[k]) {
+            frame_bits[k >> 3] = (uint8_t)(frame_bits[k >> 3] | (1u << (k & 7)));
+            if (add >= sim->threshold[k]) add -= sim->threshold[k]; /* keep the residual charge */
+        }
+        /* one spike per poll at most: the flag is binary, so a pixel brighter
+           than one threshold per poll saturates (charge capped below threshold) */
+        if (add >= sim->threshold[k]) add = sim->threshold[k] - 1u;
+        sim->charge[k] = (uint32_t)add;
+    }
+    sim->poll++;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_sim_ground_truth(const spkr_sim *sim, int64_t poll, float *gray) {
+    if (!sim || !sim->charge || !gray) return SPKR_ERROR_INVALID_ARGUMENT;
+    spkr__scene_at(&sim->desc, sim->width, sim->height, poll, gray);
+    return SPKR_OK;
+}
+
+SPKRDEF void spkr_sim_free(spkr_sim *sim) {
+    const spkr_allocator *al;
+    if (!sim) return;
+    al = &sim->desc.allocator;
+    spkr__free(al, sim->charge);
+    spkr__free(al, sim->threshold);
+    spkr__free(al, sim->gain);
+    spkr__free(al, sim->hot);
+    spkr__free(al, sim->light);
+    sim->charge = sim->threshold = NULL;
+    sim->gain = sim->light = NULL;
+    sim->hot = NULL;
+}
+
+SPKRDEF void spkr_sim_test_scene(int width, int height, float *gray) {
+    int x, y;
+    double sx, sy;
+    if (!gray || width <= 0 || height <= 0) return;
+    sx = 1.0 / width;
+    sy = 1.0 / height;
+    for (y = 0; y < height; y++) {
+        for (x = 0; x < width; x++) {
+            double u = x * sx, v = y * sy, g;
+            double cx = u - 0.72, cy = (v - 0.35) * height * sx, rr = sqrt(cx * cx + cy * cy);
+            /* background: diagonal gradient plus a fine deterministic texture */
+            g = 60.0 + 110.0 * (0.6 * u + 0.4 * v);
+            g += 14.0 * ((spkr__mix64((uint64_t)(x / 2) * 7919u + (uint64_t)(y / 2) * 104729u) >> 40) / 16777216.0 - 0.5);
+            /* rings, upper right */
+            if (rr < 0.2) g = 128.0 + 90.0 * cos(rr * 80.0);
+            /* bars of rising frequency, bottom strip */
+            if (v > 0.78) g = 128.0 + 100.0 * (sin(u * u * 180.0) > 0 ? 1.0 : -1.0) * (v > 0.89 ? 0.5 : 1.0);
+            /* the F: a vertical stroke, a top bar and a shorter middle bar */
+            if ((u > 0.10 && u < 0.16 && v > 0.12 && v < 0.70) || (u > 0.10 && u < 0.40 && v > 0.12 && v < 0.22) ||
+                (u > 0.10 && u < 0.30 && v > 0.37 && v < 0.46))
+                g = 230.0;
+            gray[(size_t)y * width + x] = (float)(g < 16.0 ? 16.0 : (g > 240.0 ? 240.0 : g));
+        }
+    }
+}
+
+SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out) {
+    spkr_sim sim;
+    spkr_stream s;
+    spkr_result r;
+    int t;
+    if (!out || frames < 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr_sim_init(&sim, desc);
+    if (r != SPKR_OK) return r;
+    r = spkr_stream_init(&s, sim.width, sim.height, &sim.desc.allocator);
+    if (r == SPKR_OK) r = spkr_stream_reserve(&s, frames);
+    for (t = 0; t < frames && r == SPKR_OK; t++) {
+        r = spkr_sim_step(&sim, s.bits + (size_t)t * s.frame_bytes);
+        if (r == SPKR_OK) s.frames++;
+    }
+    spkr_sim_free(&sim);
+    if (r != SPKR_OK) { spkr_stream_free(&s); return r; }
+    *out = s;
+    return SPKR_OK;
+}
+
+/* ======================================================================== */
+/* 4. Light inference: TFI, multi-cycle TFI, TFP, gray conversion           */
+/* ======================================================================== */
+/* Turns spikes around one poll into light in spikes per poll, pixel by pixel,
+   without looking at neighbours or motion: the preliminary estimates that the
+   temporal filters refine, and the baselines they are measured against. */
+
+static spkr_result spkr__check_poll(const spkr_stream *s, int t, const void *out) {
+    if (!s || !s->bits || !out) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (t < 0 || t >= s->frames) return SPKR_ERROR_OUT_OF_RANGE;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rate) {
+    size_t n, k;
+    int t0, t1, tt;
+    float inv;
+    spkr_result r = spkr__check_poll(s, t, rate);
+    if (r != SPKR_OK) return r;
+    if (window < 0 || window > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (window == 0) window = 41;
+    n = (size_t)s->width * (size_t)s->height;
+    t0 = spkr__clampi(t - window / 2, 0, s->frames);
+    t1 = spkr__clampi(t - window / 2 + window, 0, s->frames);
+    memset(rate, 0, n * sizeof(float));
+    for (tt = t0; tt < t1; tt++) {
+        const uint8_t *f = s->bits + (size_t)tt * s->frame_bytes;
+        for (k = 0; k < n; k++) rate[k] += (float)((f[k >> 3] >> (k & 7)) & 1);
+    }
+    inv = 1.0f / (float)(t1 - t0); /* t1 > t0: t is inside the stream and window >= 1 */
+    for (k = 0; k < n; k++) rate[k] *= inv;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate) {
+    size_t n, k;
+    int lo, hi;
+    spkr_result r = spkr__check_poll(s, t, rate);
+    if (r != SPKR_OK) return r;
+    if (m < 0 || search < 0 || m > 65535 || search > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (m == 0) m = 1;
+    if (search == 0) search = 40;
+    n = (size_t)s->width * (size_t)s->height;
+    lo = t - search < 0 ? 0 : t - search;                          /* earliest poll searched */
+    hi = t + search - 1 >= s->frames ? s->frames - 1 : t + search - 1; /* latest poll searched */
+    for (k = 0; k < n; k++) {
+        size_t byte = k >> 3;
+        unsigned bit = (unsigned)(k & 7);
+        int before = 0, after = 0, first = -1, last = -1, q;
+        /* m-th spike before t (k < t) */
+        for (q = t - 1; q >= lo && before < m; q--)
+            if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { before++; first = q; }
+        /* m-th spike at or after t */
+        for (q = t; q <= hi && after < m; q++)
+            if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { after++; last = q; }
+        if (before == m && after == m) rate[k] = (float)(2 * m - 1) / (float)(last - first);
+        else {
+            int count = before + after;
+            if (count >= 2) {
+                if (first < 0) { /* all found spikes after t: first is the earliest of them */
+                    for (q = t; q <= hi; q++)
+                        if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { first = q; break; }
+                }
+                if (last < 0) { /* all before t: last is the latest of them */
+                    for (q = t - 1; q >= lo; q--)
+                        if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { last = q; break; }
+                }
+                rate[k] = (float)(count - 1) / (float)(last - first);
+            } else if (count == 1) {
+                rate[k] = 1.0f / (float)(2 * search); /* one spike in the window: the longest interval */
+            } else {
+                rate[k] = 0.0f;
+            }
+        }
+    }
+    return SPKR_OK;
+}
+
+SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray) {
+    size_t k;
+    /* a zero, negative or NaN white rate would divide by nothing: fall back to 1 spike per poll */
+    float scale = 255.0f / (white_rate > 1e-6f ? white_rate : 1.0f);
+    for (k = 0; k < n; k++) {
+        float g = rate[k] * scale + 0.5f;
+        gray[k] = (uint8_t)(g >= 255.0f ? 255 : (g > 0.0f ? (int)g : 0)); /* NaN compares false: 0 */
+    }
+}
+
+SPKRDEF float spkr_auto_white_rate(const spkr_stream *s) {
+    size_t n, k, hist_total = 0, target, acc = 0;
+    uint32_t *count, hot_limit;
+    uint32_t hist[1025];
+    int t, b;
+    if (!s || !s->bits || s->frames <= 0) return 1e-6f;
+    n = (size_t)s->width * (size_t)s->height;
+    count = (uint32_t *)spkr__calloc(&s->allocator, n, sizeof(uint32_t));
+    if (!count) return 1.0f; /* no memory for the statistics: assume the full scale */
+    for (t = 0; t < s->frames; t++) {
+        const uint8_t *f = s->bits + (size_t)t * s->frame_bytes;
+        for (k = 0; k < n; k++) count[k] += (uint32_t)((f[k >> 3] >> (k & 7)) & 1);
+    }
+    /* histogram of per-pixel rates in 1/1024 steps; hot pixels left out */
+    memset(hist, 0, sizeof(hist));
+    hot_limit = (uint32_t)(0.95 * s->frames);
+    for (k = 0; k < n; k++) {
+        if (s->frames >= 20 && count[k] > hot_limit) continue;
+        hist[(size_t)((double)count[k] / s->frames * 1024.0)]++;
+        hist_total++;
+    }
+    spkr__free(&s->allocator, count);
+    if (hist_total == 0) return 1.0f; /* every pixel hot */
+    target = (size_t)(0.995 * (double)hist_total);
+    for (b = 0; b <= 1024; b++) {
+        acc += hist[b];
+        if (acc > target) break;
+    }
+    if (b > 1024) b = 1024;
+    return (b + 1) / 1024.0f > 1e-6f ? (float)(b + 1) / 1024.0f : 1e-6f;
+}
 
 /* ======================================================================== */
 /* 5. Optical flow                                                          */
@@ -1777,6 +2210,88 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 /* [[SPKR_FILTER_IMPL]] section 6 implementation goes here */
 
 /* [[SPKR_CAMERA_IMPL]] section 7 implementation goes here */
+
+/* ======================================================================== */
+/* 8. Evaluation                                                            */
+/* ======================================================================== */
+
+SPKRDEF double spkr_psnr(const float *a, const float *b, size_t n) {
+    double se = 0.0, mse;
+    size_t k;
+    if (!a || !b || n == 0) return 0.0;
+    for (k = 0; k < n; k++) { double d = (double)a[k] - b[k]; se += d * d; }
+    mse = se / (double)n;
+    if (mse < 255.0 * 255.0 * 1e-10) return 100.0; /* 100 dB cap for (near) identical images */
+    return 10.0 * log10(255.0 * 255.0 / mse);
+}
+
+SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n) {
+    double se = 0.0, mse;
+    size_t k;
+    if (!a || !b || n == 0) return 0.0;
+    for (k = 0; k < n; k++) { double d = (double)a[k] - b[k]; se += d * d; }
+    mse = se / (double)n;
+    if (mse < 255.0 * 255.0 * 1e-10) return 100.0;
+    return 10.0 * log10(255.0 * 255.0 / mse);
+}
+
+/* Separable Gaussian SSIM: window sums of a, b, a^2, b^2, ab by two 1-D passes. */
+SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height) {
+    const double c1 = (0.01 * 255) * (0.01 * 255), c2 = (0.03 * 255) * (0.03 * 255);
+    double g[11], gs = 0.0, total = 0.0;
+    size_t n;
+    double *buf, *tmp;
+    int x, y, i, ch, x0, x1, y0, y1, count = 0;
+    if (!a || !b || width <= 0 || height <= 0) return 0.0;
+    for (i = 0; i < 11; i++) { g[i] = exp(-(i - 5) * (i - 5) / (2.0 * 1.5 * 1.5)); gs += g[i]; }
+    for (i = 0; i < 11; i++) g[i] /= gs;
+    if (!spkr__mul_size((size_t)width, (size_t)height, &n) || n > SIZE_MAX / (6 * sizeof(double))) return 0.0;
+    buf = (double *)malloc(n * 5 * sizeof(double));
+    tmp = (double *)malloc(n * sizeof(double));
+    if (!buf || !tmp) { free(buf); free(tmp); return 0.0; }
+    /* window fits: centres [5, size-6]; for images under 11 px use every pixel and clip */
+    x0 = width >= 11 ? 5 : 0;  x1 = width >= 11 ? width - 6 : width - 1;
+    y0 = height >= 11 ? 5 : 0; y1 = height >= 11 ? height - 6 : height - 1;
+    for (ch = 0; ch < 5; ch++) {
+        double *out = buf + (size_t)ch * n;
+        for (y = 0; y < height; y++)
+            for (x = 0; x < width; x++) {
+                double s = 0.0, ws = 0.0;
+                for (i = -5; i <= 5; i++) {
+                    int xx = x + i;
+                    size_t k;
+                    double va, vb, v;
+                    if (xx < 0 || xx >= width) continue;
+                    k = (size_t)y * width + xx;
+                    va = a[k]; vb = b[k];
+                    v = ch == 0 ? va : ch == 1 ? vb : ch == 2 ? va * va : ch == 3 ? vb * vb : va * vb;
+                    s += g[i + 5] * v; ws += g[i + 5];
+                }
+                tmp[(size_t)y * width + x] = s / ws;
+            }
+        for (y = y0; y <= y1; y++)
+            for (x = x0; x <= x1; x++) {
+                double s = 0.0, ws = 0.0;
+                for (i = -5; i <= 5; i++) {
+                    int yy = y + i;
+                    if (yy < 0 || yy >= height) continue;
+                    s += g[i + 5] * tmp[(size_t)yy * width + x]; ws += g[i + 5];
+                }
+                out[(size_t)y * width + x] = s / ws;
+            }
+    }
+    for (y = y0; y <= y1; y++)
+        for (x = x0; x <= x1; x++) {
+            size_t k = (size_t)y * width + x;
+            double ma = buf[k], mb = buf[n + k];
+            double va = buf[2 * n + k] - ma * ma, vb = buf[3 * n + k] - mb * mb, cov = buf[4 * n + k] - ma * mb;
+            total += ((2 * ma * mb + c1) * (2 * cov + c2)) / ((ma * ma + mb * mb + c1) * (va + vb + c2));
+            count++;
+        }
+    free(buf);
+    free(tmp);
+    return count ? total / count : 0.0;
+}
 
 #endif /* SPIKERECON_IMPLEMENTATION_DONE */
 #endif /* SPIKERECON_IMPLEMENTATION */
