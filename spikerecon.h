@@ -1285,6 +1285,7 @@ SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_st
     if (!out || frames < 0) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr_sim_init(&sim, desc);
     if (r != SPKR_OK) return r;
+    memset(&s, 0, sizeof(s)); /* a failed init must not leave s.bits for spkr_stream_free to free */
     r = spkr_stream_init(&s, sim.width, sim.height, &sim.desc.allocator);
     if (r == SPKR_OK) r = spkr_stream_reserve(&s, frames);
     for (t = 0; t < frames && r == SPKR_OK; t++) {

@@ -1,7 +1,7 @@
 /* test_flow.c - tests of section 5, optical flow: accuracy on textured pairs
    with exact ground truth, numerical stability on hostile images, warm start
    and workspace reuse, the bilinear warp, .flo files and the colour wheel.
-   Spike-derived pairs join once the simulator (section 3) is on main. */
+   Spike-derived pairs: TFP frames of the simulator with a known translation. */
 #include "test.h"
 #include "flow_cases.h"
 #include <stdlib.h>
@@ -304,7 +304,50 @@ static void test_flow_colours(void) {
     CHECK(rgb[3] == 255 && rgb[4] < 40);
 }
 
+/* Spike-derived pairs: the scene moves (0.05, -0.025) px per poll under the
+   simulated sensor; TFP frames 40 polls apart, windows of 8 and 32 polls. */
+static void test_flow_spikes(void) {
+    static const int windows[2] = {8, 32};
+    static const double bounds[2] = {0.16, 0.07};
+    fc_motion still = {0, 0, 0, 0};
+    flow_pair p;
+    spkr_flow_desc d;
+    spkr_sim_desc sd;
+    spkr_stream s;
+    spkr_image img;
+    size_t i, n;
+    int k;
+    if (!pair_alloc(&p, 160, 100)) { CHECK(0); return; }
+    n = (size_t)p.w * p.h;
+    fc_render(&still, p.w, p.h, 0, 0, 0, p.gu); /* the scene */
+    img.width = p.w; img.height = p.h; img.pixels = p.gu;
+    memset(&sd, 0, sizeof(sd));
+    sd.images = &img;
+    sd.image_count = 1;
+    sd.motion.vx = 0.05;
+    sd.motion.vy = -0.025;
+    sd.seed = 3;
+    memset(&d, 0, sizeof(d));
+    CHECK_OK(spkr_simulate(&sd, 32 + 40 + 32, &s));
+    for (k = 0; k < 2; k++) {
+        double epe;
+        CHECK_OK(spkr_tfp(&s, 32, windows[k], p.c));
+        for (i = 0; i < n; i++) p.a[i] = 255.0f * p.c[i] / 0.6f;
+        CHECK_OK(spkr_tfp(&s, 32 + 40, windows[k], p.c));
+        for (i = 0; i < n; i++) p.b[i] = 255.0f * p.c[i] / 0.6f;
+        CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, NULL));
+        for (i = 0; i < n; i++) { p.gu[i] = 2.0f; p.gv[i] = -1.0f; }
+        epe = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
+        if (getenv("SPKR_FLOW_VERBOSE")) fprintf(stderr, "  spike TFP%d EPE %.4f\n", windows[k], epe);
+        CHECKF(epe < bounds[k], "spike TFP%d: EPE %.4f >= %.2f", windows[k], epe, bounds[k]);
+        fc_render(&still, p.w, p.h, 0, 0, 0, p.gu);
+    }
+    spkr_stream_free(&s);
+    pair_free(&p);
+}
+
 void test_flow(void) {
+    test_flow_spikes();
     test_flow_warp();
     test_flow_flo();
     test_flow_colours();
