@@ -86,7 +86,6 @@ static int make_case(bcase *c, const char *name) {
     return c->a && c->b && c->gu && c->gv;
 }
 
-#ifdef BENCH_WITH_SIM
 /* Spike-derived pair: the textured scene moves (vx, vy) px per poll under the
    simulated sensor; TFP frames (window `win` polls) centred on polls t0 and
    t0 + dt, in gray levels (255 * rate / 0.6). Ground truth: dt * (vx, vy). */
@@ -121,7 +120,6 @@ static int make_spike_case(bcase *c, int win, int dt) {
     free(rate);
     return ok;
 }
-#endif
 
 int main(void) {
     static const fc_motion motions[3] = {{2.5, -1.25, 0, 0}, {3, 1.5, 1, 0.005}, {0, 0, 0, 0}};
@@ -140,10 +138,8 @@ int main(void) {
         fc_truth(&motions[i], W, H, cases[nc].gu, cases[nc].gv);
         nc++;
     }
-#ifdef BENCH_WITH_SIM
     if (make_spike_case(&cases[nc], 8, 40)) nc++;
     if (make_spike_case(&cases[nc], 32, 40)) nc++;
-#endif
     memset(methods, 0, sizeof(methods));
     methods[nm].name = "spikerecon default"; nm++;
     methods[nm].name = "spikerecon fast (it 10)"; methods[nm].desc.iterations = 10; nm++;
@@ -159,9 +155,6 @@ int main(void) {
 #endif
     printf("optical flow, %dx%d, one thread, %d runs per pair (ms: median [min-max]), EPE px (10 px border excluded)\n",
            W, H, REPEAT);
-#ifndef BENCH_WITH_SIM
-    printf("spike-derived pairs: skipped (the simulator, section 3, is not in this build)\n");
-#endif
 #ifndef BENCH_WITH_OPENCV
     printf("OpenCV comparison: not built (install it with: sudo apt-get install libopencv-video-dev)\n");
 #endif
