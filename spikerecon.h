@@ -2216,24 +2216,26 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 /* 8. Evaluation                                                            */
 /* ======================================================================== */
 
-SPKRDEF double spkr_psnr(const float *a, const float *b, size_t n) {
-    double se = 0.0, mse;
-    size_t k;
-    if (!a || !b || n == 0) return 0.0;
-    for (k = 0; k < n; k++) { double d = (double)a[k] - b[k]; se += d * d; }
-    mse = se / (double)n;
-    if (mse < 255.0 * 255.0 * 1e-10) return 100.0; /* 100 dB cap for (near) identical images */
+/* PSNR of a mean squared error in gray levels^2; 100 dB cap for (near) identical images. */
+static double spkr__psnr_of_mse(double mse) {
+    if (mse < 255.0 * 255.0 * 1e-10) return 100.0;
     return 10.0 * log10(255.0 * 255.0 / mse);
 }
 
-SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n) {
-    double se = 0.0, mse;
+SPKRDEF double spkr_psnr(const float *a, const float *b, size_t n) {
+    double se = 0.0;
     size_t k;
     if (!a || !b || n == 0) return 0.0;
     for (k = 0; k < n; k++) { double d = (double)a[k] - b[k]; se += d * d; }
-    mse = se / (double)n;
-    if (mse < 255.0 * 255.0 * 1e-10) return 100.0;
-    return 10.0 * log10(255.0 * 255.0 / mse);
+    return spkr__psnr_of_mse(se / (double)n);
+}
+
+SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n) {
+    double se = 0.0;
+    size_t k;
+    if (!a || !b || n == 0) return 0.0;
+    for (k = 0; k < n; k++) { double d = (double)a[k] - b[k]; se += d * d; }
+    return spkr__psnr_of_mse(se / (double)n);
 }
 
 /* Separable Gaussian SSIM: window sums of a, b, a^2, b^2, ab by two 1-D passes. */
