@@ -327,7 +327,125 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
 
 /* [[SPKR_FLOW_API]] section 5 declarations go here */
 
-/* [[SPKR_FILTER_API]] section 6 declarations go here */
+/* ======================================================================== */
+/* 6. Temporal filtering: STF, LTF, MAHTF                                   */
+/* ======================================================================== */
+/* Motion-aligned hierarchical temporal filtering (MAHTF, paper sections
+   IV-V): reconstructs the light of one key poll from the spikes around it by
+   following the motion. For a key poll k:
+     1. preliminary light per poll (raw spikes or TFI, eq. 8-9) and coarse
+        TFP frames at the LTF tap centres k + i*T, i = -r_l..r_l;
+     2. motion estimation between the key's coarse frame and its neighbours';
+        the trajectory of every key pixel is the piecewise-linear path through
+        those displacements (sub-pixel, sampled with the chosen interpolator);
+     3. short-term filtering (eq. 16-17): at every tap centre, a Gaussian
+        weighted sum of the preliminary frames over +-r_s polls along the
+        trajectory, giving STF frames already aligned to the key;
+     4. refined motion: the residual flow between the key STF frame and each
+        aligned neighbour STF frame corrects the trajectory, and the STF
+        frames are gathered again along it;
+     5. long-term filtering (eq. 18-19): per block, TAR weights over the
+        2*r_l+1 aligned STF frames fitted on a local window by ridge-
+        regularised least squares (sum of weights 1), blended between block
+        centres, with a per-pixel occlusion check.
+   See docs/mahtf.md for the derivation of the weight fit and measurements. */
+
+typedef enum spkr_mahtf_method {
+    SPKR_MAHTF_DEFAULT = 0,  /* = SPKR_MAHTF_FULL */
+    SPKR_MAHTF_FULL,         /* STF then LTF: the paper's MAHTF */
+    SPKR_MAHTF_STF_ONLY,     /* motion-aligned STF of the key poll only */
+    SPKR_MAHTF_LTF_ONLY      /* LTF over preliminary frames, no STF (paper Fig. 16 ablation) */
+} spkr_mahtf_method;
+
+typedef enum spkr_prelim {
+    SPKR_PRELIM_DEFAULT = 0, /* = SPKR_PRELIM_SPIKES */
+    SPKR_PRELIM_SPIKES,      /* the spike bit of each poll (0 or 1): STF is then a
+                                motion-aligned, Gaussian-weighted TFP */
+    SPKR_PRELIM_TFI          /* interval inference per poll, eq. 8 (m = 1) or 9 */
+} spkr_prelim;
+
+typedef enum spkr_interp {
+    SPKR_INTERP_DEFAULT = 0, /* = SPKR_INTERP_BILINEAR */
+    SPKR_INTERP_BILINEAR,    /* 2x2 taps: never overshoots */
+    SPKR_INTERP_BICUBIC      /* Catmull-Rom 4x4 taps: sharper, may overshoot (clamped at the end) */
+} spkr_interp;
+
+/* Flow provider: fills u, v (width*height each) so that i1(x+u, y+v) ~= i0(x, y),
+   from the images i0 (at poll poll0) and i1 (at poll1), gray 0..255.
+   confidence may be NULL; if given, the provider may write [0,1] values into it
+   and return SPKR_OK; it must leave it untouched if it has none (the caller
+   fills it with 1 first). On entry u, v hold an initial guess (zeros or an
+   extrapolation). Polls let a test supply exact motion. */
+typedef spkr_result (*spkr_flow_provider_fn)(void *user, int poll0, int poll1, const float *i0, const float *i1,
+                                             int width, int height, float *u, float *v, float *confidence);
+
+/* All fields zero = the paper's defaults. */
+typedef struct spkr_mahtf_desc {
+    spkr_mahtf_method method;
+    int window;          /* temporal window in polls; 0 = 40. Sets ltf_radius when that is 0:
+                            r_l = max(1, (window/2) / ltf_interval) */
+    int stf_radius;      /* r_s, polls; 0 = 6 (LTF_ONLY uses 0 regardless) */
+    float stf_sigma;     /* Gaussian sigma of eq. 17, polls; 0 = stf_radius / 2 */
+    int ltf_interval;    /* T, polls between LTF taps; 0 = 8 */
+    int ltf_radius;      /* r_l, taps each side; 0 = from window; at most 8 */
+    int local_window;    /* side of the square fitting window Omega, pixels; 0 = 25 (odd) */
+    int block;           /* weights are fitted every `block` pixels and blended; 0 = 8 */
+    float ridge;         /* eta of eq. 19 relative to the estimated noise variance; 0 = 1 */
+    float occlusion;     /* a tap whose local residual exceeds this many noise deviations is
+                            dropped at that pixel; 0 = 3; negative = no occlusion check */
+    spkr_prelim prelim;
+    int tfi_cycles;      /* m of eq. 9 for SPKR_PRELIM_TFI; 0 = 1 */
+    spkr_interp interp;
+    int coarse_window;   /* TFP window of the frames used for the first motion estimate;
+                            0 = 2*stf_radius+1 (at least ltf_interval+1) */
+    int flow_downscale;  /* flows are estimated on images reduced by this factor (area
+                            average) and interpolated back; 0 = 2; 1 = full resolution */
+    int no_refine;       /* nonzero: skip step 4 (refined motion) */
+    int force_full;      /* nonzero: disable the shortcuts (static-scene and small-motion
+                            detection), so their effect can be measured */
+    float static_threshold; /* static when every 16x16 block of the difference of the first and
+                            last coarse frames stays under this many times its noise bound; 0 = 1.5 */
+    spkr_flow_provider_fn flow_fn; /* NULL = built-in flow (section 5 when present) */
+    void *flow_user;
+    spkr_progress_fn progress;     /* called with the pipeline stage done/total; may cancel */
+    void *progress_user;
+    spkr_allocator allocator;
+} spkr_mahtf_desc;
+
+/* What the last frame cost: makes the shortcuts measurable. */
+typedef struct spkr_mahtf_stats {
+    int flows;            /* flow computations */
+    int is_static;        /* the static shortcut fired (no flow at all) */
+    int refine_skipped;   /* the small-motion shortcut skipped the refined motion */
+    int taps;             /* LTF taps used (fewer near the ends of the stream) */
+    int prelim_computed;  /* preliminary frames computed (others came from the cache) */
+    int prelim_cached;    /* preliminary frames reused from the previous key polls */
+    int blocks_fallback;  /* blocks whose weight fit fell back to uniform weights */
+} spkr_mahtf_stats;
+
+/* Reconstruction context for many key polls of one stream. The stream must
+   outlive the context and not change. Preliminary and coarse frames are cached
+   by poll index (exact: they depend only on the spikes), so neighbouring key
+   polls, e.g. a range with step 1, reuse almost all of them. Flows depend on
+   the key poll and are recomputed. */
+typedef struct spkr_mahtf_ctx {
+    const spkr_stream *stream;
+    spkr_mahtf_desc desc;     /* resolved: no zero fields */
+    spkr_mahtf_stats stats;   /* of the last spkr_mahtf_frame */
+    int width, height;
+    int radius;               /* polls each side the pipeline reads: r_l*T + r_s */
+    float white;              /* rate mapped to gray 255 for the motion estimates */
+    void *internal;           /* buffers and caches (opaque) */
+} spkr_mahtf_ctx;
+
+SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, const spkr_mahtf_desc *desc);
+/* Reconstructs key poll k into rate (width*height, spikes per poll, 0..1). */
+SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *ctx, int k, float *rate);
+SPKRDEF void spkr_mahtf_free(spkr_mahtf_ctx *ctx);
+/* One-shot convenience: init, one frame, free. */
+SPKRDEF spkr_result spkr_mahtf(const spkr_stream *s, int k, const spkr_mahtf_desc *desc, float *rate);
+/* The desc with every zero field replaced by its default (for printing). */
+SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_desc *out);
 
 /* [[SPKR_CAMERA_API]] section 7 declarations go here */
 
@@ -1266,7 +1384,823 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s) {
 
 /* [[SPKR_FLOW_IMPL]] section 5 implementation goes here */
 
-/* [[SPKR_FILTER_IMPL]] section 6 implementation goes here */
+/* ======================================================================== */
+/* 6. Temporal filtering: STF, LTF, MAHTF                                   */
+/* ======================================================================== */
+/* Follows the motion through the spikes around a key poll and averages along
+   it: short-term Gaussian filtering (STF), then long-term TAR filtering (LTF)
+   with weights fitted to the local content. Reads sections 2 and 4 (spikes,
+   TFP, TFI) and the flow of section 5; everything it allocates lives in the
+   spkr_mahtf context. Units: rates in spikes per poll unless a name says
+   "gray" (0..255, what the flow sees); displacements in pixels. */
+
+#define SPKR__MAHTF_MAX_RADIUS 8 /* largest r_l: 17 taps, 136 residual products */
+
+/* ---- small image helpers ---------------------------------------------- */
+
+/* In-place mean over the (2r+1)^2 box around each pixel, the box clipped to
+   the image (so the mean is over the pixels that exist: no dark borders).
+   Running sums in double: a float sum over a 25-wide window of values around
+   1e-2 would lose ~1e-7 relative per step, which adds up over a 400-px row. */
+static void spkr__box_mean(float *img, int w, int h, int r, float *tmp) {
+    int x, y;
+    for (y = 0; y < h; y++) {
+        const float *row = img + (size_t)y * w;
+        float *out = tmp + (size_t)y * w;
+        double s = 0.0;
+        int lo = 0, hi = -1;
+        for (x = 0; x < w; x++) {
+            int nlo = x - r < 0 ? 0 : x - r, nhi = x + r >= w ? w - 1 : x + r;
+            while (hi < nhi) s += row[++hi];
+            while (lo < nlo) s -= row[lo++];
+            out[x] = (float)(s / (double)(hi - lo + 1));
+        }
+    }
+    for (x = 0; x < w; x++) {
+        double s = 0.0;
+        int lo = 0, hi = -1;
+        for (y = 0; y < h; y++) {
+            int nlo = y - r < 0 ? 0 : y - r, nhi = y + r >= h ? h - 1 : y + r;
+            while (hi < nhi) s += tmp[(size_t)(++hi) * w + x];
+            while (lo < nlo) s -= tmp[(size_t)(lo++) * w + x];
+            img[(size_t)y * w + x] = (float)(s / (double)(hi - lo + 1));
+        }
+    }
+}
+
+/* In-place separable Gaussian blur, edges clamped; sigma in pixels, at most 8. */
+static void spkr__blur(float *img, int w, int h, float sigma, float *tmp) {
+    float k[2 * 24 + 1];
+    float ks = 0.0f;
+    int r = (int)ceilf(3.0f * sigma), x, y, i;
+    if (sigma <= 0.0f) return;
+    if (r > 24) r = 24;
+    for (i = -r; i <= r; i++) { k[i + r] = expf(-(float)(i * i) / (2.0f * sigma * sigma)); ks += k[i + r]; }
+    for (i = 0; i <= 2 * r; i++) k[i] /= ks;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            float s = 0.0f;
+            for (i = -r; i <= r; i++) s += k[i + r] * img[(size_t)y * w + spkr__clampi(x + i, 0, w - 1)];
+            tmp[(size_t)y * w + x] = s;
+        }
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            float s = 0.0f;
+            for (i = -r; i <= r; i++) s += k[i + r] * tmp[(size_t)spkr__clampi(y + i, 0, h - 1) * w + x];
+            img[(size_t)y * w + x] = s;
+        }
+}
+
+/* Bilinear sample at (x, y), coordinates clamped to the image. */
+static float spkr__bilin(const float *img, int w, int h, float x, float y) {
+    int x0, y0, x1, y1;
+    float fx, fy;
+    const float *r0, *r1;
+    x = x < 0.0f ? 0.0f : (x > (float)(w - 1) ? (float)(w - 1) : x);
+    y = y < 0.0f ? 0.0f : (y > (float)(h - 1) ? (float)(h - 1) : y);
+    x0 = (int)x; y0 = (int)y;
+    fx = x - (float)x0; fy = y - (float)y0;
+    x1 = x0 + 1 < w ? x0 + 1 : x0;
+    y1 = y0 + 1 < h ? y0 + 1 : y0;
+    r0 = img + (size_t)y0 * w; r1 = img + (size_t)y1 * w;
+    return (r0[x0] * (1.0f - fx) + r0[x1] * fx) * (1.0f - fy) + (r1[x0] * (1.0f - fx) + r1[x1] * fx) * fy;
+}
+
+/* Catmull-Rom (a = -0.5) bicubic sample, indices clamped to the image. */
+static float spkr__bicubic(const float *img, int w, int h, float x, float y) {
+    int x0, y0, i, j;
+    float fx, fy, wx[4], wy[4], s = 0.0f;
+    x = x < 0.0f ? 0.0f : (x > (float)(w - 1) ? (float)(w - 1) : x);
+    y = y < 0.0f ? 0.0f : (y > (float)(h - 1) ? (float)(h - 1) : y);
+    x0 = (int)x; y0 = (int)y;
+    fx = x - (float)x0; fy = y - (float)y0;
+    for (i = 0; i < 2; i++) {
+        float t = i ? fy : fx, *wt = i ? wy : wx;
+        wt[0] = ((-0.5f * t + 1.0f) * t - 0.5f) * t;
+        wt[1] = (1.5f * t - 2.5f) * t * t + 1.0f;
+        wt[2] = ((-1.5f * t + 2.0f) * t + 0.5f) * t;
+        wt[3] = (0.5f * t - 0.5f) * t * t;
+    }
+    for (j = 0; j < 4; j++) {
+        const float *row = img + (size_t)spkr__clampi(y0 - 1 + j, 0, h - 1) * w;
+        float rs = 0.0f;
+        for (i = 0; i < 4; i++) rs += wx[i] * row[spkr__clampi(x0 - 1 + i, 0, w - 1)];
+        s += wy[j] * rs;
+    }
+    return s;
+}
+
+/* Area-average reduction by an integer factor f: dst is ceil(w/f) x ceil(h/f). */
+static void spkr__downscale(const float *src, int w, int h, int f, float *dst) {
+    int dw = (w + f - 1) / f, dh = (h + f - 1) / f, x, y, i, j;
+    for (y = 0; y < dh; y++)
+        for (x = 0; x < dw; x++) {
+            float s = 0.0f;
+            int c = 0;
+            for (j = y * f; j < y * f + f && j < h; j++)
+                for (i = x * f; i < x * f + f && i < w; i++) { s += src[(size_t)j * w + i]; c++; }
+            dst[(size_t)y * dw + x] = s / (float)c;
+        }
+}
+
+/* Inverse of spkr__downscale for a field: bilinear at the matching position,
+   times `scale` (f for displacements, 1 for confidences). */
+static void spkr__upscale(const float *src, int sw, int sh, int f, float scale, float *dst, int w, int h) {
+    int x, y;
+    float inv = 1.0f / (float)f;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++)
+            dst[(size_t)y * w + x] = scale * spkr__bilin(src, sw, sh, ((float)x + 0.5f) * inv - 0.5f,
+                                                        ((float)y + 0.5f) * inv - 0.5f);
+}
+
+/* ---- built-in flow (fallback until section 5 provides spkr_flow) -------- */
+/* Coarse-to-fine dense Lucas-Kanade: Gaussian pre-smoothing (sigma 1 px),
+   pyramid of factor 2 down to about 16 px, at each level 3 warps of I1 by the
+   current flow with a windowed (9x9) least-squares increment using the
+   gradients of I0. Out-of-image warps give a zero data term. */
+#define SPKR__LK_MAX_LEVELS 6
+static spkr_result spkr__lk_flow(const float *i0, const float *i1, int w, int h, float *u, float *v,
+                                 const spkr_allocator *al) {
+    int lw[SPKR__LK_MAX_LEVELS], lh[SPKR__LK_MAX_LEVELS], levels = 1, l, x, y, it;
+    size_t off[SPKR__LK_MAX_LEVELS + 1], total, n = (size_t)w * h;
+    float *pyr0, *pyr1, *cu, *cv, *nu, *nv, *g, *tmp;
+    spkr_result res = SPKR_OK;
+    lw[0] = w; lh[0] = h; off[0] = 0; off[1] = n;
+    while (levels < SPKR__LK_MAX_LEVELS && lw[levels - 1] >= 32 && lh[levels - 1] >= 32) {
+        lw[levels] = (lw[levels - 1] + 1) / 2; lh[levels] = (lh[levels - 1] + 1) / 2;
+        off[levels + 1] = off[levels] + (size_t)lw[levels] * lh[levels];
+        levels++;
+    }
+    total = off[levels];
+    pyr0 = (float *)spkr__calloc(al, total * 2 + n * 14, sizeof(float)); /* 4 flow planes, 8 gradient planes, 2 scratch */
+    if (!pyr0) return SPKR_ERROR_OUT_OF_MEMORY;
+    pyr1 = pyr0 + total; cu = pyr1 + total; cv = cu + n; nu = cv + n; nv = nu + n;
+    g = nv + n;   /* 8 planes: Ix, Iy, Sxx, Sxy, Syy, bx, by, warped */
+    tmp = g + 8 * n;
+    memcpy(pyr0, i0, n * sizeof(float)); memcpy(pyr1, i1, n * sizeof(float));
+    spkr__blur(pyr0, w, h, 1.0f, tmp); spkr__blur(pyr1, w, h, 1.0f, tmp);
+    for (l = 1; l < levels; l++) {
+        int p;
+        for (p = 0; p < 2; p++) {
+            float *src = (p ? pyr1 : pyr0) + off[l - 1], *dst = (p ? pyr1 : pyr0) + off[l];
+            memcpy(tmp + n, src, (size_t)lw[l - 1] * lh[l - 1] * sizeof(float));
+            spkr__blur(tmp + n, lw[l - 1], lh[l - 1], 0.8f, tmp); /* anti-alias before halving */
+            spkr__downscale(tmp + n, lw[l - 1], lh[l - 1], 2, dst);
+        }
+    }
+    /* initial guess at the coarsest level */
+    {
+        int f = 1 << (levels - 1), cw = lw[levels - 1], ch = lh[levels - 1];
+        spkr__downscale(u, w, h, f, cu); spkr__downscale(v, w, h, f, cv);
+        for (x = 0; x < cw * ch; x++) { cu[x] /= (float)f; cv[x] /= (float)f; }
+    }
+    for (l = levels - 1; l >= 0; l--) {
+        int W = lw[l], H = lh[l];
+        size_t m = (size_t)W * H, k;
+        const float *a = pyr0 + off[l], *b = pyr1 + off[l];
+        float *ix = g, *iy = g + n, *sxx = g + 2 * n, *sxy = g + 3 * n, *syy = g + 4 * n, *bx = g + 5 * n, *by = g + 6 * n;
+        for (y = 0; y < H; y++)
+            for (x = 0; x < W; x++) {
+                k = (size_t)y * W + x;
+                ix[k] = 0.5f * (a[(size_t)y * W + spkr__clampi(x + 1, 0, W - 1)] - a[(size_t)y * W + spkr__clampi(x - 1, 0, W - 1)]);
+                iy[k] = 0.5f * (a[(size_t)spkr__clampi(y + 1, 0, H - 1) * W + x] - a[(size_t)spkr__clampi(y - 1, 0, H - 1) * W + x]);
+                sxx[k] = ix[k] * ix[k]; sxy[k] = ix[k] * iy[k]; syy[k] = iy[k] * iy[k];
+            }
+        spkr__box_mean(sxx, W, H, 4, tmp); spkr__box_mean(sxy, W, H, 4, tmp); spkr__box_mean(syy, W, H, 4, tmp);
+        for (it = 0; it < 3; it++) {
+            for (y = 0; y < H; y++)
+                for (x = 0; x < W; x++) {
+                    float xw, yw, d = 0.0f;
+                    k = (size_t)y * W + x;
+                    xw = (float)x + cu[k]; yw = (float)y + cv[k];
+                    /* outside the image: no data term (d = 0) */
+                    if (xw >= 0.0f && yw >= 0.0f && xw <= (float)(W - 1) && yw <= (float)(H - 1))
+                        d = spkr__bilin(b, W, H, xw, yw) - a[k];
+                    bx[k] = ix[k] * d; by[k] = iy[k] * d;
+                }
+            spkr__box_mean(bx, W, H, 4, tmp); spkr__box_mean(by, W, H, 4, tmp);
+            for (k = 0; k < m; k++) {
+                /* regulariser 1 gray^2/px^2 on the mean tensor: below the gradient
+                   noise of spike frames, so flat areas keep the coarser estimate */
+                float p = sxx[k] + 1.0f, q = sxy[k], r = syy[k] + 1.0f, det = p * r - q * q; /* det >= 1 */
+                float du = -(r * bx[k] - q * by[k]) / det, dv = -(p * by[k] - q * bx[k]) / det;
+                /* at most 1 px per warp at any level: a noisy increment cannot throw the flow away */
+                du = du > 1.0f ? 1.0f : (du < -1.0f ? -1.0f : du);
+                dv = dv > 1.0f ? 1.0f : (dv < -1.0f ? -1.0f : dv);
+                cu[k] += du; cv[k] += dv;
+            }
+        }
+        if (l > 0) {
+            spkr__upscale(cu, W, H, 2, 2.0f, nu, lw[l - 1], lh[l - 1]);
+            spkr__upscale(cv, W, H, 2, 2.0f, nv, lw[l - 1], lh[l - 1]);
+            memcpy(cu, nu, (size_t)lw[l - 1] * lh[l - 1] * sizeof(float));
+            memcpy(cv, nv, (size_t)lw[l - 1] * lh[l - 1] * sizeof(float));
+        }
+    }
+    memcpy(u, cu, n * sizeof(float)); memcpy(v, cv, n * sizeof(float));
+    spkr__free(al, pyr0);
+    return res;
+}
+
+/* ---- MAHTF ------------------------------------------------------------- */
+
+typedef struct spkr__mahtf_int {
+    size_t n;
+    int kr;              /* knots each side: max(r_l, 1) */
+    int ring;            /* preliminary frames cached */
+    float *prelim;       /* ring * n */
+    int *prelim_poll;    /* poll held by each slot, -1 = none */
+    int cring;           /* coarse frames cached */
+    float *coarse;       /* cring * n, rates */
+    int *coarse_poll;
+    float *ku, *kv;      /* trajectory knots (2*kr+1) * n: displacement from the key to poll k + i*T */
+    float *acc, *wsum;   /* (2*kr+1) * n: aligned STF frames (A_i) and their weight sums */
+    float *res;          /* residual products, up to 136 * n */
+    float *mask;         /* per neighbour tap occlusion weight, (2*kr) * n */
+    float *var;          /* n: noise variance bound of the key STF frame, rate^2 */
+    float *alpha;        /* blocks * (2*kr+1) */
+    float *t0, *t1, *t2, *t3, *t4, *t5; /* n each: scratch (flow inputs, flows, confidences) */
+    float *stf_w;        /* 2*r_s+1 Gaussian weights */
+} spkr__mahtf_int;
+
+SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_desc *out) {
+    spkr_mahtf_desc d;
+    if (!in || !out) return SPKR_ERROR_INVALID_ARGUMENT;
+    d = *in;
+    if (d.method == SPKR_MAHTF_DEFAULT) d.method = SPKR_MAHTF_FULL;
+    if (d.method < SPKR_MAHTF_FULL || d.method > SPKR_MAHTF_LTF_ONLY) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_SPIKES;
+    if (d.prelim < SPKR_PRELIM_SPIKES || d.prelim > SPKR_PRELIM_TFI) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR;
+    if (d.interp < SPKR_INTERP_BILINEAR || d.interp > SPKR_INTERP_BICUBIC) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (d.window < 0 || d.stf_radius < 0 || d.ltf_interval < 0 || d.ltf_radius < 0 || d.local_window < 0 ||
+        d.block < 0 || d.tfi_cycles < 0 || d.coarse_window < 0 || d.flow_downscale < 0)
+        return SPKR_ERROR_INVALID_ARGUMENT;
+    if (!(d.stf_sigma >= 0.0f) || !(d.ridge >= 0.0f) || !(d.static_threshold >= 0.0f) || d.occlusion != d.occlusion)
+        return SPKR_ERROR_INVALID_ARGUMENT; /* negative or NaN */
+    if (d.window == 0) d.window = 40;
+    if (d.stf_radius == 0) d.stf_radius = 6;
+    if (d.stf_sigma == 0.0f) d.stf_sigma = (float)d.stf_radius / 2.0f;
+    if (d.ltf_interval == 0) d.ltf_interval = 8;
+    if (d.ltf_radius == 0) d.ltf_radius = (d.window / 2) / d.ltf_interval < 1 ? 1 : (d.window / 2) / d.ltf_interval;
+    if (d.local_window == 0) d.local_window = 25;
+    if (d.local_window % 2 == 0) d.local_window++;
+    if (d.block == 0) d.block = 8;
+    if (d.ridge == 0.0f) d.ridge = 1.0f;
+    if (d.occlusion == 0.0f) d.occlusion = 3.0f;
+    if (d.tfi_cycles == 0) d.tfi_cycles = 1;
+    if (d.coarse_window == 0) d.coarse_window = 2 * d.stf_radius + 1 > d.ltf_interval + 1 ? 2 * d.stf_radius + 1 : d.ltf_interval + 1;
+    if (d.flow_downscale == 0) d.flow_downscale = 2;
+    if (d.static_threshold == 0.0f) d.static_threshold = 1.5f;
+    if (d.stf_radius > 64 || d.ltf_interval > 256 || d.ltf_radius > SPKR__MAHTF_MAX_RADIUS || d.local_window > 255 ||
+        d.block > 256 || d.tfi_cycles > 64 || d.coarse_window > 1024 || d.flow_downscale > 8 || d.window > 65535)
+        return SPKR_ERROR_INVALID_ARGUMENT;
+    *out = d;
+    return SPKR_OK;
+}
+
+static int spkr__mahtf_rs(const spkr_mahtf_ctx *c) { return c->desc.method == SPKR_MAHTF_LTF_ONLY ? 0 : c->desc.stf_radius; }
+
+SPKRDEF void spkr_mahtf_free(spkr_mahtf_ctx *ctx) {
+    spkr__mahtf_int *in;
+    if (!ctx || !ctx->internal) return;
+    in = (spkr__mahtf_int *)ctx->internal;
+    spkr__free(&ctx->desc.allocator, in->prelim);
+    spkr__free(&ctx->desc.allocator, in->prelim_poll);
+    spkr__free(&ctx->desc.allocator, in);
+    ctx->internal = NULL;
+}
+
+SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, const spkr_mahtf_desc *desc) {
+    spkr_mahtf_ctx c;
+    spkr__mahtf_int *in;
+    spkr_mahtf_desc zero;
+    size_t n, planes, nprod, nblocks, floats;
+    int kr, rs, taps, i, bw, bh;
+    spkr_result r;
+    float *p;
+    if (!ctx || !s || !s->bits || s->frames <= 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&zero, 0, sizeof(zero));
+    memset(&c, 0, sizeof(c));
+    r = spkr_mahtf_resolve(desc ? desc : &zero, &c.desc);
+    if (r != SPKR_OK) return r;
+    c.stream = s; c.width = s->width; c.height = s->height;
+    n = (size_t)s->width * (size_t)s->height;
+    kr = c.desc.ltf_radius;
+    rs = spkr__mahtf_rs(&c);
+    taps = 2 * kr + 1;
+    c.radius = kr * c.desc.ltf_interval + rs;
+    c.white = spkr_auto_white_rate(s);
+    if (c.white < 1e-3f) c.white = 1e-3f; /* a nearly empty stream: avoid a gray scale of millions */
+    bw = (s->width + c.desc.block - 1) / c.desc.block; bh = (s->height + c.desc.block - 1) / c.desc.block;
+    nblocks = (size_t)bw * (size_t)bh;
+    in = (spkr__mahtf_int *)spkr__calloc(&c.desc.allocator, 1, sizeof(*in));
+    if (!in) return SPKR_ERROR_OUT_OF_MEMORY;
+    in->n = n; in->kr = kr;
+    in->ring = 2 * c.radius + 2;
+    in->cring = taps + 2;
+    nprod = (size_t)(taps - 1) * (size_t)taps / 2;
+    /* planes of n floats: prelim ring, coarse ring, knots (2 * taps), acc, wsum,
+       residual products, masks, var, 6 scratch */
+    planes = (size_t)in->ring + (size_t)in->cring + 4 * (size_t)taps + nprod + (size_t)(taps - 1) + 1 + 6;
+    if (!spkr__mul_size(planes, n, &floats) || floats > SIZE_MAX / sizeof(float) - nblocks * taps - 200) {
+        spkr__free(&c.desc.allocator, in);
+        return SPKR_ERROR_TOO_BIG;
+    }
+    floats += nblocks * (size_t)taps + 2 * 64 + 1;
+    in->prelim = (float *)spkr__calloc(&c.desc.allocator, floats, sizeof(float));
+    in->prelim_poll = (int *)spkr__calloc(&c.desc.allocator, (size_t)(in->ring + in->cring), sizeof(int));
+    if (!in->prelim || !in->prelim_poll) {
+        spkr__free(&c.desc.allocator, in->prelim);
+        spkr__free(&c.desc.allocator, in->prelim_poll);
+        spkr__free(&c.desc.allocator, in);
+        return SPKR_ERROR_OUT_OF_MEMORY;
+    }
+    in->coarse_poll = in->prelim_poll + in->ring;
+    for (i = 0; i < in->ring + in->cring; i++) in->prelim_poll[i] = -1;
+    p = in->prelim + (size_t)in->ring * n;
+    in->coarse = p; p += (size_t)in->cring * n;
+    in->ku = p; p += (size_t)taps * n;
+    in->kv = p; p += (size_t)taps * n;
+    in->acc = p; p += (size_t)taps * n;
+    in->wsum = p; p += (size_t)taps * n;
+    in->res = p; p += nprod * n;
+    in->mask = p; p += (size_t)(taps - 1) * n;
+    in->var = p; p += n;
+    in->t0 = p; p += n; in->t1 = p; p += n; in->t2 = p; p += n;
+    in->t3 = p; p += n; in->t4 = p; p += n; in->t5 = p; p += n;
+    in->alpha = p; p += nblocks * (size_t)taps;
+    in->stf_w = p;
+    for (i = -rs; i <= rs; i++) /* eq. 17 */
+        in->stf_w[i + rs] = rs == 0 ? 1.0f : expf(-(float)(i * i) / (2.0f * c.desc.stf_sigma * c.desc.stf_sigma));
+    c.internal = in;
+    *ctx = c;
+    return SPKR_OK;
+}
+
+/* Preliminary frame of poll p (in the stream), from the cache or computed. */
+static spkr_result spkr__mahtf_prelim(spkr_mahtf_ctx *c, int p, const float **out) {
+    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
+    int slot = p % in->ring;
+    float *f = in->prelim + (size_t)slot * in->n;
+    if (in->prelim_poll[slot] != p) {
+        if (c->desc.prelim == SPKR_PRELIM_TFI) {
+            spkr_result r = spkr_tfi(c->stream, p, c->desc.tfi_cycles, 0, f);
+            if (r != SPKR_OK) return r;
+        } else {
+            const uint8_t *bits = c->stream->bits + (size_t)p * c->stream->frame_bytes;
+            size_t k;
+            for (k = 0; k < in->n; k++) f[k] = (float)((bits[k >> 3] >> (k & 7)) & 1);
+        }
+        in->prelim_poll[slot] = p;
+        c->stats.prelim_computed++;
+    } else {
+        c->stats.prelim_cached++;
+    }
+    *out = f;
+    return SPKR_OK;
+}
+
+/* Coarse TFP frame (rates) centred on poll p, cached; evicts the slot farthest from `near`. */
+static spkr_result spkr__mahtf_coarse(spkr_mahtf_ctx *c, int p, int near, const float **out) {
+    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
+    int i, best = 0, bestd = -1;
+    spkr_result r;
+    for (i = 0; i < in->cring; i++)
+        if (in->coarse_poll[i] == p) { *out = in->coarse + (size_t)i * in->n; return SPKR_OK; }
+    for (i = 0; i < in->cring; i++) {
+        int d = in->coarse_poll[i] < 0 ? 1 << 30 : abs(in->coarse_poll[i] - near);
+        if (d > bestd) { bestd = d; best = i; }
+    }
+    r = spkr_tfp(c->stream, p, c->desc.coarse_window, in->coarse + (size_t)best * in->n);
+    if (r != SPKR_OK) { in->coarse_poll[best] = -1; return r; }
+    in->coarse_poll[best] = p;
+    *out = in->coarse + (size_t)best * in->n;
+    return SPKR_OK;
+}
+
+/* THE flow call of this section. i0, i1 in gray levels; u, v hold the initial
+   guess and receive the flow; conf (may be NULL) receives a confidence in
+   [0,1] (1 everywhere when the solver has none). A caller-supplied provider
+   sees full-resolution images (so exact test flows stay exact); the built-in
+   solver works on images reduced by flow_downscale. Uses t4, t5 and the tail
+   of res as scratch when reducing. */
+static spkr_result spkr__mahtf_flow(spkr_mahtf_ctx *c, int p0, int p1, const float *i0, const float *i1, float *u, float *v,
+                                    float *conf) {
+    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
+    int w = c->width, h = c->height, f = c->desc.flow_downscale;
+    size_t k;
+    spkr_result r;
+    c->stats.flows++;
+    if (conf) for (k = 0; k < in->n; k++) conf[k] = 1.0f;
+    if (c->desc.flow_fn) return c->desc.flow_fn(c->desc.flow_user, p0, p1, i0, i1, w, h, u, v, conf);
+    if (f <= 1 || w < 2 * f || h < 2 * f) return spkr__lk_flow(i0, i1, w, h, u, v, &c->desc.allocator);
+    {
+        int sw = (w + f - 1) / f, sh = (h + f - 1) / f;
+        size_t m = (size_t)sw * sh;
+        float *a = in->t4, *b = in->t4 + m, *su = in->t5, *sv = in->t5 + m; /* m <= n/4 for f >= 2 */
+        spkr__downscale(i0, w, h, f, a); spkr__downscale(i1, w, h, f, b);
+        spkr__downscale(u, w, h, f, su); spkr__downscale(v, w, h, f, sv);
+        for (k = 0; k < m; k++) { su[k] /= (float)f; sv[k] /= (float)f; }
+        r = spkr__lk_flow(a, b, sw, sh, su, sv, &c->desc.allocator);
+        if (r != SPKR_OK) return r;
+        spkr__upscale(su, sw, sh, f, (float)f, u, w, h);
+        spkr__upscale(sv, sw, sh, f, (float)f, v, w, h);
+    }
+    return SPKR_OK;
+}
+
+/* Static-scene shortcut: the first and last coarse frames agree in every 16x16
+   block within static_threshold times the Bernoulli bound of their difference
+   variance, (a(1-a) + b(1-b)) / L per pixel (an upper bound for an
+   integrate-and-fire pixel, whose count error stays within one spike). */
+static int spkr__mahtf_is_static(const spkr_mahtf_ctx *c, const float *a, const float *b) {
+    int w = c->width, h = c->height, bx, by, x, y;
+    float L = (float)c->desc.coarse_window;
+    for (by = 0; by < h; by += 16)
+        for (bx = 0; bx < w; bx += 16) {
+            double msd = 0.0, bound = 0.0;
+            for (y = by; y < by + 16 && y < h; y++)
+                for (x = bx; x < bx + 16 && x < w; x++) {
+                    size_t k = (size_t)y * w + x;
+                    float pa = a[k] < 0.0f ? 0.0f : (a[k] > 1.0f ? 1.0f : a[k]);
+                    float pb = b[k] < 0.0f ? 0.0f : (b[k] > 1.0f ? 1.0f : b[k]);
+                    double d = (double)a[k] - b[k];
+                    msd += d * d;
+                    bound += (pa * (1.0f - pa) + pb * (1.0f - pb)) / L;
+                }
+            /* 1/(L*L) per pixel: the quantisation floor (one spike) so a black block is not "moving" */
+            if (msd > c->desc.static_threshold * (bound + (double)((by + 16 < h ? 16 : h - by) * (bx + 16 < w ? 16 : w - bx)) / (L * L)))
+                return 0;
+        }
+    return 1;
+}
+
+/* Gathers the aligned STF frames of taps [ilo, ihi] along the trajectory of
+   knots [klo, khi] (piecewise linear in time, extrapolated past the end
+   knots). A sample whose position falls more than half a pixel outside the
+   image is skipped (border handling); A_i = acc_i / wsum_i. Returns the sum of
+   squared and plain STF weights of the key tap through *q (for the noise bound). */
+static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi, int klo, int khi, int rs, float *q) {
+    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
+    int w = c->width, h = c->height, T = c->desc.ltf_interval, kr = in->kr, t, i;
+    size_t n = in->n, z;
+    double sw = 0.0, sw2 = 0.0;
+    const int bicubic = c->desc.interp == SPKR_INTERP_BICUBIC;
+    for (i = ilo; i <= ihi; i++) {
+        memset(in->acc + (size_t)(i + kr) * n, 0, n * sizeof(float));
+        memset(in->wsum + (size_t)(i + kr) * n, 0, n * sizeof(float));
+    }
+    for (t = ilo * T - rs; t <= ihi * T + rs; t++) {
+        int p = k + t, seg, x, y, tl = 0, th = -1, ti;
+        float frac, tw[2 * SPKR__MAHTF_MAX_RADIUS + 1];
+        int tidx[2 * SPKR__MAHTF_MAX_RADIUS + 1];
+        const float *f, *ua, *ub, *va, *vb;
+        spkr_result r;
+        if (p < 0 || p >= c->stream->frames) continue;
+        /* taps whose STF support contains t */
+        for (i = ilo; i <= ihi; i++)
+            if (t - i * T >= -rs && t - i * T <= rs) {
+                tidx[++th] = i + kr;
+                tw[th] = in->stf_w[t - i * T + rs];
+                if (i == 0) { sw += tw[th]; sw2 += (double)tw[th] * tw[th]; }
+            }
+        if (th < tl) continue;
+        r = spkr__mahtf_prelim(c, p, &f);
+        if (r != SPKR_OK) return r;
+        /* segment of the trajectory: floor(t / T), kept inside the knots */
+        seg = t >= 0 ? t / T : -((-t + T - 1) / T);
+        if (seg > khi - 1) seg = khi - 1;
+        if (seg < klo) seg = klo;
+        if (khi == klo) seg = klo; /* a single knot (0): no motion known, U = 0 */
+        frac = khi == klo ? 0.0f : (float)(t - seg * T) / (float)T;
+        ua = in->ku + (size_t)(seg + kr) * n; va = in->kv + (size_t)(seg + kr) * n;
+        ub = khi == klo ? ua : ua + n;        vb = khi == klo ? va : va + n;
+        for (y = 0, z = 0; y < h; y++)
+            for (x = 0; x < w; x++, z++) {
+                float px = (float)x + ua[z] + frac * (ub[z] - ua[z]);
+                float py = (float)y + va[z] + frac * (vb[z] - va[z]);
+                float sv;
+                /* more than half a pixel outside: the trajectory left the sensor */
+                if (!(px >= -0.5f && py >= -0.5f && px <= (float)w - 0.5f && py <= (float)h - 0.5f)) continue;
+                sv = bicubic ? spkr__bicubic(f, w, h, px, py) : spkr__bilin(f, w, h, px, py);
+                for (ti = 0; ti <= th; ti++) {
+                    in->acc[(size_t)tidx[ti] * n + z] += tw[ti] * sv;
+                    in->wsum[(size_t)tidx[ti] * n + z] += tw[ti];
+                }
+            }
+    }
+    for (i = ilo; i <= ihi; i++) {
+        float *a = in->acc + (size_t)(i + kr) * n, *ws = in->wsum + (size_t)(i + kr) * n;
+        for (z = 0; z < n; z++) a[z] = ws[z] > 0.0f ? a[z] / ws[z] : 0.0f;
+    }
+    *q = sw > 0.0 ? (float)(sw2 / (sw * sw)) : 1.0f;
+    return SPKR_OK;
+}
+
+/* Cholesky solve of the SPD system A x = b (n x n, row-major, overwritten).
+   Returns 0 when a pivot is not above rel_eps times the largest diagonal
+   entry (not numerically positive definite); b then holds garbage. */
+static int spkr__chol_solve(double *A, int n, double *b, double rel_eps) {
+    int i, j, m;
+    double dmax = 0.0;
+    for (i = 0; i < n; i++) if (A[i * n + i] > dmax) dmax = A[i * n + i];
+    if (!(dmax > 0.0)) return 0;
+    for (j = 0; j < n; j++) {
+        double d = A[j * n + j];
+        for (m = 0; m < j; m++) d -= A[j * n + m] * A[j * n + m];
+        if (!(d > rel_eps * dmax)) return 0;
+        d = sqrt(d);
+        A[j * n + j] = d;
+        for (i = j + 1; i < n; i++) {
+            double s = A[i * n + j];
+            for (m = 0; m < j; m++) s -= A[i * n + m] * A[j * n + m];
+            A[i * n + j] = s / d;
+        }
+    }
+    for (i = 0; i < n; i++) { /* L y = b */
+        double s = b[i];
+        for (m = 0; m < i; m++) s -= A[i * n + m] * b[m];
+        b[i] = s / A[i * n + i];
+    }
+    for (i = n - 1; i >= 0; i--) { /* L^T x = y */
+        double s = b[i];
+        for (m = i + 1; m < n; m++) s -= A[m * n + i] * b[m];
+        b[i] = s / A[i * n + i];
+    }
+    return 1;
+}
+
+/* TAR weights of one block (eq. 19), written to alpha[0..nt-1] (tap 0 = key).
+   With r_j = A_0 - A_j the residual of neighbour j, sum alpha = 1 turns the
+   data term into alpha^T R alpha. R is corrected for the key's own noise
+   (sigma0^2, which appears in every residual), giving the covariance of the
+   tap errors: C_00 = s0, C_0j = 0, C_jl = <r_j r_l> - s0; then
+   alpha = (C + eta I)^-1 1 / (1^T (C + eta I)^-1 1), eta = ridge * s0.
+   Perfectly aligned taps give uniform weights; a tap that does not match the
+   key gets a large C_jj and little weight. Negative weights are clipped to 0
+   and the rest renormalised (brightness kept: sum 1). Returns 0 when the
+   fit fell back to uniform weights. */
+static int spkr__mahtf_fit(const double *mean_rr, int nn, double s0, double ridge, float *alpha) {
+    double A[(2 * SPKR__MAHTF_MAX_RADIUS + 1) * (2 * SPKR__MAHTF_MAX_RADIUS + 1)], x[2 * SPKR__MAHTF_MAX_RADIUS + 1];
+    int nt = nn + 1, i, j, tries, ok = 0;
+    double eta = ridge * s0 + 1e-14, sum; /* 1e-14 rate^2 = (1e-7 spikes/poll)^2: keeps eta > 0 on black blocks */
+    for (tries = 0; tries < 6 && !ok; tries++, eta *= 10.0) {
+        int p = 0;
+        for (i = 0; i < nt * nt; i++) A[i] = 0.0;
+        A[0] = s0;
+        for (i = 1; i < nt; i++)
+            for (j = i; j < nt; j++) {
+                A[i * nt + j] = A[j * nt + i] = mean_rr[p++] - s0;
+            }
+        for (i = 0; i < nt; i++) { A[i * nt + i] += eta; x[i] = 1.0; }
+        /* 1e-9: a pivot that small relative to the diagonal means C + eta I has
+           lost definiteness to rounding or to a negative noise correction */
+        ok = spkr__chol_solve(A, nt, x, 1e-9);
+    }
+    if (ok) {
+        sum = 0.0;
+        for (i = 0; i < nt; i++) { if (!(x[i] > 0.0) || x[i] != x[i]) x[i] = 0.0; sum += x[i]; }
+        if (!(sum > 0.0) || sum > 1e300) ok = 0;
+        else for (i = 0; i < nt; i++) alpha[i] = (float)(x[i] / sum);
+    }
+    if (!ok) for (i = 0; i < nt; i++) alpha[i] = 1.0f / (float)nt; /* flat or degenerate block */
+    return ok;
+}
+
+/* LTF over taps [ilo, ihi] (A_i aligned to the key), writes the result into out. */
+static void spkr__mahtf_ltf(spkr_mahtf_ctx *c, int ilo, int ihi, float q, float *out) {
+    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
+    int w = c->width, h = c->height, kr = in->kr, B = c->desc.block, lr = c->desc.local_window / 2;
+    int tap[2 * SPKR__MAHTF_MAX_RADIUS + 1], nt = 0, nn, i, j, p, x, y, bw, bh;
+    size_t n = in->n, z;
+    const float *a0 = in->acc + (size_t)kr * n;
+    float *vmean = in->t3, kappa2 = c->desc.occlusion * c->desc.occlusion;
+    float rmin = 0.3f; /* a tap sample is valid when it has at least 30% of its STF weight in the image */
+    tap[nt++] = kr;
+    for (i = ilo; i <= ihi; i++) if (i != 0) tap[nt++] = i + kr;
+    nn = nt - 1;
+    /* noise bound of the key STF frame: Bernoulli r(1-r) * sum w^2 / (sum w)^2,
+       plus 1e-6 rate^2 ((0.001 spikes/poll)^2, far below any reachable noise)
+       so black areas have a nonzero scale */
+    for (z = 0; z < n; z++) {
+        float r = a0[z] < 0.0f ? 0.0f : (a0[z] > 1.0f ? 1.0f : a0[z]);
+        in->var[z] = r * (1.0f - r) * q + 1e-6f;
+    }
+    {
+        float wmax[2 * SPKR__MAHTF_MAX_RADIUS + 1];
+        for (j = 1; j <= nn; j++) {
+            const float *ws = in->wsum + (size_t)tap[j] * n;
+            wmax[j] = 0.0f;
+            for (z = 0; z < n; z++) if (ws[z] > wmax[j]) wmax[j] = ws[z];
+        }
+        for (j = 1; j <= nn; j++) {
+            float *aj = in->acc + (size_t)tap[j] * n, *m = in->mask + (size_t)(j - 1) * n;
+            const float *ws = in->wsum + (size_t)tap[j] * n;
+            for (z = 0; z < n; z++) {
+                if (ws[z] < rmin * wmax[j]) { aj[z] = a0[z]; m[z] = 0.0f; } else m[z] = 1.0f;
+            }
+        }
+    }
+    /* residual products r_j r_l, and the occlusion masks from a 3x3 mean of r_j^2 */
+    for (j = 1, p = 0; j <= nn; j++)
+        for (i = j; i <= nn; i++, p++) {
+            const float *aj = in->acc + (size_t)tap[j] * n, *ai = in->acc + (size_t)tap[i] * n;
+            float *rr = in->res + (size_t)p * n;
+            for (z = 0; z < n; z++) rr[z] = (a0[z] - aj[z]) * (a0[z] - ai[z]);
+            if (i == j && c->desc.occlusion > 0.0f) {
+                float *m = in->mask + (size_t)(j - 1) * n, *e = in->t2;
+                memcpy(e, rr, n * sizeof(float));
+                spkr__box_mean(e, w, h, 1, in->t4);
+                /* full weight up to kappa^2 times the residual variance of a matching tap
+                   (2 var: key and tap noise), falling to 0 at twice that */
+                for (z = 0; z < n; z++) {
+                    float s = e[z] / (kappa2 * 2.0f * in->var[z]);
+                    float mm = 2.0f - s;
+                    m[z] *= mm < 0.0f ? 0.0f : (mm > 1.0f ? 1.0f : mm);
+                }
+            }
+        }
+    for (p = 0; p < nn * (nn + 1) / 2; p++) spkr__box_mean(in->res + (size_t)p * n, w, h, lr, in->t4);
+    memcpy(vmean, in->var, n * sizeof(float));
+    spkr__box_mean(vmean, w, h, lr, in->t4);
+    bw = (w + B - 1) / B; bh = (h + B - 1) / B;
+    for (y = 0; y < bh; y++)
+        for (x = 0; x < bw; x++) {
+            int cx = spkr__clampi(x * B + B / 2, 0, w - 1), cy = spkr__clampi(y * B + B / 2, 0, h - 1);
+            size_t cz = (size_t)cy * w + cx;
+            double rr[(2 * SPKR__MAHTF_MAX_RADIUS) * (2 * SPKR__MAHTF_MAX_RADIUS + 1) / 2], s0 = vmean[cz];
+            for (p = 0; p < nn * (nn + 1) / 2; p++) rr[p] = in->res[(size_t)p * n + cz];
+            /* the key noise is at most half the residual energy of its best-matching tap
+               (key and tap noise add): the data caps the Bernoulli bound */
+            for (j = 1, p = 0; j <= nn; j++) {
+                if (rr[p] * 0.5 < s0) s0 = rr[p] * 0.5;
+                p += nn - j + 1;
+            }
+            if (s0 < 1e-8) s0 = 1e-8; /* rate^2: (1e-4 spikes/poll)^2, keeps the ridge scale positive */
+            if (!spkr__mahtf_fit(rr, nn, s0, c->desc.ridge, in->alpha + ((size_t)y * bw + x) * nt))
+                c->stats.blocks_fallback++;
+        }
+    /* blend the block weights bilinearly between block centres (no seams) */
+    for (y = 0, z = 0; y < h; y++) {
+        float fy = ((float)y - (float)(B / 2)) / (float)B;
+        int y0, y1;
+        float wy;
+        fy = fy < 0.0f ? 0.0f : (fy > (float)(bh - 1) ? (float)(bh - 1) : fy);
+        y0 = (int)fy; y1 = y0 + 1 < bh ? y0 + 1 : y0; wy = fy - (float)y0;
+        for (x = 0; x < w; x++, z++) {
+            float fx = ((float)x - (float)(B / 2)) / (float)B, wx, num = 0.0f, den = 0.0f, v;
+            int x0, x1;
+            const float *a00, *a01, *a10, *a11;
+            fx = fx < 0.0f ? 0.0f : (fx > (float)(bw - 1) ? (float)(bw - 1) : fx);
+            x0 = (int)fx; x1 = x0 + 1 < bw ? x0 + 1 : x0; wx = fx - (float)x0;
+            a00 = in->alpha + ((size_t)y0 * bw + x0) * nt; a01 = in->alpha + ((size_t)y0 * bw + x1) * nt;
+            a10 = in->alpha + ((size_t)y1 * bw + x0) * nt; a11 = in->alpha + ((size_t)y1 * bw + x1) * nt;
+            for (j = 0; j < nt; j++) {
+                float al = (a00[j] * (1.0f - wx) + a01[j] * wx) * (1.0f - wy) + (a10[j] * (1.0f - wx) + a11[j] * wx) * wy;
+                float m = j == 0 ? 1.0f : in->mask[(size_t)(j - 1) * n + z];
+                num += al * m * in->acc[(size_t)tap[j] * n + z];
+                den += al * m;
+            }
+            /* den >= the key weight; under 1e-3 the taps left are too few to trust */
+            v = den > 1e-3f ? num / den : a0[z];
+            out[z] = v;
+        }
+    }
+}
+
+static spkr_result spkr__mahtf_stage(spkr_mahtf_ctx *c, int done) {
+    if (c->desc.progress && c->desc.progress(c->desc.progress_user, done, 5)) return SPKR_ERROR_CANCELLED;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
+    spkr__mahtf_int *in;
+    int T, kr, rs, ilo, ihi, klo, khi, i, sgn, moving = 1;
+    size_t n, z;
+    float q, gs;
+    spkr_result r;
+    const float *ck, *cj;
+    if (!c || !c->internal || !rate) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (k < 0 || k >= c->stream->frames) return SPKR_ERROR_OUT_OF_RANGE;
+    in = (spkr__mahtf_int *)c->internal;
+    n = in->n; T = c->desc.ltf_interval; kr = in->kr; rs = spkr__mahtf_rs(c);
+    memset(&c->stats, 0, sizeof(c->stats));
+    gs = 255.0f / c->white;
+    /* taps whose centre lies in the stream: the window shrinks at the ends */
+    ilo = -(k / T) < -kr ? -kr : -(k / T);
+    ihi = (c->stream->frames - 1 - k) / T > kr ? kr : (c->stream->frames - 1 - k) / T;
+    klo = ilo; khi = ihi;
+    if (c->desc.method == SPKR_MAHTF_STF_ONLY) { ilo = ihi = 0; } /* knots +-1 still give the motion */
+    klo = klo < -1 ? -1 : klo; khi = khi > 1 && c->desc.method == SPKR_MAHTF_STF_ONLY ? 1 : khi;
+    if (c->desc.method != SPKR_MAHTF_STF_ONLY) { klo = ilo; khi = ihi; }
+    c->stats.taps = ihi - ilo + 1;
+    for (i = klo; i <= khi; i++) {
+        memset(in->ku + (size_t)(i + kr) * n, 0, n * sizeof(float));
+        memset(in->kv + (size_t)(i + kr) * n, 0, n * sizeof(float));
+    }
+    if ((r = spkr__mahtf_stage(c, 1)) != SPKR_OK) return r;
+    /* 1-2: coarse frames and motion from the key to every knot */
+    if (klo == khi) moving = 0;
+    if (moving && !c->desc.force_full) {
+        const float *a, *b;
+        if ((r = spkr__mahtf_coarse(c, k + klo * T, k, &a)) != SPKR_OK) return r;
+        if ((r = spkr__mahtf_coarse(c, k + khi * T, k, &b)) != SPKR_OK) return r;
+        if (spkr__mahtf_is_static(c, a, b)) { moving = 0; c->stats.is_static = 1; }
+    }
+    if (moving) {
+        for (i = 1; i <= (klo < -khi ? -klo : khi); i++)
+            for (sgn = -1; sgn <= 1; sgn += 2) {
+                int j = sgn * i;
+                float *u = in->ku + (size_t)(j + kr) * n, *v = in->kv + (size_t)(j + kr) * n;
+                if (j < klo || j > khi) continue;
+                if ((r = spkr__mahtf_coarse(c, k, k, &ck)) != SPKR_OK) return r;
+                for (z = 0; z < n; z++) in->t0[z] = ck[z] * gs;
+                if ((r = spkr__mahtf_coarse(c, k + j * T, k, &cj)) != SPKR_OK) return r;
+                for (z = 0; z < n; z++) in->t1[z] = cj[z] * gs;
+                if (i >= 2) { /* initial guess: constant velocity from the previous knot */
+                    const float *pu = u - (size_t)sgn * n, *pv = v - (size_t)sgn * n;
+                    float s = (float)i / (float)(i - 1);
+                    for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
+                }
+                if ((r = spkr__mahtf_flow(c, k, k + j * T, in->t0, in->t1, u, v, NULL)) != SPKR_OK) return r;
+            }
+    }
+    if ((r = spkr__mahtf_stage(c, 2)) != SPKR_OK) return r;
+    /* 3: aligned STF frames */
+    if ((r = spkr__mahtf_gather(c, k, ilo, ihi, klo, khi, rs, &q)) != SPKR_OK) return r;
+    if ((r = spkr__mahtf_stage(c, 3)) != SPKR_OK) return r;
+    /* 4: refined motion on the STF frames */
+    if (c->desc.method == SPKR_MAHTF_FULL && moving && !c->desc.no_refine && ihi > ilo) {
+        const float *a0 = in->acc + (size_t)kr * n;
+        int need = 1;
+        if (!c->desc.force_full) {
+            /* small-motion shortcut: every tap already matches the key within
+               1.2 times the residual noise bound (2 var): nothing to refine */
+            double vs = 0.0;
+            for (z = 0; z < n; z++) {
+                float rr = a0[z] < 0.0f ? 0.0f : (a0[z] > 1.0f ? 1.0f : a0[z]);
+                vs += 2.0 * (rr * (1.0f - rr) * q + 1e-6f);
+            }
+            need = 0;
+            for (i = ilo; i <= ihi && !need; i++) {
+                const float *ai = in->acc + (size_t)(i + kr) * n;
+                double e = 0.0;
+                if (i == 0) continue;
+                for (z = 0; z < n; z++) e += ((double)a0[z] - ai[z]) * ((double)a0[z] - ai[z]);
+                if (e > 1.2 * vs) need = 1;
+            }
+            if (!need) c->stats.refine_skipped = 1;
+        }
+        if (need) {
+            for (i = ilo; i <= ihi; i++) {
+                float *u = in->ku + (size_t)(i + kr) * n, *v = in->kv + (size_t)(i + kr) * n;
+                const float *ai = in->acc + (size_t)(i + kr) * n, *wi = in->wsum + (size_t)(i + kr) * n;
+                int x, y;
+                if (i == 0) continue;
+                for (z = 0; z < n; z++) {
+                    in->t0[z] = a0[z] * gs;
+                    in->t1[z] = (wi[z] > 0.0f ? ai[z] : a0[z]) * gs; /* no sample: no false edge */
+                    in->t2[z] = 0.0f; in->t3[z] = 0.0f;
+                }
+                if ((r = spkr__mahtf_flow(c, k, k + i * T, in->t0, in->t1, in->t2, in->t3, NULL)) != SPKR_OK) return r;
+                /* compose: new U(z) = d(z) + U(z + d(z)) */
+                memcpy(in->t0, u, n * sizeof(float)); memcpy(in->t1, v, n * sizeof(float));
+                for (y = 0, z = 0; y < c->height; y++)
+                    for (x = 0; x < c->width; x++, z++) {
+                        float px = (float)x + in->t2[z], py = (float)y + in->t3[z];
+                        u[z] = in->t2[z] + spkr__bilin(in->t0, c->width, c->height, px, py);
+                        v[z] = in->t3[z] + spkr__bilin(in->t1, c->width, c->height, px, py);
+                    }
+            }
+            if ((r = spkr__mahtf_gather(c, k, ilo, ihi, klo, khi, rs, &q)) != SPKR_OK) return r;
+        }
+    }
+    if ((r = spkr__mahtf_stage(c, 4)) != SPKR_OK) return r;
+    /* 5: long-term filtering */
+    if (c->desc.method != SPKR_MAHTF_STF_ONLY && ihi > ilo) {
+        spkr__mahtf_ltf(c, ilo, ihi, q, rate);
+    } else {
+        memcpy(rate, in->acc + (size_t)kr * n, n * sizeof(float));
+    }
+    for (z = 0; z < n; z++) { /* spikes per poll: 0..1; NaN (cannot happen, but never leaves) -> 0 */
+        float v = rate[z];
+        rate[z] = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
+    }
+    return spkr__mahtf_stage(c, 5);
+}
+
+SPKRDEF spkr_result spkr_mahtf(const spkr_stream *s, int k, const spkr_mahtf_desc *desc, float *rate) {
+    spkr_mahtf_ctx c;
+    spkr_result r;
+    if (!rate) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr_mahtf_init(&c, s, desc);
+    if (r != SPKR_OK) return r;
+    r = spkr_mahtf_frame(&c, k, rate);
+    spkr_mahtf_free(&c);
+    return r;
+}
 
 /* [[SPKR_CAMERA_IMPL]] section 7 implementation goes here */
 
