@@ -450,10 +450,11 @@ typedef enum spkr_mahtf_method {
 } spkr_mahtf_method;
 
 typedef enum spkr_prelim {
-    SPKR_PRELIM_DEFAULT = 0, /* = SPKR_PRELIM_SPIKES */
-    SPKR_PRELIM_SPIKES,      /* the spike bit of each poll (0 or 1): STF is then a
-                                motion-aligned, Gaussian-weighted TFP */
-    SPKR_PRELIM_TFI          /* interval inference per poll, eq. 8 (m = 1) or 9 */
+    SPKR_PRELIM_DEFAULT = 0, /* = SPKR_PRELIM_TFI */
+    SPKR_PRELIM_TFI,         /* interval inference per poll, eq. 8 (m = 1) or 9 (the paper's choice;
+                                +1.9 dB over spikes on the REDS files, docs/mahtf.md) */
+    SPKR_PRELIM_SPIKES       /* the spike bit of each poll (0 or 1): STF is then a
+                                motion-aligned, Gaussian-weighted TFP (faster) */
 } spkr_prelim;
 
 typedef enum spkr_interp {
@@ -490,14 +491,13 @@ typedef struct spkr_mahtf_desc {
     spkr_interp interp;
     int coarse_window;   /* TFP window of the frames used for the first motion estimate;
                             0 = 2*stf_radius+1 (at least ltf_interval+1) */
-    int flow_downscale;  /* flows are estimated on images reduced by this factor (area
-                            average) and interpolated back; 0 = 2; 1 = full resolution */
     int no_refine;       /* nonzero: skip step 4 (refined motion) */
     int force_full;      /* nonzero: disable the shortcuts (static-scene and small-motion
                             detection), so their effect can be measured */
-    float static_threshold; /* static when every 16x16 block of the difference of the first and
-                            last coarse frames stays under this many times its noise bound; 0 = 1.5 */
-    spkr_flow_provider_fn flow_fn; /* NULL = built-in flow (section 5 when present) */
+    float static_threshold; /* static when 98% of the pixels move less than this (px) between the
+                            first and the last tap (one 1/4-resolution flow); 0 = 0.5 */
+    spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults */
+    spkr_flow_provider_fn flow_fn; /* NULL = spkr_flow of section 5; else every flow comes from here */
     void *flow_user;
     spkr_progress_fn progress;     /* called with the pipeline stage done/total; may cancel */
     void *progress_user;
@@ -2308,29 +2308,6 @@ static void spkr__box_mean(float *img, int w, int h, int r, float *tmp) {
     }
 }
 
-/* In-place separable Gaussian blur, edges clamped; sigma in pixels, at most 8. */
-static void spkr__blur(float *img, int w, int h, float sigma, float *tmp) {
-    float k[2 * 24 + 1];
-    float ks = 0.0f;
-    int r = (int)ceilf(3.0f * sigma), x, y, i;
-    if (sigma <= 0.0f) return;
-    if (r > 24) r = 24;
-    for (i = -r; i <= r; i++) { k[i + r] = expf(-(float)(i * i) / (2.0f * sigma * sigma)); ks += k[i + r]; }
-    for (i = 0; i <= 2 * r; i++) k[i] /= ks;
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++) {
-            float s = 0.0f;
-            for (i = -r; i <= r; i++) s += k[i + r] * img[(size_t)y * w + spkr__clampi(x + i, 0, w - 1)];
-            tmp[(size_t)y * w + x] = s;
-        }
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++) {
-            float s = 0.0f;
-            for (i = -r; i <= r; i++) s += k[i + r] * tmp[(size_t)spkr__clampi(y + i, 0, h - 1) * w + x];
-            img[(size_t)y * w + x] = s;
-        }
-}
-
 /* Bilinear sample at (x, y), coordinates clamped to the image. */
 static float spkr__bilin(const float *img, int w, int h, float x, float y) {
     int x0, y0, x1, y1;
@@ -2370,119 +2347,6 @@ static float spkr__bicubic(const float *img, int w, int h, float x, float y) {
     return s;
 }
 
-/* Area-average reduction by an integer factor f: dst is ceil(w/f) x ceil(h/f). */
-static void spkr__downscale(const float *src, int w, int h, int f, float *dst) {
-    int dw = (w + f - 1) / f, dh = (h + f - 1) / f, x, y, i, j;
-    for (y = 0; y < dh; y++)
-        for (x = 0; x < dw; x++) {
-            float s = 0.0f;
-            int c = 0;
-            for (j = y * f; j < y * f + f && j < h; j++)
-                for (i = x * f; i < x * f + f && i < w; i++) { s += src[(size_t)j * w + i]; c++; }
-            dst[(size_t)y * dw + x] = s / (float)c;
-        }
-}
-
-/* Inverse of spkr__downscale for a field: bilinear at the matching position,
-   times `scale` (f for displacements, 1 for confidences). */
-static void spkr__upscale(const float *src, int sw, int sh, int f, float scale, float *dst, int w, int h) {
-    int x, y;
-    float inv = 1.0f / (float)f;
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++)
-            dst[(size_t)y * w + x] = scale * spkr__bilin(src, sw, sh, ((float)x + 0.5f) * inv - 0.5f,
-                                                        ((float)y + 0.5f) * inv - 0.5f);
-}
-
-/* ---- built-in flow (fallback until section 5 provides spkr_flow) -------- */
-/* Coarse-to-fine dense Lucas-Kanade: Gaussian pre-smoothing (sigma 1 px),
-   pyramid of factor 2 down to about 16 px, at each level 3 warps of I1 by the
-   current flow with a windowed (9x9) least-squares increment using the
-   gradients of I0. Out-of-image warps give a zero data term. */
-#define SPKR__LK_MAX_LEVELS 6
-static spkr_result spkr__lk_flow(const float *i0, const float *i1, int w, int h, float *u, float *v,
-                                 const spkr_allocator *al) {
-    int lw[SPKR__LK_MAX_LEVELS], lh[SPKR__LK_MAX_LEVELS], levels = 1, l, x, y, it;
-    size_t off[SPKR__LK_MAX_LEVELS + 1], total, n = (size_t)w * h;
-    float *pyr0, *pyr1, *cu, *cv, *nu, *nv, *g, *tmp;
-    spkr_result res = SPKR_OK;
-    lw[0] = w; lh[0] = h; off[0] = 0; off[1] = n;
-    while (levels < SPKR__LK_MAX_LEVELS && lw[levels - 1] >= 32 && lh[levels - 1] >= 32) {
-        lw[levels] = (lw[levels - 1] + 1) / 2; lh[levels] = (lh[levels - 1] + 1) / 2;
-        off[levels + 1] = off[levels] + (size_t)lw[levels] * lh[levels];
-        levels++;
-    }
-    total = off[levels];
-    pyr0 = (float *)spkr__calloc(al, total * 2 + n * 14, sizeof(float)); /* 4 flow planes, 8 gradient planes, 2 scratch */
-    if (!pyr0) return SPKR_ERROR_OUT_OF_MEMORY;
-    pyr1 = pyr0 + total; cu = pyr1 + total; cv = cu + n; nu = cv + n; nv = nu + n;
-    g = nv + n;   /* 8 planes: Ix, Iy, Sxx, Sxy, Syy, bx, by, warped */
-    tmp = g + 8 * n;
-    memcpy(pyr0, i0, n * sizeof(float)); memcpy(pyr1, i1, n * sizeof(float));
-    spkr__blur(pyr0, w, h, 1.0f, tmp); spkr__blur(pyr1, w, h, 1.0f, tmp);
-    for (l = 1; l < levels; l++) {
-        int p;
-        for (p = 0; p < 2; p++) {
-            float *src = (p ? pyr1 : pyr0) + off[l - 1], *dst = (p ? pyr1 : pyr0) + off[l];
-            memcpy(tmp + n, src, (size_t)lw[l - 1] * lh[l - 1] * sizeof(float));
-            spkr__blur(tmp + n, lw[l - 1], lh[l - 1], 0.8f, tmp); /* anti-alias before halving */
-            spkr__downscale(tmp + n, lw[l - 1], lh[l - 1], 2, dst);
-        }
-    }
-    /* initial guess at the coarsest level */
-    {
-        int f = 1 << (levels - 1), cw = lw[levels - 1], ch = lh[levels - 1];
-        spkr__downscale(u, w, h, f, cu); spkr__downscale(v, w, h, f, cv);
-        for (x = 0; x < cw * ch; x++) { cu[x] /= (float)f; cv[x] /= (float)f; }
-    }
-    for (l = levels - 1; l >= 0; l--) {
-        int W = lw[l], H = lh[l];
-        size_t m = (size_t)W * H, k;
-        const float *a = pyr0 + off[l], *b = pyr1 + off[l];
-        float *ix = g, *iy = g + n, *sxx = g + 2 * n, *sxy = g + 3 * n, *syy = g + 4 * n, *bx = g + 5 * n, *by = g + 6 * n;
-        for (y = 0; y < H; y++)
-            for (x = 0; x < W; x++) {
-                k = (size_t)y * W + x;
-                ix[k] = 0.5f * (a[(size_t)y * W + spkr__clampi(x + 1, 0, W - 1)] - a[(size_t)y * W + spkr__clampi(x - 1, 0, W - 1)]);
-                iy[k] = 0.5f * (a[(size_t)spkr__clampi(y + 1, 0, H - 1) * W + x] - a[(size_t)spkr__clampi(y - 1, 0, H - 1) * W + x]);
-                sxx[k] = ix[k] * ix[k]; sxy[k] = ix[k] * iy[k]; syy[k] = iy[k] * iy[k];
-            }
-        spkr__box_mean(sxx, W, H, 4, tmp); spkr__box_mean(sxy, W, H, 4, tmp); spkr__box_mean(syy, W, H, 4, tmp);
-        for (it = 0; it < 3; it++) {
-            for (y = 0; y < H; y++)
-                for (x = 0; x < W; x++) {
-                    float xw, yw, d = 0.0f;
-                    k = (size_t)y * W + x;
-                    xw = (float)x + cu[k]; yw = (float)y + cv[k];
-                    /* outside the image: no data term (d = 0) */
-                    if (xw >= 0.0f && yw >= 0.0f && xw <= (float)(W - 1) && yw <= (float)(H - 1))
-                        d = spkr__bilin(b, W, H, xw, yw) - a[k];
-                    bx[k] = ix[k] * d; by[k] = iy[k] * d;
-                }
-            spkr__box_mean(bx, W, H, 4, tmp); spkr__box_mean(by, W, H, 4, tmp);
-            for (k = 0; k < m; k++) {
-                /* regulariser 1 gray^2/px^2 on the mean tensor: below the gradient
-                   noise of spike frames, so flat areas keep the coarser estimate */
-                float p = sxx[k] + 1.0f, q = sxy[k], r = syy[k] + 1.0f, det = p * r - q * q; /* det >= 1 */
-                float du = -(r * bx[k] - q * by[k]) / det, dv = -(p * by[k] - q * bx[k]) / det;
-                /* at most 1 px per warp at any level: a noisy increment cannot throw the flow away */
-                du = du > 1.0f ? 1.0f : (du < -1.0f ? -1.0f : du);
-                dv = dv > 1.0f ? 1.0f : (dv < -1.0f ? -1.0f : dv);
-                cu[k] += du; cv[k] += dv;
-            }
-        }
-        if (l > 0) {
-            spkr__upscale(cu, W, H, 2, 2.0f, nu, lw[l - 1], lh[l - 1]);
-            spkr__upscale(cv, W, H, 2, 2.0f, nv, lw[l - 1], lh[l - 1]);
-            memcpy(cu, nu, (size_t)lw[l - 1] * lh[l - 1] * sizeof(float));
-            memcpy(cv, nv, (size_t)lw[l - 1] * lh[l - 1] * sizeof(float));
-        }
-    }
-    memcpy(u, cu, n * sizeof(float)); memcpy(v, cv, n * sizeof(float));
-    spkr__free(al, pyr0);
-    return res;
-}
-
 /* ---- MAHTF ------------------------------------------------------------- */
 
 typedef struct spkr__mahtf_int {
@@ -2502,6 +2366,8 @@ typedef struct spkr__mahtf_int {
     float *alpha;        /* blocks * (2*kr+1) */
     float *t0, *t1, *t2, *t3, *t4, *t5; /* n each: scratch (flow inputs, flows, confidences) */
     float *stf_w;        /* 2*r_s+1 Gaussian weights */
+    float *kc;           /* (2*kr+1) * n: flow confidence of each knot, [0,1] */
+    spkr_flow_workspace ws;
 } spkr__mahtf_int;
 
 SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_desc *out) {
@@ -2510,12 +2376,12 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
     d = *in;
     if (d.method == SPKR_MAHTF_DEFAULT) d.method = SPKR_MAHTF_FULL;
     if (d.method < SPKR_MAHTF_FULL || d.method > SPKR_MAHTF_LTF_ONLY) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_SPIKES;
-    if (d.prelim < SPKR_PRELIM_SPIKES || d.prelim > SPKR_PRELIM_TFI) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;
+    if (d.prelim < SPKR_PRELIM_TFI || d.prelim > SPKR_PRELIM_SPIKES) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR;
     if (d.interp < SPKR_INTERP_BILINEAR || d.interp > SPKR_INTERP_BICUBIC) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.window < 0 || d.stf_radius < 0 || d.ltf_interval < 0 || d.ltf_radius < 0 || d.local_window < 0 ||
-        d.block < 0 || d.tfi_cycles < 0 || d.coarse_window < 0 || d.flow_downscale < 0)
+        d.block < 0 || d.tfi_cycles < 0 || d.coarse_window < 0)
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (!(d.stf_sigma >= 0.0f) || !(d.ridge >= 0.0f) || !(d.static_threshold >= 0.0f) || d.occlusion != d.occlusion)
         return SPKR_ERROR_INVALID_ARGUMENT; /* negative or NaN */
@@ -2531,10 +2397,9 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
     if (d.occlusion == 0.0f) d.occlusion = 3.0f;
     if (d.tfi_cycles == 0) d.tfi_cycles = 1;
     if (d.coarse_window == 0) d.coarse_window = 2 * d.stf_radius + 1 > d.ltf_interval + 1 ? 2 * d.stf_radius + 1 : d.ltf_interval + 1;
-    if (d.flow_downscale == 0) d.flow_downscale = 2;
-    if (d.static_threshold == 0.0f) d.static_threshold = 1.5f;
+    if (d.static_threshold == 0.0f) d.static_threshold = 0.5f;
     if (d.stf_radius > 64 || d.ltf_interval > 256 || d.ltf_radius > SPKR__MAHTF_MAX_RADIUS || d.local_window > 255 ||
-        d.block > 256 || d.tfi_cycles > 64 || d.coarse_window > 1024 || d.flow_downscale > 8 || d.window > 65535)
+        d.block > 256 || d.tfi_cycles > 64 || d.coarse_window > 1024 || d.window > 65535)
         return SPKR_ERROR_INVALID_ARGUMENT;
     *out = d;
     return SPKR_OK;
@@ -2546,6 +2411,7 @@ SPKRDEF void spkr_mahtf_free(spkr_mahtf_ctx *ctx) {
     spkr__mahtf_int *in;
     if (!ctx || !ctx->internal) return;
     in = (spkr__mahtf_int *)ctx->internal;
+    spkr_flow_workspace_free(&in->ws);
     spkr__free(&ctx->desc.allocator, in->prelim);
     spkr__free(&ctx->desc.allocator, in->prelim_poll);
     spkr__free(&ctx->desc.allocator, in);
@@ -2583,7 +2449,7 @@ SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, c
     nprod = (size_t)(taps - 1) * (size_t)taps / 2;
     /* planes of n floats: prelim ring, coarse ring, knots (2 * taps), acc, wsum,
        residual products, masks, var, 6 scratch */
-    planes = (size_t)in->ring + (size_t)in->cring + 4 * (size_t)taps + nprod + (size_t)(taps - 1) + 1 + 6;
+    planes = (size_t)in->ring + (size_t)in->cring + 5 * (size_t)taps + nprod + (size_t)(taps - 1) + 1 + 6;
     if (!spkr__mul_size(planes, n, &floats) || floats > SIZE_MAX / sizeof(float) - nblocks * taps - 200) {
         spkr__free(&c.desc.allocator, in);
         return SPKR_ERROR_TOO_BIG;
@@ -2604,6 +2470,7 @@ SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, c
     in->ku = p; p += (size_t)taps * n;
     in->kv = p; p += (size_t)taps * n;
     in->acc = p; p += (size_t)taps * n;
+    in->kc = p; p += (size_t)taps * n;
     in->wsum = p; p += (size_t)taps * n;
     in->res = p; p += nprod * n;
     in->mask = p; p += (size_t)(taps - 1) * n;
@@ -2614,6 +2481,16 @@ SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, c
     in->stf_w = p;
     for (i = -rs; i <= rs; i++) /* eq. 17 */
         in->stf_w[i + rs] = rs == 0 ? 1.0f : expf(-(float)(i * i) / (2.0f * c.desc.stf_sigma * c.desc.stf_sigma));
+    if (!c.desc.flow_fn) {
+        c.desc.flow.allocator = c.desc.allocator;
+        r = spkr_flow_workspace_init(&in->ws, s->width, s->height, &c.desc.allocator);
+        if (r != SPKR_OK) {
+            spkr__free(&c.desc.allocator, in->prelim);
+            spkr__free(&c.desc.allocator, in->prelim_poll);
+            spkr__free(&c.desc.allocator, in);
+            return r;
+        }
+    }
     c.internal = in;
     *ctx = c;
     return SPKR_OK;
@@ -2661,60 +2538,44 @@ static spkr_result spkr__mahtf_coarse(spkr_mahtf_ctx *c, int p, int near, const 
 }
 
 /* THE flow call of this section. i0, i1 in gray levels; u, v hold the initial
-   guess and receive the flow; conf (may be NULL) receives a confidence in
-   [0,1] (1 everywhere when the solver has none). A caller-supplied provider
-   sees full-resolution images (so exact test flows stay exact); the built-in
-   solver works on images reduced by flow_downscale. Uses t4, t5 and the tail
-   of res as scratch when reducing. */
+   guess and receive the flow; conf receives a confidence in [0,1] (1 everywhere
+   when a provider has none). Built-in: section 5's solver with a workspace
+   kept in the context, warm-started from u, v. */
 static spkr_result spkr__mahtf_flow(spkr_mahtf_ctx *c, int p0, int p1, const float *i0, const float *i1, float *u, float *v,
                                     float *conf) {
     spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
-    int w = c->width, h = c->height, f = c->desc.flow_downscale;
+    spkr_flow_desc fd = c->desc.flow;
     size_t k;
-    spkr_result r;
     c->stats.flows++;
-    if (conf) for (k = 0; k < in->n; k++) conf[k] = 1.0f;
-    if (c->desc.flow_fn) return c->desc.flow_fn(c->desc.flow_user, p0, p1, i0, i1, w, h, u, v, conf);
-    if (f <= 1 || w < 2 * f || h < 2 * f) return spkr__lk_flow(i0, i1, w, h, u, v, &c->desc.allocator);
-    {
-        int sw = (w + f - 1) / f, sh = (h + f - 1) / f;
-        size_t m = (size_t)sw * sh;
-        float *a = in->t4, *b = in->t4 + m, *su = in->t5, *sv = in->t5 + m; /* m <= n/4 for f >= 2 */
-        spkr__downscale(i0, w, h, f, a); spkr__downscale(i1, w, h, f, b);
-        spkr__downscale(u, w, h, f, su); spkr__downscale(v, w, h, f, sv);
-        for (k = 0; k < m; k++) { su[k] /= (float)f; sv[k] /= (float)f; }
-        r = spkr__lk_flow(a, b, sw, sh, su, sv, &c->desc.allocator);
-        if (r != SPKR_OK) return r;
-        spkr__upscale(su, sw, sh, f, (float)f, u, w, h);
-        spkr__upscale(sv, sw, sh, f, (float)f, v, w, h);
-    }
-    return SPKR_OK;
+    for (k = 0; k < in->n; k++) conf[k] = 1.0f;
+    if (c->desc.flow_fn) return c->desc.flow_fn(c->desc.flow_user, p0, p1, i0, i1, c->width, c->height, u, v, conf);
+    fd.use_initial = 1;
+    return spkr_flow_ws(&in->ws, i0, i1, &fd, u, v, conf);
 }
 
-/* Static-scene shortcut: the first and last coarse frames agree in every 16x16
-   block within static_threshold times the Bernoulli bound of their difference
-   variance, (a(1-a) + b(1-b)) / L per pixel (an upper bound for an
-   integrate-and-fire pixel, whose count error stays within one spike). */
-static int spkr__mahtf_is_static(const spkr_mahtf_ctx *c, const float *a, const float *b) {
-    int w = c->width, h = c->height, bx, by, x, y;
-    float L = (float)c->desc.coarse_window;
-    for (by = 0; by < h; by += 16)
-        for (bx = 0; bx < w; bx += 16) {
-            double msd = 0.0, bound = 0.0;
-            for (y = by; y < by + 16 && y < h; y++)
-                for (x = bx; x < bx + 16 && x < w; x++) {
-                    size_t k = (size_t)y * w + x;
-                    float pa = a[k] < 0.0f ? 0.0f : (a[k] > 1.0f ? 1.0f : a[k]);
-                    float pb = b[k] < 0.0f ? 0.0f : (b[k] > 1.0f ? 1.0f : b[k]);
-                    double d = (double)a[k] - b[k];
-                    msd += d * d;
-                    bound += (pa * (1.0f - pa) + pb * (1.0f - pb)) / L;
-                }
-            /* 1/(L*L) per pixel: the quantisation floor (one spike) so a black block is not "moving" */
-            if (msd > c->desc.static_threshold * (bound + (double)((by + 16 < h ? 16 : h - by) * (bx + 16 < w ? 16 : w - bx)) / (L * L)))
-                return 0;
-        }
-    return 1;
+/* Static-scene shortcut: one flow between the first and the last knot's
+   coarse frames, solved at 1/4 resolution only (finest_level 2: 1/16 of the
+   pixels), gives the largest displacement over the whole window. Static when
+   98% of the pixels move less than static_threshold px over that span: the
+   trajectories then stay within the interpolation blur, and every other flow
+   is skipped (the knots stay 0). */
+static spkr_result spkr__mahtf_is_static(spkr_mahtf_ctx *c, int p0, int p1, const float *a, const float *b, int *is_static) {
+    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
+    size_t n = in->n, z, over = 0;
+    float gs = 255.0f / c->white, lim = c->desc.static_threshold;
+    spkr_result r;
+    spkr_flow_desc keep = c->desc.flow;
+    for (z = 0; z < n; z++) { in->t0[z] = a[z] * gs; in->t1[z] = b[z] * gs; in->t2[z] = 0.0f; in->t3[z] = 0.0f; }
+    if (c->desc.flow.finest_level >= 0 && c->desc.flow.finest_level < 2) c->desc.flow.finest_level = 2;
+    r = spkr__mahtf_flow(c, p0, p1, in->t0, in->t1, in->t2, in->t3, in->t5);
+    c->desc.flow = keep;
+    if (r != SPKR_OK) return r;
+    for (z = 0; z < n; z++) {
+        float m2 = in->t2[z] * in->t2[z] + in->t3[z] * in->t3[z];
+        if (!(m2 <= lim * lim)) over++; /* NaN counts as moving */
+    }
+    *is_static = over <= n / 50;
+    return SPKR_OK;
 }
 
 /* Gathers the aligned STF frames of taps [ilo, ihi] along the trajectory of
@@ -2877,9 +2738,9 @@ static void spkr__mahtf_ltf(spkr_mahtf_ctx *c, int ilo, int ihi, float q, float 
         }
         for (j = 1; j <= nn; j++) {
             float *aj = in->acc + (size_t)tap[j] * n, *m = in->mask + (size_t)(j - 1) * n;
-            const float *ws = in->wsum + (size_t)tap[j] * n;
+            const float *ws = in->wsum + (size_t)tap[j] * n, *kc = in->kc + (size_t)tap[j] * n;
             for (z = 0; z < n; z++) {
-                if (ws[z] < rmin * wmax[j]) { aj[z] = a0[z]; m[z] = 0.0f; } else m[z] = 1.0f;
+                if (ws[z] < rmin * wmax[j]) { aj[z] = a0[z]; m[z] = 0.0f; } else m[z] = kc[z];
             }
         }
     }
@@ -2977,17 +2838,21 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
     if (c->desc.method != SPKR_MAHTF_STF_ONLY) { klo = ilo; khi = ihi; }
     c->stats.taps = ihi - ilo + 1;
     for (i = klo; i <= khi; i++) {
+        float *kc = in->kc + (size_t)(i + kr) * n;
         memset(in->ku + (size_t)(i + kr) * n, 0, n * sizeof(float));
         memset(in->kv + (size_t)(i + kr) * n, 0, n * sizeof(float));
+        for (z = 0; z < n; z++) kc[z] = 1.0f;
     }
     if ((r = spkr__mahtf_stage(c, 1)) != SPKR_OK) return r;
     /* 1-2: coarse frames and motion from the key to every knot */
     if (klo == khi) moving = 0;
     if (moving && !c->desc.force_full) {
         const float *a, *b;
+        int st = 0;
         if ((r = spkr__mahtf_coarse(c, k + klo * T, k, &a)) != SPKR_OK) return r;
         if ((r = spkr__mahtf_coarse(c, k + khi * T, k, &b)) != SPKR_OK) return r;
-        if (spkr__mahtf_is_static(c, a, b)) { moving = 0; c->stats.is_static = 1; }
+        if ((r = spkr__mahtf_is_static(c, k + klo * T, k + khi * T, a, b, &st)) != SPKR_OK) return r;
+        if (st) { moving = 0; c->stats.is_static = 1; }
     }
     if (moving) {
         for (i = 1; i <= (klo < -khi ? -klo : khi); i++)
@@ -3004,7 +2869,8 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
                     float s = (float)i / (float)(i - 1);
                     for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
                 }
-                if ((r = spkr__mahtf_flow(c, k, k + j * T, in->t0, in->t1, u, v, NULL)) != SPKR_OK) return r;
+                if ((r = spkr__mahtf_flow(c, k, k + j * T, in->t0, in->t1, u, v, in->kc + (size_t)(j + kr) * n)) != SPKR_OK)
+                    return r;
             }
     }
     if ((r = spkr__mahtf_stage(c, 2)) != SPKR_OK) return r;
@@ -3044,7 +2910,9 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
                     in->t1[z] = (wi[z] > 0.0f ? ai[z] : a0[z]) * gs; /* no sample: no false edge */
                     in->t2[z] = 0.0f; in->t3[z] = 0.0f;
                 }
-                if ((r = spkr__mahtf_flow(c, k, k + i * T, in->t0, in->t1, in->t2, in->t3, NULL)) != SPKR_OK) return r;
+                /* the refined flow's confidence replaces the coarse one: it judges the aligned frames */
+                if ((r = spkr__mahtf_flow(c, k, k + i * T, in->t0, in->t1, in->t2, in->t3, in->kc + (size_t)(i + kr) * n)) != SPKR_OK)
+                    return r;
                 /* compose: new U(z) = d(z) + U(z + d(z)) */
                 memcpy(in->t0, u, n * sizeof(float)); memcpy(in->t1, v, n * sizeof(float));
                 for (y = 0, z = 0; y < c->height; y++)

@@ -3,8 +3,10 @@
    For each of the three 301-poll REDS files: reconstructs poll 151 (the README's
    TFP figures are reproduced with this index, see docs/mahtf.md) with each
    method and prints PSNR / SSIM against the ground-truth PNG and the time of
-   one frame on one core (the fastest of --reps runs; frame time excludes the
-   decoding and the context set-up, which a range amortises). */
+   one frame on one core (processor time, the fastest of --reps runs; it
+   excludes the decoding and the context set-up, which a range amortises).
+   "mahtf-range" times the key poll after polls key-3..key-1 were reconstructed
+   with the same context: the per-frame cost of `--from A --to B --step 1`. */
 #define SPIKERECON_IMPLEMENTATION
 #include "../spikerecon.h"
 #include <stdio.h>
@@ -40,7 +42,8 @@ int main(int argc, char **argv) {
     ms[nm].name = "mahtf"; ms[nm].kind = 1; nm++;
     ms[nm].name = "mahtf-full"; ms[nm].kind = 1; ms[nm].d.force_full = 1; nm++;
     ms[nm].name = "mahtf-norefine"; ms[nm].kind = 1; ms[nm].d.no_refine = 1; nm++;
-    ms[nm].name = "mahtf-tfi"; ms[nm].kind = 1; ms[nm].d.prelim = SPKR_PRELIM_TFI; nm++;
+    ms[nm].name = "mahtf-spikes"; ms[nm].kind = 1; ms[nm].d.prelim = SPKR_PRELIM_SPIKES; nm++;
+    ms[nm].name = "mahtf-range"; ms[nm].kind = 3; nm++;
     ms[nm].name = "mahtf-w80"; ms[nm].kind = 1; ms[nm].d.window = 80; nm++;
     printf("%-10s %-15s %8s %7s %9s  %s\n", "file", "method", "PSNR", "SSIM", "ms/frame", "flows static refine-skipped");
     for (f = 0; f < 3; f++) {
@@ -82,14 +85,22 @@ int main(int argc, char **argv) {
                 double t0, t;
                 spkr_result r;
                 /* a fresh context each rep: a frame from scratch (set-up not timed) */
-                if (ms[m].kind == 1 && spkr_mahtf_init(&ctx, &s, &ms[m].d) != SPKR_OK) { fprintf(stderr, "init failed\n"); return 2; }
+                if (ms[m].kind >= 1 && ms[m].kind != 2 && spkr_mahtf_init(&ctx, &s, &ms[m].d) != SPKR_OK) {
+                    fprintf(stderr, "init failed\n");
+                    return 2;
+                }
+                if (ms[m].kind == 3) { /* a range with step 1: the frames before the key warm the cache */
+                    int kk;
+                    for (kk = key - 3; kk < key; kk++)
+                        if (spkr_mahtf_frame(&ctx, kk, rate) != SPKR_OK) return 2;
+                }
                 t0 = now_ms();
                 r = ms[m].kind == 0 ? spkr_tfp(&s, key, ms[m].tfp_window, rate)
                   : ms[m].kind == 2 ? spkr_tfi(&s, key, 0, 0, rate)
-                  : spkr_mahtf_frame(&ctx, key, rate);
+                  : spkr_mahtf_frame(&ctx, key, rate); /* kinds 1 and 3 */
                 t = now_ms() - t0;
                 if (r != SPKR_OK) { fprintf(stderr, "%s: %s\n", ms[m].name, spkr_result_string(r)); return 2; }
-                if (ms[m].kind == 1) { st = ctx.stats; spkr_mahtf_free(&ctx); }
+                if (ms[m].kind == 1 || ms[m].kind == 3) { st = ctx.stats; spkr_mahtf_free(&ctx); }
                 if (t < best) best = t;
             }
             spkr_rate_to_gray(rate, n, 0.6f, g8);
