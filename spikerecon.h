@@ -2519,7 +2519,10 @@ static spkr_result spkr__mahtf_prelim(spkr_mahtf_ctx *c, int p, const float **ou
     return SPKR_OK;
 }
 
-/* Coarse TFP frame (rates) centred on poll p, cached; evicts the slot farthest from `near`. */
+/* Coarse TFP frame (rates) centred on poll p, cached. Evicts the slot farthest
+   from the key poll `near` among those that are not knots of that key (there
+   are 2*r_l+3 slots for at most 2*r_l+1 knots), so a frame fetched for this
+   key stays valid while the next one is fetched. */
 static spkr_result spkr__mahtf_coarse(spkr_mahtf_ctx *c, int p, int near, const float **out) {
     spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
     int i, best = 0, bestd = -1;
@@ -2527,7 +2530,8 @@ static spkr_result spkr__mahtf_coarse(spkr_mahtf_ctx *c, int p, int near, const 
     for (i = 0; i < in->cring; i++)
         if (in->coarse_poll[i] == p) { *out = in->coarse + (size_t)i * in->n; return SPKR_OK; }
     for (i = 0; i < in->cring; i++) {
-        int d = in->coarse_poll[i] < 0 ? 1 << 30 : abs(in->coarse_poll[i] - near);
+        int q = in->coarse_poll[i], d = q < 0 ? 1 << 30 : abs(q - near);
+        if (q >= 0 && (q - near) % c->desc.ltf_interval == 0 && d <= in->kr * c->desc.ltf_interval) continue;
         if (d > bestd) { bestd = d; best = i; }
     }
     r = spkr_tfp(c->stream, p, c->desc.coarse_window, in->coarse + (size_t)best * in->n);
