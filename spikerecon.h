@@ -2559,7 +2559,7 @@ static spkr_result spkr__mahtf_flow(spkr_mahtf_ctx *c, int p0, int p1, const flo
 
 /* Static-scene shortcut: one flow between the first and the last knot's
    coarse frames, solved at 1/4 resolution only (finest_level 2: 1/16 of the
-   pixels), gives the largest displacement over the whole window. Static when
+   pixels; less reduction for images under 192 px), gives the largest displacement over the whole window. Static when
    98% of the pixels move less than static_threshold px over that span: the
    trajectories then stay within the interpolation blur, and every other flow
    is skipped (the knots stay 0). */
@@ -2570,7 +2570,11 @@ static spkr_result spkr__mahtf_is_static(spkr_mahtf_ctx *c, int p0, int p1, cons
     spkr_result r;
     spkr_flow_desc keep = c->desc.flow;
     for (z = 0; z < n; z++) { in->t0[z] = a[z] * gs; in->t1[z] = b[z] * gs; in->t2[z] = 0.0f; in->t3[z] = 0.0f; }
-    if (c->desc.flow.finest_level >= 0 && c->desc.flow.finest_level < 2) c->desc.flow.finest_level = 2;
+    {   /* coarsest level that keeps >= 48 px on the smaller side (2 = 1/4 on 400x250) */
+        int lv = 2, side = c->width < c->height ? c->width : c->height;
+        while (lv > 0 && (side >> lv) < 48) lv--;
+        if (c->desc.flow.finest_level >= 0 && c->desc.flow.finest_level < lv) c->desc.flow.finest_level = lv;
+    }
     r = spkr__mahtf_flow(c, p0, p1, in->t0, in->t1, in->t2, in->t3, in->t5);
     c->desc.flow = keep;
     if (r != SPKR_OK) return r;

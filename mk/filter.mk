@@ -7,3 +7,10 @@ $(BUILD)/bench_mahtf: bench/bench_mahtf.c $(HDR) $(BUILD)/stb_impl.o
 
 bench-mahtf: $(BUILD)/bench_mahtf
 	$(BUILD)/bench_mahtf --data $(DATA) $(BENCH_ARGS)
+
+# Regenerates the golden images of tests/test_filter.c (only on purpose).
+$(BUILD)/golden_gen: tests/golden_gen.c tests/filter_scenes.h $(HDR) $(BUILD)/stb_impl.o
+	$(CC) $(ALL_CFLAGS) $(STB_INC) tests/golden_gen.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+golden: $(BUILD)/golden_gen
+	$(BUILD)/golden_gen tests/golden
