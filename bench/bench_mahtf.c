@@ -14,6 +14,46 @@
 #include <string.h>
 #include <time.h>
 #include "stb_image.h"
+#define FS_TEXTURE_ONLY
+#include "../tests/filter_scenes.h"
+
+/* Simulated scenes (the test texture, 64x48 sensor, translation at 0.2..1.5
+   px/poll along (2, -1)): MAHTF with the built-in flow against TFP-41 at poll 48. */
+static void sim_gain(void) {
+    static const double speeds[4] = {0.2, 0.5, 1.0, 1.5};
+    static float tex[FS_TEX * FS_TEX], gt[FS_W * FS_H], rate[FS_W * FS_H], g[FS_W * FS_H];
+    static uint8_t g8[FS_W * FS_H];
+    double sum = 0.0;
+    int i, k;
+    for (i = 0; i < 4; i++) {
+        spkr_sim_desc d;
+        spkr_image im;
+        spkr_stream s;
+        spkr_sim sim;
+        spkr_mahtf_desc md;
+        double pt, pm;
+        memset(&d, 0, sizeof(d)); memset(&md, 0, sizeof(md));
+        fs_texture(tex);
+        im.width = FS_TEX; im.height = FS_TEX; im.pixels = tex;
+        d.width = FS_W; d.height = FS_H; d.images = &im; d.image_count = 1; d.seed = 11;
+        d.motion.vx = speeds[i] * 2.0 / sqrt(5.0); d.motion.vy = -speeds[i] / sqrt(5.0);
+        if (spkr_simulate(&d, FS_FRAMES, &s) != SPKR_OK || spkr_sim_init(&sim, &d) != SPKR_OK) return;
+        spkr_sim_ground_truth(&sim, FS_KEY, gt);
+        spkr_sim_free(&sim);
+        spkr_tfp(&s, FS_KEY, 41, rate);
+        spkr_rate_to_gray(rate, FS_W * FS_H, 0.6f, g8);
+        for (k = 0; k < FS_W * FS_H; k++) g[k] = g8[k];
+        pt = spkr_psnr(g, gt, FS_W * FS_H);
+        spkr_mahtf(&s, FS_KEY, &md, rate);
+        spkr_rate_to_gray(rate, FS_W * FS_H, 0.6f, g8);
+        for (k = 0; k < FS_W * FS_H; k++) g[k] = g8[k];
+        pm = spkr_psnr(g, gt, FS_W * FS_H);
+        printf("sim %.1f px/poll: tfp41 %.2f dB, mahtf %.2f dB, gain %+.2f dB\n", speeds[i], pt, pm, pm - pt);
+        sum += pm - pt;
+        spkr_stream_free(&s);
+    }
+    printf("sim mean gain over tfp41: %+.2f dB\n", sum / 4);
+}
 
 /* processor time of this (single-threaded) process: one core, not disturbed
    by the other jobs sharing the machine */
@@ -33,7 +73,8 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[a], "--reps") && a + 1 < argc) reps = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--key") && a + 1 < argc) key = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--methods") && a + 1 < argc) only = argv[++a];
-        else { fprintf(stderr, "usage: %s [--data DIR] [--reps N] [--key K] [--methods a,b]\n", argv[0]); return 1; }
+        else if (!strcmp(argv[a], "--sim")) { sim_gain(); return 0; }
+        else { fprintf(stderr, "usage: %s [--data DIR] [--reps N] [--key K] [--methods a,b] [--sim]\n", argv[0]); return 1; }
     }
     ms[nm].name = "tfp41"; ms[nm].kind = 0; ms[nm].tfp_window = 41; nm++;
     ms[nm].name = "tfi"; ms[nm].kind = 2; nm++;

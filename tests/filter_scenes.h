@@ -31,6 +31,7 @@ static void fs_texture(float *t) {
         }
 }
 
+#ifndef FS_TEXTURE_ONLY /* the benchmark needs only the texture */
 typedef enum fs_scene { FS_STATIC, FS_MOVING, FS_ROTATING, FS_CONSTANT, FS_SCENES } fs_scene;
 static const char *const fs_scene_names[FS_SCENES] = {"static", "moving", "rotating", "constant"};
 
@@ -60,6 +61,7 @@ static spkr_result fs_make(fs_scene sc, float *tex, spkr_stream *s, float *gt, s
     return r;
 }
 
+#ifndef FS_NO_EXACT_FLOW /* the golden generator uses the built-in flow only */
 /* Exact flow of a pure translation (the simulator's convention): a flow provider. */
 static spkr_result fs_exact_flow(void *user, int poll0, int poll1, const float *i0, const float *i1, int width, int height,
                                  float *u, float *v, float *confidence) {
@@ -69,6 +71,7 @@ static spkr_result fs_exact_flow(void *user, int poll0, int poll1, const float *
     for (k = 0; k < n; k++) { u[k] = (float)(m->vx * (poll1 - poll0)); v[k] = (float)(m->vy * (poll1 - poll0)); }
     return SPKR_OK;
 }
+#endif
 
 typedef enum fs_method { FS_TFI, FS_TFP, FS_STF, FS_LTF, FS_MAHTF, FS_METHODS } fs_method;
 static const char *const fs_method_names[FS_METHODS] = {"tfi", "tfp", "stf", "ltf", "mahtf"};
@@ -96,4 +99,5 @@ static uint32_t fs_fnv1a(const uint8_t *p, size_t n) {
     for (k = 0; k < n; k++) { h ^= p[k]; h *= 16777619u; }
     return h;
 }
+#endif /* FS_TEXTURE_ONLY */
 #endif

@@ -3,6 +3,7 @@
    `make golden`, after a deliberate change of the filters; review the
    checksum diff with `git diff tests/golden/checksums.txt`. */
 #define SPIKERECON_IMPLEMENTATION
+#define FS_NO_EXACT_FLOW
 #include "filter_scenes.h"
 #include <stdio.h>
 #include "stb_image_write.h"
