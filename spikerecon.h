@@ -63,6 +63,17 @@
 #define SPKR_VERSION_PATCH 0
 #define SPKR_VERSION_STRING "0.1.0"
 
+/* Limits on untrusted sizes (override by defining them first). */
+#ifndef SPKR_MAX_DIMENSION
+#define SPKR_MAX_DIMENSION 16384
+#endif
+#ifndef SPKR_MAX_PIXELS
+#define SPKR_MAX_PIXELS (1 << 26)
+#endif
+#ifndef SPKR_MAX_FRAMES
+#define SPKR_MAX_FRAMES (1 << 24)
+#endif
+
 #ifndef SPKRDEF
 #ifdef SPIKERECON_STATIC
 #if defined(__GNUC__) || defined(__clang__)
@@ -258,12 +269,22 @@ typedef struct spkr_motion {
     double zoom;       /* relative scale change per poll */
 } spkr_motion;
 
+/* Where the scene is at one poll, for arbitrary paths: moved by (dx, dy)
+   pixels, rotated by `angle` radians and scaled by `scale` about the sensor
+   centre (a pose of {0, 0, 0, 1} shows the scene as it is). */
+typedef struct spkr_pose {
+    double dx, dy, angle, scale;
+} spkr_pose;
+typedef spkr_pose (*spkr_path_fn)(void *user, int64_t poll);
+
 typedef struct spkr_sim_desc {
     int width, height;        /* sensor size; 0 = size of the first image */
     const spkr_image *images; /* scene; more than one: a sequence, image i shown at */
     int image_count;          /* poll i*polls_per_image, linearly interpolated in time */
     int polls_per_image;      /* 0 = 1 */
-    spkr_motion motion;
+    spkr_motion motion;       /* constant motion, or: */
+    spkr_path_fn path;        /* a pose per poll (non-NULL overrides motion) */
+    void *path_user;
     float rate;               /* spikes per poll of a white (255) pixel; 0 = 0.6 */
     float photons;            /* photons per threshold: Poisson photon noise; 0 = none */
     float dark;               /* dark current, thresholds per poll; 0 = none */
@@ -297,6 +318,10 @@ SPKRDEF spkr_result spkr_sim_ground_truth(const spkr_sim *sim, int64_t poll, flo
 SPKRDEF void spkr_sim_free(spkr_sim *sim);
 /* Convenience: simulate polls [0, frames) into *out (initialised by the call). */
 SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out);
+/* A built-in test scene of any size, gray levels 16..240: a large "F" (so
+   flips and transposes show), a gradient, rings, bars of several spatial
+   frequencies and a fine texture. Deterministic; for demos and tests. */
+SPKRDEF void spkr_sim_test_scene(int width, int height, float *gray);
 
 /* ======================================================================== */
 /* 4. Light inference: TFI, multi-cycle TFI, TFP, gray conversion           */
@@ -310,8 +335,8 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
 /* TFI (paper eq. 8-11): with P the m-th spike before t (k < t) and N the m-th
    spike at or after t (k >= t), rate = (2m-1) / (N - P) spikes per poll.
    m 0 = 1 (eq. 8). The search goes at most `search` polls each way (0 = 40).
-   Where fewer than m spikes are found on a side, the spikes found inside the
-   search window are used: (count-1) / (last - first) for count >= 2, and
+   Where fewer than m spikes are found on a side, the spikes found (at most m
+   on each side, inside the search window) are used: (count-1) / (last - first) for count >= 2, and
    1 / (2*search) for a single spike (the longest interval); no spike at all
    gives 0. */
 SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate);
@@ -577,15 +602,6 @@ SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height);
 #endif
 #include <stdlib.h>
 
-#ifndef SPKR_MAX_DIMENSION
-#define SPKR_MAX_DIMENSION 16384
-#endif
-#ifndef SPKR_MAX_PIXELS
-#define SPKR_MAX_PIXELS (1 << 26)
-#endif
-#ifndef SPKR_MAX_FRAMES
-#define SPKR_MAX_FRAMES (1 << 24)
-#endif
 
 /* ======================================================================== */
 /* 1. Common                                                                */
@@ -1186,13 +1202,32 @@ static float spkr__sample_bilinear(const spkr_image *im, double x, double y) {
                    fy * ((1 - fx) * p[(size_t)y1 * im->width + x0] + fx * p[(size_t)y1 * im->width + x1]));
 }
 
+/* Pose of the scene at a poll: the path's, or constant motion times the poll. */
+static spkr_pose spkr__pose_at(const spkr_sim_desc *d, int64_t poll) {
+    spkr_pose p;
+    double n = (double)poll;
+    if (d->path) {
+        p = d->path(d->path_user, poll);
+        /* a path that returns NaN or Inf would poison every sample: hold the scene still */
+        if (!(fabs(p.dx) < 1e9 && fabs(p.dy) < 1e9 && fabs(p.angle) < 1e9 && fabs(p.scale) < 1e9)) {
+            p.dx = p.dy = p.angle = 0.0;
+            p.scale = 1.0;
+        }
+        return p;
+    }
+    p.dx = d->motion.vx * n;
+    p.dy = d->motion.vy * n;
+    p.angle = d->motion.rotation * n;
+    p.scale = 1.0 + d->motion.zoom * n;
+    return p;
+}
+
 /* Scene gray levels seen by the sensor at poll n (the ground truth). */
 static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_t poll, float *out) {
-    double n = (double)poll;
-    double scale = 1.0 + d->motion.zoom * n;
-    double ang = d->motion.rotation * n, ca = cos(ang), sa = sin(ang);
+    spkr_pose pose = spkr__pose_at(d, poll);
+    double scale = pose.scale, ca = cos(pose.angle), sa = sin(pose.angle);
     double csx = (width - 1) * 0.5, csy = (height - 1) * 0.5;
-    double dx = d->motion.vx * n, dy = d->motion.vy * n;
+    double dx = pose.dx, dy = pose.dy;
     int ppi = d->polls_per_image > 0 ? d->polls_per_image : 1;
     int64_t seg = poll < 0 ? 0 : poll / ppi;
     double frac = poll < 0 ? 0.0 : (double)(poll - seg * ppi) / ppi;
@@ -1204,9 +1239,9 @@ static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_
     if (scale < 1e-3) scale = 1e-3; /* a zoom that shrinks the scene to nothing: keep the map invertible */
     for (y = 0; y < height; y++) {
         for (x = 0; x < width; x++) {
-            /* undo the move, the rotation and the scale to find the scene point */
+            /* undo the move, the rotation (counter-clockwise as seen: right turns to up) and the scale */
             double px = x - csx - dx, py = y - csy - dy;
-            double qx = (ca * px + sa * py) / scale, qy = (-sa * px + ca * py) / scale;
+            double qx = (ca * px - sa * py) / scale, qy = (sa * px + ca * py) / scale;
             float va = spkr__sample_bilinear(a, qx + (a->width - 1) * 0.5, qy + (a->height - 1) * 0.5);
             float g = va;
             if (b != a) {
@@ -1334,6 +1369,32 @@ SPKRDEF void spkr_sim_free(spkr_sim *sim) {
     sim->hot = NULL;
 }
 
+SPKRDEF void spkr_sim_test_scene(int width, int height, float *gray) {
+    int x, y;
+    double sx, sy;
+    if (!gray || width <= 0 || height <= 0) return;
+    sx = 1.0 / width;
+    sy = 1.0 / height;
+    for (y = 0; y < height; y++) {
+        for (x = 0; x < width; x++) {
+            double u = x * sx, v = y * sy, g;
+            double cx = u - 0.72, cy = (v - 0.35) * height * sx, rr = sqrt(cx * cx + cy * cy);
+            /* background: diagonal gradient plus a fine deterministic texture */
+            g = 60.0 + 110.0 * (0.6 * u + 0.4 * v);
+            g += 14.0 * ((spkr__mix64((uint64_t)(x / 2) * 7919u + (uint64_t)(y / 2) * 104729u) >> 40) / 16777216.0 - 0.5);
+            /* rings, upper right */
+            if (rr < 0.2) g = 128.0 + 90.0 * cos(rr * 80.0);
+            /* bars of rising frequency, bottom strip */
+            if (v > 0.78) g = 128.0 + 100.0 * (sin(u * u * 180.0) > 0 ? 1.0 : -1.0) * (v > 0.89 ? 0.5 : 1.0);
+            /* the F: a vertical stroke, a top bar and a shorter middle bar */
+            if ((u > 0.10 && u < 0.16 && v > 0.12 && v < 0.70) || (u > 0.10 && u < 0.40 && v > 0.12 && v < 0.22) ||
+                (u > 0.10 && u < 0.30 && v > 0.37 && v < 0.46))
+                g = 230.0;
+            gray[(size_t)y * width + x] = (float)(g < 16.0 ? 16.0 : (g > 240.0 ? 240.0 : g));
+        }
+    }
+}
+
 SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out) {
     spkr_sim sim;
     spkr_stream s;
@@ -1342,6 +1403,7 @@ SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_st
     if (!out || frames < 0) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr_sim_init(&sim, desc);
     if (r != SPKR_OK) return r;
+    memset(&s, 0, sizeof(s)); /* a failed init must not leave s.bits for spkr_stream_free to free */
     r = spkr_stream_init(&s, sim.width, sim.height, &sim.desc.allocator);
     if (r == SPKR_OK) r = spkr_stream_reserve(&s, frames);
     for (t = 0; t < frames && r == SPKR_OK; t++) {
