@@ -497,9 +497,19 @@ typedef enum spkr_interp {
 typedef spkr_result (*spkr_flow_provider_fn)(void *user, int poll0, int poll1, const float *i0, const float *i1,
                                              int width, int height, float *u, float *v, float *confidence);
 
+/* Presets span the speed-quality range (measured in docs/benchmarks.md).
+   A preset only fills fields left at zero: explicit fields always win. */
+typedef enum spkr_mahtf_preset {
+    SPKR_PRESET_DEFAULT = 0, /* = SPKR_PRESET_BALANCED */
+    SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp */
+    SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25 */
+    SPKR_PRESET_QUALITY      /* window 56 (three LTF taps each side), bicubic sampling */
+} spkr_mahtf_preset;
+
 /* All fields zero = the paper's defaults. */
 typedef struct spkr_mahtf_desc {
     spkr_mahtf_method method;
+    spkr_mahtf_preset preset;
     int window;          /* temporal window in polls; 0 = 40. Sets ltf_radius when that is 0:
                             r_l = max(1, (window/2) / ltf_interval) */
     int stf_radius;      /* r_s, polls; 0 = 6 (LTF_ONLY uses 0 regardless) */
@@ -2436,6 +2446,14 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
     spkr_mahtf_desc d;
     if (!in || !out) return SPKR_ERROR_INVALID_ARGUMENT;
     d = *in;
+    if (d.preset < SPKR_PRESET_DEFAULT || d.preset > SPKR_PRESET_QUALITY) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (d.preset == SPKR_PRESET_FAST) {
+        if (d.window == 0) d.window = 24;
+        if (d.flow.iterations == 0) d.flow.iterations = 10;
+    } else if (d.preset == SPKR_PRESET_QUALITY) {
+        if (d.window == 0) d.window = 56;
+        if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BICUBIC;
+    }
     if (d.method == SPKR_MAHTF_DEFAULT) d.method = SPKR_MAHTF_FULL;
     if (d.method < SPKR_MAHTF_FULL || d.method > SPKR_MAHTF_LTF_ONLY) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;

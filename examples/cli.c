@@ -200,38 +200,95 @@ int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o
     return 1;
 }
 
+static const struct { const char *name; cli_method method; } cli_methods[] = {
+    {"mahtf", CLI_METHOD_MAHTF}, {"stf", CLI_METHOD_STF}, {"ltf", CLI_METHOD_LTF},
+    {"tfi", CLI_METHOD_TFI}, {"tfp", CLI_METHOD_TFP},
+};
+
 int cli_parse_method(const char *text, cli_method *out) {
-    if (text && !strcmp(text, "tfi")) *out = CLI_METHOD_TFI;
-    else if (text && !strcmp(text, "tfp")) *out = CLI_METHOD_TFP;
-    else return cli_usage_error("--method: '%s' is not one of tfi, tfp", text ? text : ""), 0;
-    return 1;
+    size_t i;
+    for (i = 0; text && i < sizeof(cli_methods) / sizeof(cli_methods[0]); i++)
+        if (!strcmp(text, cli_methods[i].name)) { *out = cli_methods[i].method; return 1; }
+    return cli_usage_error("--method: '%s' is not one of mahtf, stf, ltf, tfi, tfp", text ? text : ""), 0;
 }
 
 const char *cli_method_name(cli_method m) {
-    switch (m) {
-    case CLI_METHOD_TFI: return "tfi";
-    case CLI_METHOD_TFP: return "tfp";
-    }
+    size_t i;
+    for (i = 0; i < sizeof(cli_methods) / sizeof(cli_methods[0]); i++)
+        if (cli_methods[i].method == m) return cli_methods[i].name;
     return "?";
 }
 
+const char cli_recon_flags_help[] =
+    "  --method mahtf|stf|ltf|tfi|tfp   (default mahtf)\n"
+    "  --preset fast|balanced|quality   MAHTF speed-quality preset (default balanced)\n"
+    "  --window L        TFP window, or the MAHTF temporal window, in polls (41 / 40)\n"
+    "  --tfi-m M         TFI spikes on each side (1); --search S  TFI search radius (40)\n"
+    "  --stf-radius R --stf-sigma S --ltf-interval T --ltf-radius R --local-window N --block B\n"
+    "  --ridge X --occlusion X --interp bilinear|bicubic --prelim tfi|spikes --no-shortcuts\n";
+
+/* Picks one of `names` (NULL-terminated); the index + 1, or 0 after a usage error. */
+static int cli_parse_choice(const char *flag, const char *text, const char *const *names) {
+    int i;
+    for (i = 0; text && names[i]; i++)
+        if (!strcmp(text, names[i])) return i + 1;
+    cli_usage_error("%s: '%s' is not a valid choice", flag, text ? text : "");
+    return 0;
+}
+
 int cli_parse_recon_option(int argc, char **argv, int *i, cli_recon_options *o, int *status) {
+    static const char *const presets[] = {"fast", "balanced", "quality", NULL};
+    static const char *const interps[] = {"bilinear", "bicubic", NULL};
+    static const char *const prelims[] = {"tfi", "spikes", NULL};
     const char *a = argv[*i], *val = *i + 1 < argc ? argv[*i + 1] : NULL;
-    int ok;
+    spkr_mahtf_desc *d = &o->mahtf;
+    double x = 0.0;
+    int ok, c;
+    if (!strcmp(a, "--no-shortcuts")) { d->force_full = 1; return 1; }
     if (!strcmp(a, "--method")) ok = cli_parse_method(val, &o->method);
-    else if (!strcmp(a, "--window")) ok = cli_parse_int("--window", val, 1, 65535, &o->window);
-    else if (!strcmp(a, "--tfi-m")) ok = cli_parse_int("--tfi-m", val, 1, 1000, &o->tfi_m);
-    else if (!strcmp(a, "--search")) ok = cli_parse_int("--search", val, 1, 65535, &o->tfi_search);
+    else if (!strcmp(a, "--window")) ok = cli_parse_int(a, val, 1, 65535, &o->window);
+    else if (!strcmp(a, "--tfi-m")) ok = cli_parse_int(a, val, 1, 64, &o->tfi_m);
+    else if (!strcmp(a, "--search")) ok = cli_parse_int(a, val, 1, 65535, &o->tfi_search);
+    else if (!strcmp(a, "--stf-radius")) ok = cli_parse_int(a, val, 1, 64, &d->stf_radius);
+    else if (!strcmp(a, "--ltf-interval")) ok = cli_parse_int(a, val, 1, 256, &d->ltf_interval);
+    else if (!strcmp(a, "--ltf-radius")) ok = cli_parse_int(a, val, 1, 8, &d->ltf_radius);
+    else if (!strcmp(a, "--local-window")) ok = cli_parse_int(a, val, 3, 255, &d->local_window);
+    else if (!strcmp(a, "--block")) ok = cli_parse_int(a, val, 1, 256, &d->block);
+    else if (!strcmp(a, "--stf-sigma")) { ok = cli_parse_double(a, val, 0.05, 100, &x); d->stf_sigma = (float)x; }
+    else if (!strcmp(a, "--ridge")) { ok = cli_parse_double(a, val, 1e-6, 1e6, &x); d->ridge = (float)x; }
+    else if (!strcmp(a, "--occlusion")) { ok = cli_parse_double(a, val, -1, 1e6, &x); d->occlusion = x == 0.0 ? -1.0f : (float)x; }
+    else if (!strcmp(a, "--preset")) { c = cli_parse_choice(a, val, presets); ok = c != 0; d->preset = (spkr_mahtf_preset)(SPKR_PRESET_FAST + c - 1); }
+    else if (!strcmp(a, "--interp")) { c = cli_parse_choice(a, val, interps); ok = c != 0; d->interp = (spkr_interp)(SPKR_INTERP_BILINEAR + c - 1); }
+    else if (!strcmp(a, "--prelim")) { c = cli_parse_choice(a, val, prelims); ok = c != 0; d->prelim = (spkr_prelim)(SPKR_PRELIM_TFI + c - 1); }
     else return 0;
     (*i)++;
     if (!ok) *status = CLI_USAGE;
     return 1;
 }
 
-spkr_result cli_reconstruct_frame(const spkr_stream *s, int t, const cli_recon_options *o, float *rate) {
+spkr_result cli_reconstructor_init(cli_reconstructor *r, const spkr_stream *s, const cli_recon_options *o) {
+    spkr_mahtf_desc d = o->mahtf;
+    memset(r, 0, sizeof(*r));
+    r->stream = s;
+    r->options = *o;
+    if (o->method != CLI_METHOD_MAHTF && o->method != CLI_METHOD_STF && o->method != CLI_METHOD_LTF) return SPKR_OK;
+    d.method = o->method == CLI_METHOD_STF ? SPKR_MAHTF_STF_ONLY : o->method == CLI_METHOD_LTF ? SPKR_MAHTF_LTF_ONLY : SPKR_MAHTF_FULL;
+    if (o->window) d.window = o->window;
+    if (o->tfi_m) d.tfi_cycles = o->tfi_m;
+    r->has_ctx = 1;
+    return spkr_mahtf_init(&r->ctx, s, &d);
+}
+
+spkr_result cli_reconstruct_frame(cli_reconstructor *r, int t, float *rate) {
+    const cli_recon_options *o = &r->options;
     switch (o->method) {
-    case CLI_METHOD_TFI: return spkr_tfi(s, t, o->tfi_m, o->tfi_search, rate);
-    case CLI_METHOD_TFP: return spkr_tfp(s, t, o->window, rate);
+    case CLI_METHOD_TFI: return spkr_tfi(r->stream, t, o->tfi_m, o->tfi_search, rate);
+    case CLI_METHOD_TFP: return spkr_tfp(r->stream, t, o->window, rate);
+    default: return spkr_mahtf_frame(&r->ctx, t, rate);
     }
-    return SPKR_ERROR_INVALID_ARGUMENT;
+}
+
+void cli_reconstructor_free(cli_reconstructor *r) {
+    if (r->has_ctx) spkr_mahtf_free(&r->ctx);
+    r->has_ctx = 0;
 }

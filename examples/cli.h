@@ -34,7 +34,6 @@ int cli_load_stream(const char *path, const spkr_format *format, int keep_whole_
 /* Parses a --flip value. */
 int cli_parse_flip(const char *text, spkr_orientation *out);
 
-#endif
 
 /* Stream-format flags shared by the subcommands that read spike files:
    -W, -H, --flip, --row-tags, --keep-whole-frames. If argv[*i] is one of them,
@@ -47,17 +46,33 @@ void cli_stream_options_default(cli_stream_options *o);
 int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status);
 
 /* Reconstruction methods, shared by `reconstruct` and `demo`. */
-typedef enum cli_method { CLI_METHOD_TFI, CLI_METHOD_TFP } cli_method;
+typedef enum cli_method { CLI_METHOD_MAHTF, CLI_METHOD_STF, CLI_METHOD_LTF, CLI_METHOD_TFI, CLI_METHOD_TFP } cli_method;
 typedef struct cli_recon_options {
-    cli_method method;
-    int window;     /* TFP window, polls (0 = 41) */
-    int tfi_m;      /* TFI spikes on each side (0 = 1) */
-    int tfi_search; /* TFI search radius, polls (0 = 40) */
+    cli_method method;     /* default: MAHTF */
+    int window;            /* TFP window, or the MAHTF temporal window, polls (0 = 41 / 40) */
+    int tfi_m;             /* TFI spikes on each side (0 = 1); also MAHTF's preliminary TFI */
+    int tfi_search;        /* TFI search radius, polls (0 = 40) */
+    spkr_mahtf_desc mahtf; /* the MAHTF options (method, window and TFI m are set from the above) */
 } cli_recon_options;
 /* Parses a method name; returns 0 (after a usage error) when unknown. */
 int cli_parse_method(const char *text, cli_method *out);
 const char *cli_method_name(cli_method m);
 /* If argv[*i] is a reconstruction flag, consumes it and returns 1. */
 int cli_parse_recon_option(int argc, char **argv, int *i, cli_recon_options *o, int *status);
+/* The reconstruction flags, for usage messages. */
+extern const char cli_recon_flags_help[];
+
+/* Reconstructs many polls of one stream, keeping what the method can reuse
+   between neighbouring polls (MAHTF's cached preliminary frames). */
+typedef struct cli_reconstructor {
+    const spkr_stream *stream;
+    cli_recon_options options;
+    spkr_mahtf_ctx ctx;
+    int has_ctx;
+} cli_reconstructor;
+spkr_result cli_reconstructor_init(cli_reconstructor *r, const spkr_stream *s, const cli_recon_options *o);
 /* Light of poll t in spikes per poll, width*height floats. */
-spkr_result cli_reconstruct_frame(const spkr_stream *s, int t, const cli_recon_options *o, float *rate);
+spkr_result cli_reconstruct_frame(cli_reconstructor *r, int t, float *rate);
+void cli_reconstructor_free(cli_reconstructor *r);
+
+#endif

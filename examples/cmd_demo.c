@@ -13,11 +13,11 @@
 
 int cmd_demo(int argc, char **argv) {
     const char *out = "demo.png";
-    static const struct { const char *label; cli_recon_options o; } methods[] = {
-        {"TFI (m=1)", {CLI_METHOD_TFI, 0, 1, 40}},
-        {"TFI (m=4)", {CLI_METHOD_TFI, 0, 4, 40}},
-        {"TFP (13 polls)", {CLI_METHOD_TFP, 13, 0, 0}},
-        {"TFP (41 polls)", {CLI_METHOD_TFP, 41, 0, 0}},
+    static const struct { const char *label; cli_method method; int window, tfi_m; } methods[] = {
+        {"TFI (m=1)", CLI_METHOD_TFI, 0, 1},
+        {"TFP (13 polls)", CLI_METHOD_TFP, 13, 0},
+        {"TFP (41 polls)", CLI_METHOD_TFP, 41, 0},
+        {"MAHTF", CLI_METHOD_MAHTF, 0, 0},
     };
     const int count = (int)(sizeof(methods) / sizeof(methods[0]));
     const int key = DEMO_POLLS / 2, sw = 320, sh = 220;
@@ -62,7 +62,15 @@ int cmd_demo(int argc, char **argv) {
         for (x = 0; x < DEMO_W; x++) sheet[(size_t)y * DEMO_W * (count + 1) + x] = (unsigned char)(gt[(size_t)y * DEMO_W + x] + 0.5f);
     for (m = 0; m < count && status == CLI_OK; m++) {
         size_t k;
-        r = cli_reconstruct_frame(&s, key, &methods[m].o, light);
+        cli_recon_options o;
+        cli_reconstructor rc;
+        memset(&o, 0, sizeof(o));
+        o.method = methods[m].method;
+        o.window = methods[m].window;
+        o.tfi_m = methods[m].tfi_m;
+        r = cli_reconstructor_init(&rc, &s, &o);
+        if (r == SPKR_OK) r = cli_reconstruct_frame(&rc, key, light);
+        cli_reconstructor_free(&rc);
         if (r != SPKR_OK) { status = cli_data_error("demo: %s: %s", methods[m].label, spkr_result_string(r)); break; }
         spkr_rate_to_gray(light, n, d.rate, gray);
         for (k = 0; k < n; k++) rec[k] = gray[k];

@@ -32,12 +32,14 @@ int cmd_reconstruct(int argc, char **argv) {
     int i, status = CLI_OK, at = -1, from = -1, to = -1, step = 1, t, done = 0, total;
     double rate = 0.0;
     spkr_stream s;
+    cli_reconstructor rec;
+    spkr_result rr;
     float *light = NULL;
     unsigned char *gray = NULL;
     size_t n;
     cli_stream_options_default(&so);
     memset(&ro, 0, sizeof(ro));
-    ro.method = CLI_METHOD_TFP;
+    ro.method = CLI_METHOD_MAHTF;
     for (i = 0; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         int ok = 1;
@@ -63,8 +65,12 @@ int cmd_reconstruct(int argc, char **argv) {
         i++;
     }
     if (!path || !out || (at < 0 && (from < 0 || to < 0)) || (at >= 0 && (from >= 0 || to >= 0)))
-        return cli_usage_error("usage: spikerecon reconstruct FILE --method tfi|tfp [--window L] [--rate R] "
-                               "--at T -o OUT.png | --from A --to B [--step S] -o frame_%%05d.png");
+    {
+        cli_usage_error("usage: spikerecon reconstruct FILE [-W 400 -H 250 --flip vertical|none|rot180] [--rate R]\n"
+                        "         --at T -o OUT.png [--gt TRUTH.png] | --from A --to B [--step S] -o frame_%%05d.png");
+        fputs(cli_recon_flags_help, stderr);
+        return CLI_USAGE;
+    }
     if (at >= 0) from = to = at;
     if (from > to) return cli_usage_error("reconstruct: --from %d is after --to %d", from, to);
     if (at < 0) {
@@ -83,6 +89,13 @@ int cmd_reconstruct(int argc, char **argv) {
         rate = spkr_auto_white_rate(&s);
         fprintf(stderr, "reconstruct: automatic exposure: white = %.4f spikes per poll (set --rate to fix it)\n", rate);
     }
+    if ((rr = cli_reconstructor_init(&rec, &s, &ro)) != SPKR_OK) {
+        status = rr == SPKR_ERROR_INVALID_ARGUMENT ? cli_usage_error("reconstruct: these options do not fit together (%s)",
+                                                                     spkr_result_string(rr))
+                                                   : cli_data_error("%s: %s", path, spkr_result_string(rr));
+        spkr_stream_free(&s);
+        return status;
+    }
     n = (size_t)s.width * (size_t)s.height;
     light = (float *)malloc(n * sizeof(float));
     gray = (unsigned char *)malloc(n);
@@ -90,7 +103,7 @@ int cmd_reconstruct(int argc, char **argv) {
     total = (to - from) / step + 1;
     for (t = from; t <= to && status == CLI_OK; t += step) {
         char file[4096];
-        spkr_result r = cli_reconstruct_frame(&s, t, &ro, light);
+        spkr_result r = cli_reconstruct_frame(&rec, t, light);
         if (r != SPKR_OK) { status = cli_data_error("%s: poll %d: %s", path, t, spkr_result_string(r)); break; }
         spkr_rate_to_gray(light, n, (float)rate, gray);
         if (gt && (status = report_quality(gt, gray, s.width, s.height, t)) != CLI_OK) break; /* before writing */
@@ -100,6 +113,7 @@ int cmd_reconstruct(int argc, char **argv) {
         if (total > 1) fprintf(stderr, "\rreconstruct: %d / %d frames (%s)", done, total, cli_method_name(ro.method));
     }
     if (total > 1) fputc('\n', stderr);
+    cli_reconstructor_free(&rec);
     free(light);
     free(gray);
     spkr_stream_free(&s);

@@ -15,7 +15,7 @@ typedef struct command { const char *name; int (*run)(int argc, char **argv); co
 static const command commands[] = {
     {"info", cmd_info, "info FILE [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS]"},
     {"simulate", cmd_simulate, "simulate IMAGE -o OUT.dat [--frames N --vx --vy --rot --zoom --rate --photons --dark --seed --gt-at LIST --gt-prefix P]"},
-    {"reconstruct", cmd_reconstruct, "reconstruct FILE --method tfi|tfp [--window L] [--rate R] --at T -o OUT.png  (or --from A --to B --step S -o frame_%05d.png)"},
+    {"reconstruct", cmd_reconstruct, "reconstruct FILE [--method mahtf|stf|ltf|tfi|tfp] [--preset P] [--window L] [--rate R] --at T -o OUT.png  (or --from A --to B --step S -o frame_%05d.png)"},
     {"flow", cmd_flow, "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"},
     {"demo", cmd_demo, "demo [-o demo.png]: simulate a moving built-in scene, reconstruct it, compare"},
 };

@@ -33,6 +33,18 @@ expect 0 "PSNR" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --method tfi --r
 expect 0 "5 / 5 frames" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --method tfp --from 10 --to 50 --step 10 -o "$T/f_%03d.png"
 check "range: five files" test "$(ls "$T" | grep -c '^f_0[1-5]0\.png$')" -eq 5
 expect 0 "automatic exposure" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 5 -o "$T/auto.png"
+# MAHTF is the default method; its ablations and presets, one frame and a range
+expect 0 "PSNR" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --rate 0.6 --at 30 -o "$T/m.png" --gt "$T/gt_30.png"
+for m in stf ltf; do
+    expect 0 "PSNR" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --method $m --rate 0.6 --at 30 -o "$T/m.png" --gt "$T/gt_30.png"
+done
+for p in fast balanced quality; do
+    expect 0 "PSNR" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --preset $p --rate 0.6 --at 30 -o "$T/m.png" --gt "$T/gt_30.png"
+done
+expect 0 "PSNR" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --stf-radius 4 --ltf-interval 6 --ltf-radius 2 --local-window 15 \
+    --block 6 --ridge 2 --interp bicubic --prelim spikes --no-shortcuts --rate 0.6 --at 30 -o "$T/m.png" --gt "$T/gt_30.png"
+expect 0 "3 / 3 frames (mahtf)" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 20 --to 22 -o "$T/mr_%02d.png"
+check "mahtf range: three files" test "$(ls "$T" | grep -c '^mr_2[0-2]\.png$')" -eq 3
 
 # the dependency-free example program
 MINIMAL=$(dirname "$TOOL")/minimal
@@ -52,6 +64,8 @@ expect 1 "is not a whole number" -- "$TOOL" info "$T/s.dat" -W abc
 expect 1 "is not one of" -- "$TOOL" info "$T/s.dat" --flip sideways
 expect 1 "multiple of 8" -- "$TOOL" info "$T/s.dat" -W 5 -H 5
 expect 1 "is not one of" -- "$TOOL" reconstruct "$T/s.dat" --method magic --at 1 -o "$T/x.png"
+expect 1 "not a valid choice" -- "$TOOL" reconstruct "$T/s.dat" --preset turbo --at 1 -o "$T/x.png"
+expect 1 "is not a whole number" -- "$TOOL" reconstruct "$T/s.dat" --ltf-radius 99 --at 1 -o "$T/x.png"
 expect 1 "pattern" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 1 --to 5 -o "$T/x.png"
 expect 1 "usage" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 -o "$T/x.png"
 expect 1 "after --to" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 9 --to 5 -o "$T/x_%d.png"

@@ -92,6 +92,26 @@ static void test_goldens(float *tex, float *gt, float *rate) {
     }
 }
 
+/* Presets fill only the fields left at zero. */
+static void presets(void) {
+    spkr_mahtf_desc d, rd;
+    memset(&d, 0, sizeof(d));
+    d.preset = SPKR_PRESET_FAST;
+    CHECK_OK(spkr_mahtf_resolve(&d, &rd));
+    CHECK(rd.window == 24 && rd.ltf_radius == 1 && rd.flow.iterations == 10);
+    d.preset = SPKR_PRESET_QUALITY;
+    CHECK_OK(spkr_mahtf_resolve(&d, &rd));
+    CHECK(rd.window == 56 && rd.ltf_radius == 3 && rd.interp == SPKR_INTERP_BICUBIC);
+    d.window = 32; d.interp = SPKR_INTERP_BILINEAR; /* explicit fields win */
+    CHECK_OK(spkr_mahtf_resolve(&d, &rd));
+    CHECK(rd.window == 32 && rd.interp == SPKR_INTERP_BILINEAR);
+    d.preset = SPKR_PRESET_BALANCED; d.window = 0;
+    CHECK_OK(spkr_mahtf_resolve(&d, &rd));
+    CHECK(rd.window == 40 && rd.ltf_radius == 2);
+    d.preset = (spkr_mahtf_preset)7;
+    CHECK(spkr_mahtf_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+}
+
 void test_filter(void) {
     static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX], rate2[N_PIX];
     spkr_mahtf_desc d, rd;
@@ -101,6 +121,7 @@ void test_filter(void) {
     size_t k;
     double p_tfp, p_m, p_full;
 
+    presets();
     /* defaults: the paper's parameters; invalid options refused */
     memset(&d, 0, sizeof(d));
     CHECK_OK(spkr_mahtf_resolve(&d, &rd));
