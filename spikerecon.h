@@ -446,7 +446,127 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 
 /* [[SPKR_FILTER_API]] section 6 declarations go here */
 
-/* [[SPKR_CAMERA_API]] section 7 declarations go here */
+/* ======================================================================== */
+/* 7. Camera capture: a resynchronising framer and a live reader            */
+/* ======================================================================== */
+
+/* For reading a live camera (or a raw capture file) whose bytes may arrive
+   with some lost or extra. Two layers:
+   - the framer (always compiled, no dependency) finds frame boundaries in a
+     byte stream of raw tagged rows, drops bytes until it re-locks after a
+     loss, and hands only whole, validated frames to the push decoder
+     (spkr_decoder_push), which converts them as it converts any stream;
+   - the reader (spkr_camera_*) pulls bytes from a transport into a framer:
+     a HID device through hidapi (only when the implementation is compiled
+     with SPIKERECON_WITH_HIDAPI; the application calls hid_init / hid_exit),
+     or any read callback (a file, a socket, a test source).
+   No vendor protocol is published: the framing rules below are assumptions,
+   see docs/camera.md. */
+
+/* Is the tag of stored row `row` (0 = first row of a frame as it arrives,
+   0..height-1) plausible? tag points at the tag_bytes = row_tag_bits/8 tag
+   bytes that follow the row's width/8 data bytes. Return nonzero for yes. */
+typedef int (*spkr_row_tag_fn)(void *user, const uint8_t *tag, int tag_bytes, int row);
+
+typedef struct spkr_framer_desc {
+    spkr_format format;        /* as for decoding; row_tag_bits = 16 for the raw 400x250 camera.
+                                  Without row tags the framer is only the push decoder. */
+    spkr_row_tag_fn tag_fn;    /* NULL: the built-in row-number check below */
+    void *tag_user;
+    /* Built-in check: v = the first min(tag_bytes, 4) tag bytes read as an
+       unsigned integer (little-endian unless tag_big_endian); the tag is
+       plausible when ((v & tag_mask) >> tag_shift) == row. tag_mask 0 means
+       all of those bits. E.g. a uint16 (channel << 14) | (line << 4) tag:
+       tag_mask 0x3FF0, tag_shift 4. */
+    uint32_t tag_mask;
+    int tag_shift;             /* 0..31 */
+    int tag_big_endian;
+    spkr_allocator allocator;
+} spkr_framer_desc;
+
+/* What was lost on the way. bytes_in = frames_out * stored_frame_bytes +
+   bytes_dropped + spkr_framer_pending() at any time. */
+typedef struct spkr_capture_stats {
+    uint64_t bytes_in;         /* bytes pushed (taken) so far */
+    uint64_t bytes_dropped;    /* bytes skipped while searching for a frame start */
+    int64_t frames_out;        /* whole validated frames emitted */
+    int64_t resyncs;           /* runs of dropped bytes (one per loss of lock, or the garbage before the first frame) */
+    int64_t frames_dropped;    /* estimate: each run of n dropped bytes counts round(n / stored_frame_bytes) frames */
+} spkr_capture_stats;
+
+typedef struct spkr_framer {
+    spkr_decoder dec;          /* the push decoder whole frames go through */
+    spkr_row_tag_fn tag_fn;
+    void *tag_user;
+    uint32_t tag_mask;
+    int tag_shift, tag_big_endian;
+    size_t row_data, row_stride; /* bytes of pixel data per row, and per row with its tag */
+    uint8_t *buf;              /* held bytes: buf[start, end), capacity 2 frames */
+    size_t start, end, capacity;
+    int rows_ok;               /* rows from buf[start] validated so far (0 = searching) */
+    uint64_t run;              /* bytes dropped since the last frame emitted */
+    spkr_capture_stats stats;  /* closed runs only; spkr_framer_stats adds the open one */
+} spkr_framer;
+
+SPKRDEF spkr_result spkr_framer_init(spkr_framer *f, const spkr_framer_desc *desc);
+/* Takes bytes and emits, through the push decoder, every whole frame whose
+   rows all validate, in order (index = count of frames emitted before it).
+   Other bytes are dropped and counted. If on_frame asks to stop, the push
+   ends right after that frame; *consumed (may be NULL) says how many of the
+   bytes were taken (push the rest again later). Bytes already held are
+   examined on every push, so pushing 0 bytes continues after a stop. */
+SPKRDEF spkr_result spkr_framer_push(spkr_framer *f, const void *data, size_t size, spkr_frame_fn on_frame,
+                                     void *user, size_t *consumed);
+/* Bytes held that may still become part of a frame. */
+SPKRDEF size_t spkr_framer_pending(const spkr_framer *f);
+SPKRDEF spkr_result spkr_framer_stats(const spkr_framer *f, spkr_capture_stats *out);
+SPKRDEF void spkr_framer_free(spkr_framer *f);
+
+/* A custom transport: puts up to size bytes in buf, waiting at most
+   timeout_ms (< 0: as long as it takes). Returns the bytes delivered, 0 when
+   none arrived in time (or the source has ended), negative on failure. */
+typedef int (*spkr_transport_fn)(void *user, uint8_t *buf, int size, int timeout_ms);
+
+typedef struct spkr_camera_desc {
+    spkr_framer_desc framer;   /* stream layout and tag check */
+    /* Transport: read_fn when set, else the HID device below. */
+    spkr_transport_fn read_fn;
+    void *read_user;
+    /* HID device (SPIKERECON_WITH_HIDAPI): path if set, else vendor_id:product_id
+       (and serial when set, ASCII). The application has called hid_init. */
+    unsigned short vendor_id, product_id;
+    const char *serial;
+    const char *path;
+    int report_bytes;          /* largest report read at once; 0 = 1024 */
+    int report_skip_bytes;     /* leading bytes of each report that are not payload (e.g. 1 for a report id) */
+} spkr_camera_desc;
+
+typedef struct spkr_camera {
+    spkr_framer framer;
+    spkr_transport_fn read_fn;
+    void *read_user;
+    void *hid;                 /* hid_device * when a device is open */
+    uint8_t *report;           /* last report; payload bytes [report_pos, report_end) not yet taken */
+    int report_bytes, report_skip, report_pos, report_end;
+    char error[256];           /* last error text, "" when none */
+} spkr_camera;
+
+/* Opens the transport. On failure returns SPKR_ERROR_DEVICE (no device, no
+   permission), SPKR_ERROR_UNSUPPORTED (a device asked of a build without
+   SPIKERECON_WITH_HIDAPI) or an argument error; spkr_camera_error(cam) then
+   says why, and nothing needs closing. */
+SPKRDEF spkr_result spkr_camera_open(spkr_camera *cam, const spkr_camera_desc *desc);
+/* Reads until max_frames (> 0) frames were emitted, on_frame asks to stop, or
+   no byte arrives within timeout_ms (< 0: wait forever): the last two return
+   SPKR_OK with fewer frames. *frames (may be NULL) gets the count emitted by
+   this call. A failing read returns SPKR_ERROR_DEVICE (see spkr_camera_error).
+   Bytes not yet used are kept for the next call. */
+SPKRDEF spkr_result spkr_camera_read(spkr_camera *cam, spkr_frame_fn on_frame, void *user, int max_frames,
+                                     int timeout_ms, int *frames);
+SPKRDEF spkr_result spkr_camera_stats(const spkr_camera *cam, spkr_capture_stats *out);
+/* The last error text (hidapi's when it gave one); "" when none; never NULL. */
+SPKRDEF const char *spkr_camera_error(const spkr_camera *cam);
+SPKRDEF void spkr_camera_close(spkr_camera *cam);
 
 /* ======================================================================== */
 /* 8. Evaluation: PSNR and SSIM against a ground truth                      */
@@ -2210,7 +2330,334 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 
 /* [[SPKR_FILTER_IMPL]] section 6 implementation goes here */
 
-/* [[SPKR_CAMERA_IMPL]] section 7 implementation goes here */
+/* ======================================================================== */
+/* 7. Camera capture                                                        */
+/* ======================================================================== */
+
+#ifdef SPIKERECON_WITH_HIDAPI
+#include <hidapi.h> /* Debian: libhidapi-dev, build with -I/usr/include/hidapi */
+#endif
+
+/* --- framer ------------------------------------------------------------ */
+
+/* The built-in check: masked, shifted tag value == row. */
+static int spkr__row_tag_default(const spkr_framer *f, const uint8_t *tag, int tag_bytes, int row) {
+    int n = tag_bytes < 4 ? tag_bytes : 4, i;
+    uint32_t v = 0, mask;
+    for (i = 0; i < n; i++) {
+        if (f->tag_big_endian) v = (v << 8) | tag[i];
+        else v |= (uint32_t)tag[i] << (8 * i);
+    }
+    mask = f->tag_mask ? f->tag_mask : (n >= 4 ? 0xFFFFFFFFu : (uint32_t)((1u << (8 * n)) - 1u));
+    return ((v & mask) >> f->tag_shift) == (uint32_t)row;
+}
+
+SPKRDEF spkr_result spkr_framer_init(spkr_framer *f, const spkr_framer_desc *desc) {
+    spkr_framer nf;
+    spkr_result r;
+    if (!f || !desc || desc->tag_shift < 0 || desc->tag_shift > 31) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&nf, 0, sizeof(nf));
+    r = spkr_decoder_init(&nf.dec, &desc->format, &desc->allocator);
+    if (r != SPKR_OK) return r;
+    nf.tag_fn = desc->tag_fn;
+    nf.tag_user = desc->tag_user;
+    nf.tag_mask = desc->tag_mask;
+    nf.tag_shift = desc->tag_shift;
+    nf.tag_big_endian = desc->tag_big_endian;
+    if (nf.dec.format.row_tag_bits > 0) { /* tagged rows: hold up to two stored frames */
+        nf.row_data = (size_t)nf.dec.format.width / 8u;
+        nf.row_stride = nf.row_data + (size_t)nf.dec.format.row_tag_bits / 8u;
+        if (!spkr__mul_size(nf.dec.stored_frame_bytes, 2, &nf.capacity)) r = SPKR_ERROR_TOO_BIG;
+        else if (!(nf.buf = (uint8_t *)spkr__alloc(&nf.dec.allocator, nf.capacity))) r = SPKR_ERROR_OUT_OF_MEMORY;
+        if (r != SPKR_OK) { spkr_decoder_free(&nf.dec); return r; }
+    }
+    *f = nf;
+    return SPKR_OK;
+}
+
+typedef struct spkr__stop_ctx { spkr_frame_fn fn; void *user; int stop; } spkr__stop_ctx;
+static int spkr__stop_frame(void *user, const uint8_t *frame, int64_t index) {
+    spkr__stop_ctx *c = (spkr__stop_ctx *)user;
+    c->stop = c->fn(c->user, frame, index) != 0;
+    return c->stop;
+}
+
+/* Examines the held bytes: validates rows from buf[start], drops one byte at
+   a time on a mismatch, emits whole frames. Returns when more bytes are needed
+   or on_frame asked to stop (ctx->stop). */
+static spkr_result spkr__framer_scan(spkr_framer *f, spkr__stop_ctx *ctx) {
+    size_t frame = f->dec.stored_frame_bytes, used;
+    int height = f->dec.format.height, tag_bytes = f->dec.format.row_tag_bits / 8;
+    spkr_result r;
+    for (;;) {
+        const uint8_t *tag;
+        int ok;
+        if (f->end - f->start < (size_t)(f->rows_ok + 1) * f->row_stride) return SPKR_OK; /* need more */
+        tag = f->buf + f->start + (size_t)f->rows_ok * f->row_stride + f->row_data;
+        ok = f->tag_fn ? f->tag_fn(f->tag_user, tag, tag_bytes, f->rows_ok)
+                       : spkr__row_tag_default(f, tag, tag_bytes, f->rows_ok);
+        if (!ok) { /* not a frame start here after all: drop its first byte, look again from the next */
+            f->start++;
+            f->run++;
+            f->stats.bytes_dropped++;
+            f->rows_ok = 0;
+            continue;
+        }
+        if (++f->rows_ok < height) continue;
+        /* a whole validated frame: the decoder turns it into an upright one */
+        r = spkr_decoder_push(&f->dec, f->buf + f->start, frame, spkr__stop_frame, ctx, &used);
+        if (r != SPKR_OK) return r;
+        SPKR_ASSERT(used == frame);
+        f->start += frame;
+        f->rows_ok = 0;
+        f->stats.frames_out = f->dec.frames_out;
+        if (f->run > 0) {
+            f->stats.resyncs++;
+            f->stats.frames_dropped += (int64_t)((f->run + frame / 2u) / frame);
+            f->run = 0;
+        }
+        if (ctx->stop) return SPKR_OK;
+    }
+}
+
+SPKRDEF spkr_result spkr_framer_push(spkr_framer *f, const void *data, size_t size, spkr_frame_fn on_frame,
+                                     void *user, size_t *consumed) {
+    const uint8_t *p = (const uint8_t *)data;
+    size_t taken = 0;
+    spkr__stop_ctx ctx;
+    spkr_result r;
+    if (consumed) *consumed = 0;
+    if (!f || !f->dec.pending || (!data && size) || !on_frame) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (!f->buf) { /* no row tags, nothing to check: the push decoder alone */
+        r = spkr_decoder_push(&f->dec, data, size, on_frame, user, &taken);
+        f->stats.bytes_in += taken;
+        f->stats.frames_out = f->dec.frames_out;
+        if (consumed) *consumed = taken;
+        return r;
+    }
+    ctx.fn = on_frame;
+    ctx.user = user;
+    ctx.stop = 0;
+    for (;;) {
+        size_t n;
+        r = spkr__framer_scan(f, &ctx);
+        if (r != SPKR_OK || ctx.stop || taken == size) break;
+        /* the scan wants more than is held, which is less than one frame: compact and refill */
+        if (f->start > 0) {
+            memmove(f->buf, f->buf + f->start, f->end - f->start);
+            f->end -= f->start;
+            f->start = 0;
+        }
+        n = f->capacity - f->end;
+        if (n > size - taken) n = size - taken;
+        memcpy(f->buf + f->end, p + taken, n);
+        f->end += n;
+        taken += n;
+        f->stats.bytes_in += n;
+    }
+    if (consumed) *consumed = taken;
+    return r;
+}
+
+SPKRDEF size_t spkr_framer_pending(const spkr_framer *f) {
+    if (!f) return 0;
+    return f->buf ? f->end - f->start : spkr_decoder_pending(&f->dec);
+}
+
+SPKRDEF spkr_result spkr_framer_stats(const spkr_framer *f, spkr_capture_stats *out) {
+    size_t frame;
+    if (!f || !out || !f->dec.pending) return SPKR_ERROR_INVALID_ARGUMENT;
+    *out = f->stats;
+    frame = f->dec.stored_frame_bytes;
+    if (f->run > 0) { /* the open run, as it would be counted if a frame followed now */
+        out->resyncs++;
+        out->frames_dropped += (int64_t)((f->run + frame / 2u) / frame);
+    }
+    return SPKR_OK;
+}
+
+SPKRDEF void spkr_framer_free(spkr_framer *f) {
+    if (!f) return;
+    spkr__free(&f->dec.allocator, f->buf);
+    spkr_decoder_free(&f->dec);
+    memset(f, 0, sizeof(*f));
+}
+
+/* --- reader: transport -> framer --------------------------------------- */
+
+/* Appends text to the error buffer (always NUL-terminated). */
+static void spkr__cam_error(spkr_camera *cam, const char *text) {
+    size_t len = strlen(cam->error), room = sizeof(cam->error) - 1u - len, n = strlen(text);
+    if (n > room) n = room;
+    memcpy(cam->error + len, text, n);
+    cam->error[len + n] = '\0';
+}
+
+#ifdef SPIKERECON_WITH_HIDAPI
+static void spkr__cam_error_wide(spkr_camera *cam, const wchar_t *text) {
+    char narrow[128];
+    size_t i;
+    if (!text) return;
+    for (i = 0; i + 1 < sizeof(narrow) && text[i]; i++)
+        narrow[i] = text[i] > 0 && text[i] < 128 ? (char)text[i] : '?';
+    narrow[i] = '\0';
+    spkr__cam_error(cam, narrow);
+}
+static void spkr__cam_error_hex4(spkr_camera *cam, unsigned v) {
+    static const char hex[] = "0123456789abcdef";
+    char s[5];
+    s[0] = hex[(v >> 12) & 15]; s[1] = hex[(v >> 8) & 15]; s[2] = hex[(v >> 4) & 15]; s[3] = hex[v & 15]; s[4] = '\0';
+    spkr__cam_error(cam, s);
+}
+#endif
+
+/* Frees what c holds and leaves *cam empty with the error text. */
+static spkr_result spkr__cam_fail(spkr_camera *cam, spkr_camera *c, spkr_result r, const char *text) {
+    spkr__free(&c->framer.dec.allocator, c->report);
+    spkr_framer_free(&c->framer);
+    memcpy(cam->error, c->error, sizeof(cam->error));
+    memset(cam, 0, offsetof(spkr_camera, error));
+    if (text) spkr__cam_error(cam, text);
+    return r;
+}
+
+SPKRDEF spkr_result spkr_camera_open(spkr_camera *cam, const spkr_camera_desc *desc) {
+    spkr_camera c;
+    spkr_result r;
+    if (!cam) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&c, 0, sizeof(c));
+    if (!desc) return spkr__cam_fail(cam, &c, SPKR_ERROR_INVALID_ARGUMENT, "no camera description");
+    c.report_bytes = desc->report_bytes ? desc->report_bytes : 1024;
+    c.report_skip = desc->report_skip_bytes;
+    if (c.report_bytes < 1 || c.report_bytes > (1 << 24) || c.report_skip < 0 || c.report_skip >= c.report_bytes)
+        return spkr__cam_fail(cam, &c, SPKR_ERROR_INVALID_ARGUMENT, "bad report_bytes or report_skip_bytes");
+    r = spkr_framer_init(&c.framer, &desc->framer);
+    if (r != SPKR_OK) {
+        spkr__cam_error(&c, "bad stream format: ");
+        return spkr__cam_fail(cam, &c, r, spkr_result_string(r));
+    }
+    c.report = (uint8_t *)spkr__alloc(&c.framer.dec.allocator, (size_t)c.report_bytes);
+    if (!c.report) return spkr__cam_fail(cam, &c, SPKR_ERROR_OUT_OF_MEMORY, "out of memory");
+    if (desc->read_fn) {
+        c.read_fn = desc->read_fn;
+        c.read_user = desc->read_user;
+    } else {
+#ifdef SPIKERECON_WITH_HIDAPI
+        hid_device *h;
+        if (desc->path) {
+            h = hid_open_path(desc->path);
+        } else {
+            wchar_t serial[128];
+            size_t i = 0;
+            if (desc->serial)
+                for (; i + 1 < sizeof(serial) / sizeof(serial[0]) && desc->serial[i]; i++)
+                    serial[i] = (wchar_t)(unsigned char)desc->serial[i];
+            serial[i] = 0;
+            h = hid_open(desc->vendor_id, desc->product_id, desc->serial ? serial : NULL);
+        }
+        if (!h) {
+            spkr__cam_error(&c, "cannot open HID device ");
+            if (desc->path) spkr__cam_error(&c, desc->path);
+            else {
+                spkr__cam_error_hex4(&c, desc->vendor_id);
+                spkr__cam_error(&c, ":");
+                spkr__cam_error_hex4(&c, desc->product_id);
+            }
+#if defined(HID_API_VERSION) && HID_API_VERSION >= HID_API_MAKE_VERSION(0, 10, 0)
+            spkr__cam_error(&c, ": ");
+            spkr__cam_error_wide(&c, hid_error(NULL));
+#endif
+            return spkr__cam_fail(cam, &c, SPKR_ERROR_DEVICE, NULL);
+        }
+        c.hid = h;
+#else
+        return spkr__cam_fail(cam, &c, SPKR_ERROR_UNSUPPORTED,
+                              "no HID support in this build (compile the implementation with SPIKERECON_WITH_HIDAPI)");
+#endif
+    }
+    *cam = c;
+    return SPKR_OK;
+}
+
+/* One read from the transport into cam->report: bytes, 0 on timeout, -1 on failure (error set). */
+static int spkr__cam_transport(spkr_camera *cam, int timeout_ms) {
+    int n;
+    if (cam->read_fn) {
+        n = cam->read_fn(cam->read_user, cam->report, cam->report_bytes, timeout_ms);
+        if (n >= 0 && n <= cam->report_bytes) return n;
+        spkr__cam_error(cam, n < 0 ? "transport read failed" : "transport returned more bytes than asked for");
+        return -1;
+    }
+#ifdef SPIKERECON_WITH_HIDAPI
+    if (cam->hid) {
+        n = hid_read_timeout((hid_device *)cam->hid, cam->report, (size_t)cam->report_bytes, timeout_ms);
+        if (n >= 0) return n;
+        spkr__cam_error(cam, "HID read failed: ");
+        spkr__cam_error_wide(cam, hid_error((hid_device *)cam->hid));
+        return -1;
+    }
+#endif
+    spkr__cam_error(cam, "camera is not open");
+    return -1;
+}
+
+typedef struct spkr__cam_ctx { spkr_frame_fn fn; void *user; int max, count, stop; } spkr__cam_ctx;
+static int spkr__cam_frame(void *user, const uint8_t *frame, int64_t index) {
+    spkr__cam_ctx *c = (spkr__cam_ctx *)user;
+    c->count++;
+    if (c->fn(c->user, frame, index)) c->stop = 1;
+    return c->stop || c->count >= c->max;
+}
+
+SPKRDEF spkr_result spkr_camera_read(spkr_camera *cam, spkr_frame_fn on_frame, void *user, int max_frames,
+                                     int timeout_ms, int *frames) {
+    spkr__cam_ctx ctx;
+    spkr_result r;
+    if (frames) *frames = 0;
+    if (!cam || !cam->report || !on_frame || max_frames <= 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    cam->error[0] = '\0';
+    ctx.fn = on_frame;
+    ctx.user = user;
+    ctx.max = max_frames;
+    ctx.count = ctx.stop = 0;
+    for (;;) {
+        size_t used = 0;
+        int n;
+        /* what is left of the last report (at least the bytes the framer holds) */
+        r = spkr_framer_push(&cam->framer, cam->report + cam->report_pos, (size_t)(cam->report_end - cam->report_pos),
+                             spkr__cam_frame, &ctx, &used);
+        if (r != SPKR_OK) break;
+        cam->report_pos += (int)used;
+        if (ctx.stop || ctx.count >= max_frames) break;
+        n = spkr__cam_transport(cam, timeout_ms);
+        if (n < 0) { r = SPKR_ERROR_DEVICE; break; }
+        if (n == 0) break; /* nothing within timeout_ms, or the source ended */
+        cam->report_pos = n < cam->report_skip ? n : cam->report_skip;
+        cam->report_end = n;
+    }
+    if (frames) *frames = ctx.count;
+    return r;
+}
+
+SPKRDEF spkr_result spkr_camera_stats(const spkr_camera *cam, spkr_capture_stats *out) {
+    if (!cam) return SPKR_ERROR_INVALID_ARGUMENT;
+    return spkr_framer_stats(&cam->framer, out);
+}
+
+SPKRDEF const char *spkr_camera_error(const spkr_camera *cam) {
+    if (!cam) return "no camera";
+    return cam->error;
+}
+
+SPKRDEF void spkr_camera_close(spkr_camera *cam) {
+    if (!cam) return;
+#ifdef SPIKERECON_WITH_HIDAPI
+    if (cam->hid) hid_close((hid_device *)cam->hid);
+#endif
+    spkr__free(&cam->framer.dec.allocator, cam->report);
+    spkr_framer_free(&cam->framer);
+    memset(cam, 0, sizeof(*cam));
+}
 
 /* ======================================================================== */
 /* 8. Evaluation                                                            */
