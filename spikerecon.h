@@ -481,6 +481,11 @@ typedef struct spkr_framer_desc {
     uint32_t tag_mask;
     int tag_shift;             /* 0..31 */
     int tag_big_endian;
+    /* Tags prove where rows are, not what their data is: bytes inserted into
+       the first row(s) of a frame look like garbage before a whole frame
+       (docs/camera.md). Nonzero: also drop the first frame found after
+       dropped bytes, so that no such frame gets out; costs one frame per resync. */
+    int strict;
     spkr_allocator allocator;
 } spkr_framer_desc;
 
@@ -488,10 +493,11 @@ typedef struct spkr_framer_desc {
    bytes_dropped + spkr_framer_pending() at any time. */
 typedef struct spkr_capture_stats {
     uint64_t bytes_in;         /* bytes pushed (taken) so far */
-    uint64_t bytes_dropped;    /* bytes skipped while searching for a frame start */
+    uint64_t bytes_dropped;    /* bytes skipped while searching for a frame start (and frames dropped by strict) */
     int64_t frames_out;        /* whole validated frames emitted */
     int64_t resyncs;           /* runs of dropped bytes (one per loss of lock, or the garbage before the first frame) */
-    int64_t frames_dropped;    /* estimate: each run of n dropped bytes counts round(n / stored_frame_bytes) frames */
+    int64_t frames_dropped;    /* estimate: each run of n dropped bytes counts round(n / stored_frame_bytes)
+                                  frames (plus the frame a strict framer drops after it) */
 } spkr_capture_stats;
 
 typedef struct spkr_framer {
@@ -499,7 +505,7 @@ typedef struct spkr_framer {
     spkr_row_tag_fn tag_fn;
     void *tag_user;
     uint32_t tag_mask;
-    int tag_shift, tag_big_endian;
+    int tag_shift, tag_big_endian, strict;
     size_t row_data, row_stride; /* bytes of pixel data per row, and per row with its tag */
     uint8_t *buf;              /* held bytes: buf[start, end), capacity 2 frames */
     size_t start, end, capacity;
@@ -2364,6 +2370,7 @@ SPKRDEF spkr_result spkr_framer_init(spkr_framer *f, const spkr_framer_desc *des
     nf.tag_mask = desc->tag_mask;
     nf.tag_shift = desc->tag_shift;
     nf.tag_big_endian = desc->tag_big_endian;
+    nf.strict = desc->strict != 0;
     if (nf.dec.format.row_tag_bits > 0) { /* tagged rows: hold up to two stored frames */
         nf.row_data = (size_t)nf.dec.format.width / 8u;
         nf.row_stride = nf.row_data + (size_t)nf.dec.format.row_tag_bits / 8u;
@@ -2404,18 +2411,24 @@ static spkr_result spkr__framer_scan(spkr_framer *f, spkr__stop_ctx *ctx) {
             continue;
         }
         if (++f->rows_ok < height) continue;
+        f->rows_ok = 0;
+        if (f->run > 0) { /* the end of a run of dropped bytes */
+            f->stats.resyncs++;
+            f->stats.frames_dropped += (int64_t)((f->run + frame / 2u) / frame);
+            f->run = 0;
+            if (f->strict) { /* its first rows may hold inserted bytes: drop it, keep the lock */
+                f->start += frame;
+                f->stats.bytes_dropped += frame;
+                f->stats.frames_dropped++;
+                continue;
+            }
+        }
         /* a whole validated frame: the decoder turns it into an upright one */
         r = spkr_decoder_push(&f->dec, f->buf + f->start, frame, spkr__stop_frame, ctx, &used);
         if (r != SPKR_OK) return r;
         SPKR_ASSERT(used == frame);
         f->start += frame;
-        f->rows_ok = 0;
         f->stats.frames_out = f->dec.frames_out;
-        if (f->run > 0) {
-            f->stats.resyncs++;
-            f->stats.frames_dropped += (int64_t)((f->run + frame / 2u) / frame);
-            f->run = 0;
-        }
         if (ctx->stop) return SPKR_OK;
     }
 }
@@ -2469,7 +2482,7 @@ SPKRDEF spkr_result spkr_framer_stats(const spkr_framer *f, spkr_capture_stats *
     if (!f || !out || !f->dec.pending) return SPKR_ERROR_INVALID_ARGUMENT;
     *out = f->stats;
     frame = f->dec.stored_frame_bytes;
-    if (f->run > 0) { /* the open run, as it would be counted if a frame followed now */
+    if (f->run > 0) { /* the open run, as counted when a frame ends it (not the frame strict drops then) */
         out->resyncs++;
         out->frames_dropped += (int64_t)((f->run + frame / 2u) / frame);
     }

@@ -13,6 +13,7 @@ void test_sim(void);
 void test_infer(void);
 void test_flow(void);
 void test_filter(void);
+void test_camera(void);
 void test_stress(void);
 void test_infer_data(void);
 void test_filter_data(void);
@@ -25,6 +26,7 @@ static const test_part parts[] = {
     {"infer", test_infer, 0},
     {"flow", test_flow, 0},
     {"filter", test_filter, 0},
+    {"camera", test_camera, 0},
     {"stress", test_stress, 0},
     {"infer_data", test_infer_data, 1},
     {"filter_data", test_filter_data, 1},
