@@ -28,6 +28,12 @@
        SPKR_MAX_PIXELS            largest accepted width*height (default 1<<26)
        SPKR_MAX_FRAMES            largest accepted frame count (default 1<<24)
        SPKR_ASSERT(x)             internal assertion (default: assert.h)
+       SPIKERECON_WITH_HIDAPI     (implementation file) camera capture from HID
+                                  devices through hidapi: include path
+                                  /usr/include/hidapi, link -lhidapi-hidraw or
+                                  -lhidapi-libusb; the application calls
+                                  hid_init / hid_exit. Without it the camera
+                                  reader still runs on a custom transport.
 
    UNITS
        Time is counted in polls (one camera read-out, 25 us at 40 kHz). Light is
@@ -49,7 +55,7 @@
        4. light inference: TFI, multi-cycle TFI, TFP, gray conversion
        5. optical flow
        6. temporal filtering: STF, LTF, MAHTF
-       7. camera capture (SPIKERECON_WITH_HIDAPI)
+       7. camera capture: resynchronising framer, reader (hidapi or callback)
        8. evaluation: PSNR and SSIM against ground truth
 */
 #ifndef SPIKERECON_H

@@ -1,0 +1,35 @@
+# mk/camera.mk - camera capture (section 7) with hidapi (Debian: libhidapi-dev).
+#   make camera-check   the header with SPIKERECON_WITH_HIDAPI as C99 and C++ (-Werror),
+#                       examples/camera_capture linked with -lhidapi-hidraw, and a
+#                       run of it without a device (must fail cleanly, status 2)
+#                       and on a raw capture file (--file)
+#   make camera-capture build/camera_capture only
+HIDAPI_CFLAGS ?= -I/usr/include/hidapi
+HIDAPI_LIBS   ?= -lhidapi-hidraw
+
+.PHONY: camera-check camera-capture
+
+$(BUILD)/camera_capture: examples/camera_capture.c $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(WARN) -Werror -DSPIKERECON_WITH_HIDAPI $(HIDAPI_CFLAGS) $< -o $@ $(HIDAPI_LIBS) $(LDLIBS)
+
+camera-capture: $(BUILD)/camera_capture
+
+# A raw tagged capture (400x250, 16 tag bits = row number) with garbage in front,
+# written by tests/camera_rawgen.c (no device needed).
+$(BUILD)/camera_rawgen: tests/camera_rawgen.c
+	@mkdir -p $(BUILD)
+	$(CC) $(WARN) -Werror $< -o $@
+
+camera-check: $(BUILD)/camera_capture $(BUILD)/camera_rawgen
+	$(CC) $(WARN) -Werror -DSPIKERECON_WITH_HIDAPI $(HIDAPI_CFLAGS) -c tests/compile_check.c -o $(BUILD)/cc_hid.o
+	$(CC) $(WARN) -Werror -DSPIKERECON_WITH_HIDAPI -DSPIKERECON_STATIC -DSPKR_NO_STDIO $(HIDAPI_CFLAGS) \
+	  -c tests/compile_check.c -o $(BUILD)/cc_hid_static.o
+	$(CXX) -x c++ -std=c++11 -Wall -Wextra -pedantic -Werror -DSPIKERECON_WITH_HIDAPI $(HIDAPI_CFLAGS) \
+	  -c tests/compile_check.c -o $(BUILD)/cc_hid_cpp.o
+	@status=0; $(BUILD)/camera_capture 0000:0000 1 $(BUILD)/camera_none.dat || status=$$?; \
+	  if [ $$status -ne 2 ]; then echo "camera_capture without a device: status $$status, want 2"; exit 1; fi
+	$(BUILD)/camera_rawgen $(BUILD)/camera_raw.bin 5
+	$(BUILD)/camera_capture --file $(BUILD)/camera_raw.bin 5 $(BUILD)/camera_out.dat
+	@test "$$(wc -c < $(BUILD)/camera_out.dat)" -eq 62500 || { echo "camera_out.dat: want 5 frames of 12500 bytes"; exit 1; }
+	@echo "camera-check: ok"
