@@ -205,14 +205,17 @@ static void run_framer(const raw_case *c, const spkr_framer_desc *d, size_t max_
     s->frame_bytes = c->upright;
     s->stop_every = stop_every;
     CHECK_OK(spkr_framer_init(&f, d));
-    while (pos < c->size) {
-        size_t n = max_chunk ? 1 + cam_rand(&rng) % max_chunk : c->size;
-        size_t used = 0;
-        if (n > c->size - pos) n = c->size - pos;
-        CHECK_OK(spkr_framer_push(&f, c->bytes + pos, n, sink_frame, s, &used));
-        CHECK(used <= n);
-        if (stop_every == 0) CHECKF(used == n, "took %zu of %zu bytes", used, n);
-        pos += used;
+    {
+        int pushes_ok = 1; /* one check for the whole loop: it may push byte by byte */
+        while (pos < c->size && pushes_ok) {
+            size_t n = max_chunk ? 1 + cam_rand(&rng) % max_chunk : c->size;
+            size_t used = 0;
+            if (n > c->size - pos) n = c->size - pos;
+            pushes_ok = spkr_framer_push(&f, c->bytes + pos, n, sink_frame, s, &used) == SPKR_OK && used <= n &&
+                        (stop_every > 0 || used == n);
+            pos += used;
+        }
+        CHECKF(pushes_ok, "a push failed or took the wrong number of bytes at offset %zu", pos);
     }
     if (stop_every > 0) { /* frames may still be held after a stop: continue without new bytes */
         int before;
