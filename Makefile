@@ -18,7 +18,7 @@ CLI_SRC = examples/spikerecon.c examples/cli.c examples/cmd_info.c examples/cmd_
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 HDR     = spikerecon.h
 
-.PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode
+.PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode bench bench-smoke
 
 all: $(BUILD)/spikerecon $(BUILD)/minimal
 
@@ -97,3 +97,16 @@ $(BUILD)/bench_decode: bench/bench_decode.c bench/bench_util.h $(HDR)
 
 bench-decode: $(BUILD)/bench_decode
 	$(BUILD)/bench_decode
+
+# Run time against error, every method and preset (docs/benchmarks.md).
+# make bench [DATA=../shared/data] [BENCH_OUT=docs]; make bench-smoke (reduced, < 2 min)
+BENCH_OUT ?= $(BUILD)
+BENCH_DATA = $(if $(wildcard $(DATA)/reds),--data $(DATA))
+$(BUILD)/bench: bench/bench.c bench/bench_util.h $(HDR) $(BUILD)/stb_impl.o
+	$(CC) $(ALL_CFLAGS) $(STB_INC) bench/bench.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+bench: $(BUILD)/bench
+	$(BUILD)/bench $(BENCH_DATA) --csv $(BENCH_OUT)/bench.csv --svg $(BENCH_OUT)/bench.svg
+
+bench-smoke: $(BUILD)/bench
+	$(BUILD)/bench --smoke $(BENCH_DATA) --csv $(BUILD)/bench-smoke.csv --svg $(BUILD)/bench-smoke.svg
