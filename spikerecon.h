@@ -338,8 +338,15 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
    Where fewer than m spikes are found on a side, the spikes found (at most m
    on each side, inside the search window) are used: (count-1) / (last - first) for count >= 2, and
    1 / (2*search) for a single spike (the longest interval); no spike at all
-   gives 0. */
+   gives 0. Uses scratch memory from the stream's allocator (a few hundred KB;
+   SPKR_ERROR_OUT_OF_MEMORY when that fails). */
 SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate);
+/* TFI of every poll t in [t0, t0 + count), frame-major: poll t0 + i goes to
+   rate[i*W*H .. (i+1)*W*H) (count*W*H floats). Bit for bit the same as calling
+   spkr_tfi for each poll (spkr_tfi is this function with count 1), but one
+   sweep through the spikes serves the whole range (docs/mahtf.md, "Speed").
+   The range must lie in the stream. */
+SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, int m, int search, float *rate);
 
 /* gray = 255 * rate / white_rate, rounded and clamped to 0..255. */
 SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray);
@@ -1450,48 +1457,189 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
     return SPKR_OK;
 }
 
-SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate) {
-    size_t n, k;
-    int lo, hi;
-    spkr_result r = spkr__check_poll(s, t, rate);
-    if (r != SPKR_OK) return r;
-    if (m < 0 || search < 0 || m > 65535 || search > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (m == 0) m = 1;
-    if (search == 0) search = 40;
-    n = (size_t)s->width * (size_t)s->height;
-    lo = t - search < 0 ? 0 : t - search;                          /* earliest poll searched */
-    hi = t + search - 1 >= s->frames ? s->frames - 1 : t + search - 1; /* latest poll searched */
-    for (k = 0; k < n; k++) {
-        size_t byte = k >> 3;
-        unsigned bit = (unsigned)(k & 7);
-        int before = 0, after = 0, first = -1, last = -1, q;
-        /* m-th spike before t (k < t) */
-        for (q = t - 1; q >= lo && before < m; q--)
-            if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { before++; first = q; }
-        /* m-th spike at or after t */
-        for (q = t; q <= hi && after < m; q++)
-            if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { after++; last = q; }
-        if (before == m && after == m) rate[k] = (float)(2 * m - 1) / (float)(last - first);
-        else {
-            int count = before + after;
-            if (count >= 2) {
-                if (first < 0) { /* all found spikes after t: first is the earliest of them */
-                    for (q = t; q <= hi; q++)
-                        if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { first = q; break; }
-                }
-                if (last < 0) { /* all before t: last is the latest of them */
-                    for (q = t - 1; q >= lo; q--)
-                        if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { last = q; break; }
-                }
-                rate[k] = (float)(count - 1) / (float)(last - first);
-            } else if (count == 1) {
-                rate[k] = 1.0f / (float)(2 * search); /* one spike in the window: the longest interval */
-            } else {
-                rate[k] = 0.0f;
+/* ---- TFI over a range of polls (spkr_tfi is the range of one poll) ------
+   Per pixel, the rate at t needs the nearest R = min(m, search) spikes before
+   t (inside [t - search, t - 1]) and the nearest R at or after t (inside
+   [t, t + search - 1]); a window of search polls cannot hold more. For a
+   range [t0, t1] and a chunk of pixels:
+     forward:  a register per pixel holds its nearest spikes before t, nearest
+               first: filled at t0 by scanning back from t0 - 1 (8 pixels at a
+               time, stopping once all 8 have R), then advanced one poll at a
+               time (a spike at t shifts the register and becomes entry 0). At
+               each t it gives how many lie in the window (b), the farthest of
+               those (F) and the nearest (P1), recorded per output poll;
+     backward: the same for the spikes at or after t, filled at t1 by scanning
+               forward, then moved back to t0: count a, farthest L, nearest N1;
+               and the two sides combine into the rate:
+       c = a + b >= 2:  (c - 1) / (last - first), first = b ? F : N1,
+                        last = a ? L : P1            (c = 2m: eq. 9)
+       c == 1:          1 / (2 search);   c == 0:  0.
+   Pixels go in chunks of whole bytes and output polls in runs, so the scratch
+   stays near SPKR__TFI_BUDGET bytes whatever the stream; the inner loops run
+   over the pixels of a chunk, reading each frame's bytes in order. */
+#define SPKR__TFI_BUDGET (1 << 20) /* scratch bytes aimed at (L2-sized) */
+#define SPKR__TFI_RUN 256          /* most output polls per sweep */
+#define SPKR__TFI_PAST (-(1 << 30))  /* "no spike" before: below every t - search (>= -65535) */
+#define SPKR__TFI_FUTURE (1 << 30)   /* "no spike" after: above every t + search - 1 */
+
+/* Pixels i..i+63 of a chunk at one poll as a 64-bit word (bit j = pixel
+   i + j), from the nby <= 8 bytes that hold them. */
+static uint64_t spkr__tfi_word(const uint8_t *p, int nby) {
+    uint64_t v = 0;
+    int b;
+    if (nby == 8)
+        return (uint64_t)p[0] | (uint64_t)p[1] << 8 | (uint64_t)p[2] << 16 | (uint64_t)p[3] << 24 |
+               (uint64_t)p[4] << 32 | (uint64_t)p[5] << 40 | (uint64_t)p[6] << 48 | (uint64_t)p[7] << 56;
+    for (b = 0; b < nby; b++) v |= (uint64_t)p[b] << (8 * b);
+    return v;
+}
+/* Index of the single set bit of x (a power of two): de Bruijn multiplication. */
+static int spkr__bit_index(uint64_t x) {
+    static const unsigned char idx[64] = {
+        0, 1, 48, 2, 57, 49, 28, 3, 61, 58, 50, 42, 38, 29, 17, 4, 62, 55, 59, 36, 53, 51, 43, 22, 45, 39, 33, 30, 24, 18, 12, 5,
+        63, 47, 56, 27, 60, 41, 37, 16, 54, 35, 52, 21, 44, 32, 23, 11, 46, 26, 40, 15, 34, 20, 31, 10, 25, 14, 19, 9, 13, 8, 7, 6};
+    return idx[(x * 0x03F79D71B4CB0A89ull) >> 58];
+}
+
+/* Fills the registers (R rows of cap ints, for npix pixels) with the first R
+   spikes of each pixel met scanning polls q0, q0 + dir, ... for `steps`
+   polls (the nearest first); rows not reached hold `none`. Scans 64 pixels at
+   a time and stops as soon as all of them have R. */
+static void spkr__tfi_fill(int *reg, int R, size_t cap, const uint8_t *bits, size_t fb, int npix, int q0, int steps,
+                           int dir, int none) {
+    int i, r, st;
+    int cnt[64]; /* spikes found per pixel of the word */
+    for (r = 0; r < R; r++) for (i = 0; i < npix; i++) reg[(size_t)r * cap + (size_t)i] = none;
+    for (i = 0; i < npix; i += 64) {
+        int lim = npix - i < 64 ? npix - i : 64, nby = (lim + 7) >> 3, q = q0;
+        uint64_t pending = lim == 64 ? ~(uint64_t)0 : (((uint64_t)1 << lim) - 1u); /* pixels that want spikes */
+        const uint8_t *col = bits + (i >> 3);
+        int *row = reg + i;
+        memset(cnt, 0, sizeof(cnt));
+        for (st = 0; st < steps && pending; st++, q += dir) {
+            uint64_t v = spkr__tfi_word(col + (size_t)q * fb, nby) & pending;
+            while (v) {
+                uint64_t low = v & (~v + 1u);
+                int j = spkr__bit_index(low);
+                v ^= low;
+                row[(size_t)cnt[j] * cap + (size_t)j] = q;
+                if (++cnt[j] == R) pending ^= low;
             }
         }
     }
+}
+
+/* Advances the registers by one poll q (the chunk's bytes f): a pixel that
+   fired shifts its register outwards and takes q as entry 0. */
+static void spkr__tfi_push(int *reg, int R, size_t cap, const uint8_t *f, int npix, int q) {
+    int i, r;
+    for (i = 0; i < npix; i += 64) {
+        int lim = npix - i < 64 ? npix - i : 64;
+        uint64_t v = spkr__tfi_word(f + (i >> 3), (lim + 7) >> 3);
+        if (lim < 64) v &= ((uint64_t)1 << lim) - 1u; /* bits past the last pixel */
+        while (v) {
+            uint64_t low = v & (~v + 1u);
+            size_t z = (size_t)(i + spkr__bit_index(low));
+            v ^= low;
+            for (r = R - 1; r > 0; r--) reg[(size_t)r * cap + z] = reg[(size_t)(r - 1) * cap + z];
+            reg[z] = q;
+        }
+    }
+}
+
+/* How many register entries lie within [lo, hi] (entries are sorted from the
+   nearest outwards, so those inside come first) and the farthest of them,
+   into cnt[] and far[] for the npix pixels. */
+static void spkr__tfi_window(const int *reg, int R, size_t cap, int npix, int lo, int hi, int *cnt, int *far) {
+    int i, r;
+    for (i = 0; i < npix; i++) { /* entry 0 */
+        int in = reg[i] >= lo && reg[i] <= hi;
+        cnt[i] = in;
+        far[i] = in ? reg[i] : 0;
+    }
+    for (r = 1; r < R; r++) {
+        const int *e = reg + r * cap;
+        for (i = 0; i < npix; i++) {
+            int in = e[i] >= lo && e[i] <= hi;
+            cnt[i] += in;
+            far[i] = in ? e[i] : far[i];
+        }
+    }
+}
+
+/* One run: output polls [t0, t0 + count) of the pixels [k0, k0 + npix). */
+static void spkr__tfi_run(const spkr_stream *s, int t0, int count, int R, int search, size_t k0, int npix, size_t cap,
+                          int *scratch, float *rate) {
+    size_t n = (size_t)s->width * (size_t)s->height, fb = s->frame_bytes, o;
+    int *reg = scratch, *sb = reg + (size_t)R * cap, *sf = sb + (size_t)count * cap, *sp = sf + (size_t)count * cap;
+    int *a = sp + (size_t)count * cap, *lst = a + cap;
+    const uint8_t *bits = s->bits + (k0 >> 3);
+    int q, i, t1 = t0 + count - 1;
+    int qlo = t0 - search < 0 ? 0 : t0 - search;                              /* earliest poll read */
+    int qhi = t1 + search - 1 >= s->frames ? s->frames - 1 : t1 + search - 1; /* latest poll read */
+    float one = 1.0f / (float)(2 * search); /* a single spike in the window: the longest interval */
+    /* forward: the spikes before each output poll */
+    spkr__tfi_fill(reg, R, cap, bits, fb, npix, t0 - 1, t0 - qlo, -1, SPKR__TFI_PAST);
+    for (q = t0; q <= t1; q++) {
+        o = (size_t)(q - t0) * cap;
+        if (q > t0) spkr__tfi_push(reg, R, cap, bits + (size_t)(q - 1) * fb, npix, q - 1);
+        spkr__tfi_window(reg, R, cap, npix, q - search, q - 1, sb + o, sf + o);
+        for (i = 0; i < npix; i++) sp[o + (size_t)i] = reg[i];
+    }
+    /* backward: the spikes at or after each output poll, and the rate */
+    spkr__tfi_fill(reg, R, cap, bits, fb, npix, t1, qhi - t1 + 1, 1, SPKR__TFI_FUTURE);
+    for (q = t1; q >= t0; q--) {
+        float *out = rate + (size_t)(q - t0) * n + k0;
+        o = (size_t)(q - t0) * cap;
+        if (q < t1) spkr__tfi_push(reg, R, cap, bits + (size_t)q * fb, npix, q);
+        spkr__tfi_window(reg, R, cap, npix, q, q + search - 1, a, lst);
+        for (i = 0; i < npix; i++) {
+            int b = sb[o + (size_t)i], c = a[i] + b;
+            int first = b > 0 ? sf[o + (size_t)i] : reg[i];  /* nearest spike at or after t when none before */
+            int last = a[i] > 0 ? lst[i] : sp[o + (size_t)i]; /* nearest spike before t when none after */
+            /* c >= 2: first < last are two distinct spikes; otherwise the
+               placeholder 1 keeps the unused quotient finite */
+            int d = c >= 2 ? last - first : 1;
+            float v = (float)(c - 1) / (float)d;
+            out[i] = c >= 2 ? v : (c == 1 ? one : 0.0f);
+        }
+    }
+}
+
+SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, int m, int search, float *rate) {
+    size_t n, cap, per, ints, k0;
+    int R, run, t;
+    int *scratch;
+    spkr_result r = spkr__check_poll(s, t0, rate);
+    if (r != SPKR_OK) return r;
+    if (count < 1 || m < 0 || search < 0 || m > 65535 || search > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (count > s->frames - t0) return SPKR_ERROR_OUT_OF_RANGE;
+    if (m == 0) m = 1;
+    if (search == 0) search = 40;
+    n = (size_t)s->width * (size_t)s->height;
+    R = m < search ? m : search;
+    run = count < SPKR__TFI_RUN ? count : SPKR__TFI_RUN;
+    /* ints per pixel of a chunk: the register (R), b / F / P1 per output poll, a and L */
+    per = (size_t)R + 3u * (size_t)run + 2u;
+    cap = (size_t)SPKR__TFI_BUDGET / sizeof(int) / per;
+    cap = cap < 8 ? 8 : cap & ~(size_t)7; /* whole bytes of every frame */
+    if (cap > ((n + 7) & ~(size_t)7)) cap = (n + 7) & ~(size_t)7;
+    if (!spkr__mul_size(per, cap, &ints)) return SPKR_ERROR_TOO_BIG;
+    scratch = ints <= SIZE_MAX / sizeof(int) ? (int *)spkr__alloc(&s->allocator, ints * sizeof(int)) : NULL;
+    if (!scratch) return SPKR_ERROR_OUT_OF_MEMORY;
+    for (k0 = 0; k0 < n; k0 += cap) {
+        int npix = n - k0 < cap ? (int)(n - k0) : (int)cap;
+        for (t = t0; t < t0 + count; t += run) {
+            int c = t0 + count - t < run ? t0 + count - t : run;
+            spkr__tfi_run(s, t, c, R, search, k0, npix, cap, scratch, rate + (size_t)(t - t0) * n);
+        }
+    }
+    spkr__free(&s->allocator, scratch);
     return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate) {
+    return spkr_tfi_range(s, t, 1, m, search, rate);
 }
 
 SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray) {

@@ -109,10 +109,101 @@ static void simulated(void) {
     spkr_stream_free(&s);
 }
 
+/* The per-poll definition of TFI written out plainly (the library computes
+   it in sweeps): the reference the range function must match bit for bit. */
+static float tfi_reference(const spkr_stream *s, int k, int t, int m, int search) {
+    int lo = t - search < 0 ? 0 : t - search, hi = t + search - 1 >= s->frames ? s->frames - 1 : t + search - 1;
+    int before = 0, after = 0, first = -1, last = -1, q;
+    for (q = t - 1; q >= lo && before < m; q--)
+        if (spkr_spike(s, k % s->width, k / s->width, q)) { before++; first = q; }
+    for (q = t; q <= hi && after < m; q++)
+        if (spkr_spike(s, k % s->width, k / s->width, q)) { after++; last = q; }
+    if (before + after >= 2) {
+        if (first < 0) for (q = t; q <= hi; q++) if (spkr_spike(s, k % s->width, k / s->width, q)) { first = q; break; }
+        if (last < 0) for (q = t - 1; q >= lo; q--) if (spkr_spike(s, k % s->width, k / s->width, q)) { last = q; break; }
+        return (float)(before + after - 1) / (float)(last - first);
+    }
+    return before + after == 1 ? 1.0f / (float)(2 * search) : 0.0f;
+}
+
+/* spkr_tfi_range against per-poll spkr_tfi and the plain definition, exactly,
+   for m = 1..5, several search radii and ranges touching both stream ends. */
+static void tfi_range_matches(void) {
+    static const int searches[5] = {1, 3, 8, 40, 0};
+    spkr_stream s[3];
+    int si, mi, ri, t, fails = 0, checked = 0;
+    uint64_t h = 12345u;
+    /* a random 13x7 stream (91 pixels: the last byte is partial) of mixed
+       densities per pixel; a simulated 40x30 scene; a dark 64x40 stream */
+    CHECK_OK(spkr_stream_init(&s[0], 13, 7, NULL));
+    for (t = 0; t < 120; t++) {
+        int k;
+        CHECK_OK(spkr_stream_append(&s[0], NULL));
+        for (k = 0; k < 91; k++) {
+            unsigned dens = (unsigned)(k * 37 % 101); /* percent of polls that fire */
+            h = h * 6364136223846793005ull + 1442695040888963407ull;
+            if ((unsigned)(h >> 33) % 100u < dens) s[0].bits[(size_t)t * s[0].frame_bytes + (size_t)(k >> 3)] |= (uint8_t)(1u << (k & 7));
+        }
+    }
+    {
+        enum { W = 40, H = 30 };
+        static float img[W * H];
+        spkr_image im;
+        spkr_sim_desc d;
+        spkr_sim_test_scene(W, H, img);
+        im.width = W; im.height = H; im.pixels = img;
+        memset(&d, 0, sizeof(d));
+        d.images = &im; d.image_count = 1; d.rate = 0.4f; d.seed = 3; d.motion.vx = 0.3; d.photons = 20.0f;
+        CHECK_OK(spkr_simulate(&d, 150, &s[1]));
+        d.width = 64; d.height = 40; d.rate = 0.03f; d.seed = 4;
+        CHECK_OK(spkr_simulate(&d, 200, &s[2]));
+    }
+    for (si = 0; si < 3; si++) {
+        size_t n = (size_t)s[si].width * (size_t)s[si].height, k;
+        int frames = s[si].frames;
+        /* ranges: the whole stream, one poll at each end, a middle stretch, both ends */
+        int ranges[5][2] = {{0, 0}, {0, 1}, {0, 0}, {0, 0}, {0, 0}};
+        float *all, *one;
+        ranges[0][1] = frames;
+        ranges[2][0] = frames - 1; ranges[2][1] = 1;
+        ranges[3][0] = frames / 3; ranges[3][1] = frames / 4;
+        ranges[4][0] = 2; ranges[4][1] = frames - 5;
+        all = (float *)malloc(n * (size_t)frames * sizeof(float));
+        one = (float *)malloc(n * sizeof(float));
+        for (mi = 1; mi <= 5; mi++)
+            for (ri = 0; ri < 5; ri++) {
+                int search = searches[(mi + ri + si) % 5], t0 = ranges[ri][0], cnt = ranges[ri][1];
+                CHECK_OK(spkr_tfi_range(&s[si], t0, cnt, mi, search, all));
+                for (t = t0; t < t0 + cnt; t++) {
+                    const float *fr = all + (size_t)(t - t0) * n;
+                    CHECK_OK(spkr_tfi(&s[si], t, mi, search, one));
+                    for (k = 0; k < n; k++) {
+                        float ref = tfi_reference(&s[si], (int)k, t, mi, search ? search : 40);
+                        checked++;
+                        if (memcmp(&fr[k], &one[k], sizeof(float)) != 0 || memcmp(&fr[k], &ref, sizeof(float)) != 0) {
+                            if (fails++ < 5)
+                                fprintf(stderr, "tfi_range stream %d m %d search %d poll %d pixel %d: %g, tfi %g, definition %g\n",
+                                        si, mi, search, t, (int)k, fr[k], one[k], ref);
+                        }
+                    }
+                }
+            }
+        /* bad calls: outside the stream, empty range */
+        CHECK(spkr_tfi_range(&s[si], frames - 2, 3, 1, 40, all) == SPKR_ERROR_OUT_OF_RANGE);
+        CHECK(spkr_tfi_range(&s[si], -1, 2, 1, 40, all) == SPKR_ERROR_OUT_OF_RANGE);
+        CHECK(spkr_tfi_range(&s[si], 0, 0, 1, 40, all) == SPKR_ERROR_INVALID_ARGUMENT);
+        CHECK(spkr_tfi_range(&s[si], 0, 1, 1, 40, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+        free(all); free(one);
+        spkr_stream_free(&s[si]);
+    }
+    CHECKF(fails == 0 && checked > 100000, "tfi_range: %d of %d values differ", fails, checked);
+}
+
 void test_infer(void) {
     known_answers();
     gray_conversion();
     simulated();
+    tfi_range_matches();
     CHECK(fabs(spkr_psnr((const float[]){1, 2, 3}, (const float[]){1, 2, 3}, 3) - 100.0) < 1e-9);
 }
 
