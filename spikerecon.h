@@ -2706,26 +2706,50 @@ SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, c
     return SPKR_OK;
 }
 
-/* Preliminary frame of poll p (in the stream), from the cache or computed. */
-static spkr_result spkr__mahtf_prelim(spkr_mahtf_ctx *c, int p, const float **out) {
+/* Whether offset t from the key lies in the STF support of one of the taps
+   [ilo, ihi] (gaps between the supports when T > 2 r_s + 1 are never read). */
+static int spkr__mahtf_used(int t, int ilo, int ihi, int T, int rs) {
+    int i;
+    for (i = ilo; i <= ihi; i++)
+        if (t - i * T >= -rs && t - i * T <= rs) return 1;
+    return 0;
+}
+
+/* Makes the cache hold the preliminary frame of every poll the gather of key
+   k reads (offsets ilo*T - r_s .. ihi*T + r_s in the stream). Missing frames
+   are computed in runs of consecutive polls whose slots are consecutive too,
+   one spkr_tfi_range call per run (one sweep through the spikes instead of a
+   search per poll and pixel). The ring holds 2*radius + 2 >= the polls read,
+   so nothing this key needs is evicted. */
+static spkr_result spkr__mahtf_prelims(spkr_mahtf_ctx *c, int k, int ilo, int ihi, int rs) {
     spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
-    int slot = p % in->ring;
-    float *f = in->prelim + (size_t)slot * in->n;
-    if (in->prelim_poll[slot] != p) {
+    const spkr_stream *s = c->stream;
+    int T = c->desc.ltf_interval, t = ilo * T - rs, tend = ihi * T + rs, p, p1, q;
+    while (t <= tend) {
+        float *f;
+        p = k + t;
+        if (p < 0 || p >= s->frames || !spkr__mahtf_used(t, ilo, ihi, T, rs)) { t++; continue; }
+        if (in->prelim_poll[p % in->ring] == p) { c->stats.prelim_cached++; t++; continue; }
+        for (p1 = p; p1 + 1 - k <= tend && p1 + 1 < s->frames && (p1 + 1) % in->ring != 0 &&
+                     in->prelim_poll[(p1 + 1) % in->ring] != p1 + 1 && spkr__mahtf_used(p1 + 1 - k, ilo, ihi, T, rs);
+             p1++) {
+        }
+        f = in->prelim + (size_t)(p % in->ring) * in->n;
+        for (q = p; q <= p1; q++) in->prelim_poll[q % in->ring] = -1; /* invalid until written */
         if (c->desc.prelim == SPKR_PRELIM_TFI) {
-            spkr_result r = spkr_tfi(c->stream, p, c->desc.tfi_cycles, 0, f);
+            spkr_result r = spkr_tfi_range(s, p, p1 - p + 1, c->desc.tfi_cycles, 0, f);
             if (r != SPKR_OK) return r;
         } else {
-            const uint8_t *bits = c->stream->bits + (size_t)p * c->stream->frame_bytes;
-            size_t k;
-            for (k = 0; k < in->n; k++) f[k] = (float)((bits[k >> 3] >> (k & 7)) & 1);
+            size_t z;
+            for (q = p; q <= p1; q++, f += in->n) {
+                const uint8_t *bits = s->bits + (size_t)q * s->frame_bytes;
+                for (z = 0; z < in->n; z++) f[z] = (float)((bits[z >> 3] >> (z & 7)) & 1);
+            }
         }
-        in->prelim_poll[slot] = p;
-        c->stats.prelim_computed++;
-    } else {
-        c->stats.prelim_cached++;
+        for (q = p; q <= p1; q++) in->prelim_poll[q % in->ring] = q;
+        c->stats.prelim_computed += p1 - p + 1;
+        t = p1 + 1 - k;
     }
-    *out = f;
     return SPKR_OK;
 }
 
@@ -2807,6 +2831,8 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
     size_t n = in->n, z;
     double sw = 0.0, sw2 = 0.0;
     const int bicubic = c->desc.interp == SPKR_INTERP_BICUBIC;
+    spkr_result r = spkr__mahtf_prelims(c, k, ilo, ihi, rs);
+    if (r != SPKR_OK) return r;
     for (i = ilo; i <= ihi; i++) {
         memset(in->acc + (size_t)(i + kr) * n, 0, n * sizeof(float));
         memset(in->wsum + (size_t)(i + kr) * n, 0, n * sizeof(float));
@@ -2816,7 +2842,6 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
         float frac, tw[2 * SPKR__MAHTF_MAX_RADIUS + 1];
         int tidx[2 * SPKR__MAHTF_MAX_RADIUS + 1];
         const float *f, *ua, *ub, *va, *vb;
-        spkr_result r;
         if (p < 0 || p >= c->stream->frames) continue;
         /* taps whose STF support contains t */
         for (i = ilo; i <= ihi; i++)
@@ -2826,8 +2851,8 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
                 if (i == 0) { sw += tw[th]; sw2 += (double)tw[th] * tw[th]; }
             }
         if (th < tl) continue;
-        r = spkr__mahtf_prelim(c, p, &f);
-        if (r != SPKR_OK) return r;
+        SPKR_ASSERT(in->prelim_poll[p % in->ring] == p); /* spkr__mahtf_prelims put it there */
+        f = in->prelim + (size_t)(p % in->ring) * n;
         /* segment of the trajectory: floor(t / T), kept inside the knots */
         seg = t >= 0 ? t / T : -((-t + T - 1) / T);
         if (seg > khi - 1) seg = khi - 1;
