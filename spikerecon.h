@@ -1436,6 +1436,25 @@ static spkr_result spkr__check_poll(const spkr_stream *s, int t, const void *out
     return SPKR_OK;
 }
 
+/* 64 pixels i..i+63 (i a multiple of 8) at one poll as a 64-bit word (bit j
+   = pixel i + j), from the nby <= 8 bytes that hold them. */
+static uint64_t spkr__tfi_word(const uint8_t *p, int nby) {
+    uint64_t v = 0;
+    int b;
+    if (nby == 8)
+        return (uint64_t)p[0] | (uint64_t)p[1] << 8 | (uint64_t)p[2] << 16 | (uint64_t)p[3] << 24 |
+               (uint64_t)p[4] << 32 | (uint64_t)p[5] << 40 | (uint64_t)p[6] << 48 | (uint64_t)p[7] << 56;
+    for (b = 0; b < nby; b++) v |= (uint64_t)p[b] << (8 * b);
+    return v;
+}
+/* Index of the single set bit of x (a power of two): de Bruijn multiplication. */
+static int spkr__bit_index(uint64_t x) {
+    static const unsigned char idx[64] = {
+        0, 1, 48, 2, 57, 49, 28, 3, 61, 58, 50, 42, 38, 29, 17, 4, 62, 55, 59, 36, 53, 51, 43, 22, 45, 39, 33, 30, 24, 18, 12, 5,
+        63, 47, 56, 27, 60, 41, 37, 16, 54, 35, 52, 21, 44, 32, 23, 11, 46, 26, 40, 15, 34, 20, 31, 10, 25, 14, 19, 9, 13, 8, 7, 6};
+    return idx[(x * 0x03F79D71B4CB0A89ull) >> 58];
+}
+
 SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rate) {
     size_t n, k;
     int t0, t1, tt;
@@ -1448,9 +1467,18 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
     t0 = spkr__clampi(t - window / 2, 0, s->frames);
     t1 = spkr__clampi(t - window / 2 + window, 0, s->frames);
     memset(rate, 0, n * sizeof(float));
-    for (tt = t0; tt < t1; tt++) {
+    for (tt = t0; tt < t1; tt++) { /* counts (exact in float), visiting only the spikes */
         const uint8_t *f = s->bits + (size_t)tt * s->frame_bytes;
-        for (k = 0; k < n; k++) rate[k] += (float)((f[k >> 3] >> (k & 7)) & 1);
+        for (k = 0; k < n; k += 64) {
+            size_t lim = n - k < 64 ? n - k : 64;
+            uint64_t v = spkr__tfi_word(f + (k >> 3), (int)((lim + 7) >> 3));
+            if (lim < 64) v &= ((uint64_t)1 << lim) - 1u; /* bits past the last pixel */
+            while (v) {
+                uint64_t low = v & (~v + 1u);
+                rate[k + (size_t)spkr__bit_index(low)] += 1.0f;
+                v ^= low;
+            }
+        }
     }
     inv = 1.0f / (float)(t1 - t0); /* t1 > t0: t is inside the stream and window >= 1 */
     for (k = 0; k < n; k++) rate[k] *= inv;
@@ -1481,25 +1509,6 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
 #define SPKR__TFI_RUN 256          /* most output polls per sweep */
 #define SPKR__TFI_PAST (-(1 << 30))  /* "no spike" before: below every t - search (>= -65535) */
 #define SPKR__TFI_FUTURE (1 << 30)   /* "no spike" after: above every t + search - 1 */
-
-/* Pixels i..i+63 of a chunk at one poll as a 64-bit word (bit j = pixel
-   i + j), from the nby <= 8 bytes that hold them. */
-static uint64_t spkr__tfi_word(const uint8_t *p, int nby) {
-    uint64_t v = 0;
-    int b;
-    if (nby == 8)
-        return (uint64_t)p[0] | (uint64_t)p[1] << 8 | (uint64_t)p[2] << 16 | (uint64_t)p[3] << 24 |
-               (uint64_t)p[4] << 32 | (uint64_t)p[5] << 40 | (uint64_t)p[6] << 48 | (uint64_t)p[7] << 56;
-    for (b = 0; b < nby; b++) v |= (uint64_t)p[b] << (8 * b);
-    return v;
-}
-/* Index of the single set bit of x (a power of two): de Bruijn multiplication. */
-static int spkr__bit_index(uint64_t x) {
-    static const unsigned char idx[64] = {
-        0, 1, 48, 2, 57, 49, 28, 3, 61, 58, 50, 42, 38, 29, 17, 4, 62, 55, 59, 36, 53, 51, 43, 22, 45, 39, 33, 30, 24, 18, 12, 5,
-        63, 47, 56, 27, 60, 41, 37, 16, 54, 35, 52, 21, 44, 32, 23, 11, 46, 26, 40, 15, 34, 20, 31, 10, 25, 14, 19, 9, 13, 8, 7, 6};
-    return idx[(x * 0x03F79D71B4CB0A89ull) >> 58];
-}
 
 /* Fills the registers (R rows of cap ints, for npix pixels) with the first R
    spikes of each pixel met scanning polls q0, q0 + dir, ... for `steps`
@@ -2491,30 +2500,39 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 /* In-place mean over the (2r+1)^2 box around each pixel, the box clipped to
    the image (so the mean is over the pixels that exist: no dark borders).
    Running sums in double: a float sum over a 25-wide window of values around
-   1e-2 would lose ~1e-7 relative per step, which adds up over a 400-px row. */
-static void spkr__box_mean(float *img, int w, int h, int r, float *tmp) {
-    int x, y;
+   1e-2 would lose ~1e-7 relative per step, which adds up over a 400-px row.
+   The vertical pass keeps one running sum per column (col, w doubles) and
+   moves all of them a row at a time: each column sees the same additions in
+   the same order as a column-by-column walk, with memory read row by row. */
+static void spkr__box_mean(float *img, int w, int h, int r, float *tmp, double *col) {
+    int x, y, lo = 0, hi = -1;
     for (y = 0; y < h; y++) {
         const float *row = img + (size_t)y * w;
         float *out = tmp + (size_t)y * w;
         double s = 0.0;
-        int lo = 0, hi = -1;
+        int l = 0, u = -1;
         for (x = 0; x < w; x++) {
             int nlo = x - r < 0 ? 0 : x - r, nhi = x + r >= w ? w - 1 : x + r;
-            while (hi < nhi) s += row[++hi];
-            while (lo < nlo) s -= row[lo++];
-            out[x] = (float)(s / (double)(hi - lo + 1));
+            while (u < nhi) s += row[++u];
+            while (l < nlo) s -= row[l++];
+            out[x] = (float)(s / (double)(u - l + 1));
         }
     }
-    for (x = 0; x < w; x++) {
-        double s = 0.0;
-        int lo = 0, hi = -1;
-        for (y = 0; y < h; y++) {
-            int nlo = y - r < 0 ? 0 : y - r, nhi = y + r >= h ? h - 1 : y + r;
-            while (hi < nhi) s += tmp[(size_t)(++hi) * w + x];
-            while (lo < nlo) s -= tmp[(size_t)(lo++) * w + x];
-            img[(size_t)y * w + x] = (float)(s / (double)(hi - lo + 1));
+    for (x = 0; x < w; x++) col[x] = 0.0;
+    for (y = 0; y < h; y++) {
+        int nlo = y - r < 0 ? 0 : y - r, nhi = y + r >= h ? h - 1 : y + r;
+        double cnt;
+        float *out = img + (size_t)y * w;
+        while (hi < nhi) {
+            const float *add = tmp + (size_t)(++hi) * w;
+            for (x = 0; x < w; x++) col[x] += add[x];
         }
+        while (lo < nlo) {
+            const float *sub = tmp + (size_t)(lo++) * w;
+            for (x = 0; x < w; x++) col[x] -= sub[x];
+        }
+        cnt = (double)(hi - lo + 1);
+        for (x = 0; x < w; x++) out[x] = (float)(col[x] / cnt);
     }
 }
 
@@ -2564,7 +2582,7 @@ typedef struct spkr__mahtf_int {
     int kr;              /* knots each side: max(r_l, 1) */
     int ring;            /* preliminary frames cached */
     float *prelim;       /* ring * n */
-    int *prelim_poll;    /* poll held by each slot, -1 = none */
+    int *prelim_poll;    /* poll held by each slot, -1 = none (in the block of col) */
     int cring;           /* coarse frames cached */
     float *coarse;       /* cring * n, rates */
     int *coarse_poll;
@@ -2577,6 +2595,8 @@ typedef struct spkr__mahtf_int {
     float *t0, *t1, *t2, *t3, *t4, *t5; /* n each: scratch (flow inputs, flows, confidences) */
     float *stf_w;        /* 2*r_s+1 Gaussian weights */
     float *kc;           /* (2*kr+1) * n: flow confidence of each knot, [0,1] */
+    double *col;         /* width: running column sums of spkr__box_mean */
+    int key_ref;         /* the flow workspace holds the pyramid of this key's coarse frame */
     spkr_flow_workspace ws;
 } spkr__mahtf_int;
 
@@ -2623,7 +2643,7 @@ SPKRDEF void spkr_mahtf_free(spkr_mahtf_ctx *ctx) {
     in = (spkr__mahtf_int *)ctx->internal;
     spkr_flow_workspace_free(&in->ws);
     spkr__free(&ctx->desc.allocator, in->prelim);
-    spkr__free(&ctx->desc.allocator, in->prelim_poll);
+    spkr__free(&ctx->desc.allocator, in->col);
     spkr__free(&ctx->desc.allocator, in);
     ctx->internal = NULL;
 }
@@ -2666,13 +2686,16 @@ SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, c
     }
     floats += nblocks * (size_t)taps + 2 * 64 + 1;
     in->prelim = (float *)spkr__calloc(&c.desc.allocator, floats, sizeof(float));
-    in->prelim_poll = (int *)spkr__calloc(&c.desc.allocator, (size_t)(in->ring + in->cring), sizeof(int));
-    if (!in->prelim || !in->prelim_poll) {
+    /* one block: the column sums (w doubles) first, then the poll indices */
+    in->col = (double *)spkr__calloc(&c.desc.allocator, 1,
+                                     (size_t)s->width * sizeof(double) + (size_t)(in->ring + in->cring) * sizeof(int));
+    if (!in->prelim || !in->col) {
         spkr__free(&c.desc.allocator, in->prelim);
-        spkr__free(&c.desc.allocator, in->prelim_poll);
+        spkr__free(&c.desc.allocator, in->col);
         spkr__free(&c.desc.allocator, in);
         return SPKR_ERROR_OUT_OF_MEMORY;
     }
+    in->prelim_poll = (int *)(in->col + s->width);
     in->coarse_poll = in->prelim_poll + in->ring;
     for (i = 0; i < in->ring + in->cring; i++) in->prelim_poll[i] = -1;
     p = in->prelim + (size_t)in->ring * n;
@@ -2696,7 +2719,7 @@ SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, c
         r = spkr_flow_workspace_init(&in->ws, s->width, s->height, &c.desc.allocator);
         if (r != SPKR_OK) {
             spkr__free(&c.desc.allocator, in->prelim);
-            spkr__free(&c.desc.allocator, in->prelim_poll);
+            spkr__free(&c.desc.allocator, in->col);
             spkr__free(&c.desc.allocator, in);
             return r;
         }
@@ -2778,9 +2801,12 @@ static spkr_result spkr__mahtf_coarse(spkr_mahtf_ctx *c, int p, int near, const 
 /* THE flow call of this section. i0, i1 in gray levels; u, v hold the initial
    guess and receive the flow; conf receives a confidence in [0,1] (1 everywhere
    when a provider has none). Built-in: section 5's solver with a workspace
-   kept in the context, warm-started from u, v. */
+   kept in the context, warm-started from u, v. key_ref nonzero says i0 is the
+   key's coarse frame, the same image in every such call of one key poll: the
+   built-in flow then builds its pyramid once (spkr_flow_set_reference) and
+   reuses it (the same pyramid bit for bit, so the same flows). */
 static spkr_result spkr__mahtf_flow(spkr_mahtf_ctx *c, int p0, int p1, const float *i0, const float *i1, float *u, float *v,
-                                    float *conf) {
+                                    float *conf, int key_ref) {
     spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
     spkr_flow_desc fd = c->desc.flow;
     size_t k;
@@ -2788,7 +2814,16 @@ static spkr_result spkr__mahtf_flow(spkr_mahtf_ctx *c, int p0, int p1, const flo
     for (k = 0; k < in->n; k++) conf[k] = 1.0f;
     if (c->desc.flow_fn) return c->desc.flow_fn(c->desc.flow_user, p0, p1, i0, i1, c->width, c->height, u, v, conf);
     fd.use_initial = 1;
-    return spkr_flow_ws(&in->ws, i0, i1, &fd, u, v, conf);
+    if (!key_ref) {
+        in->key_ref = 0; /* this solve overwrites the workspace's reference */
+        return spkr_flow_ws(&in->ws, i0, i1, &fd, u, v, conf);
+    }
+    if (!in->key_ref) {
+        spkr_result r = spkr_flow_set_reference(&in->ws, i0, &fd);
+        if (r != SPKR_OK) return r;
+        in->key_ref = 1;
+    }
+    return spkr_flow_ws(&in->ws, NULL, i1, &fd, u, v, conf);
 }
 
 /* Static-scene shortcut: one flow between the first and the last knot's
@@ -2809,7 +2844,7 @@ static spkr_result spkr__mahtf_is_static(spkr_mahtf_ctx *c, int p0, int p1, cons
         while (lv > 0 && (side >> lv) < 48) lv--;
         if (c->desc.flow.finest_level >= 0 && c->desc.flow.finest_level < lv) c->desc.flow.finest_level = lv;
     }
-    r = spkr__mahtf_flow(c, p0, p1, in->t0, in->t1, in->t2, in->t3, in->t5);
+    r = spkr__mahtf_flow(c, p0, p1, in->t0, in->t1, in->t2, in->t3, in->t5, 0);
     c->desc.flow = keep;
     if (r != SPKR_OK) return r;
     for (z = 0; z < n; z++) {
@@ -2831,6 +2866,7 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
     size_t n = in->n, z;
     double sw = 0.0, sw2 = 0.0;
     const int bicubic = c->desc.interp == SPKR_INTERP_BICUBIC;
+    const float wl = (float)(w - 1), hl = (float)(h - 1); /* below these, x0 + 1 and y0 + 1 are inside */
     spkr_result r = spkr__mahtf_prelims(c, k, ilo, ihi, rs);
     if (r != SPKR_OK) return r;
     for (i = ilo; i <= ihi; i++) {
@@ -2839,7 +2875,7 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
     }
     for (t = ilo * T - rs; t <= ihi * T + rs; t++) {
         int p = k + t, seg, x, y, tl = 0, th = -1, ti;
-        float frac, tw[2 * SPKR__MAHTF_MAX_RADIUS + 1];
+        float frac, tw[2 * SPKR__MAHTF_MAX_RADIUS + 1], *acc[2 * SPKR__MAHTF_MAX_RADIUS + 1], *wsm[2 * SPKR__MAHTF_MAX_RADIUS + 1];
         int tidx[2 * SPKR__MAHTF_MAX_RADIUS + 1];
         const float *f, *ua, *ub, *va, *vb;
         if (p < 0 || p >= c->stream->frames) continue;
@@ -2861,6 +2897,7 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
         frac = khi == klo ? 0.0f : (float)(t - seg * T) / (float)T;
         ua = in->ku + (size_t)(seg + kr) * n; va = in->kv + (size_t)(seg + kr) * n;
         ub = khi == klo ? ua : ua + n;        vb = khi == klo ? va : va + n;
+        for (ti = 0; ti <= th; ti++) { acc[ti] = in->acc + (size_t)tidx[ti] * n; wsm[ti] = in->wsum + (size_t)tidx[ti] * n; }
         for (y = 0, z = 0; y < h; y++)
             for (x = 0; x < w; x++, z++) {
                 float px = (float)x + ua[z] + frac * (ub[z] - ua[z]);
@@ -2868,10 +2905,20 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
                 float sv;
                 /* more than half a pixel outside: the trajectory left the sensor */
                 if (!(px >= -0.5f && py >= -0.5f && px <= (float)w - 0.5f && py <= (float)h - 0.5f)) continue;
-                sv = bicubic ? spkr__bicubic(f, w, h, px, py) : spkr__bilin(f, w, h, px, py);
-                for (ti = 0; ti <= th; ti++) {
-                    in->acc[(size_t)tidx[ti] * n + z] += tw[ti] * sv;
-                    in->wsum[(size_t)tidx[ti] * n + z] += tw[ti];
+                if (!bicubic && px >= 0.0f && py >= 0.0f && px < wl && py < hl) {
+                    /* spkr__bilin without its clamps (none applies here): the same arithmetic */
+                    int x0 = (int)px, y0 = (int)py;
+                    float fx = px - (float)x0, fy = py - (float)y0;
+                    const float *r0 = f + (size_t)y0 * w + x0, *r1 = r0 + w;
+                    sv = (r0[0] * (1.0f - fx) + r0[1] * fx) * (1.0f - fy) + (r1[0] * (1.0f - fx) + r1[1] * fx) * fy;
+                } else {
+                    sv = bicubic ? spkr__bicubic(f, w, h, px, py) : spkr__bilin(f, w, h, px, py);
+                }
+                acc[0][z] += tw[0] * sv;
+                wsm[0][z] += tw[0];
+                for (ti = 1; ti <= th; ti++) {
+                    acc[ti][z] += tw[ti] * sv;
+                    wsm[ti][z] += tw[ti];
                 }
             }
     }
@@ -2996,7 +3043,7 @@ static void spkr__mahtf_ltf(spkr_mahtf_ctx *c, int ilo, int ihi, float q, float 
             if (i == j && c->desc.occlusion > 0.0f) {
                 float *m = in->mask + (size_t)(j - 1) * n, *e = in->t2;
                 memcpy(e, rr, n * sizeof(float));
-                spkr__box_mean(e, w, h, 1, in->t4);
+                spkr__box_mean(e, w, h, 1, in->t4, in->col);
                 /* full weight up to kappa^2 times the residual variance of a matching tap
                    (2 var: key and tap noise), falling to 0 at twice that */
                 for (z = 0; z < n; z++) {
@@ -3006,9 +3053,9 @@ static void spkr__mahtf_ltf(spkr_mahtf_ctx *c, int ilo, int ihi, float q, float 
                 }
             }
         }
-    for (p = 0; p < nn * (nn + 1) / 2; p++) spkr__box_mean(in->res + (size_t)p * n, w, h, lr, in->t4);
+    for (p = 0; p < nn * (nn + 1) / 2; p++) spkr__box_mean(in->res + (size_t)p * n, w, h, lr, in->t4, in->col);
     memcpy(vmean, in->var, n * sizeof(float));
-    spkr__box_mean(vmean, w, h, lr, in->t4);
+    spkr__box_mean(vmean, w, h, lr, in->t4, in->col);
     bw = (w + B - 1) / B; bh = (h + B - 1) / B;
     for (y = 0; y < bh; y++)
         for (x = 0; x < bw; x++) {
@@ -3071,6 +3118,7 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
     in = (spkr__mahtf_int *)c->internal;
     n = in->n; T = c->desc.ltf_interval; kr = in->kr; rs = spkr__mahtf_rs(c);
     memset(&c->stats, 0, sizeof(c->stats));
+    in->key_ref = 0; /* a new key: its coarse frame is not in the flow workspace yet */
     gs = 255.0f / c->white;
     /* taps whose centre lies in the stream: the window shrinks at the ends */
     ilo = -(k / T) < -kr ? -kr : -(k / T);
@@ -3112,7 +3160,7 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
                     float s = (float)i / (float)(i - 1);
                     for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
                 }
-                if ((r = spkr__mahtf_flow(c, k, k + j * T, in->t0, in->t1, u, v, in->kc + (size_t)(j + kr) * n)) != SPKR_OK)
+                if ((r = spkr__mahtf_flow(c, k, k + j * T, in->t0, in->t1, u, v, in->kc + (size_t)(j + kr) * n, 1)) != SPKR_OK)
                     return r;
             }
     }
@@ -3154,7 +3202,7 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
                     in->t2[z] = 0.0f; in->t3[z] = 0.0f;
                 }
                 /* the refined flow's confidence replaces the coarse one: it judges the aligned frames */
-                if ((r = spkr__mahtf_flow(c, k, k + i * T, in->t0, in->t1, in->t2, in->t3, in->kc + (size_t)(i + kr) * n)) != SPKR_OK)
+                if ((r = spkr__mahtf_flow(c, k, k + i * T, in->t0, in->t1, in->t2, in->t3, in->kc + (size_t)(i + kr) * n, 0)) != SPKR_OK)
                     return r;
                 /* compose: new U(z) = d(z) + U(z + d(z)) */
                 memcpy(in->t0, u, n * sizeof(float)); memcpy(in->t1, v, n * sizeof(float));
