@@ -3,8 +3,10 @@
    For each of the three 301-poll REDS files: reconstructs poll 151 (the README's
    TFP figures are reproduced with this index, see docs/mahtf.md) with each
    method and prints PSNR / SSIM against the ground-truth PNG and the time of
-   one frame on one core (processor time, the fastest of --reps runs; it
+   one frame on one core (processor time, the median of --reps runs; it
    excludes the decoding and the context set-up, which a range amortises).
+   "tfi45" times spkr_tfi_range over the 45 polls key-22..key+22 (what an
+   isolated MAHTF frame needs); its PSNR is that of the key poll.
    "mahtf-range" times the key poll after polls key-3..key-1 were reconstructed
    with the same context: the per-frame cost of `--from A --to B --step 1`. */
 #define SPIKERECON_IMPLEMENTATION
@@ -76,6 +78,8 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[a], "--sim")) { sim_gain(); return 0; }
         else { fprintf(stderr, "usage: %s [--data DIR] [--reps N] [--key K] [--methods a,b] [--sim]\n", argv[0]); return 1; }
     }
+    if (reps < 1) reps = 1;
+    if (reps > 101) reps = 101; /* the size of the median buffer */
     ms[nm].name = "tfp41"; ms[nm].kind = 0; ms[nm].tfp_window = 41; nm++;
     ms[nm].name = "tfi"; ms[nm].kind = 2; nm++;
     ms[nm].name = "stf"; ms[nm].kind = 1; ms[nm].d.method = SPKR_MAHTF_STF_ONLY; nm++;
@@ -86,6 +90,7 @@ int main(int argc, char **argv) {
     ms[nm].name = "mahtf-spikes"; ms[nm].kind = 1; ms[nm].d.prelim = SPKR_PRELIM_SPIKES; nm++;
     ms[nm].name = "mahtf-range"; ms[nm].kind = 3; nm++;
     ms[nm].name = "mahtf-w80"; ms[nm].kind = 1; ms[nm].d.window = 80; nm++;
+    ms[nm].name = "tfi45"; ms[nm].kind = 4; nm++;
     printf("%-10s %-15s %8s %7s %9s  %s\n", "file", "method", "PSNR", "SSIM", "ms/frame", "flows static refine-skipped");
     for (f = 0; f < 3; f++) {
         char path[1024];
@@ -102,11 +107,11 @@ int main(int argc, char **argv) {
         gt8 = stbi_load(path, &gw, &gh, &gc, 1);
         if (!gt8 || gw != s.width || gh != s.height) { fprintf(stderr, "cannot read %s\n", path); return 2; }
         n = (size_t)gw * gh;
-        gt = (float *)malloc(n * sizeof(float)); rate = (float *)malloc(n * sizeof(float)); gray = (float *)malloc(n * sizeof(float));
+        gt = (float *)malloc(n * sizeof(float)); rate = (float *)malloc(45 * n * sizeof(float)); gray = (float *)malloc(n * sizeof(float));
         for (k = 0; k < n; k++) gt[k] = gt8[k];
         for (m = 0; m < nm; m++) {
-            double best = 1e30, p, q;
-            int rep;
+            double best, p, q, times[101];
+            int rep, i, j;
             uint8_t *g8 = (uint8_t *)malloc(n);
             spkr_mahtf_ctx ctx;
             spkr_mahtf_stats st;
@@ -126,7 +131,7 @@ int main(int argc, char **argv) {
                 double t0, t;
                 spkr_result r;
                 /* a fresh context each rep: a frame from scratch (set-up not timed) */
-                if (ms[m].kind >= 1 && ms[m].kind != 2 && spkr_mahtf_init(&ctx, &s, &ms[m].d) != SPKR_OK) {
+                if (ms[m].kind >= 1 && ms[m].kind != 2 && ms[m].kind != 4 && spkr_mahtf_init(&ctx, &s, &ms[m].d) != SPKR_OK) {
                     fprintf(stderr, "init failed\n");
                     return 2;
                 }
@@ -138,12 +143,17 @@ int main(int argc, char **argv) {
                 t0 = now_ms();
                 r = ms[m].kind == 0 ? spkr_tfp(&s, key, ms[m].tfp_window, rate)
                   : ms[m].kind == 2 ? spkr_tfi(&s, key, 0, 0, rate)
+                  : ms[m].kind == 4 ? spkr_tfi_range(&s, key - 22, 45, 0, 0, rate)
                   : spkr_mahtf_frame(&ctx, key, rate); /* kinds 1 and 3 */
                 t = now_ms() - t0;
                 if (r != SPKR_OK) { fprintf(stderr, "%s: %s\n", ms[m].name, spkr_result_string(r)); return 2; }
                 if (ms[m].kind == 1 || ms[m].kind == 3) { st = ctx.stats; spkr_mahtf_free(&ctx); }
-                if (t < best) best = t;
+                times[rep] = t;
             }
+            for (i = 1; i < reps; i++) /* median: sort the times */
+                for (j = i; j > 0 && times[j] < times[j - 1]; j--) { double x = times[j]; times[j] = times[j - 1]; times[j - 1] = x; }
+            best = times[reps / 2];
+            if (ms[m].kind == 4) memmove(rate, rate + 22 * n, n * sizeof(float)); /* the key poll */
             spkr_rate_to_gray(rate, n, 0.6f, g8);
             for (k = 0; k < n; k++) gray[k] = g8[k];
             p = spkr_psnr(gray, gt, n); q = spkr_ssim(gray, gt, gw, gh);
