@@ -338,8 +338,8 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
    Where fewer than m spikes are found on a side, the spikes found (at most m
    on each side, inside the search window) are used: (count-1) / (last - first) for count >= 2, and
    1 / (2*search) for a single spike (the longest interval); no spike at all
-   gives 0. Uses scratch memory from the stream's allocator (at most about 1 MB;
-   SPKR_ERROR_OUT_OF_MEMORY when that fails). */
+   gives 0. Uses scratch memory from the stream's allocator (about 1 MB, more only
+   for m and search in the tens of thousands; SPKR_ERROR_OUT_OF_MEMORY when that fails). */
 SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate);
 /* TFI of every poll t in [t0, t0 + count), frame-major: poll t0 + i goes to
    rate[i*W*H .. (i+1)*W*H) (count*W*H floats). Bit for bit the same as calling
