@@ -516,7 +516,7 @@ typedef enum spkr_mahtf_preset {
     SPKR_PRESET_DEFAULT = 0, /* = SPKR_PRESET_BALANCED */
     SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp */
     SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25 */
-    SPKR_PRESET_QUALITY      /* window 56 (three LTF taps each side), bicubic sampling */
+    SPKR_PRESET_QUALITY      /* window 64 (four LTF taps each side), bicubic sampling */
 } spkr_mahtf_preset;
 
 /* All fields zero = the paper's defaults. */
@@ -531,7 +531,7 @@ typedef struct spkr_mahtf_desc {
     int ltf_radius;      /* r_l, taps each side; 0 = from window; at most 8 */
     int local_window;    /* side of the square fitting window Omega, pixels; 0 = 25 (odd) */
     int block;           /* weights are fitted every `block` pixels and blended; 0 = 8 */
-    float ridge;         /* eta of eq. 19 relative to the estimated noise variance; 0 = 1 */
+    float ridge;         /* eta of eq. 19 relative to the estimated noise variance; 0 = 10 */
     float occlusion;     /* a tap whose local residual exceeds this many noise deviations is
                             dropped at that pixel; 0 = 3; negative = no occlusion check */
     spkr_prelim prelim;
@@ -2751,7 +2751,7 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
         if (d.window == 0) d.window = 24;
         if (d.flow.iterations == 0) d.flow.iterations = 10;
     } else if (d.preset == SPKR_PRESET_QUALITY) {
-        if (d.window == 0) d.window = 56;
+        if (d.window == 0) d.window = 64;
         if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BICUBIC;
     }
     if (d.method == SPKR_MAHTF_DEFAULT) d.method = SPKR_MAHTF_FULL;
@@ -2773,7 +2773,7 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
     if (d.local_window == 0) d.local_window = 25;
     if (d.local_window % 2 == 0) d.local_window++;
     if (d.block == 0) d.block = 8;
-    if (d.ridge == 0.0f) d.ridge = 1.0f;
+    if (d.ridge == 0.0f) d.ridge = 10.0f; /* measured: docs/mahtf.md, "Ridge" */
     if (d.occlusion == 0.0f) d.occlusion = 3.0f;
     if (d.tfi_cycles == 0) d.tfi_cycles = 1;
     if (d.coarse_window == 0) d.coarse_window = 2 * d.stf_radius + 1 > d.ltf_interval + 1 ? 2 * d.stf_radius + 1 : d.ltf_interval + 1;

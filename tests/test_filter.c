@@ -101,7 +101,7 @@ static void presets(void) {
     CHECK(rd.window == 24 && rd.ltf_radius == 1 && rd.flow.iterations == 10);
     d.preset = SPKR_PRESET_QUALITY;
     CHECK_OK(spkr_mahtf_resolve(&d, &rd));
-    CHECK(rd.window == 56 && rd.ltf_radius == 3 && rd.interp == SPKR_INTERP_BICUBIC);
+    CHECK(rd.window == 64 && rd.ltf_radius == 4 && rd.interp == SPKR_INTERP_BICUBIC);
     d.window = 32; d.interp = SPKR_INTERP_BILINEAR; /* explicit fields win */
     CHECK_OK(spkr_mahtf_resolve(&d, &rd));
     CHECK(rd.window == 32 && rd.interp == SPKR_INTERP_BILINEAR);
@@ -126,7 +126,7 @@ void test_filter(void) {
     memset(&d, 0, sizeof(d));
     CHECK_OK(spkr_mahtf_resolve(&d, &rd));
     CHECK(rd.method == SPKR_MAHTF_FULL && rd.window == 40 && rd.stf_radius == 6 && rd.ltf_interval == 8 &&
-          rd.ltf_radius == 2 && rd.local_window == 25 && rd.block == 8 && rd.ridge == 1.0f);
+          rd.ltf_radius == 2 && rd.local_window == 25 && rd.block == 8 && rd.ridge == 10.0f);
     d.method = (spkr_mahtf_method)42;
     CHECK(spkr_mahtf_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
     memset(&d, 0, sizeof(d));
@@ -249,7 +249,7 @@ void test_filter(void) {
    0.5 dB under the measured MAHTF figure (docs/mahtf.md); floors only go up. */
 void test_filter_data(void) {
     static const char *const files[3] = {"200_part1", "200_part3", "203_part2"};
-    static const double floors[3] = {36.7, 34.7, 30.0};
+    static const double floors[3] = {36.9, 34.7, 30.0};
     int f;
     for (f = 0; f < 3; f++) {
         char path[1024];
