@@ -8,7 +8,7 @@
    Also measures decoding throughput and TFP/TFI speed against the camera's
    40,000 polls/s. A progress line goes to stderr.
 
-   usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--repeats N] */
+   usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--repeats N] [--ridge X] */
 #define _POSIX_C_SOURCE 199309L
 #define SPIKERECON_IMPLEMENTATION
 #include "../spikerecon.h"
@@ -343,6 +343,7 @@ static void describe_machine(char *out, size_t size) {
 int main(int argc, char **argv) {
     const char *data = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg";
     int smoke = 0, repeats = 3, a, nm = 0, ns = 0, i, j, done = 0;
+    float ridge = 0.0f; /* --ridge: the LTF ridge of every MAHTF row (0 = the library default) */
     static bench_method methods[MAX_METHODS];
     static bench_scene scenes[MAX_SCENES];
     static bench_result res[MAX_METHODS][MAX_SCENES];
@@ -365,7 +366,8 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[a], "--csv") && a + 1 < argc) csv_path = argv[++a];
         else if (!strcmp(argv[a], "--svg") && a + 1 < argc) svg_path = argv[++a];
         else if (!strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = atoi(argv[++a]);
-        else { fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--repeats N]\n"); return 1; }
+        else if (!strcmp(argv[a], "--ridge") && a + 1 < argc) ridge = (float)atof(argv[++a]);
+        else { fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--repeats N] [--ridge X]\n"); return 1; }
     }
     if (repeats < 1 || repeats > 16) repeats = 3;
     describe_machine(machine, sizeof(machine));
@@ -379,6 +381,7 @@ int main(int argc, char **argv) {
     methods[nm].name = "tfp-41"; methods[nm].family = "baseline"; methods[nm].kind = KIND_TFP; methods[nm++].param = 41;
     methods[nm].name = "tfp-81"; methods[nm].family = "baseline"; methods[nm].kind = KIND_TFP; methods[nm++].param = 81;
     nm = bench_add_mahtf_methods(methods, nm, MAX_METHODS);
+    for (i = 0; i < nm; i++) methods[i].mahtf.ridge = ridge;
     /* scenes */
     for (i = 0; i < (int)(sizeof(suite) / sizeof(suite[0])) && ns < MAX_SCENES; i++) {
         if (smoke && i != 0 && i != 2) continue;
