@@ -3213,11 +3213,22 @@ static void spkr__mahtf_ltf(spkr_mahtf_ctx *c, int ilo, int ihi, float q, float 
             size_t cz = (size_t)cy * w + cx;
             double rr[(2 * SPKR__MAHTF_MAX_RADIUS) * (2 * SPKR__MAHTF_MAX_RADIUS + 1) / 2], s0 = vmean[cz];
             for (p = 0; p < nn * (nn + 1) / 2; p++) rr[p] = in->res[(size_t)p * n + cz];
-            /* the key noise is at most half the residual energy of its best-matching tap
-               (key and tap noise add): the data caps the Bernoulli bound */
-            for (j = 1, p = 0; j <= nn; j++) {
-                if (rr[p] * 0.5 < s0) s0 = rr[p] * 0.5;
-                p += nn - j + 1;
+            /* the key noise is about half the residual energy of a matching tap (key and
+               tap noise add): the data caps the Bernoulli bound. The median over the taps,
+               not the minimum: the minimum of noisy estimates is biased low, and a low s0
+               over-trusts the key and adds its bias to every tap pair (C_jl = <r_j r_l> - s0),
+               which limits what many taps can average (static scene, window 64: 42.9 dB
+               with the minimum, 50.9 dB with the median; docs/mahtf.md) */
+            {
+                double half[2 * SPKR__MAHTF_MAX_RADIUS];
+                int hi, cnt = 0;
+                for (j = 1, p = 0; j <= nn; j++) { /* insertion sort of rr_jj / 2 */
+                    double v = rr[p] * 0.5;
+                    for (hi = cnt++; hi > 0 && half[hi - 1] > v; hi--) half[hi] = half[hi - 1];
+                    half[hi] = v;
+                    p += nn - j + 1;
+                }
+                if (cnt > 0 && half[(cnt - 1) / 2] < s0) s0 = half[(cnt - 1) / 2];
             }
             if (s0 < 1e-8) s0 = 1e-8; /* rate^2: (1e-4 spikes/poll)^2, keeps the ridge scale positive */
             if (!spkr__mahtf_fit(rr, nn, s0, c->desc.ridge, in->alpha + ((size_t)y * bw + x) * nt))
