@@ -405,17 +405,22 @@ int main(int argc, char **argv) {
     printf("\n%-14s %9s %9s %9s %8s %7s", "method", "ms/frame", "min", "max", "PSNR", "SSIM");
     for (j = 0; j < ns; j++) printf(" %10.10s", scenes[j].name);
     printf("\n");
-    for (i = 0; i < nm; i++) {
-        double msv[MAX_SCENES], mn = 1e30, mx = 0;
+    for (i = 0; i < nm; i++) { /* every method's means first: the front needs them all */
+        double msv[MAX_SCENES];
         mean_psnr[i] = mean_ssim[i] = 0;
         for (j = 0; j < ns; j++) {
             msv[j] = res[i][j].ms_median;
-            if (res[i][j].ms_min < mn) mn = res[i][j].ms_min;
-            if (res[i][j].ms_max > mx) mx = res[i][j].ms_max;
             mean_psnr[i] += res[i][j].psnr / ns;
             mean_ssim[i] += res[i][j].ssim / ns;
         }
         mean_ms[i] = bench_summarise(msv, ns).median;
+    }
+    for (i = 0; i < nm; i++) {
+        double mn = 1e30, mx = 0;
+        for (j = 0; j < ns; j++) {
+            if (res[i][j].ms_min < mn) mn = res[i][j].ms_min;
+            if (res[i][j].ms_max > mx) mx = res[i][j].ms_max;
+        }
         printf("%-14s %9.2f %9.2f %9.2f %8.2f %7.4f", methods[i].name, mean_ms[i], mn, mx, mean_psnr[i], mean_ssim[i]);
         for (j = 0; j < ns; j++) printf(" %10.2f", res[i][j].psnr);
         printf("%s\n", dominated(i, nm, mean_ms, mean_psnr) ? "" : "  *");
