@@ -106,8 +106,8 @@ $(BUILD)/bench: bench/bench.c bench/bench_util.h $(HDR) $(BUILD)/stb_impl.o
 	$(CC) $(ALL_CFLAGS) $(STB_INC) bench/bench.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
 bench: $(BUILD)/bench
-	$(BUILD)/bench $(BENCH_DATA) --csv $(BENCH_OUT)/bench.csv --svg $(BENCH_OUT)/bench.svg > $(BENCH_OUT)/bench.txt
+	$(BUILD)/bench $(BENCH_DATA) --csv $(BENCH_OUT)/bench.csv --svg $(BENCH_OUT)/bench.svg --png $(BENCH_OUT)/bench.png > $(BENCH_OUT)/bench.txt
 	@cat $(BENCH_OUT)/bench.txt
 
 bench-smoke: $(BUILD)/bench
-	$(BUILD)/bench --smoke $(BENCH_DATA) --csv $(BUILD)/bench-smoke.csv --svg $(BUILD)/bench-smoke.svg
+	$(BUILD)/bench --smoke $(BENCH_DATA) --csv $(BUILD)/bench-smoke.csv --svg $(BUILD)/bench-smoke.svg --png $(BUILD)/bench-smoke.png

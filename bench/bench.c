@@ -8,7 +8,7 @@
    Also measures decoding throughput and TFP/TFI speed against the camera's
    40,000 polls/s. A progress line goes to stderr.
 
-   usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--repeats N] [--ridge X] */
+   usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] */
 #define _POSIX_C_SOURCE 199309L
 #define SPIKERECON_IMPLEMENTATION
 #include "../spikerecon.h"
@@ -18,6 +18,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <stb_image.h>
+#include <stb_image_write.h>
+#include <stb_easy_font.h>
 
 #define MAX_METHODS 24
 #define MAX_SCENES 16
@@ -217,15 +219,87 @@ static int dominated(int i, int nm, const double *ms, const double *ps) {
     return 0;
 }
 
-static void write_svg(const char *path, const char *title, const char *machine, int nm, const bench_method *ms_list,
-                      const double *ms, const double *ps) {
-    FILE *f = fopen(path, "w");
-    double labels[MAX_METHODS][3];
-    int nlabels = 0;
-    const double W = 760, H = 480, L = 70, R = 20, T = 52, B = 60;
-    double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9, lx0, lx1;
-    int i, order[MAX_METHODS], no = 0, a, b;
-    if (!f) { fprintf(stderr, "bench: cannot write %s\n", path); return; }
+/* A drawing surface with two back ends, so the plot is drawn once: SVG text,
+   or an RGB raster written as PNG (stb_image_write, text by stb_easy_font). */
+typedef struct canvas {
+    FILE *svg;            /* SVG back end when non-NULL */
+    unsigned char *rgb;   /* raster back end: width*height*3 */
+    int width, height;
+} canvas;
+
+static void hex_rgb(const char *hex, unsigned char c[3]) {
+    unsigned v = (unsigned)strtoul(hex + 1, NULL, 16);
+    if (strlen(hex) == 4) { c[0] = (unsigned char)(((v >> 8) & 15) * 17); c[1] = (unsigned char)(((v >> 4) & 15) * 17); c[2] = (unsigned char)((v & 15) * 17); }
+    else { c[0] = (unsigned char)(v >> 16); c[1] = (unsigned char)(v >> 8); c[2] = (unsigned char)v; }
+}
+static void put_px(canvas *c, int x, int y, const unsigned char col[3]) {
+    if (x < 0 || y < 0 || x >= c->width || y >= c->height) return;
+    memcpy(c->rgb + ((size_t)y * c->width + x) * 3, col, 3);
+}
+static void cv_line(canvas *c, double x0, double y0, double x1, double y1, const char *color, double width) {
+    if (c->svg) {
+        fprintf(c->svg, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"%.1f\"/>\n", x0, y0, x1, y1, color, width);
+    } else {
+        unsigned char col[3];
+        int i, steps = (int)(fabs(x1 - x0) > fabs(y1 - y0) ? fabs(x1 - x0) : fabs(y1 - y0)) + 1, dx, dy, r = width > 1.2 ? 1 : 0;
+        hex_rgb(color, col);
+        for (i = 0; i <= steps; i++) {
+            double t = (double)i / steps;
+            for (dx = -r; dx <= r; dx++)
+                for (dy = -r; dy <= r; dy++) put_px(c, (int)(x0 + t * (x1 - x0) + 0.5) + dx, (int)(y0 + t * (y1 - y0) + 0.5) + dy, col);
+        }
+    }
+}
+static void cv_circle(canvas *c, double x, double y, double radius, const char *fill, const char *stroke) {
+    if (c->svg) {
+        fprintf(c->svg, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"%.0f\" fill=\"%s\" stroke=\"%s\" stroke-width=\"1.5\"/>\n", x, y, radius, fill,
+                stroke ? stroke : "none");
+    } else {
+        unsigned char f[3], st[3];
+        int dx, dy, r = (int)radius + 1;
+        hex_rgb(fill, f);
+        if (stroke) hex_rgb(stroke, st);
+        for (dy = -r; dy <= r; dy++)
+            for (dx = -r; dx <= r; dx++) {
+                double d = sqrt((double)(dx * dx + dy * dy));
+                if (d <= radius - 1.2 || (!stroke && d <= radius)) put_px(c, (int)x + dx, (int)y + dy, f);
+                else if (stroke && d <= radius + 0.5) put_px(c, (int)x + dx, (int)y + dy, st);
+            }
+    }
+}
+/* anchor: 0 start, 1 middle, 2 end. */
+static void cv_text(canvas *c, double x, double y, const char *text, const char *color, int anchor, int size) {
+    if (c->svg) {
+        static const char *anchors[] = {"start", "middle", "end"};
+        fprintf(c->svg, "<text x=\"%.1f\" y=\"%.1f\" fill=\"%s\" font-size=\"%d\" text-anchor=\"%s\">%s</text>\n", x, y, color, size,
+                anchors[anchor], text);
+    } else {
+        static float quads[8000];
+        unsigned char col[3], rgba[4] = {0, 0, 0, 255};
+        char buf[512];
+        int q, n, w, scale = size >= 14 ? 2 : 1, px, py;
+        snprintf(buf, sizeof(buf), "%s", text);
+        hex_rgb(color, col);
+        w = stb_easy_font_width(buf) * scale;
+        x -= anchor == 1 ? w / 2.0 : anchor == 2 ? w : 0;
+        y -= 8 * scale; /* easy_font draws below y; SVG text sits on its baseline */
+        n = stb_easy_font_print(0, 0, buf, rgba, quads, (int)sizeof(quads));
+        for (q = 0; q < n; q++) { /* each quad: 4 vertices of x, y, z, colour (16 bytes) */
+            const float *v = quads + q * 16;
+            int x0 = (int)v[0], y0 = (int)v[1], x1 = (int)v[8], y1 = (int)v[9];
+            for (py = y0 * scale; py < y1 * scale; py++)
+                for (px = x0 * scale; px < x1 * scale; px++) put_px(c, (int)x + px, (int)y + py, col);
+        }
+    }
+}
+
+/* The plot: mean PSNR against median ms per frame (log), Pareto front marked. */
+static void draw_plot(canvas *c, const char *title, const char *machine, int nm, const bench_method *ms_list, const double *ms,
+                      const double *ps) {
+    const double W = c->width, H = c->height, L = 70, R = 20, T = 52, B = 60;
+    double labels[MAX_METHODS][3], xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9, lx0, lx1;
+    int nlabels = 0, i, order[MAX_METHODS], no = 0, a, b;
+    char num[32];
     for (i = 0; i < nm; i++) {
         double lx = log10(ms[i] > 1e-3 ? ms[i] : 1e-3);
         if (lx < xmin) xmin = lx;
@@ -238,31 +312,32 @@ static void write_svg(const char *path, const char *title, const char *machine, 
     ymin = floor(ymin - 0.5); ymax = ceil(ymax + 0.5);
 #define SX(lx) (L + ((lx) - lx0) / (lx1 - lx0) * (W - L - R))
 #define SY(p) (T + (ymax - (p)) / (ymax - ymin) * (H - T - B))
-    fprintf(f, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" font-family=\"sans-serif\" font-size=\"12\">\n", W, H);
-    fprintf(f, "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n<text x=\"%.0f\" y=\"22\" font-size=\"15\">%s</text>\n", L, title);
+    cv_text(c, L, 22, title, "#000", 0, 15);
+    cv_text(c, L, 40, machine, "#555", 0, 11);
     for (a = (int)lx0; a <= (int)lx1; a++) { /* decades */
-        fprintf(f, "<line x1=\"%.1f\" y1=\"%.0f\" x2=\"%.1f\" y2=\"%.0f\" stroke=\"#ddd\"/>\n", SX(a), T, SX(a), H - B);
-        fprintf(f, "<text x=\"%.1f\" y=\"%.0f\" text-anchor=\"middle\">%g</text>\n", SX(a), H - B + 16, pow(10.0, a));
+        cv_line(c, SX(a), T, SX(a), H - B, "#ddd", 1);
+        snprintf(num, sizeof(num), "%g", pow(10.0, a));
+        cv_text(c, SX(a), H - B + 16, num, "#000", 1, 12);
     }
     for (b = (int)ymin; b <= (int)ymax; b++) {
-        fprintf(f, "<line x1=\"%.0f\" y1=\"%.1f\" x2=\"%.0f\" y2=\"%.1f\" stroke=\"#eee\"/>\n", L, SY(b), W - R, SY(b));
-        fprintf(f, "<text x=\"%.0f\" y=\"%.1f\" text-anchor=\"end\">%d</text>\n", L - 6, SY(b) + 4, b);
+        cv_line(c, L, SY(b), W - R, SY(b), "#eee", 1);
+        snprintf(num, sizeof(num), "%d", b);
+        cv_text(c, L - 6, SY(b) + 4, num, "#000", 2, 12);
     }
-    fprintf(f, "<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"middle\">ms per 400x250 frame, one core (log scale)</text>\n", (L + W - R) / 2, H - 18);
-    fprintf(f, "<text x=\"16\" y=\"%.0f\" transform=\"rotate(-90 16 %.0f)\" text-anchor=\"middle\">mean PSNR (dB)</text>\n", (T + H - B) / 2, (T + H - B) / 2);
-    /* the Pareto front as a staircase, fastest first */
+    cv_text(c, (L + W - R) / 2, H - 18, "ms per 400x250 frame, one core (log scale)", "#000", 1, 12);
+    cv_text(c, 8, T - 8, "PSNR dB", "#000", 0, 12);
+    /* the Pareto front as a line, fastest first */
     for (i = 0; i < nm; i++) if (!dominated(i, nm, ms, ps)) order[no++] = i;
     for (a = 0; a < no; a++) for (b = a + 1; b < no; b++) if (ms[order[b]] < ms[order[a]]) { int t = order[a]; order[a] = order[b]; order[b] = t; }
-    fprintf(f, "<polyline fill=\"none\" stroke=\"#d33\" stroke-width=\"1.5\" points=\"");
-    for (a = 0; a < no; a++) fprintf(f, "%.1f,%.1f ", SX(log10(ms[order[a]] > 1e-3 ? ms[order[a]] : 1e-3)), SY(ps[order[a]]));
-    fprintf(f, "\"/>\n");
+    for (a = 0; a + 1 < no; a++)
+        cv_line(c, SX(log10(ms[order[a]] > 1e-3 ? ms[order[a]] : 1e-3)), SY(ps[order[a]]),
+                SX(log10(ms[order[a + 1]] > 1e-3 ? ms[order[a + 1]] : 1e-3)), SY(ps[order[a + 1]]), "#d33", 1.5);
     for (i = 0; i < nm; i++) {
-        double x = SX(log10(ms[i] > 1e-3 ? ms[i] : 1e-3)), y = SY(ps[i]), ly;
-        int front = !dominated(i, nm, ms, ps), mahtf = !strcmp(ms_list[i].family, "mahtf"), tries;
         static const double offsets[] = {-6, 16, -20, 30, -34};
-        fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"%d\" fill=\"%s\" stroke=\"%s\"/>\n", x, y, front ? 5 : 4,
-                mahtf ? "#2a6" : "#57c", front ? "#d33" : "none");
-        /* place the label where it does not cover an earlier one (boxes ~ 8 px a character, 12 px high) */
+        double x = SX(log10(ms[i] > 1e-3 ? ms[i] : 1e-3)), y = SY(ps[i]), ly = y - 6;
+        int front = !dominated(i, nm, ms, ps), mahtf = !strcmp(ms_list[i].family, "mahtf"), tries;
+        cv_circle(c, x, y, front ? 5 : 4, mahtf ? "#2a6" : "#57c", front ? "#d33" : NULL);
+        /* place the label where it does not cover an earlier one (about 7 px a character, 12 px high) */
         for (tries = 0; tries < 5; tries++) {
             int k, clash = 0;
             ly = y + offsets[tries];
@@ -273,15 +348,42 @@ static void write_svg(const char *path, const char *title, const char *machine, 
         }
         labels[nlabels][0] = x + 7; labels[nlabels][1] = ly; labels[nlabels][2] = 7.0 * strlen(ms_list[i].name);
         nlabels++;
-        fprintf(f, "<text x=\"%.1f\" y=\"%.1f\">%s</text>\n", x + 7, ly, ms_list[i].name);
+        cv_text(c, x + 7, ly, ms_list[i].name, "#000", 0, 12);
     }
-    fprintf(f, "<text x=\"%.0f\" y=\"%.0f\" fill=\"#d33\">red line and rings: Pareto front</text>\n", W - R - 210, H - B - 28);
-    fprintf(f, "<text x=\"%.0f\" y=\"%.0f\"><tspan fill=\"#2a6\">green: MAHTF family</tspan>, <tspan fill=\"#57c\">blue: baselines</tspan></text>\n", W - R - 210, H - B - 12);
-    fprintf(f, "<text x=\"%.0f\" y=\"%.0f\" font-size=\"11\" fill=\"#555\">%s</text>\n", L, T - 6, machine);
-    fprintf(f, "</svg>\n");
+    cv_text(c, W - R - 230, H - B - 28, "red line and rings: Pareto front", "#d33", 0, 12);
+    cv_text(c, W - R - 230, H - B - 12, "green: MAHTF family", "#2a6", 0, 12);
+    cv_text(c, W - R - 95, H - B - 12, "blue: baselines", "#57c", 0, 12);
 #undef SX
 #undef SY
-    fclose(f);
+}
+
+static void write_plots(const char *svg_path, const char *png_path, const char *title, const char *machine, int nm,
+                        const bench_method *ms_list, const double *ms, const double *ps) {
+    canvas c;
+    memset(&c, 0, sizeof(c));
+    c.width = 760; c.height = 480;
+    if (svg_path) {
+        c.svg = fopen(svg_path, "w");
+        if (!c.svg) fprintf(stderr, "bench: cannot write %s\n", svg_path);
+        else {
+            fprintf(c.svg, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" font-family=\"sans-serif\">\n"
+                           "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n", c.width, c.height);
+            draw_plot(&c, title, machine, nm, ms_list, ms, ps);
+            fprintf(c.svg, "</svg>\n");
+            fclose(c.svg);
+            printf("wrote %s\n", svg_path);
+        }
+        c.svg = NULL;
+    }
+    if (png_path) {
+        c.rgb = (unsigned char *)malloc((size_t)c.width * c.height * 3);
+        if (!c.rgb) return;
+        memset(c.rgb, 255, (size_t)c.width * c.height * 3);
+        draw_plot(&c, title, machine, nm, ms_list, ms, ps);
+        if (stbi_write_png(png_path, c.width, c.height, 3, c.rgb, c.width * 3)) printf("wrote %s\n", png_path);
+        else fprintf(stderr, "bench: cannot write %s\n", png_path);
+        free(c.rgb);
+    }
 }
 
 /* --- throughput ---------------------------------------------------------- */
@@ -341,7 +443,7 @@ static void describe_machine(char *out, size_t size) {
 
 /* --- main ---------------------------------------------------------------- */
 int main(int argc, char **argv) {
-    const char *data = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg";
+    const char *data = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg", *png_path = NULL;
     int smoke = 0, repeats = 3, a, nm = 0, ns = 0, i, j, done = 0;
     float ridge = 0.0f; /* --ridge: the LTF ridge of every MAHTF row (0 = the library default) */
     static bench_method methods[MAX_METHODS];
@@ -365,9 +467,10 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[a], "--smoke")) smoke = 1;
         else if (!strcmp(argv[a], "--csv") && a + 1 < argc) csv_path = argv[++a];
         else if (!strcmp(argv[a], "--svg") && a + 1 < argc) svg_path = argv[++a];
+        else if (!strcmp(argv[a], "--png") && a + 1 < argc) png_path = argv[++a];
         else if (!strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--ridge") && a + 1 < argc) ridge = (float)atof(argv[++a]);
-        else { fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--repeats N] [--ridge X]\n"); return 1; }
+        else { fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X]\n"); return 1; }
     }
     if (repeats < 1 || repeats > 16) repeats = 3;
     describe_machine(machine, sizeof(machine));
@@ -436,8 +539,7 @@ int main(int argc, char **argv) {
         fclose(csv);
         printf("wrote %s\n", csv_path);
     }
-    write_svg(svg_path, "spikerecon: quality against run time", machine, nm, methods, mean_ms, mean_psnr);
-    printf("wrote %s\n", svg_path);
+    write_plots(svg_path, png_path, "spikerecon: quality against run time", machine, nm, methods, mean_ms, mean_psnr);
     for (j = 0; j < ns; j++) {
         int k;
         spkr_stream_free(&scenes[j].stream);
