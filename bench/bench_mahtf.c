@@ -16,45 +16,67 @@
 #include <string.h>
 #include <time.h>
 #include "stb_image.h"
-#define FS_TEXTURE_ONLY
-#include "../tests/filter_scenes.h"
 
-/* Simulated scenes (the test texture, 64x48 sensor, translation at 0.2..1.5
-   px/poll along (2, -1)): MAHTF with the built-in flow against TFP-41 at poll 48. */
+/* Simulated scenes: the built-in test scene under a 400x250 sensor, moving
+   along (3, -1) at 0.2..2 px/poll; at poll 100: TFP-41, MAHTF with the
+   built-in flow, and MAHTF given the exact motion as its flow (what a perfect
+   flow would buy). */
+static double sim_vx, sim_vy; /* the exact motion of the current scene, px/poll */
+static spkr_result exact_flow(void *user, int poll0, int poll1, const float *i0, const float *i1, int width, int height,
+                              float *u, float *v, float *confidence) {
+    size_t k;
+    (void)user; (void)i0; (void)i1; (void)confidence;
+    for (k = 0; k < (size_t)width * height; k++) {
+        u[k] = (float)(sim_vx * (poll1 - poll0));
+        v[k] = (float)(sim_vy * (poll1 - poll0));
+    }
+    return SPKR_OK;
+}
+
+static double psnr_of(const float *rate, const float *gt, size_t n) {
+    static uint8_t g8[400 * 250];
+    static float g[400 * 250];
+    size_t k;
+    spkr_rate_to_gray(rate, n, 0.6f, g8);
+    for (k = 0; k < n; k++) g[k] = g8[k];
+    return spkr_psnr(g, gt, n);
+}
+
 static void sim_gain(void) {
-    static const double speeds[4] = {0.2, 0.5, 1.0, 1.5};
-    static float tex[FS_TEX * FS_TEX], gt[FS_W * FS_H], rate[FS_W * FS_H], g[FS_W * FS_H];
-    static uint8_t g8[FS_W * FS_H];
+    enum { W = 400, H = 250, SW = 560, SH = 370, KEY = 100 };
+    static const double speeds[5] = {0.2, 0.5, 1.0, 1.5, 2.0};
+    static float scene[SW * SH], gt[W * H], rate[W * H];
     double sum = 0.0;
-    int i, k;
-    for (i = 0; i < 4; i++) {
+    int i;
+    spkr_sim_test_scene(SW, SH, scene);
+    printf("%-10s %8s %8s %8s %8s\n", "px/poll", "tfp41", "mahtf", "exact", "gain");
+    for (i = 0; i < 5; i++) {
         spkr_sim_desc d;
         spkr_image im;
         spkr_stream s;
         spkr_sim sim;
         spkr_mahtf_desc md;
-        double pt, pm;
+        double pt, pm, pe;
         memset(&d, 0, sizeof(d)); memset(&md, 0, sizeof(md));
-        fs_texture(tex);
-        im.width = FS_TEX; im.height = FS_TEX; im.pixels = tex;
-        d.width = FS_W; d.height = FS_H; d.images = &im; d.image_count = 1; d.seed = 11;
-        d.motion.vx = speeds[i] * 2.0 / sqrt(5.0); d.motion.vy = -speeds[i] / sqrt(5.0);
-        if (spkr_simulate(&d, FS_FRAMES, &s) != SPKR_OK || spkr_sim_init(&sim, &d) != SPKR_OK) return;
-        spkr_sim_ground_truth(&sim, FS_KEY, gt);
+        im.width = SW; im.height = SH; im.pixels = scene;
+        d.width = W; d.height = H; d.images = &im; d.image_count = 1; d.seed = 11;
+        sim_vx = d.motion.vx = speeds[i] * 3.0 / sqrt(10.0);
+        sim_vy = d.motion.vy = -speeds[i] / sqrt(10.0);
+        if (spkr_simulate(&d, 2 * KEY + 1, &s) != SPKR_OK || spkr_sim_init(&sim, &d) != SPKR_OK) return;
+        spkr_sim_ground_truth(&sim, KEY, gt);
         spkr_sim_free(&sim);
-        spkr_tfp(&s, FS_KEY, 41, rate);
-        spkr_rate_to_gray(rate, FS_W * FS_H, 0.6f, g8);
-        for (k = 0; k < FS_W * FS_H; k++) g[k] = g8[k];
-        pt = spkr_psnr(g, gt, FS_W * FS_H);
-        spkr_mahtf(&s, FS_KEY, &md, rate);
-        spkr_rate_to_gray(rate, FS_W * FS_H, 0.6f, g8);
-        for (k = 0; k < FS_W * FS_H; k++) g[k] = g8[k];
-        pm = spkr_psnr(g, gt, FS_W * FS_H);
-        printf("sim %.1f px/poll: tfp41 %.2f dB, mahtf %.2f dB, gain %+.2f dB\n", speeds[i], pt, pm, pm - pt);
+        spkr_tfp(&s, KEY, 41, rate);
+        pt = psnr_of(rate, gt, W * H);
+        spkr_mahtf(&s, KEY, &md, rate);
+        pm = psnr_of(rate, gt, W * H);
+        md.flow_fn = exact_flow;
+        spkr_mahtf(&s, KEY, &md, rate);
+        pe = psnr_of(rate, gt, W * H);
+        printf("%-10.1f %8.2f %8.2f %8.2f %+8.2f\n", speeds[i], pt, pm, pe, pm - pt);
         sum += pm - pt;
         spkr_stream_free(&s);
     }
-    printf("sim mean gain over tfp41: %+.2f dB\n", sum / 4);
+    printf("mean gain of mahtf over tfp41: %+.2f dB\n", sum / 5);
 }
 
 /* processor time of this (single-threaded) process: one core, not disturbed
