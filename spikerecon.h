@@ -1246,8 +1246,10 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s) {
         acc += hist[b];
         if (acc > target) break;
     }
-    if (b > 1024) b = 1024;
-    return (b + 1) / 1024.0f > 1e-6f ? (float)(b + 1) / 1024.0f : 1e-6f;
+    /* the top bin holds only pixels firing at every poll: its upper edge
+       would be 1025/1024, more than one spike per poll, so report 1 */
+    if (b > 1023) b = 1023;
+    return (float)(b + 1) / 1024.0f;
 }
 
 /* [[SPKR_FLOW_IMPL]] section 5 implementation goes here */

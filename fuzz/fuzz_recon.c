@@ -1,0 +1,140 @@
+/* fuzz_recon.c - libFuzzer harness for reconstruction on tiny random streams:
+   spkr_tfi (m 1..5), spkr_tfp, spkr_stream_count, spkr_auto_white_rate and
+   spkr_rate_to_gray.
+
+   HOW TO RUN
+       make fuzz FUZZ_SECONDS=60
+       build/fuzz/fuzz_recon -max_len=1024 -dict=fuzz/spkr.dict fuzz/corpus/recon
+       build/replay_recon fuzz/corpus/recon
+   INPUT
+       byte 0, 1   width, height: 1..8 each (any size: the stream, unlike the
+                   file format, needs no multiple of 8)
+       byte 2      frames: 1..64
+       byte 3      poll t (modulo frames; 255: out of range)
+       byte 4      TFI search (0 = default 40; 255: invalid -1)
+       byte 5      TFP window (0 = default 41; 255: invalid -1)
+       byte 6, 7   count range t0, t1 (offset by -8, may fall outside)
+       the rest    the spike bits, frame after frame (zero once the input ends;
+                   the unused high bits of a frame's last byte are kept)
+   CHECKS
+       rates finite and in [0, 1]; TFI equal to a reference written from the
+       header's description; TFP equal to the spike count over the clipped
+       window; auto white rate in [1e-6, 1]; gray 0 for no light, 255 at the
+       white rate; every call gives the same bytes twice. */
+#define SPIKERECON_IMPLEMENTATION
+#include "fuzz_common.h"
+
+/* TFI from its definition: the spikes within `search` polls of t, the nearest
+   m on each side (before: k < t, after: k >= t). */
+static float fz_tfi_reference(const spkr_stream *s, int x, int y, int t, int m, int search) {
+    int before[64], after[64], nb = 0, na = 0, q, lo_t, hi_t, count;
+    for (q = t - 1; q >= 0 && q >= t - search && nb < m; q--)
+        if (spkr_spike(s, x, y, q)) before[nb++] = q;
+    for (q = t; q < s->frames && q <= t + search - 1 && na < m; q++)
+        if (spkr_spike(s, x, y, q)) after[na++] = q;
+    if (nb == m && na == m) return (float)(2 * m - 1) / (float)(after[m - 1] - before[m - 1]);
+    count = nb + na;
+    if (count == 0) return 0.0f;
+    if (count == 1) return 1.0f / (float)(2 * search);
+    lo_t = nb > 0 ? before[nb - 1] : after[0];
+    hi_t = na > 0 ? after[na - 1] : before[0];
+    return (float)(count - 1) / (float)(hi_t - lo_t);
+}
+
+static void fz_check_rates(const float *rate, size_t n) {
+    size_t k;
+    for (k = 0; k < n; k++) FZ_CHECK(isfinite(rate[k]) && rate[k] >= 0.0f && rate[k] <= 1.0f);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+    fz_reader rd;
+    spkr_stream s;
+    int w, h, frames, t, search, window, t0, t1, m, x, y, f;
+    unsigned bt, bs, bw;
+    float rate[64], again[64], white;
+    uint8_t gray[64], gray2[64], frame[8];
+    uint16_t counts[64];
+    size_t n, k;
+    rd.p = data;
+    rd.n = size;
+    w = 1 + (int)(fz_byte(&rd) % 8u);
+    h = 1 + (int)(fz_byte(&rd) % 8u);
+    frames = 1 + (int)(fz_byte(&rd) % 64u);
+    bt = fz_byte(&rd);
+    bs = fz_byte(&rd);
+    bw = fz_byte(&rd);
+    t0 = (int)fz_byte(&rd) - 8;
+    t1 = (int)fz_byte(&rd) - 8;
+    n = (size_t)w * (size_t)h;
+    FZ_CHECK(spkr_stream_init(&s, w, h, NULL) == SPKR_OK);
+    for (f = 0; f < frames; f++) {
+        for (k = 0; k < s.frame_bytes; k++) frame[k] = (uint8_t)fz_byte(&rd);
+        FZ_CHECK(spkr_stream_append(&s, frame) == SPKR_OK);
+    }
+    t = bt == 255u ? frames : (int)(bt % (unsigned)frames);
+    search = bs == 255u ? -1 : (int)bs;
+    window = bw == 255u ? -1 : (int)bw;
+
+    if (t >= frames) {
+        FZ_CHECK(spkr_tfi(&s, t, 1, search, rate) == SPKR_ERROR_OUT_OF_RANGE || search < 0);
+        FZ_CHECK(spkr_tfp(&s, t, window, rate) == SPKR_ERROR_OUT_OF_RANGE);
+        FZ_CHECK(spkr_tfi(&s, -1, 1, 0, rate) == SPKR_ERROR_OUT_OF_RANGE);
+        t = frames - 1;
+    }
+
+    /* TFI, multi-cycle: m = 1..5 */
+    for (m = 1; m <= 5; m++) {
+        spkr_result r = spkr_tfi(&s, t, m, search, rate);
+        if (search < 0) { FZ_CHECK(r == SPKR_ERROR_INVALID_ARGUMENT); break; }
+        FZ_CHECK(r == SPKR_OK);
+        fz_check_rates(rate, n);
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++)
+                FZ_CHECK(rate[y * w + x] == fz_tfi_reference(&s, x, y, t, m, search ? search : 40));
+        FZ_CHECK(spkr_tfi(&s, t, m, search, again) == SPKR_OK && !memcmp(rate, again, n * sizeof(float)));
+    }
+    FZ_CHECK(spkr_tfi(&s, t, -1, 0, rate) == SPKR_ERROR_INVALID_ARGUMENT);
+    FZ_CHECK(spkr_tfi(&s, t, 0, 0, rate) == SPKR_OK);
+
+    /* TFP against the spike count of the clipped window */
+    if (window < 0) {
+        FZ_CHECK(spkr_tfp(&s, t, window, rate) == SPKR_ERROR_INVALID_ARGUMENT);
+    } else {
+        int L = window ? window : 41, a, b;
+        FZ_CHECK(spkr_tfp(&s, t, window, rate) == SPKR_OK);
+        fz_check_rates(rate, n);
+        a = t - L / 2 < 0 ? 0 : t - L / 2;
+        b = t - L / 2 + L > frames ? frames : t - L / 2 + L;
+        FZ_CHECK(b > a);
+        FZ_CHECK(spkr_stream_count(&s, a, b, counts) == SPKR_OK);
+        for (k = 0; k < n; k++) FZ_CHECK(fabsf(rate[k] - (float)counts[k] / (float)(b - a)) <= 1e-6f);
+        FZ_CHECK(spkr_tfp(&s, t, window, again) == SPKR_OK && !memcmp(rate, again, n * sizeof(float)));
+    }
+
+    /* counts over any range, clipped to the stream */
+    FZ_CHECK(spkr_stream_count(&s, t0, t1, counts) == SPKR_OK);
+    {
+        int a = t0 < 0 ? 0 : (t0 > frames ? frames : t0), b = t1 < 0 ? 0 : (t1 > frames ? frames : t1), q;
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++) {
+                int c = 0;
+                for (q = a; q < b; q++) c += spkr_spike(&s, x, y, q);
+                FZ_CHECK(counts[y * w + x] == c);
+            }
+    }
+
+    /* exposure and gray conversion */
+    white = spkr_auto_white_rate(&s);
+    FZ_CHECK(isfinite(white) && white >= 1e-6f && white <= 1.0f);
+    FZ_CHECK(spkr_auto_white_rate(&s) == white);
+    FZ_CHECK(spkr_tfi(&s, t, 1, 0, rate) == SPKR_OK);
+    spkr_rate_to_gray(rate, n, white, gray);
+    spkr_rate_to_gray(rate, n, white, gray2);
+    FZ_CHECK(!memcmp(gray, gray2, n));
+    for (k = 0; k < n; k++) {
+        if (rate[k] == 0.0f) FZ_CHECK(gray[k] == 0);
+        if (rate[k] >= white) FZ_CHECK(gray[k] == 255);
+    }
+    spkr_stream_free(&s);
+    return 0;
+}

@@ -1,0 +1,87 @@
+# mk/reliability.mk - fuzzing, sanitizers and valgrind (issue 6).
+# Included by the main Makefile; docs/reliability.md explains each target.
+#   make fuzz FUZZ_SECONDS=N   every harness N seconds (clang, libFuzzer + ASan/UBSan)
+#   make fuzz-smoke            every harness FUZZ_SMOKE_SECONDS, then the corpus replay
+#   make fuzz-replay           the committed corpus through gcc-built replay mains (ASan/UBSan)
+#   make sanitize              the test runner and CLI tests under ASan/UBSan
+#   make valgrind              memcheck of build/spikerecon: info, simulate, reconstruct
+
+FUZZ_HARNESSES    = decode push rowtag recon
+FUZZ_CC          ?= clang
+FUZZ_SECONDS     ?= 60
+FUZZ_SMOKE_SECONDS ?= 20
+FUZZ_MAX_LEN     ?= 4096
+FUZZ_ARGS        ?=
+SAN_FLAGS         = -fsanitize=address,undefined -fsanitize=float-divide-by-zero -fno-sanitize-recover=all \
+                    -fno-omit-frame-pointer
+FUZZ_FLAGS        = -g -O1 -fsanitize=fuzzer $(SAN_FLAGS)
+FUZZ_DEPS         = fuzz/fuzz_common.h $(HDR)
+SAN_ENV           = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+VALGRIND         ?= valgrind
+VALGRIND_FLAGS    = --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q
+
+.PHONY: fuzz fuzz-build fuzz-smoke fuzz-replay sanitize valgrind
+
+# --- libFuzzer builds: build/fuzz/fuzz_<harness> ---------------------------
+$(BUILD)/fuzz/fuzz_%: fuzz/fuzz_%.c $(FUZZ_DEPS)
+	@mkdir -p $(BUILD)/fuzz
+	$(FUZZ_CC) $(WARN) -ffp-contract=off $(FUZZ_FLAGS) $< -o $@ $(LDLIBS)
+
+fuzz-build: $(addprefix $(BUILD)/fuzz/fuzz_,$(FUZZ_HARNESSES))
+
+# One process at a time; new inputs go to build/fuzz/corpus-<harness>, the
+# committed seeds in fuzz/corpus/<harness> are only read. Findings are written
+# as build/fuzz/<harness>-crash-*; copy them to fuzz/corpus/<harness>/ once fixed.
+fuzz: fuzz-build
+	@set -e; for h in $(FUZZ_HARNESSES); do \
+	  mkdir -p $(BUILD)/fuzz/corpus-$$h; \
+	  echo "fuzz: $$h for $(FUZZ_SECONDS) s"; \
+	  $(SAN_ENV) $(BUILD)/fuzz/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -max_len=$(FUZZ_MAX_LEN) \
+	    -dict=fuzz/spkr.dict -artifact_prefix=$(BUILD)/fuzz/$$h- -print_final_stats=1 $(FUZZ_ARGS) \
+	    $(BUILD)/fuzz/corpus-$$h fuzz/corpus/$$h 2>&1 | tee $(BUILD)/fuzz/$$h.log | grep -E '^(#[0-9]+.*DONE|stat::number_of_executed_units|==[0-9]+==ERROR|SUMMARY)' || true; \
+	  if grep -qE '^==[0-9]+==ERROR|check failed|runtime error|deadly signal|Test unit written' $(BUILD)/fuzz/$$h.log; then \
+	    echo "fuzz: $$h found a problem, see $(BUILD)/fuzz/$$h.log"; exit 1; fi; \
+	done
+
+fuzz-smoke:
+	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
+	@$(MAKE) --no-print-directory fuzz-replay
+
+# --- replay mains: gcc (any C compiler), no libFuzzer -----------------------
+$(BUILD)/replay_%: fuzz/fuzz_%.c fuzz/replay_main.c $(FUZZ_DEPS)
+	@mkdir -p $(BUILD)
+	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) fuzz/replay_main.c $< -o $@ $(LDLIBS)
+
+fuzz-replay: $(addprefix $(BUILD)/replay_,$(FUZZ_HARNESSES))
+	@set -e; for h in $(FUZZ_HARNESSES); do \
+	  printf '%-8s ' $$h; $(SAN_ENV) $(BUILD)/replay_$$h fuzz/corpus/$$h; done
+
+# --- the test suite under ASan/UBSan: build/san/ ----------------------------
+SAN_BUILD = $(BUILD)/san
+$(SAN_BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
+	@mkdir -p $(SAN_BUILD)
+	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+$(SAN_BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
+	@mkdir -p $(SAN_BUILD)
+	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon
+	$(SAN_ENV) $(SAN_BUILD)/test_runner
+	@for t in tests/cli_test.sh tests/cli_bad_input_test.sh; do \
+	  if [ -f $$t ]; then echo "sh $$t $(SAN_BUILD)/spikerecon"; \
+	    $(SAN_ENV) sh $$t $(SAN_BUILD)/spikerecon || exit 1; fi; done
+
+# --- valgrind memcheck of the command-line tool ----------------------------
+# A 16x16 gray gradient as a binary PGM (stb_image reads PNM), simulated for
+# 60 polls, then described and reconstructed with both methods.
+VG_DIR = $(BUILD)/valgrind
+valgrind: $(BUILD)/spikerecon
+	@mkdir -p $(VG_DIR)
+	@rm -f $(VG_DIR)/*
+	@{ printf 'P5\n16 16\n255\n'; i=0; while [ $$i -lt 256 ]; do printf "\\$$(printf '%03o' $$i)"; i=$$((i+1)); done; } > $(VG_DIR)/scene.pgm
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/s.dat --frames 60 --seed 7
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon info $(VG_DIR)/s.dat -W 16 -H 16
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfi --at 30 -o $(VG_DIR)/tfi.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfp --at 30 -o $(VG_DIR)/tfp.png
+	@echo "valgrind: no errors, no leaks"
