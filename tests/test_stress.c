@@ -1,4 +1,290 @@
-/* test_stress.c - tests of section "stress" (filled in as the section lands). */
+/* test_stress.c - numerical stress tests: streams at the edges of what the
+   reconstruction sees (no light, light at every poll, one spike, hot and dead
+   pixels, firing rates from 1e-4 to 1, constant scenes, extreme sensor noise,
+   one-pixel-wide images). Whatever the input, rates must be finite and in
+   [0, 1], gray levels in [0, 255], and the same call twice must give the same
+   bytes. Where the right answer is known exactly, it is checked too. */
 #include "test.h"
+#include <stdlib.h>
+#include <string.h>
 
-void test_stress(void) {}
+/* A stream of w x h pixels and `frames` polls; fill(x, y, t) gives each bit. */
+typedef int (*stress_fill_fn)(int x, int y, int t, void *user);
+static int stress_make(spkr_stream *s, int w, int h, int frames, stress_fill_fn fill, void *user) {
+    int x, y, t;
+    if (spkr_stream_init(s, w, h, NULL) != SPKR_OK || spkr_stream_reserve(s, frames) != SPKR_OK) return 0;
+    for (t = 0; t < frames; t++) {
+        uint8_t *f = s->bits + (size_t)t * s->frame_bytes;
+        memset(f, 0, s->frame_bytes);
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++) {
+                size_t k = (size_t)y * (size_t)w + (size_t)x;
+                if (fill(x, y, t, user)) f[k >> 3] = (uint8_t)(f[k >> 3] | (1u << (k & 7)));
+            }
+        s->frames++;
+    }
+    return 1;
+}
+static int fill_zero(int x, int y, int t, void *u) { (void)x; (void)y; (void)t; (void)u; return 0; }
+static int fill_one(int x, int y, int t, void *u) { (void)x; (void)y; (void)t; (void)u; return 1; }
+static int fill_single(int x, int y, int t, void *u) { (void)u; return x == 2 && y == 1 && t == 30; }
+/* pixel x fires every (x+1)-th poll: rates 1, 1/2, ... 1/w, exactly periodic */
+static int fill_periodic(int x, int y, int t, void *u) { (void)y; (void)u; return t % (x + 1) == 0; }
+
+/* Every reconstruction of poll t: TFI m = 1..5, TFP (default and whole-stream
+   windows), each twice; rates finite in [0, 1], identical bytes both times;
+   gray through the stream's automatic white rate. Returns the TFP (window 41)
+   rates in tfp_out when it is not NULL. */
+static void stress_reconstruct(const spkr_stream *s, int t, const char *what, float *tfp_out) {
+    size_t n = (size_t)s->width * (size_t)s->height, k;
+    float *a = (float *)malloc(n * sizeof(float)), *b = (float *)malloc(n * sizeof(float));
+    uint8_t *ga = (uint8_t *)malloc(n), *gb = (uint8_t *)malloc(n);
+    float white = spkr_auto_white_rate(s);
+    int method, bad = 0, differ = 0;
+    CHECKF(a && b && ga && gb, "%s: out of memory", what);
+    if (!a || !b || !ga || !gb) { free(a); free(b); free(ga); free(gb); return; }
+    CHECKF(isfinite(white) && white >= 1e-6f && white <= 1.0f, "%s: white rate %g", what, white);
+    CHECKF(spkr_auto_white_rate(s) == white, "%s: auto exposure not deterministic", what);
+    for (method = 0; method < 7; method++) {
+        spkr_result ra, rb;
+        if (method < 5) {
+            ra = spkr_tfi(s, t, method + 1, 0, a);
+            rb = spkr_tfi(s, t, method + 1, 0, b);
+        } else {
+            int window = method == 5 ? 41 : (s->frames > 65535 ? 65535 : s->frames);
+            ra = spkr_tfp(s, t, window, a);
+            rb = spkr_tfp(s, t, window, b);
+        }
+        CHECKF(ra == SPKR_OK && rb == SPKR_OK, "%s: method %d: %s", what, method, spkr_result_string(ra));
+        for (k = 0; k < n; k++)
+            if (!(isfinite(a[k]) && a[k] >= 0.0f && a[k] <= 1.0f)) bad++;
+        if (memcmp(a, b, n * sizeof(float))) differ++;
+        spkr_rate_to_gray(a, n, white, ga);
+        spkr_rate_to_gray(b, n, white, gb);
+        if (memcmp(ga, gb, n)) differ++;
+        if (method == 5 && tfp_out) memcpy(tfp_out, a, n * sizeof(float));
+    }
+    CHECKF(bad == 0, "%s: %d rates not finite or outside [0, 1]", what, bad);
+    CHECKF(differ == 0, "%s: %d results differ between two identical calls", what, differ);
+    free(a); free(b); free(ga); free(gb);
+}
+
+static void stress_extreme_streams(void) {
+    spkr_stream s;
+    float rate[64];
+    uint8_t gray[64];
+    int m, k;
+    /* no spike at all: no light, black, and a white rate that cannot divide by zero */
+    CHECK(stress_make(&s, 8, 8, 100, fill_zero, NULL));
+    stress_reconstruct(&s, 50, "all zero", NULL);
+    for (m = 1; m <= 5; m++) {
+        CHECK_OK(spkr_tfi(&s, 50, m, 0, rate));
+        for (k = 0; k < 64; k++) CHECKF(rate[k] == 0.0f, "all zero: m %d rate %g", m, rate[k]);
+    }
+    spkr_rate_to_gray(rate, 64, spkr_auto_white_rate(&s), gray);
+    for (k = 0; k < 64; k++) CHECK(gray[k] == 0);
+    spkr_stream_free(&s);
+
+    /* a spike at every poll: rate 1 with every method away from the ends, white */
+    CHECK(stress_make(&s, 8, 8, 100, fill_one, NULL));
+    stress_reconstruct(&s, 50, "all one", NULL);
+    for (m = 1; m <= 5; m++) {
+        CHECK_OK(spkr_tfi(&s, 50, m, 0, rate));
+        for (k = 0; k < 64; k++) CHECKF(rate[k] == 1.0f, "all one: m %d rate %g", m, rate[k]);
+    }
+    CHECK_OK(spkr_tfp(&s, 0, 41, rate));
+    for (k = 0; k < 64; k++) CHECK(rate[k] == 1.0f);
+    CHECK(spkr_auto_white_rate(&s) == 1.0f); /* every pixel "hot": full scale */
+    spkr_rate_to_gray(rate, 64, spkr_auto_white_rate(&s), gray);
+    for (k = 0; k < 64; k++) CHECK(gray[k] == 255);
+    /* at the first and last poll too, a short stream and every TFI still stay in range */
+    stress_reconstruct(&s, 0, "all one, first poll", NULL);
+    stress_reconstruct(&s, 99, "all one, last poll", NULL);
+    spkr_stream_free(&s);
+    CHECK(stress_make(&s, 8, 8, 10, fill_one, NULL)); /* < 20 polls: no hot-pixel rule */
+    CHECK(spkr_auto_white_rate(&s) == 1.0f);          /* was 1025/1024 before the fix */
+    stress_reconstruct(&s, 5, "all one, 10 polls", NULL);
+    spkr_stream_free(&s);
+
+    /* one spike in the whole stream: the longest interval, 1/(2*search), near it; 0 far away */
+    CHECK(stress_make(&s, 5, 8, 200, fill_single, NULL));
+    stress_reconstruct(&s, 30, "single spike", NULL);
+    CHECK_OK(spkr_tfi(&s, 31, 1, 0, rate));
+    CHECKF(rate[1 * 5 + 2] == 1.0f / 80.0f, "single spike: %g", rate[7]);
+    CHECK(rate[0] == 0.0f);
+    CHECK_OK(spkr_tfi(&s, 150, 1, 0, rate));
+    CHECK(rate[1 * 5 + 2] == 0.0f);
+    spkr_stream_free(&s);
+
+    /* one frame only */
+    CHECK(stress_make(&s, 8, 1, 1, fill_one, NULL));
+    stress_reconstruct(&s, 0, "one poll", NULL);
+    spkr_stream_free(&s);
+
+    /* exactly periodic pixels: TFI m = 1..5 and whole-stream TFP know the rate 1/p */
+    CHECK(stress_make(&s, 8, 2, 400, fill_periodic, NULL));
+    stress_reconstruct(&s, 200, "periodic", NULL);
+    for (m = 1; m <= 5; m++) {
+        CHECK_OK(spkr_tfi(&s, 200, m, 0, rate));
+        for (k = 0; k < 8; k++) CHECKF(fabsf(rate[k] - 1.0f / (float)(k + 1)) < 1e-6f, "periodic m %d p %d: %g", m, k + 1, rate[k]);
+    }
+    spkr_stream_free(&s);
+}
+
+/* Hot (always firing) and dead (never firing) pixels in a simulated scene:
+   exposure ignores the hot ones, so the scene keeps its brightness. */
+static void stress_hot_dead(void) {
+    float scene[32 * 16];
+    spkr_image im;
+    spkr_sim_desc d;
+    spkr_stream s;
+    int k, t;
+    float white;
+    for (k = 0; k < 32 * 16; k++) scene[k] = 128.0f;
+    im.width = 32; im.height = 16; im.pixels = scene;
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.rate = 0.4f; d.seed = 11;
+    CHECK_OK(spkr_simulate(&d, 300, &s));
+    for (t = 0; t < s.frames; t++) {
+        uint8_t *f = s.bits + (size_t)t * s.frame_bytes;
+        f[0] = 0xFF;               /* pixels 0..7 hot */
+        f[1] = 0x00;               /* pixels 8..15 dead */
+    }
+    white = spkr_auto_white_rate(&s);
+    /* the scene fires at 0.4 * 128/255 = 0.2 spikes per poll: white stays near that, not 1 */
+    CHECKF(white > 0.19f && white < 0.23f, "hot pixels moved the white rate to %g", white);
+    stress_reconstruct(&s, 150, "hot and dead pixels", NULL);
+    spkr_stream_free(&s);
+
+    /* the simulator's own hot pixels */
+    d.hot_fraction = 0.3f;
+    CHECK_OK(spkr_simulate(&d, 300, &s));
+    white = spkr_auto_white_rate(&s);
+    CHECKF(white > 0.19f && white < 0.23f, "simulated hot pixels: white rate %g", white);
+    stress_reconstruct(&s, 150, "simulated hot pixels", NULL);
+    spkr_stream_free(&s);
+}
+
+/* A white scene fired at rate r, for r from 1e-4 to 1: over the whole stream
+   TFP counts floor(N r + u) spikes in N polls (u the initial charge in [0,1)),
+   so it is within 1/N of r. */
+static void stress_rates(void) {
+    static const float rates[] = {1e-4f, 1e-3f, 0.01f, 0.05f, 0.2f, 0.5f, 0.9f, 0.999f, 1.0f};
+    float scene[16 * 8], tfp[16 * 8];
+    spkr_image im;
+    spkr_sim_desc d;
+    spkr_stream s;
+    size_t i;
+    int k, worst;
+    for (k = 0; k < 16 * 8; k++) scene[k] = 255.0f;
+    im.width = 16; im.height = 8; im.pixels = scene;
+    for (i = 0; i < sizeof(rates) / sizeof(rates[0]); i++) {
+        char what[64];
+        const int frames = 2000;
+        memset(&d, 0, sizeof(d));
+        d.images = &im; d.image_count = 1; d.rate = rates[i]; d.seed = 3 + i;
+        CHECK_OK(spkr_simulate(&d, frames, &s));
+        snprintf(what, sizeof(what), "white scene at rate %g", rates[i]);
+        stress_reconstruct(&s, frames / 2, what, NULL);
+        CHECK_OK(spkr_tfp(&s, frames / 2, frames * 2, tfp));
+        worst = -1;
+        for (k = 0; k < 16 * 8; k++)
+            if (fabsf(tfp[k] - rates[i]) > 1.0f / frames + 1e-5f) worst = k;
+        CHECKF(worst < 0, "rate %g: pixel %d counted %g", rates[i], worst, worst < 0 ? 0.0 : tfp[worst]);
+        spkr_stream_free(&s);
+    }
+}
+
+/* Constant gray scenes from black to white, and the same scene under extreme
+   sensor noise (few photons, full dark current, wide gain and threshold
+   spread, hot pixels): every method stays finite and in range, and the
+   simulator gives the same stream twice from the same seed. */
+static void stress_constant_and_noise(void) {
+    static const float levels[] = {0.0f, 1.0f, 64.0f, 254.0f, 255.0f};
+    float scene[24 * 16];
+    spkr_image im;
+    spkr_sim_desc d;
+    spkr_stream s, s2;
+    size_t i;
+    int k;
+    im.width = 24; im.height = 16; im.pixels = scene;
+    for (i = 0; i < sizeof(levels) / sizeof(levels[0]); i++) {
+        char what[64];
+        float rate[24 * 16];
+        for (k = 0; k < 24 * 16; k++) scene[k] = levels[i];
+        memset(&d, 0, sizeof(d));
+        d.images = &im; d.image_count = 1; d.seed = 5;
+        CHECK_OK(spkr_simulate(&d, 240, &s));
+        snprintf(what, sizeof(what), "constant gray %g", levels[i]);
+        stress_reconstruct(&s, 120, what, NULL);
+        /* TFI m = 1 of a steady rate r sees an interval of floor or ceil(1/r) */
+        CHECK_OK(spkr_tfi(&s, 120, 1, 0, rate));
+        if (levels[i] >= 64.0f) {
+            double r = 0.6 * levels[i] / 255.0;
+            int off = 0;
+            for (k = 0; k < 24 * 16; k++)
+                if (rate[k] < 1.0 / ceil(1.0 / r) - 1e-6 || rate[k] > 1.0 / floor(1.0 / r) + 1e-6) off++;
+            CHECKF(off == 0, "%s: %d pixels with an interval not near 1/%g", what, off, r);
+        }
+        spkr_stream_free(&s);
+    }
+    for (k = 0; k < 24 * 16; k++) scene[k] = (float)((k * 37) % 256);
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.seed = 99;
+    d.photons = 1.0f; d.dark = 1.0f; d.gain_spread = 1.0f; d.threshold_spread = 0.5f; d.hot_fraction = 0.5f;
+    d.motion.vx = 3.5; d.motion.rotation = 0.2; d.motion.zoom = -0.01;
+    CHECK_OK(spkr_simulate(&d, 200, &s));
+    CHECK_OK(spkr_simulate(&d, 200, &s2));
+    CHECK(s.frames == 200 && s2.frames == 200 && !memcmp(s.bits, s2.bits, 200 * s.frame_bytes));
+    stress_reconstruct(&s, 0, "extreme noise, first poll", NULL);
+    stress_reconstruct(&s, 100, "extreme noise", NULL);
+    stress_reconstruct(&s, 199, "extreme noise, last poll", NULL);
+    spkr_stream_free(&s);
+    spkr_stream_free(&s2);
+}
+
+/* 1x8 and 8x1 images: simulated, written, read back in every orientation, and
+   reconstructed. */
+static void stress_tiny(void) {
+    static const int sizes[2][2] = {{1, 8}, {8, 1}};
+    static const spkr_orientation orients[3] = {SPKR_ORIENT_FLIP_VERTICAL, SPKR_ORIENT_NONE, SPKR_ORIENT_ROTATE_180};
+    float scene[8] = {0, 30, 60, 90, 120, 180, 230, 255};
+    int i, o;
+    for (i = 0; i < 2; i++) {
+        spkr_image im;
+        spkr_sim_desc d;
+        spkr_stream s, back;
+        char what[64];
+        im.width = sizes[i][0]; im.height = sizes[i][1]; im.pixels = scene;
+        memset(&d, 0, sizeof(d));
+        d.images = &im; d.image_count = 1; d.seed = 21;
+        CHECK_OK(spkr_simulate(&d, 120, &s));
+        snprintf(what, sizeof(what), "%dx%d", im.width, im.height);
+        stress_reconstruct(&s, 60, what, NULL);
+        for (o = 0; o < 3; o++) {
+            spkr_format f;
+            spkr_decode_desc dd;
+            uint8_t buf[120];
+            size_t size = 0;
+            memset(&f, 0, sizeof(f));
+            f.width = im.width; f.height = im.height; f.orientation = orients[o];
+            CHECK_OK(spkr_encoded_size(&s, &f, 0, -1, &size));
+            CHECK(size == 120);
+            CHECK_OK(spkr_encode_memory(&s, &f, 0, -1, buf, sizeof(buf)));
+            memset(&dd, 0, sizeof(dd));
+            dd.format = f;
+            CHECK_OK(spkr_decode_memory(buf, size, &dd, &back, NULL));
+            CHECK(back.frames == 120 && !memcmp(back.bits, s.bits, 120));
+            spkr_stream_free(&back);
+        }
+        spkr_stream_free(&s);
+    }
+}
+
+void test_stress(void) {
+    stress_extreme_streams();
+    stress_hot_dead();
+    stress_rates();
+    stress_constant_and_noise();
+    stress_tiny();
+}
