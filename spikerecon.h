@@ -50,6 +50,7 @@
        5. optical flow
        6. temporal filtering: STF, LTF, MAHTF
        7. camera capture (SPIKERECON_WITH_HIDAPI)
+       8. evaluation: PSNR and SSIM against ground truth
 */
 #ifndef SPIKERECON_H
 #define SPIKERECON_H
@@ -61,6 +62,17 @@
 #define SPKR_VERSION_MINOR 1
 #define SPKR_VERSION_PATCH 0
 #define SPKR_VERSION_STRING "0.1.0"
+
+/* Limits on untrusted sizes (override by defining them first). */
+#ifndef SPKR_MAX_DIMENSION
+#define SPKR_MAX_DIMENSION 16384
+#endif
+#ifndef SPKR_MAX_PIXELS
+#define SPKR_MAX_PIXELS (1 << 26)
+#endif
+#ifndef SPKR_MAX_FRAMES
+#define SPKR_MAX_FRAMES (1 << 24)
+#endif
 
 #ifndef SPKRDEF
 #ifdef SPIKERECON_STATIC
@@ -296,6 +308,10 @@ SPKRDEF spkr_result spkr_sim_ground_truth(const spkr_sim *sim, int64_t poll, flo
 SPKRDEF void spkr_sim_free(spkr_sim *sim);
 /* Convenience: simulate polls [0, frames) into *out (initialised by the call). */
 SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out);
+/* A built-in test scene of any size, gray levels 16..240: a large "F" (so
+   flips and transposes show), a gradient, rings, bars of several spatial
+   frequencies and a fine texture. Deterministic; for demos and tests. */
+SPKRDEF void spkr_sim_test_scene(int width, int height, float *gray);
 
 /* ======================================================================== */
 /* 4. Light inference: TFI, multi-cycle TFI, TFP, gray conversion           */
@@ -309,8 +325,8 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
 /* TFI (paper eq. 8-11): with P the m-th spike before t (k < t) and N the m-th
    spike at or after t (k >= t), rate = (2m-1) / (N - P) spikes per poll.
    m 0 = 1 (eq. 8). The search goes at most `search` polls each way (0 = 40).
-   Where fewer than m spikes are found on a side, the spikes found inside the
-   search window are used: (count-1) / (last - first) for count >= 2, and
+   Where fewer than m spikes are found on a side, the spikes found (at most m
+   on each side, inside the search window) are used: (count-1) / (last - first) for count >= 2, and
    1 / (2*search) for a single spike (the longest interval); no spike at all
    gives 0. */
 SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate);
@@ -329,6 +345,19 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
 /* [[SPKR_FILTER_API]] section 6 declarations go here */
 
 /* [[SPKR_CAMERA_API]] section 7 declarations go here */
+
+/* ======================================================================== */
+/* 8. Evaluation: PSNR and SSIM against a ground truth                      */
+/* ======================================================================== */
+
+/* PSNR in dB of a against b (gray levels 0..255, n values); identical images
+   give 100 dB (the cap keeps the figure finite). */
+SPKRDEF double spkr_psnr(const float *a, const float *b, size_t n);
+SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n);
+/* SSIM as Wang et al. 2004: 11x11 Gaussian window (sigma 1.5), K1 0.01,
+   K2 0.03, L 255, mean over the positions where the window fits (the whole
+   image when it is smaller than 11 px: the window is then clipped). */
+SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height);
 
 #ifdef __cplusplus
 }
@@ -353,15 +382,6 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
 #endif
 #include <stdlib.h>
 
-#ifndef SPKR_MAX_DIMENSION
-#define SPKR_MAX_DIMENSION 16384
-#endif
-#ifndef SPKR_MAX_PIXELS
-#define SPKR_MAX_PIXELS (1 << 26)
-#endif
-#ifndef SPKR_MAX_FRAMES
-#define SPKR_MAX_FRAMES (1 << 24)
-#endif
 
 /* ======================================================================== */
 /* 1. Common                                                                */
@@ -980,9 +1000,9 @@ static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_
     if (scale < 1e-3) scale = 1e-3; /* a zoom that shrinks the scene to nothing: keep the map invertible */
     for (y = 0; y < height; y++) {
         for (x = 0; x < width; x++) {
-            /* undo the move, the rotation and the scale to find the scene point */
+            /* undo the move, the rotation (counter-clockwise as seen: right turns to up) and the scale */
             double px = x - csx - dx, py = y - csy - dy;
-            double qx = (ca * px + sa * py) / scale, qy = (-sa * px + ca * py) / scale;
+            double qx = (ca * px - sa * py) / scale, qy = (sa * px + ca * py) / scale;
             float va = spkr__sample_bilinear(a, qx + (a->width - 1) * 0.5, qy + (a->height - 1) * 0.5);
             float g = va;
             if (b != a) {
@@ -1108,6 +1128,32 @@ SPKRDEF void spkr_sim_free(spkr_sim *sim) {
     sim->charge = sim->threshold = NULL;
     sim->gain = sim->light = NULL;
     sim->hot = NULL;
+}
+
+SPKRDEF void spkr_sim_test_scene(int width, int height, float *gray) {
+    int x, y;
+    double sx, sy;
+    if (!gray || width <= 0 || height <= 0) return;
+    sx = 1.0 / width;
+    sy = 1.0 / height;
+    for (y = 0; y < height; y++) {
+        for (x = 0; x < width; x++) {
+            double u = x * sx, v = y * sy, g;
+            double cx = u - 0.72, cy = (v - 0.35) * height * sx, rr = sqrt(cx * cx + cy * cy);
+            /* background: diagonal gradient plus a fine deterministic texture */
+            g = 60.0 + 110.0 * (0.6 * u + 0.4 * v);
+            g += 14.0 * ((spkr__mix64((uint64_t)(x / 2) * 7919u + (uint64_t)(y / 2) * 104729u) >> 40) / 16777216.0 - 0.5);
+            /* rings, upper right */
+            if (rr < 0.2) g = 128.0 + 90.0 * cos(rr * 80.0);
+            /* bars of rising frequency, bottom strip */
+            if (v > 0.78) g = 128.0 + 100.0 * (sin(u * u * 180.0) > 0 ? 1.0 : -1.0) * (v > 0.89 ? 0.5 : 1.0);
+            /* the F: a vertical stroke, a top bar and a shorter middle bar */
+            if ((u > 0.10 && u < 0.16 && v > 0.12 && v < 0.70) || (u > 0.10 && u < 0.40 && v > 0.12 && v < 0.22) ||
+                (u > 0.10 && u < 0.30 && v > 0.37 && v < 0.46))
+                g = 230.0;
+            gray[(size_t)y * width + x] = (float)(g < 16.0 ? 16.0 : (g > 240.0 ? 240.0 : g));
+        }
+    }
 }
 
 SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_stream *out) {
@@ -1257,6 +1303,88 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s) {
 /* [[SPKR_FILTER_IMPL]] section 6 implementation goes here */
 
 /* [[SPKR_CAMERA_IMPL]] section 7 implementation goes here */
+
+/* ======================================================================== */
+/* 8. Evaluation                                                            */
+/* ======================================================================== */
+
+SPKRDEF double spkr_psnr(const float *a, const float *b, size_t n) {
+    double se = 0.0, mse;
+    size_t k;
+    if (!a || !b || n == 0) return 0.0;
+    for (k = 0; k < n; k++) { double d = (double)a[k] - b[k]; se += d * d; }
+    mse = se / (double)n;
+    if (mse < 255.0 * 255.0 * 1e-10) return 100.0; /* 100 dB cap for (near) identical images */
+    return 10.0 * log10(255.0 * 255.0 / mse);
+}
+
+SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n) {
+    double se = 0.0, mse;
+    size_t k;
+    if (!a || !b || n == 0) return 0.0;
+    for (k = 0; k < n; k++) { double d = (double)a[k] - b[k]; se += d * d; }
+    mse = se / (double)n;
+    if (mse < 255.0 * 255.0 * 1e-10) return 100.0;
+    return 10.0 * log10(255.0 * 255.0 / mse);
+}
+
+/* Separable Gaussian SSIM: window sums of a, b, a^2, b^2, ab by two 1-D passes. */
+SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height) {
+    const double c1 = (0.01 * 255) * (0.01 * 255), c2 = (0.03 * 255) * (0.03 * 255);
+    double g[11], gs = 0.0, total = 0.0;
+    size_t n;
+    double *buf, *tmp;
+    int x, y, i, ch, x0, x1, y0, y1, count = 0;
+    if (!a || !b || width <= 0 || height <= 0) return 0.0;
+    for (i = 0; i < 11; i++) { g[i] = exp(-(i - 5) * (i - 5) / (2.0 * 1.5 * 1.5)); gs += g[i]; }
+    for (i = 0; i < 11; i++) g[i] /= gs;
+    if (!spkr__mul_size((size_t)width, (size_t)height, &n) || n > SIZE_MAX / (6 * sizeof(double))) return 0.0;
+    buf = (double *)malloc(n * 5 * sizeof(double));
+    tmp = (double *)malloc(n * sizeof(double));
+    if (!buf || !tmp) { free(buf); free(tmp); return 0.0; }
+    /* window fits: centres [5, size-6]; for images under 11 px use every pixel and clip */
+    x0 = width >= 11 ? 5 : 0;  x1 = width >= 11 ? width - 6 : width - 1;
+    y0 = height >= 11 ? 5 : 0; y1 = height >= 11 ? height - 6 : height - 1;
+    for (ch = 0; ch < 5; ch++) {
+        double *out = buf + (size_t)ch * n;
+        for (y = 0; y < height; y++)
+            for (x = 0; x < width; x++) {
+                double s = 0.0, ws = 0.0;
+                for (i = -5; i <= 5; i++) {
+                    int xx = x + i;
+                    size_t k;
+                    double va, vb, v;
+                    if (xx < 0 || xx >= width) continue;
+                    k = (size_t)y * width + xx;
+                    va = a[k]; vb = b[k];
+                    v = ch == 0 ? va : ch == 1 ? vb : ch == 2 ? va * va : ch == 3 ? vb * vb : va * vb;
+                    s += g[i + 5] * v; ws += g[i + 5];
+                }
+                tmp[(size_t)y * width + x] = s / ws;
+            }
+        for (y = y0; y <= y1; y++)
+            for (x = x0; x <= x1; x++) {
+                double s = 0.0, ws = 0.0;
+                for (i = -5; i <= 5; i++) {
+                    int yy = y + i;
+                    if (yy < 0 || yy >= height) continue;
+                    s += g[i + 5] * tmp[(size_t)yy * width + x]; ws += g[i + 5];
+                }
+                out[(size_t)y * width + x] = s / ws;
+            }
+    }
+    for (y = y0; y <= y1; y++)
+        for (x = x0; x <= x1; x++) {
+            size_t k = (size_t)y * width + x;
+            double ma = buf[k], mb = buf[n + k];
+            double va = buf[2 * n + k] - ma * ma, vb = buf[3 * n + k] - mb * mb, cov = buf[4 * n + k] - ma * mb;
+            total += ((2 * ma * mb + c1) * (2 * cov + c2)) / ((ma * ma + mb * mb + c1) * (va + vb + c2));
+            count++;
+        }
+    free(buf);
+    free(tmp);
+    return count ? total / count : 0.0;
+}
 
 #endif /* SPIKERECON_IMPLEMENTATION_DONE */
 #endif /* SPIKERECON_IMPLEMENTATION */
