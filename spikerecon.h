@@ -186,7 +186,9 @@ typedef struct spkr_decode_desc {
     spkr_format format;
     int keep_whole_frames;   /* nonzero: a trailing partial frame is dropped and
                                 reported in info->trailing_bytes instead of failing */
-    int max_frames;          /* 0 = all (up to SPKR_MAX_FRAMES) */
+    int max_frames;          /* 0 = all; a stream of more than SPKR_MAX_FRAMES whole
+                                frames is SPKR_ERROR_TOO_BIG unless max_frames (at
+                                most SPKR_MAX_FRAMES) asks for fewer */
     spkr_allocator allocator;
 } spkr_decode_desc;
 
@@ -713,7 +715,9 @@ typedef struct spkr__decode_job {
     spkr_stream s;
     spkr__append_ctx ctx;
     size_t bytes_seen;
-    int full; /* max_frames reached */
+    int full;       /* ctx.max_frames frames held */
+    int user_limit; /* ctx.max_frames is the caller's max_frames, not SPKR_MAX_FRAMES */
+    size_t over;    /* bytes seen after SPKR_MAX_FRAMES frames (without a user limit) */
 } spkr__decode_job;
 
 static spkr_result spkr__decode_begin(spkr__decode_job *j, const spkr_decode_desc *desc) {
@@ -726,7 +730,8 @@ static spkr_result spkr__decode_begin(spkr__decode_job *j, const spkr_decode_des
     r = spkr_stream_init(&j->s, j->dec.format.width, j->dec.format.height, &desc->allocator);
     if (r != SPKR_OK) { spkr_decoder_free(&j->dec); return r; }
     j->ctx.s = &j->s;
-    j->ctx.max_frames = desc->max_frames > 0 && desc->max_frames < SPKR_MAX_FRAMES ? desc->max_frames : SPKR_MAX_FRAMES;
+    j->user_limit = desc->max_frames > 0 && desc->max_frames <= SPKR_MAX_FRAMES;
+    j->ctx.max_frames = j->user_limit ? desc->max_frames : SPKR_MAX_FRAMES;
     j->ctx.r = SPKR_OK;
     return SPKR_OK;
 }
@@ -735,11 +740,24 @@ static spkr_result spkr__decode_begin(spkr__decode_job *j, const spkr_decode_des
 static spkr_result spkr__decode_feed(spkr__decode_job *j, const uint8_t *p, size_t size) {
     spkr_result r;
     size_t room;
-    if (j->full || size == 0) return SPKR_OK;
+    if (size == 0) return SPKR_OK;
+    if (j->full) {
+        /* past the library's frame limit: a trailing partial frame is fine, another whole frame is not */
+        if (j->user_limit) return SPKR_OK;
+        j->over = size > SIZE_MAX - j->over ? SIZE_MAX : j->over + size;
+        return j->over >= j->dec.stored_frame_bytes ? SPKR_ERROR_TOO_BIG : SPKR_OK;
+    }
     /* never hand the decoder more than it may turn into frames, so that stopping is exact */
     if (!spkr__mul_size((size_t)(j->ctx.max_frames - j->s.frames), j->dec.stored_frame_bytes, &room)) room = SIZE_MAX;
     room -= j->dec.pending_size;
-    if (size > room) { size = room; j->full = 1; }
+    if (size > room) {
+        if (!j->user_limit) {
+            j->over = size - room;
+            if (j->over >= j->dec.stored_frame_bytes) return SPKR_ERROR_TOO_BIG;
+        }
+        size = room;
+        j->full = 1;
+    }
     j->bytes_seen += size;
     r = spkr_decoder_push(&j->dec, p, size, spkr__append_frame, &j->ctx, NULL);
     if (j->ctx.r != SPKR_OK) return j->ctx.r;
@@ -752,7 +770,7 @@ static spkr_result spkr__decode_end(spkr__decode_job *j, spkr_result r, int keep
     in.frames = j->s.frames;
     in.stored_frame_bytes = j->dec.stored_frame_bytes;
     in.bytes_used = (size_t)j->s.frames * j->dec.stored_frame_bytes;
-    in.trailing_bytes = j->full ? 0 : j->dec.pending_size;
+    in.trailing_bytes = j->full ? (j->user_limit ? 0 : j->over) : j->dec.pending_size;
     if (r == SPKR_OK && in.trailing_bytes > 0 && !keep_whole) r = SPKR_ERROR_TRUNCATED;
     if (info && (r == SPKR_OK || r == SPKR_ERROR_TRUNCATED)) *info = in;
     spkr_decoder_free(&j->dec);
@@ -768,7 +786,7 @@ SPKRDEF spkr_result spkr_decode_memory(const void *data, size_t size, const spkr
     if (!out || (!data && size)) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr__decode_begin(&j, desc);
     if (r != SPKR_OK) return r;
-    if (j.dec.stored_frame_bytes > 0 && size / j.dec.stored_frame_bytes > (size_t)SPKR_MAX_FRAMES && desc->max_frames == 0)
+    if (size / j.dec.stored_frame_bytes > (size_t)SPKR_MAX_FRAMES && !j.user_limit)
         r = SPKR_ERROR_TOO_BIG;
     if (r == SPKR_OK) {
         size_t whole = size / j.dec.stored_frame_bytes;
@@ -787,7 +805,7 @@ SPKRDEF spkr_result spkr_decode_callback(spkr_read_fn read, void *user, const sp
     if (!out || !read) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr__decode_begin(&j, desc);
     if (r != SPKR_OK) return r;
-    while (r == SPKR_OK && !j.full) {
+    while (r == SPKR_OK && !(j.full && j.user_limit)) {
         size_t got = read(user, buf, sizeof(buf));
         if (got == (size_t)-1 || got > sizeof(buf)) { r = SPKR_ERROR_IO; break; }
         if (got == 0) break;

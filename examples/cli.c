@@ -153,7 +153,8 @@ int cli_load_stream(const char *path, const spkr_format *format, int keep_whole_
     r = spkr_format_frame_bytes(format, &frame_bytes);
     if (r == SPKR_ERROR_BAD_DIMENSIONS) /* the sizes come from the flags: a usage error */
         return cli_usage_error("%s: %dx%d is not a valid frame size: width*height must be a positive multiple of 8 "
-                              "(and with row tags, width a multiple of 8)", path, format->width, format->height);
+                              "(and with row tags, width and --row-tags multiples of 8; --row-tags is %d)", path,
+                               format->width, format->height, format->row_tag_bits);
     if (r != SPKR_OK) return cli_usage_error("%s: frame size %dx%d: %s", path, format->width, format->height,
                                              spkr_result_string(r));
     errno = 0;

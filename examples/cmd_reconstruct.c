@@ -88,18 +88,27 @@ int cmd_reconstruct(int argc, char **argv) {
     gray = (unsigned char *)malloc(n);
     if (!light || !gray) status = cli_data_error("out of memory");
     total = (to - from) / step + 1;
+/* an error message starts a line of its own, not the end of the progress line */
+#define END_PROGRESS() do { if (total > 1 && done > 0) fputc('\n', stderr); } while (0)
     for (t = from; t <= to && status == CLI_OK; t += step) {
         char file[4096];
         spkr_result r = cli_reconstruct_frame(&s, t, &ro, light);
-        if (r != SPKR_OK) { status = cli_data_error("%s: poll %d: %s", path, t, spkr_result_string(r)); break; }
+        if (r != SPKR_OK) { END_PROGRESS(); status = cli_data_error("%s: poll %d: %s", path, t, spkr_result_string(r)); break; }
         spkr_rate_to_gray(light, n, (float)rate, gray);
         if (gt && (status = report_quality(gt, gray, s.width, s.height, t)) != CLI_OK) break; /* before writing */
-        if (cli_format_path(file, sizeof(file), out, t) != 0) { status = cli_usage_error("-o: bad pattern '%s'", out); break; }
-        if (cli_write_png_atomic(file, gray, s.width, s.height, 1) != 0) { status = cli_data_error("%s: cannot write", file); break; }
+        if (cli_format_path(file, sizeof(file), out, t) != 0) { END_PROGRESS(); status = cli_usage_error("-o: bad pattern '%s'", out); break; }
+        if (cli_write_png_atomic(file, gray, s.width, s.height, 1) != 0) { END_PROGRESS(); status = cli_data_error("%s: cannot write", file); break; }
         done++;
         if (total > 1) fprintf(stderr, "\rreconstruct: %d / %d frames (%s)", done, total, cli_method_name(ro.method));
     }
-    if (total > 1) fputc('\n', stderr);
+    if (total > 1 && status == CLI_OK) fputc('\n', stderr);
+    if (status != CLI_OK && at < 0) { /* a failed range leaves no frames behind (as simulate does) */
+        int u;
+        char file[4096];
+        for (u = from; u < t; u += step)
+            if (cli_format_path(file, sizeof(file), out, u) == 0) remove(file);
+    }
+#undef END_PROGRESS
     free(light);
     free(gray);
     spkr_stream_free(&s);

@@ -8,6 +8,11 @@
    replay main (fuzz/replay_main.c) both report that as a crash. */
 #ifndef SPKR_FUZZ_COMMON_H
 #define SPKR_FUZZ_COMMON_H
+/* A small frame limit, so that inputs of a few kB reach it (the harnesses
+   define SPIKERECON_IMPLEMENTATION, so the limit applies to them). */
+#ifndef SPKR_MAX_FRAMES
+#define SPKR_MAX_FRAMES 1000
+#endif
 #include "../spikerecon.h"
 #include <stdint.h>
 #include <stdio.h>
@@ -80,8 +85,8 @@ FZ_FN int fz_resolve(const spkr_format *in, spkr_format *f, size_t *stored_bytes
     if (f->height == 0) f->height = 250;
     if ((int)f->orientation == 0) f->orientation = SPKR_ORIENT_FLIP_VERTICAL;
     if ((int)f->orientation < 1 || (int)f->orientation > 3) return 0;
-    if (f->width < 1 || f->height < 1 || f->width > 16384 || f->height > 16384) return 0;
-    if ((int64_t)f->width * f->height > ((int64_t)1 << 26) || ((int64_t)f->width * f->height) % 8) return 0;
+    if (f->width < 1 || f->height < 1 || f->width > SPKR_MAX_DIMENSION || f->height > SPKR_MAX_DIMENSION) return 0;
+    if ((int64_t)f->width * f->height > (int64_t)SPKR_MAX_PIXELS || ((int64_t)f->width * f->height) % 8) return 0;
     if (f->row_tag_bits < 0 || f->row_tag_bits > 4096) return 0;
     if (f->row_tag_bits > 0 && (f->width % 8 || f->row_tag_bits % 8)) return 0;
     *stored_bytes = (size_t)f->height * (size_t)(f->width + f->row_tag_bits) / 8u;
@@ -113,8 +118,9 @@ FZ_FN void fz_reference_frame(const spkr_format *f, const uint8_t *stored, uint8
 FZ_FN void fz_check_decode(const uint8_t *data, size_t size, spkr_decode_desc desc, long fail_at,
                             int first_byte, int count_byte) {
     spkr_format f;
-    size_t sfb = 0, whole, expect_frames, expect_trailing;
+    size_t sfb = 0, whole, limit, expect_frames, expect_trailing;
     int valid = fz_resolve(&desc.format, &f, &sfb) && desc.max_frames >= 0;
+    int user_limit = desc.max_frames > 0 && desc.max_frames <= SPKR_MAX_FRAMES;
     spkr_stream s, sentinel;
     spkr_decode_info info, info_sentinel;
     spkr_result r;
@@ -133,8 +139,15 @@ FZ_FN void fz_check_decode(const uint8_t *data, size_t size, spkr_decode_desc de
         return;
     }
     whole = size / sfb;
-    expect_frames = desc.max_frames > 0 && whole > (size_t)desc.max_frames ? (size_t)desc.max_frames : whole;
-    expect_trailing = desc.max_frames > 0 && whole >= (size_t)desc.max_frames ? 0 : size % sfb;
+    limit = user_limit ? (size_t)desc.max_frames : (size_t)SPKR_MAX_FRAMES;
+    if (!user_limit && whole > limit) { /* more frames than the library takes, and no max_frames asking for fewer */
+        FZ_CHECK(r == SPKR_ERROR_TOO_BIG || (r == SPKR_ERROR_OUT_OF_MEMORY && fail_at > 0));
+        FZ_CHECK(!memcmp(&s, &sentinel, sizeof(s)) && !memcmp(&info, &info_sentinel, sizeof(info)));
+        FZ_CHECK(as.live == 0);
+        return;
+    }
+    expect_frames = whole > limit ? limit : whole;
+    expect_trailing = user_limit && whole >= limit ? 0 : size % sfb;
     if (r == SPKR_ERROR_OUT_OF_MEMORY) {
         FZ_CHECK(fail_at > 0 && as.calls >= fail_at);
         FZ_CHECK(!memcmp(&s, &sentinel, sizeof(s)) && !memcmp(&info, &info_sentinel, sizeof(info)));

@@ -100,6 +100,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     desc.keep_whole_frames = 1;
 
     r = spkr_decode_memory(rd.p, rd.n, &desc, &ref, &ref_info);
+    if (r == SPKR_ERROR_TOO_BIG && spkr_format_frame_bytes(&desc.format, &left) == SPKR_OK) {
+        /* more than SPKR_MAX_FRAMES frames: the callback decoder must refuse them too */
+        reads.p = rd.p; reads.left = rd.n; reads.sizes = sizes; reads.nsizes = nsizes; reads.turn = 0;
+        reads.fail_after = fail_after;
+        r = spkr_decode_callback(fz_read, &reads, &desc, &cb, &cb_info);
+        FZ_CHECK(r == SPKR_ERROR_TOO_BIG || (r == SPKR_ERROR_IO && fail_after >= 0));
+        return 0;
+    }
     if (r != SPKR_OK) { /* a bad format: the push decoder must refuse it too */
         FZ_CHECK(r == SPKR_ERROR_INVALID_ARGUMENT || r == SPKR_ERROR_BAD_DIMENSIONS || r == SPKR_ERROR_TOO_BIG);
         memset(&dec, 0x77, sizeof(dec));

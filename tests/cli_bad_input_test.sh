@@ -1,0 +1,132 @@
+#!/bin/sh
+# cli_bad_input_test.sh TOOL - every row of docs/bad-inputs.md, run: each bad
+# input must give its exit status (1 bad usage, 2 bad data) and a one-line
+# message containing the documented text, and leave no output file (nor a
+# .tmp) behind. The table and this script must list the same rows: a row in
+# one and not the other fails the test.
+TOOL=${1:-build/spikerecon}
+DOC=$(dirname "$0")/../docs/bad-inputs.md
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+pass=0; fail=0; ids=""
+
+# row ID STATUS MESSAGE -- command...   (MESSAGE: a fixed substring of stderr)
+row() {
+    id=$1; want=$2; msg=$3; shift 4
+    ids="$ids $id"
+    "$@" >"$T/out" 2>"$T/err"; got=$?
+    if [ -n "${BAD_INPUT_DRAFT:-}" ]; then # print a table row instead of checking
+        printf '| %s | %s | %s | `%s` | %s |\n' "$id" "$(echo "$*" | sed "s|$T/||g; s|^$TOOL|spikerecon|")" "$want" "$msg" \
+            "$(grep -m1 '^spikerecon' "$T/err" | sed "s|$T/||g")"; return; fi
+    doc=$(grep -F "| $id |" "$DOC")
+    if [ "$got" -ne "$want" ] || ! grep -qF -- "$msg" "$T/err"; then
+        fail=$((fail+1)); echo "FAIL $id: $* -> status $got (want $want, message '$msg'):"; cat "$T/err"
+    elif ! grep -q '^spikerecon' "$T/err"; then
+        fail=$((fail+1)); echo "FAIL $id: no line starting 'spikerecon'"
+    elif [ -z "$doc" ] || ! printf '%s\n' "$doc" | grep -qF "| $want |" || ! printf '%s\n' "$doc" | grep -qF -- "\`$msg\`"; then
+        fail=$((fail+1)); echo "FAIL $id: docs/bad-inputs.md has no row '| $id |' with status $want and message \`$msg\`"
+    else pass=$((pass+1)); fi
+}
+# absent ID FILE...: the files (and their .tmp) must not exist
+absent() {
+    id=$1; shift
+    for f in "$@"; do
+        if [ -e "$f" ] || [ -e "$f.tmp" ]; then fail=$((fail+1)); echo "FAIL $id: $f left behind"; else pass=$((pass+1)); fi
+    done
+}
+
+# inputs: a 16x16 gradient image (binary PGM), 50 polls of it, broken variants
+{ printf 'P5\n16 16\n255\n'; i=0; while [ $i -lt 256 ]; do printf "\\$(printf '%03o' $i)"; i=$((i+1)); done; } > "$T/img.pgm"
+{ printf 'P5\n3 3\n255\n'; printf '\000\100\200\300\377\000\100\200\300'; } > "$T/odd.pgm"
+"$TOOL" simulate "$T/img.pgm" -o "$T/s.dat" --frames 50 --seed 1 2>/dev/null || { echo "FAIL: cannot simulate the test input"; exit 1; }
+S="$T/s.dat"
+: > "$T/empty.dat"
+head -c 20 "$S" > "$T/short.dat"
+head -c 100 "$S" > "$T/cut.dat"
+mkdir "$T/dir.dat" "$T/r0"
+echo "not an image" > "$T/bad.png"
+: > "$T/empty.png"
+head -c 16777217 /dev/zero > "$T/huge.dat"
+
+# --- bad usage (status 1) ---------------------------------------------------
+row U01 1 "usage:" -- "$TOOL"
+row U02 1 "unknown command 'frobnicate'" -- "$TOOL" frobnicate
+row U03 1 "usage: spikerecon info FILE" -- "$TOOL" info
+row U04 1 "info: unknown option '--bogus'" -- "$TOOL" info "$S" --bogus
+row U05 1 "-W needs a value" -- "$TOOL" info "$S" -W
+row U06 1 "-W: 'abc' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -W abc
+row U07 1 "-W: '0' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -W 0
+row U08 1 "-H: '16385' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -H 16385
+row U09 1 "is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -W 99999999999999999999
+row U10 1 "7x7 is not a valid frame size" -- "$TOOL" info "$S" -W 7 -H 7
+row U11 1 "frame size 16384x16384: too big" -- "$TOOL" info "$S" -W 16384 -H 16384
+row U12 1 "--flip: 'up' is not one of vertical, none, rot180" -- "$TOOL" info "$S" --flip up
+row U13 1 "--row-tags is 4" -- "$TOOL" info "$S" -W 16 -H 16 --row-tags 4
+row U14 1 "12x2 is not a valid frame size" -- "$TOOL" info "$S" -W 12 -H 2 --row-tags 8
+row U15 1 "--row-tags: '5000' is not a whole number in [0, 4096]" -- "$TOOL" info "$S" --row-tags 5000
+row U16 1 "info: one FILE only" -- "$TOOL" info "$S" "$S"
+row U17 1 "usage: spikerecon simulate IMAGE -o OUT.dat" -- "$TOOL" simulate "$T/img.pgm"
+row U18 1 "--frames: '0' is not a whole number" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --frames 0
+row U19 1 "--rate: 'nan' is not a number in [1e-06, 1]" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --rate nan
+row U20 1 "--rate: '2' is not a number in [1e-06, 1]" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --rate 2
+row U21 1 "--vx: '1e5' is not a number in [-10000, 10000]" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --vx 1e5
+row U22 1 "--seed: '-1' is not a number" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --seed -1
+row U23 1 "--threshold-spread: '0.6' is not a number in [0, 0.5]" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --threshold-spread 0.6
+row U24 1 "--gt-at: '10,abc' is not a list" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --gt-at 10,abc
+row U25 1 "--gt-at: poll 10 is not below --frames 10" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --frames 10 --gt-at 10
+row U26 1 "sensor 3x3: width*height must be a multiple of 8" -- "$TOOL" simulate "$T/odd.pgm" -o "$T/u.dat"
+row U27 1 "sensor 5x3: width*height must be a multiple of 8" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" -W 5 -H 3
+row U28 1 "simulate: unknown option '--bogus'" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --bogus 1
+absent U17-28 "$T/u.dat"
+row U29 1 "usage: spikerecon reconstruct FILE" -- "$TOOL" reconstruct "$S" -W 16 -H 16 -o "$T/u.png"
+row U30 1 "usage: spikerecon reconstruct FILE" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 --from 1 --to 2 -o "$T/u.png"
+row U31 1 "--method: 'magic' is not one of tfi, tfp" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method magic --at 1 -o "$T/u.png"
+row U32 1 "--window: '0' is not a whole number in [1, 65535]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --window 0 --at 1 -o "$T/u.png"
+row U33 1 "--tfi-m: '0' is not a whole number in [1, 1000]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method tfi --tfi-m 0 --at 1 -o "$T/u.png"
+row U34 1 "--search: '0' is not a whole number in [1, 65535]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method tfi --search 0 --at 1 -o "$T/u.png"
+row U35 1 "--rate: '0' is not a number in [1e-06, 1]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --rate 0 --at 1 -o "$T/u.png"
+row U36 1 "--at: '-1' is not a whole number" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at -1 -o "$T/u.png"
+row U37 1 "--step: '0' is not a whole number" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 --step 0 -o "$T/u%d.png"
+row U38 1 "--from 9 is after --to 5" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 9 --to 5 -o "$T/u%d.png"
+row U39 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u.png"
+row U40 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u%s.png"
+row U41 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u%d%d.png"
+row U42 1 "--gt compares one frame: use it with --at" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u%d.png" --gt "$T/img.pgm"
+row U43 1 "usage: spikerecon demo" -- "$TOOL" demo --bogus
+absent U29-43 "$T/u.png" "$T/u1.png" "$T/u%s.png"
+
+# --- bad data (status 2) ----------------------------------------------------
+row D01 2 "nothing.dat: cannot read: No such file or directory" -- "$TOOL" info "$T/nothing.dat" -W 16 -H 16
+row D02 2 "dir.dat: cannot read: Is a directory" -- "$TOOL" info "$T/dir.dat" -W 16 -H 16
+row D03 2 "empty.dat: no frames" -- "$TOOL" info "$T/empty.dat" -W 16 -H 16
+row D04 2 "short.dat: 20 bytes is less than one 32-byte frame" -- "$TOOL" info "$T/short.dat" -W 16 -H 16
+row D05 2 "cut.dat: size is not a whole number of 32-byte frames (16x16): 3 whole frames and 4 bytes left over" -- "$TOOL" info "$T/cut.dat" -W 16 -H 16
+row D06 2 "short.dat: no frames" -- "$TOOL" info "$T/short.dat" -W 16 -H 16 --keep-whole-frames
+row D07 2 "s.dat: 1600 bytes is less than one 12500-byte frame of 400x250 (wrong -W/-H?)" -- "$TOOL" info "$S"
+row D08 2 "huge.dat: too big" -- "$TOOL" info "$T/huge.dat" -W 8 -H 1
+row D09 2 "poll 50 is beyond the last poll 49" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 50 -o "$T/d.png"
+row D10 2 "poll 60 is beyond the last poll 49" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 40 --to 60 -o "$T/d%d.png"
+row D11 2 "cut.dat: size is not a whole number" -- "$TOOL" reconstruct "$T/cut.dat" -W 16 -H 16 --at 1 -o "$T/d.png"
+row D12 2 "nodir/d.png: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/nodir/d.png"
+row D13 2 "dir.dat: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/dir.dat"
+row D14 2 "nope.png: cannot read image" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/d.png" --gt "$T/nope.png"
+row D15 2 "odd.pgm: ground truth is 3x3, the stream 16x16" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/d.png" --gt "$T/odd.pgm"
+row D16 2 "r1/x.png: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 0 --to 1 -o "$T/r%d/x.png"
+absent D09-16 "$T/d.png" "$T/d40.png" "$T/nodir" "$T/r0/x.png"
+row D17 2 "nope.png: cannot read image (Unable to open file)" -- "$TOOL" simulate "$T/nope.png" -o "$T/d.dat"
+row D18 2 "bad.png: cannot read image" -- "$TOOL" simulate "$T/bad.png" -o "$T/d.dat"
+row D19 2 "empty.png: cannot read image" -- "$TOOL" simulate "$T/empty.png" -o "$T/d.dat"
+row D20 2 "dir.dat: cannot read image" -- "$TOOL" simulate "$T/dir.dat" -o "$T/d.dat"
+row D21 2 "nodir/d.dat: cannot write" -- "$TOOL" simulate "$T/img.pgm" -o "$T/nodir/d.dat" --frames 10 --gt-at 5 --gt-prefix "$T/gt"
+row D22 2 "dir.dat: cannot write" -- "$TOOL" simulate "$T/img.pgm" -o "$T/dir.dat" --frames 10
+row D23 2 "nodir/gt5.png: cannot write ground truth" -- "$TOOL" simulate "$T/img.pgm" -o "$T/d.dat" --frames 10 --gt-at 5 --gt-prefix "$T/nodir/gt"
+row D24 2 "nodir/demo.png: cannot write" -- "$TOOL" demo -o "$T/nodir/demo.png"
+absent D17-24 "$T/d.dat" "$T/gt5.png"
+[ -d "$T/dir.dat" ] && pass=$((pass+1)) || { fail=$((fail+1)); echo "FAIL: dir.dat replaced"; }
+
+# every documented row was run, and every row run is documented
+for id in $(grep -oE '^\| [UD][0-9][0-9] \|' "$DOC" | tr -d '| '); do
+    case " $ids " in *" $id "*) pass=$((pass+1)) ;; *) fail=$((fail+1)); echo "FAIL: $id is in $DOC but not tested" ;; esac
+done
+echo "cli bad inputs: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
