@@ -281,7 +281,44 @@ static void stress_tiny(void) {
     }
 }
 
+/* More frames than SPKR_MAX_FRAMES: every decoder says TOO_BIG (the callback
+   decoder used to keep the first 2^24 frames and say OK), unless max_frames
+   asks for fewer. 8x1 frames are one byte: 2^24 + 1 zero bytes. */
+typedef struct stress_zeros { size_t left; } stress_zeros;
+static size_t stress_read_zeros(void *user, void *buf, size_t size) {
+    stress_zeros *z = (stress_zeros *)user;
+    if (size > z->left) size = z->left;
+    memset(buf, 0, size);
+    z->left -= size;
+    return size;
+}
+static void stress_frame_limit(void) {
+    const size_t bytes = (size_t)SPKR_MAX_FRAMES + 1u;
+    spkr_decode_desc dd;
+    spkr_stream s;
+    stress_zeros z;
+    uint8_t *buf = (uint8_t *)calloc(bytes, 1);
+    CHECK(buf != NULL);
+    if (!buf) return;
+    memset(&dd, 0, sizeof(dd));
+    dd.format.width = 8;
+    dd.format.height = 1;
+    CHECK(spkr_decode_memory(buf, bytes, &dd, &s, NULL) == SPKR_ERROR_TOO_BIG);
+    z.left = bytes;
+    CHECK(spkr_decode_callback(stress_read_zeros, &z, &dd, &s, NULL) == SPKR_ERROR_TOO_BIG);
+    dd.max_frames = 5; /* asking for fewer is fine */
+    CHECK_OK(spkr_decode_memory(buf, bytes, &dd, &s, NULL));
+    CHECK(s.frames == 5);
+    spkr_stream_free(&s);
+    z.left = bytes;
+    CHECK_OK(spkr_decode_callback(stress_read_zeros, &z, &dd, &s, NULL));
+    CHECK(s.frames == 5);
+    spkr_stream_free(&s);
+    free(buf);
+}
+
 void test_stress(void) {
+    stress_frame_limit();
     stress_extreme_streams();
     stress_hot_dead();
     stress_rates();
