@@ -20,7 +20,11 @@ HDR     = spikerecon.h
 
 .PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode
 
-all: $(BUILD)/spikerecon
+all: $(BUILD)/spikerecon $(BUILD)/minimal
+
+$(BUILD)/minimal: examples/minimal.c $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(ALL_CFLAGS) $< -o $@ $(LDLIBS)
 
 help:
 	@echo "make            build build/spikerecon (the command-line tool)"
@@ -35,13 +39,16 @@ deps: $(BUILD)/.deps
 $(BUILD)/.deps:
 	@mkdir -p $(BUILD)
 	@if [ ! -f $(STB_DIR)/stb_image.h ] || [ ! -f $(STB_DIR)/stb_image_write.h ]; then \
-	  echo "stb_image.h not found in $(STB_DIR): installing Debian package libstb-dev"; \
+	  echo "stb_image.h / stb_image_write.h not found in $(STB_DIR)"; \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing the Debian package libstb-dev"; \
 	    (apt-get install -y libstb-dev || (apt-get update && apt-get install -y libstb-dev)) >/dev/null || exit 1; \
 	  elif command -v sudo >/dev/null && sudo -n true 2>/dev/null; then \
+	    echo "installing the Debian package libstb-dev (sudo)"; \
 	    (sudo apt-get install -y libstb-dev || (sudo apt-get update && sudo apt-get install -y libstb-dev)) >/dev/null || exit 1; \
-	  else \
-	    echo "error: please install stb: 'sudo apt-get install libstb-dev' (Debian/Ubuntu)," ; \
+	  fi; \
+	  if [ ! -f $(STB_DIR)/stb_image.h ] || [ ! -f $(STB_DIR)/stb_image_write.h ]; then \
+	    echo "error: please install stb: 'sudo apt-get install libstb-dev' (Debian/Ubuntu),"; \
 	    echo "       or pass STB_DIR=/path/to/dir/with/stb_image.h"; exit 1; \
 	  fi; \
 	fi
@@ -57,7 +64,7 @@ $(BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 $(BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
 	$(CC) $(ALL_CFLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
-test: $(BUILD)/test_runner $(BUILD)/spikerecon compile-matrix
+test: $(BUILD)/test_runner $(BUILD)/spikerecon $(BUILD)/minimal compile-matrix
 	$(BUILD)/test_runner
 	sh tests/cli_test.sh $(BUILD)/spikerecon
 
@@ -84,7 +91,7 @@ clean:
 # parts with make rules of their own (flow benchmark, fuzzing, ...)
 -include mk/*.mk
 
-$(BUILD)/bench_decode: bench/bench_decode.c $(HDR)
+$(BUILD)/bench_decode: bench/bench_decode.c bench/bench_util.h $(HDR)
 	@mkdir -p $(BUILD)
 	$(CC) $(ALL_CFLAGS) -O2 $< -o $@ $(LDLIBS)
 
