@@ -19,6 +19,7 @@ FUZZ_DEPS         = fuzz/fuzz_common.h $(HDR)
 SAN_ENV           = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 VALGRIND         ?= valgrind
 VALGRIND_FLAGS    = --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q
+VALGRIND_FLAGS_ERR = --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect -q
 
 .PHONY: fuzz fuzz-build fuzz-smoke fuzz-replay sanitize valgrind
 
@@ -68,13 +69,14 @@ $(SAN_BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 
 sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon
 	$(SAN_ENV) $(SAN_BUILD)/test_runner
-	@for t in tests/cli_test.sh tests/cli_bad_input_test.sh; do \
-	  if [ -f $$t ]; then echo "sh $$t $(SAN_BUILD)/spikerecon"; \
-	    $(SAN_ENV) sh $$t $(SAN_BUILD)/spikerecon || exit 1; fi; done
+	@# cli_test.sh also runs the parts' tests/cli_*_test.sh (cli_bad_input_test.sh among them)
+	$(SAN_ENV) sh tests/cli_test.sh $(SAN_BUILD)/spikerecon
 
 # --- valgrind memcheck of the command-line tool ----------------------------
 # A 16x16 gray gradient as a binary PGM (stb_image reads PNM), simulated for
-# 60 polls, then described and reconstructed with both methods.
+# 60 polls, then described and reconstructed (TFI, TFP, multi-cycle TFI with a
+# ground truth, a range); a noisy moving simulation with ground truth; and four
+# error paths, which must exit 2 without a valgrind error or leak.
 VG_DIR = $(BUILD)/valgrind
 valgrind: $(BUILD)/spikerecon
 	@mkdir -p $(VG_DIR)
@@ -84,4 +86,13 @@ valgrind: $(BUILD)/spikerecon
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon info $(VG_DIR)/s.dat -W 16 -H 16
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfi --at 30 -o $(VG_DIR)/tfi.png
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfp --at 30 -o $(VG_DIR)/tfp.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfi --tfi-m 3 --at 20 -o $(VG_DIR)/gt.png --gt $(VG_DIR)/scene.pgm
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --from 0 --to 50 --step 10 -o $(VG_DIR)/f%02d.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/n.dat --frames 20 --photons 5 --dark 0.1 --hot 0.1 --vx 0.3 --rot 2 --gt-at 1,2 --gt-prefix $(VG_DIR)/gt_
+	@# error paths: status 2 from the tool, 99 would be a valgrind error
+	head -c 100 $(VG_DIR)/s.dat > $(VG_DIR)/cut.dat
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon info $(VG_DIR)/cut.dat -W 16 -H 16; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --at 5 -o $(VG_DIR)/no/x.png; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/no/s.dat --gt-at 1,2 --gt-prefix $(VG_DIR)/gt2_; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon simulate $(VG_DIR)/missing.pgm -o $(VG_DIR)/m.dat; test $$? -eq 2
 	@echo "valgrind: no errors, no leaks"
