@@ -1,6 +1,7 @@
 /* fuzz_recon.c - libFuzzer harness for reconstruction on tiny random streams:
-   spkr_tfi (m 1..5), spkr_tfp, spkr_stream_count, spkr_auto_white_rate and
-   spkr_rate_to_gray.
+   spkr_tfi (m 1..5), spkr_tfp, spkr_stream_count, spkr_auto_white_rate,
+   spkr_rate_to_gray, and optical flow (spkr_flow, spkr_warp_bilinear) between
+   two reconstructions.
 
    HOW TO RUN
        make fuzz FUZZ_SECONDS=60
@@ -12,15 +13,20 @@
        byte 2      frames: 1..64
        byte 3      poll t (modulo frames; 255: out of range)
        byte 4      TFI search (0 = default 40; 255: invalid -1)
-       byte 5      TFP window (0 = default 41; 255: invalid -1)
+       byte 5      TFP window (0 = default 41; 255: invalid -1); its high
+                   nibble also picks the TFI m, 1 + (b >> 4) % 5
        byte 6, 7   count range t0, t1 (offset by -8, may fall outside)
+       byte 8..11  flow options: levels, warps, iterations; smoothness and
+                   presmooth; finest_level, confidence_fb, bit 3: run the
+                   flow at all; second poll
        the rest    the spike bits, frame after frame (zero once the input ends;
                    the unused high bits of a frame's last byte are kept)
    CHECKS
        rates finite and in [0, 1]; TFI equal to a reference written from the
        header's description; TFP equal to the spike count over the clipped
        window; auto white rate in [1e-6, 1]; gray 0 for no light, 255 at the
-       white rate; every call gives the same bytes twice. */
+       white rate; every call gives the same bytes twice; flow finite,
+       confidence in [0, 1], warping keeps gray levels in [0, 255]. */
 #define SPIKERECON_IMPLEMENTATION
 #include "fuzz_common.h"
 
@@ -46,14 +52,49 @@ static void fz_check_rates(const float *rate, size_t n) {
     for (k = 0; k < n; k++) FZ_CHECK(isfinite(rate[k]) && rate[k] >= 0.0f && rate[k] <= 1.0f);
 }
 
+/* Flow from the TFP image of poll t to the TFI image of another poll, with
+   options from the input: finite, deterministic, and warping stays in range. */
+static void fz_check_flow(const spkr_stream *s, int t, const unsigned *b, float white) {
+    int w = s->width, h = s->height, t2 = (int)(b[3] % (unsigned)s->frames);
+    size_t n = (size_t)w * (size_t)h, k;
+    float r0[64], r1[64], i0[64], i1[64], u[64], v[64], c[64], u2[64], v2[64], c2[64], warped[64];
+    uint8_t valid[64];
+    spkr_flow_desc d;
+    spkr_result r;
+    memset(&d, 0, sizeof(d));
+    d.levels = (int)(b[0] % 4u);
+    d.warps = (int)(b[0] / 4u % 3u);
+    d.iterations = (int)(b[0] / 12u % 6u);
+    d.smoothness = (float)(b[1] % 8u) * 0.5f;
+    d.presmooth = (float)(b[1] / 8u % 5u) * 0.5f - 0.5f; /* -0.5: none, 0: default */
+    d.finest_level = (int)(b[2] % 4u) - 1;
+    d.confidence_fb = (int)(b[2] / 4u % 2u);
+    FZ_CHECK(spkr_tfp(s, t, 0, r0) == SPKR_OK && spkr_tfi(s, t2, 0, 0, r1) == SPKR_OK);
+    for (k = 0; k < n; k++) {
+        i0[k] = fminf(255.0f, 255.0f * r0[k] / white);
+        i1[k] = fminf(255.0f, 255.0f * r1[k] / white);
+    }
+    r = spkr_flow(i0, i1, w, h, &d, u, v, c);
+    FZ_CHECK(r == SPKR_OK);
+    FZ_CHECK(spkr_flow(i0, i1, w, h, &d, u2, v2, c2) == SPKR_OK);
+    FZ_CHECK(!memcmp(u, u2, n * sizeof(float)) && !memcmp(v, v2, n * sizeof(float)) && !memcmp(c, c2, n * sizeof(float)));
+    for (k = 0; k < n; k++) {
+        FZ_CHECK(isfinite(u[k]) && isfinite(v[k]));
+        FZ_CHECK(c[k] >= 0.0f && c[k] <= 1.0f);
+    }
+    FZ_CHECK(spkr_warp_bilinear(i1, w, h, u, v, warped, valid) == SPKR_OK);
+    for (k = 0; k < n; k++) FZ_CHECK(isfinite(warped[k]) && warped[k] >= 0.0f && warped[k] <= 255.0f);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     fz_reader rd;
     spkr_stream s;
     int w, h, frames, t, search, window, t0, t1, m, x, y, f;
-    unsigned bt, bs, bw;
+    unsigned bt, bs, bw, bm;
     float rate[64], again[64], white;
     uint8_t gray[64], gray2[64], frame[8];
     uint16_t counts[64];
+    unsigned flow_bytes[4];
     size_t n, k;
     rd.p = data;
     rd.n = size;
@@ -63,8 +104,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     bt = fz_byte(&rd);
     bs = fz_byte(&rd);
     bw = fz_byte(&rd);
+    bm = bw >> 4; /* TFI m: 1 + bm % 5 */
     t0 = (int)fz_byte(&rd) - 8;
     t1 = (int)fz_byte(&rd) - 8;
+    for (k = 0; k < 4; k++) flow_bytes[k] = fz_byte(&rd);
     n = (size_t)w * (size_t)h;
     FZ_CHECK(spkr_stream_init(&s, w, h, NULL) == SPKR_OK);
     for (f = 0; f < frames; f++) {
@@ -83,7 +126,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     }
 
     /* TFI, multi-cycle: m = 1..5 */
-    for (m = 1; m <= 5; m++) {
+    for (m = 1 + (int)(bm % 5u); m <= 5; m += 5) { /* one m per input: 1..5 */
         spkr_result r = spkr_tfi(&s, t, m, search, rate);
         if (search < 0) { FZ_CHECK(r == SPKR_ERROR_INVALID_ARGUMENT); break; }
         FZ_CHECK(r == SPKR_OK);
@@ -135,6 +178,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         if (rate[k] == 0.0f) FZ_CHECK(gray[k] == 0);
         if (rate[k] >= white) FZ_CHECK(gray[k] == 255);
     }
+    if (flow_bytes[2] & 8u) fz_check_flow(&s, t, flow_bytes, white); /* flow is slower: some inputs only */
     spkr_stream_free(&s);
     return 0;
 }

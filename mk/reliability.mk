@@ -6,7 +6,7 @@
 #   make sanitize              the test runner and CLI tests under ASan/UBSan
 #   make valgrind              memcheck of build/spikerecon: info, simulate, reconstruct
 
-FUZZ_HARNESSES    = decode push rowtag recon
+FUZZ_HARNESSES    = decode push rowtag recon flo
 FUZZ_CC          ?= clang
 FUZZ_SECONDS     ?= 60
 FUZZ_SMOKE_SECONDS ?= 20
@@ -16,6 +16,11 @@ SAN_FLAGS         = -fsanitize=address,undefined -fsanitize=float-divide-by-zero
                     -fno-omit-frame-pointer
 FUZZ_FLAGS        = -g -O1 -fsanitize=fuzzer $(SAN_FLAGS)
 FUZZ_DEPS         = fuzz/fuzz_common.h $(HDR)
+# per harness: recon spends most of its time in loops over spikes, where
+# comparison tracing (CMP-guided mutation, of no use for spike bits) would
+# take 60% of the time; its inputs are at most 524 bytes.
+FUZZ_EXTRA_recon  = -fno-sanitize-coverage=trace-cmp
+FUZZ_LEN_recon    = 600
 SAN_ENV           = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 VALGRIND         ?= valgrind
 VALGRIND_FLAGS    = --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q
@@ -26,7 +31,7 @@ VALGRIND_FLAGS_ERR = --error-exitcode=99 --leak-check=full --errors-for-leak-kin
 # --- libFuzzer builds: build/fuzz/fuzz_<harness> ---------------------------
 $(BUILD)/fuzz/fuzz_%: fuzz/fuzz_%.c $(FUZZ_DEPS)
 	@mkdir -p $(BUILD)/fuzz
-	$(FUZZ_CC) $(WARN) -ffp-contract=off $(FUZZ_FLAGS) $< -o $@ $(LDLIBS)
+	$(FUZZ_CC) $(WARN) -ffp-contract=off $(FUZZ_FLAGS) $(FUZZ_EXTRA_$*) $< -o $@ $(LDLIBS)
 
 fuzz-build: $(addprefix $(BUILD)/fuzz/fuzz_,$(FUZZ_HARNESSES))
 
@@ -37,7 +42,8 @@ fuzz: fuzz-build
 	@set -e; for h in $(FUZZ_HARNESSES); do \
 	  mkdir -p $(BUILD)/fuzz/corpus-$$h; \
 	  echo "fuzz: $$h for $(FUZZ_SECONDS) s"; \
-	  $(SAN_ENV) $(BUILD)/fuzz/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -max_len=$(FUZZ_MAX_LEN) \
+	  len=$(FUZZ_MAX_LEN); [ $$h = recon ] && len=$(FUZZ_LEN_recon); \
+	  $(SAN_ENV) $(BUILD)/fuzz/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -max_len=$$len \
 	    -dict=fuzz/spkr.dict -artifact_prefix=$(BUILD)/fuzz/$$h- -print_final_stats=1 $(FUZZ_ARGS) \
 	    $(BUILD)/fuzz/corpus-$$h fuzz/corpus/$$h 2>&1 | tee $(BUILD)/fuzz/$$h.log | grep -E '^(#[0-9]+.*DONE|stat::number_of_executed_units|==[0-9]+==ERROR|SUMMARY)' || true; \
 	  if grep -qE '^==[0-9]+==ERROR|check failed|runtime error|deadly signal|Test unit written' $(BUILD)/fuzz/$$h.log; then \
