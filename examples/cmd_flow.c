@@ -47,6 +47,7 @@ int cmd_flow(int argc, char **argv) {
         rgb = (uint8_t *)malloc((size_t)3 * (size_t)wa * (size_t)ha);
         if (!rgb || spkr_flow_to_rgb(u, v, wa, ha, 0, rgb) != SPKR_OK || cli_write_png_atomic(vis, rgb, wa, ha, 3) != 0) {
             status = cli_data_error("%s: cannot write the flow picture", vis);
+            remove(out); /* a failed command leaves no output behind: not the .flo either */
             goto done;
         }
     }

@@ -37,6 +37,7 @@ absent() {
 
 # inputs: a 16x16 gradient image (binary PGM), 50 polls of it, broken variants
 { printf 'P5\n16 16\n255\n'; i=0; while [ $i -lt 256 ]; do printf "\\$(printf '%03o' $i)"; i=$((i+1)); done; } > "$T/img.pgm"
+{ printf 'P5\n16 16\n255\n'; i=0; while [ $i -lt 256 ]; do printf "\\$(printf '%03o' $((i * 7 % 256)))"; i=$((i+1)); done; } > "$T/img2.pgm"
 { printf 'P5\n3 3\n255\n'; printf '\000\100\200\300\377\000\100\200\300'; } > "$T/odd.pgm"
 "$TOOL" simulate "$T/img.pgm" -o "$T/s.dat" --frames 50 --seed 1 2>/dev/null || { echo "FAIL: cannot simulate the test input"; exit 1; }
 S="$T/s.dat"
@@ -122,6 +123,21 @@ row D22 2 "dir.dat: cannot write" -- "$TOOL" simulate "$T/img.pgm" -o "$T/dir.da
 row D23 2 "nodir/gt5.png: cannot write ground truth" -- "$TOOL" simulate "$T/img.pgm" -o "$T/d.dat" --frames 10 --gt-at 5 --gt-prefix "$T/nodir/gt"
 row D24 2 "nodir/demo.png: cannot write" -- "$TOOL" demo -o "$T/nodir/demo.png"
 absent D17-24 "$T/d.dat" "$T/gt5.png"
+# --- flow ---------------------------------------------------------------------
+F1="$T/img.pgm"; F2="$T/img2.pgm"
+row U44 1 "flow: usage: flow A.png B.png -o FLOW.flo" -- "$TOOL" flow
+row U45 1 "flow: usage: flow A.png B.png -o FLOW.flo" -- "$TOOL" flow "$F1" "$F2"
+row U46 1 "flow: -o needs a file name" -- "$TOOL" flow "$F1" "$F2" -o
+row U47 1 "flow: --vis needs a file name" -- "$TOOL" flow "$F1" "$F2" -o "$T/v.flo" --vis
+row U48 1 "flow: unknown option '--bogus'" -- "$TOOL" flow "$F1" "$F2" -o "$T/v.flo" --bogus
+row U49 1 "flow: more than two input images" -- "$TOOL" flow "$F1" "$F2" "$F1" -o "$T/v.flo"
+row D25 2 "nope.png: cannot read image" -- "$TOOL" flow "$F1" "$T/nope.png" -o "$T/v.flo"
+row D26 2 "bad.png: cannot read image" -- "$TOOL" flow "$T/bad.png" "$F2" -o "$T/v.flo"
+row D27 2 "img.pgm is 16x16 but" -- "$TOOL" flow "$F1" "$T/odd.pgm" -o "$T/v.flo"
+row D28 2 "nodir/v.flo: cannot write" -- "$TOOL" flow "$F1" "$F2" -o "$T/nodir/v.flo"
+row D29 2 "dir.dat: cannot write" -- "$TOOL" flow "$F1" "$F2" -o "$T/dir.dat"
+row D30 2 "nodir/v.png: cannot write the flow picture" -- "$TOOL" flow "$F1" "$F2" -o "$T/v.flo" --vis "$T/nodir/v.png"
+absent U44-D30 "$T/v.flo"
 [ -d "$T/dir.dat" ] && pass=$((pass+1)) || { fail=$((fail+1)); echo "FAIL: dir.dat replaced"; }
 
 # every documented row was run, and every row run is documented
