@@ -317,7 +317,83 @@ static void stress_frame_limit(void) {
     free(buf);
 }
 
+/* Flow between two images: u, v finite, confidence in [0, 1], the same bits
+   twice, and i1 warped back stays in [0, 255]. */
+static void stress_flow_pair(const float *i0, const float *i1, int w, int h, const spkr_flow_desc *d, const char *what) {
+    size_t n = (size_t)w * (size_t)h, k;
+    float *buf = (float *)malloc(7 * n * sizeof(float));
+    float *u = buf, *v = buf + n, *c = buf + 2 * n, *u2 = buf + 3 * n, *v2 = buf + 4 * n, *c2 = buf + 5 * n, *warped = buf + 6 * n;
+    int bad = 0;
+    CHECK(buf != NULL);
+    if (!buf) return;
+    CHECKF(spkr_flow(i0, i1, w, h, d, u, v, c) == SPKR_OK, "%s", what);
+    CHECKF(spkr_flow(i0, i1, w, h, d, u2, v2, c2) == SPKR_OK, "%s", what);
+    CHECKF(!memcmp(u, u2, n * sizeof(float)) && !memcmp(v, v2, n * sizeof(float)) && !memcmp(c, c2, n * sizeof(float)),
+           "%s: flow differs between two identical calls", what);
+    CHECK_OK(spkr_warp_bilinear(i1, w, h, u, v, warped, NULL));
+    for (k = 0; k < n; k++)
+        if (!isfinite(u[k]) || !isfinite(v[k]) || !(c[k] >= 0.0f && c[k] <= 1.0f) ||
+            !(warped[k] >= 0.0f && warped[k] <= 255.0f)) bad++;
+    CHECKF(bad == 0, "%s: %d pixels with non-finite flow, confidence outside [0, 1] or warped outside [0, 255]", what, bad);
+    free(buf);
+}
+
+/* Motion far beyond what the pyramid can reach (a 64x32 scene moved by 40 px
+   between the two reconstructions), flat and saturated images, a hard
+   checkerboard, one-pixel-wide and single-pixel images, and reconstructions
+   of very noisy spikes: the flow always stays finite and in range. */
+static void stress_flow(void) {
+    enum { W = 64, H = 32 };
+    static float scene[W * H], a[W * H], b[W * H], flat[W * H], white[W * H], checker[W * H];
+    spkr_image im;
+    spkr_sim_desc d;
+    spkr_stream s;
+    spkr_flow_desc fd;
+    float wr;
+    int x, y, k, variant;
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) {
+            scene[y * W + x] = (float)(((x / 4 + y / 4) % 2) * 200 + (x * 3) % 50);
+            flat[y * W + x] = 77.0f;
+            white[y * W + x] = 255.0f;
+            checker[y * W + x] = (float)(((x + y) % 2) * 255);
+        }
+    im.width = W; im.height = H; im.pixels = scene;
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.seed = 8; d.motion.vx = 4.0; d.motion.vy = -1.0;
+    CHECK_OK(spkr_simulate(&d, 120, &s));
+    wr = spkr_auto_white_rate(&s);
+    CHECK_OK(spkr_tfp(&s, 20, 21, a));
+    CHECK_OK(spkr_tfp(&s, 30, 21, b)); /* 40 px right, 10 px up */
+    for (k = 0; k < W * H; k++) { a[k] = fminf(255.0f, 255.0f * a[k] / wr); b[k] = fminf(255.0f, 255.0f * b[k] / wr); }
+    for (variant = 0; variant < 3; variant++) {
+        memset(&fd, 0, sizeof(fd));
+        if (variant == 1) { fd.levels = 1; fd.finest_level = -1; fd.confidence_fb = 1; } /* no pyramid at all */
+        if (variant == 2) { fd.levels = 6; fd.warps = 3; fd.smoothness = 0.01f; fd.presmooth = -1.0f; }
+        stress_flow_pair(a, b, W, H, &fd, "motion beyond the pyramid");
+    }
+    spkr_stream_free(&s);
+    memset(&fd, 0, sizeof(fd));
+    stress_flow_pair(flat, flat, W, H, &fd, "flat images");
+    stress_flow_pair(flat, white, W, H, &fd, "flat to white");
+    stress_flow_pair(white, checker, W, H, &fd, "white to checkerboard");
+    stress_flow_pair(checker, scene, W, H, &fd, "checkerboard to scene");
+    stress_flow_pair(scene, scene + 8, 8, 1, &fd, "8x1");
+    stress_flow_pair(scene, scene + 8, 1, 8, &fd, "1x8");
+    stress_flow_pair(scene, scene + 1, 1, 1, &fd, "1x1");
+    /* reconstructions of extreme sensor noise */
+    d.photons = 1.0f; d.dark = 1.0f; d.gain_spread = 1.0f; d.threshold_spread = 0.5f; d.hot_fraction = 0.5f;
+    CHECK_OK(spkr_simulate(&d, 60, &s));
+    CHECK_OK(spkr_tfi(&s, 10, 1, 0, a));
+    CHECK_OK(spkr_tfi(&s, 50, 3, 0, b));
+    for (k = 0; k < W * H; k++) { a[k] *= 255.0f; b[k] *= 255.0f; }
+    fd.confidence_fb = 1;
+    stress_flow_pair(a, b, W, H, &fd, "extreme noise");
+    spkr_stream_free(&s);
+}
+
 void test_stress(void) {
+    stress_flow();
     stress_frame_limit();
     stress_extreme_streams();
     stress_hot_dead();
