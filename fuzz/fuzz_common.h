@@ -201,4 +201,20 @@ FZ_FN void fz_check_decode(const uint8_t *data, size_t size, spkr_decode_desc de
     FZ_CHECK(as.live == 0);
 }
 
+/* The parameters every decoding harness ends its header with (orientation,
+   keep_whole_frames, max_frames as a signed byte, the allocation to fail,
+   first frame and count for the re-encoding), then fz_check_decode on the
+   rest of the input. */
+FZ_FN void fz_decode_rest(fz_reader *rd, spkr_decode_desc desc) {
+    long fail_at;
+    int first, count;
+    desc.format.orientation = fz_orientation(fz_byte(rd));
+    desc.keep_whole_frames = (int)(fz_byte(rd) & 1u);
+    desc.max_frames = (int)(signed char)fz_byte(rd);
+    fail_at = (long)fz_byte(rd);
+    first = (int)fz_byte(rd);
+    count = (int)fz_byte(rd);
+    fz_check_decode(rd->p, rd->n, desc, fail_at, first, count);
+}
+
 #endif

@@ -23,19 +23,11 @@
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     fz_reader rd;
     spkr_decode_desc desc;
-    long fail_at;
-    int first, count;
     rd.p = data;
     rd.n = size;
     memset(&desc, 0, sizeof(desc));
     desc.format.width = fz_dimension(fz_byte(&rd));
     desc.format.height = fz_dimension(fz_byte(&rd));
-    desc.format.orientation = fz_orientation(fz_byte(&rd));
-    desc.keep_whole_frames = (int)(fz_byte(&rd) & 1u);
-    desc.max_frames = (int)(signed char)fz_byte(&rd);
-    fail_at = (long)fz_byte(&rd);
-    first = (int)fz_byte(&rd);
-    count = (int)fz_byte(&rd);
-    fz_check_decode(rd.p, rd.n, desc, fail_at, first, count);
+    fz_decode_rest(&rd, desc);
     return 0;
 }
