@@ -2955,7 +2955,9 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
                 if ((r = spkr__mahtf_coarse(c, k + j * T, k, &cj)) != SPKR_OK) return r;
                 for (z = 0; z < n; z++) in->t1[z] = cj[z] * gs;
                 if (i >= 2) { /* initial guess: constant velocity from the previous knot */
-                    const float *pu = u - (size_t)sgn * n, *pv = v - (size_t)sgn * n;
+                    /* the previous knot is j - sgn: n floats back for sgn = +1, forward for -1
+                       (not u - (size_t)sgn * n: a pointer minus 2^64 - n is undefined) */
+                    const float *pu = sgn > 0 ? u - n : u + n, *pv = sgn > 0 ? v - n : v + n;
                     float s = (float)i / (float)(i - 1);
                     for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
                 }

@@ -1,7 +1,7 @@
 /* fuzz_recon.c - libFuzzer harness for reconstruction on tiny random streams:
    spkr_tfi (m 1..5), spkr_tfp, spkr_stream_count, spkr_auto_white_rate,
-   spkr_rate_to_gray, and optical flow (spkr_flow, spkr_warp_bilinear) between
-   two reconstructions.
+   spkr_rate_to_gray, optical flow (spkr_flow, spkr_warp_bilinear) between
+   two reconstructions, and MAHTF (spkr_mahtf, spkr_mahtf_init/frame/free).
 
    HOW TO RUN
        make fuzz FUZZ_SECONDS=60
@@ -19,6 +19,9 @@
        byte 8..11  flow options: levels, warps, iterations; smoothness and
                    presmooth; finest_level, confidence_fb, bit 3: run the
                    flow at all; second poll
+       byte 12..17 MAHTF options (method, window, radii and interval, fit
+                   window and block, ridge and occlusion, preliminary frames,
+                   interpolation, shortcuts); bit 4 of byte 10: run MAHTF
        the rest    the spike bits, frame after frame (zero once the input ends;
                    the unused high bits of a frame's last byte are kept)
    CHECKS
@@ -26,7 +29,9 @@
        header's description; TFP equal to the spike count over the clipped
        window; auto white rate in [1e-6, 1]; gray 0 for no light, 255 at the
        white rate; every call gives the same bytes twice; flow finite,
-       confidence in [0, 1], warping keeps gray levels in [0, 255]. */
+       confidence in [0, 1], warping keeps gray levels in [0, 255]; MAHTF
+       rates finite in [0, 1], a context reused for other key polls gives the
+       same bytes as a fresh one. */
 #define SPIKERECON_IMPLEMENTATION
 #include "fuzz_common.h"
 
@@ -86,6 +91,53 @@ static void fz_check_flow(const spkr_stream *s, int t, const unsigned *b, float 
     for (k = 0; k < n; k++) FZ_CHECK(isfinite(warped[k]) && warped[k] >= 0.0f && warped[k] <= 255.0f);
 }
 
+/* MAHTF of key poll t with options from the input: rates finite in [0, 1];
+   the one-shot call, a fresh context and a context that first served
+   another key poll give the same bytes. */
+static void fz_check_mahtf(const spkr_stream *s, int t, const unsigned *b) {
+    static const float ridges[4] = {0.0f, 1e-6f, 1.0f, 1e4f};
+    static const float occlusions[4] = {0.0f, -1.0f, 0.25f, 10.0f};
+    size_t n = (size_t)s->width * (size_t)s->height;
+    float a[64], b2[64], c[64];
+    spkr_mahtf_desc d, resolved;
+    spkr_mahtf_ctx ctx;
+    spkr_result r;
+    int other = (int)(b[5] % (unsigned)s->frames);
+    memset(&d, 0, sizeof(d));
+    d.method = (spkr_mahtf_method)(b[0] % 4u);
+    d.window = (int)(b[0] / 4u % 48u);
+    d.stf_radius = (int)(b[1] % 5u);
+    d.ltf_interval = (int)(b[1] / 5u % 9u);
+    d.ltf_radius = (int)(b[1] / 45u % 4u);
+    d.local_window = (int)(b[2] % 8u);
+    d.block = (int)(b[2] / 8u % 5u);
+    d.ridge = ridges[b[2] / 40u % 4u];
+    d.occlusion = occlusions[b[3] % 4u];
+    d.prelim = (spkr_prelim)(b[3] / 4u % 3u);
+    d.tfi_cycles = (int)(b[3] / 12u % 4u);
+    d.interp = (spkr_interp)(b[3] / 48u % 3u);
+    d.no_refine = (int)(b[4] & 1u);
+    d.force_full = (int)(b[4] >> 1 & 1u);
+    d.static_threshold = (float)(b[4] >> 2 & 3u) * 0.5f;
+    d.flow.iterations = 1 + (int)(b[4] >> 4 & 3u); /* a few sweeps: flow is not what is under test here */
+    d.flow.levels = 1 + (int)(b[4] >> 6 & 1u);
+    r = spkr_mahtf(s, t, &d, a);
+    if (spkr_mahtf_resolve(&d, &resolved) != SPKR_OK) { /* e.g. a derived ltf_radius above 8 */
+        FZ_CHECK(r == SPKR_ERROR_INVALID_ARGUMENT);
+        return;
+    }
+    FZ_CHECK(r == SPKR_OK);
+    fz_check_rates(a, n);
+    FZ_CHECK(spkr_mahtf_init(&ctx, s, &d) == SPKR_OK);
+    FZ_CHECK(spkr_mahtf_frame(&ctx, other, c) == SPKR_OK);
+    fz_check_rates(c, n);
+    FZ_CHECK(spkr_mahtf_frame(&ctx, t, b2) == SPKR_OK);
+    FZ_CHECK(!memcmp(a, b2, n * sizeof(float)));
+    FZ_CHECK(spkr_mahtf_frame(&ctx, s->frames, c) == SPKR_ERROR_OUT_OF_RANGE);
+    spkr_mahtf_free(&ctx);
+    spkr_mahtf_free(&ctx); /* twice is harmless */
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     fz_reader rd;
     spkr_stream s;
@@ -94,7 +146,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     float rate[64], again[64], white;
     uint8_t gray[64], gray2[64], frame[8];
     uint16_t counts[64];
-    unsigned flow_bytes[4];
+    unsigned flow_bytes[4], mahtf_bytes[6];
     size_t n, k;
     rd.p = data;
     rd.n = size;
@@ -108,6 +160,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     t0 = (int)fz_byte(&rd) - 8;
     t1 = (int)fz_byte(&rd) - 8;
     for (k = 0; k < 4; k++) flow_bytes[k] = fz_byte(&rd);
+    for (k = 0; k < 6; k++) mahtf_bytes[k] = fz_byte(&rd);
     n = (size_t)w * (size_t)h;
     FZ_CHECK(spkr_stream_init(&s, w, h, NULL) == SPKR_OK);
     for (f = 0; f < frames; f++) {
@@ -179,6 +232,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         if (rate[k] >= white) FZ_CHECK(gray[k] == 255);
     }
     if (flow_bytes[2] & 8u) fz_check_flow(&s, t, flow_bytes, white); /* flow is slower: some inputs only */
+    if (flow_bytes[2] & 16u) fz_check_mahtf(&s, t, mahtf_bytes);
     spkr_stream_free(&s);
     return 0;
 }
