@@ -392,7 +392,77 @@ static void stress_flow(void) {
     spkr_stream_free(&s);
 }
 
+/* MAHTF of key poll k twice: rates finite in [0, 1], identical bytes, gray in range. */
+static void stress_mahtf_key(const spkr_stream *s, int k, const spkr_mahtf_desc *d, const char *what) {
+    size_t n = (size_t)s->width * (size_t)s->height, i;
+    float *a = (float *)malloc(2 * n * sizeof(float)), *b;
+    uint8_t *g = (uint8_t *)malloc(n);
+    spkr_result r;
+    int bad = 0;
+    CHECK(a != NULL && g != NULL);
+    if (!a || !g) { free(a); free(g); return; }
+    b = a + n;
+    r = spkr_mahtf(s, k, d, a);
+    CHECKF(r == SPKR_OK, "%s, poll %d: %s", what, k, spkr_result_string(r));
+    CHECKF(spkr_mahtf(s, k, d, b) == SPKR_OK && !memcmp(a, b, n * sizeof(float)), "%s, poll %d: not deterministic", what, k);
+    for (i = 0; i < n; i++)
+        if (!(isfinite(a[i]) && a[i] >= 0.0f && a[i] <= 1.0f)) bad++;
+    CHECKF(bad == 0, "%s, poll %d: %d rates not finite or outside [0, 1]", what, k, bad);
+    spkr_rate_to_gray(a, n, spkr_auto_white_rate(s), g);
+    free(a);
+    free(g);
+}
+
+/* MAHTF where its least-squares weight fit is degenerate (every tap the same:
+   empty, saturated and constant scenes; a one-pixel fitting window; no ridge
+   to speak of), with hot pixels, extreme noise, and motion far beyond what
+   the flow pyramid reaches; every method, both kinds of preliminary frames,
+   both interpolators; at the first, middle and last poll. */
+static void stress_mahtf(void) {
+    enum { W = 32, H = 16, N = 72 };
+    static float scene[W * H];
+    spkr_image im;
+    spkr_sim_desc sd;
+    spkr_stream s;
+    spkr_mahtf_desc d;
+    int c, x, y, v;
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) scene[y * W + x] = (float)(((x / 4 + y / 4) % 2) * 180 + 30);
+    im.width = W; im.height = H; im.pixels = scene;
+    for (c = 0; c < 6; c++) {
+        const char *what = "?";
+        memset(&sd, 0, sizeof(sd));
+        sd.images = &im; sd.image_count = 1; sd.seed = 40 + c;
+        if (c == 0) { CHECK(stress_make(&s, W, H, N, fill_zero, NULL)); what = "mahtf, no spikes"; }
+        else if (c == 1) { CHECK(stress_make(&s, W, H, N, fill_one, NULL)); what = "mahtf, spikes at every poll"; }
+        else if (c == 2) { /* constant gray: all taps equal */
+            static float flat[W * H];
+            int k;
+            for (k = 0; k < W * H; k++) flat[k] = 128.0f;
+            im.pixels = flat;
+            CHECK_OK(spkr_simulate(&sd, N, &s));
+            im.pixels = scene;
+            what = "mahtf, constant scene";
+        } else if (c == 3) { sd.hot_fraction = 0.2f; CHECK_OK(spkr_simulate(&sd, N, &s)); what = "mahtf, hot pixels"; }
+        else if (c == 4) {
+            sd.photons = 1.0f; sd.dark = 1.0f; sd.gain_spread = 1.0f; sd.threshold_spread = 0.5f;
+            CHECK_OK(spkr_simulate(&sd, N, &s));
+            what = "mahtf, extreme noise";
+        } else { sd.motion.vx = 6.0; sd.motion.vy = 2.0; CHECK_OK(spkr_simulate(&sd, N, &s)); what = "mahtf, 48 px between taps"; }
+        for (v = 0; v < 4; v++) {
+            memset(&d, 0, sizeof(d));
+            if (v == 1) { d.local_window = 1; d.block = 1; d.ridge = 1e-6f; d.force_full = 1; } /* underdetermined fits */
+            if (v == 2) { d.method = SPKR_MAHTF_STF_ONLY; d.prelim = SPKR_PRELIM_SPIKES; d.interp = SPKR_INTERP_BICUBIC; }
+            if (v == 3) { d.method = SPKR_MAHTF_LTF_ONLY; d.occlusion = -1.0f; d.tfi_cycles = 3; d.ltf_interval = 4; }
+            stress_mahtf_key(&s, N / 2, &d, what);
+            if (v == 0) { stress_mahtf_key(&s, 0, &d, what); stress_mahtf_key(&s, N - 1, &d, what); }
+        }
+        spkr_stream_free(&s);
+    }
+}
+
 void test_stress(void) {
+    stress_mahtf();
     stress_flow();
     stress_frame_limit();
     stress_extreme_streams();
