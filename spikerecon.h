@@ -503,7 +503,7 @@ typedef spkr_result (*spkr_flow_provider_fn)(void *user, int poll0, int poll1, c
 typedef struct spkr_mahtf_desc {
     spkr_mahtf_method method;
     int window;          /* temporal window in polls; 0 = 40. Sets ltf_radius when that is 0:
-                            r_l = max(1, (window/2) / ltf_interval) */
+                            r_l = (window/2) / ltf_interval, clamped to 1..8 */
     int stf_radius;      /* r_s, polls; 0 = 6 (LTF_ONLY uses 0 regardless) */
     float stf_sigma;     /* Gaussian sigma of eq. 17, polls; 0 = stf_radius / 2 */
     int ltf_interval;    /* T, polls between LTF taps; 0 = 8 */
@@ -2471,7 +2471,10 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
     if (d.stf_radius == 0) d.stf_radius = 6;
     if (d.stf_sigma == 0.0f) d.stf_sigma = (float)d.stf_radius / 2.0f;
     if (d.ltf_interval == 0) d.ltf_interval = 8;
-    if (d.ltf_radius == 0) d.ltf_radius = (d.window / 2) / d.ltf_interval < 1 ? 1 : (d.window / 2) / d.ltf_interval;
+    if (d.ltf_radius == 0) { /* derived from the window: clamped, so that a zero (default) field is never refused */
+        d.ltf_radius = (d.window / 2) / d.ltf_interval;
+        d.ltf_radius = d.ltf_radius < 1 ? 1 : (d.ltf_radius > SPKR__MAHTF_MAX_RADIUS ? SPKR__MAHTF_MAX_RADIUS : d.ltf_radius);
+    }
     if (d.local_window == 0) d.local_window = 25;
     if (d.local_window % 2 == 0) d.local_window++;
     if (d.block == 0) d.block = 8;

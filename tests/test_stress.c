@@ -429,6 +429,17 @@ static void stress_mahtf(void) {
     for (y = 0; y < H; y++)
         for (x = 0; x < W; x++) scene[y * W + x] = (float)(((x / 4 + y / 4) % 2) * 180 + 30);
     im.width = W; im.height = H; im.pixels = scene;
+    /* a default ltf_radius derived from a short interval is clamped to 8, not refused */
+    memset(&d, 0, sizeof(d));
+    d.ltf_interval = 1;
+    {
+        spkr_mahtf_desc rd;
+        CHECK_OK(spkr_mahtf_resolve(&d, &rd));
+        CHECK(rd.ltf_radius == 8);
+        d.window = 3;
+        CHECK_OK(spkr_mahtf_resolve(&d, &rd));
+        CHECK(rd.ltf_radius == 1);
+    }
     for (c = 0; c < 6; c++) {
         const char *what = "?";
         memset(&sd, 0, sizeof(sd));
