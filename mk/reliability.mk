@@ -12,9 +12,11 @@ FUZZ_SECONDS     ?= 60
 FUZZ_SMOKE_SECONDS ?= 20
 FUZZ_MAX_LEN     ?= 4096
 FUZZ_ARGS        ?=
-SAN_FLAGS         = -fsanitize=address,undefined -fsanitize=float-divide-by-zero -fno-sanitize-recover=all \
-                    -fno-omit-frame-pointer
-FUZZ_FLAGS        = -g -O1 -fsanitize=fuzzer $(SAN_FLAGS)
+SAN_FLAGS         = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+# the fuzz and replay builds also trap float division by zero: the library
+# never divides by zero (tests may, to make a NaN on purpose)
+FUZZ_SAN_FLAGS    = $(SAN_FLAGS) -fsanitize=float-divide-by-zero
+FUZZ_FLAGS        = -g -O1 -fsanitize=fuzzer $(FUZZ_SAN_FLAGS)
 FUZZ_DEPS         = fuzz/fuzz_common.h $(HDR)
 # per harness: recon spends most of its time in loops over spikes, where
 # comparison tracing (CMP-guided mutation, of no use for spike bits) would
@@ -57,7 +59,7 @@ fuzz-smoke:
 # --- replay mains: gcc (any C compiler), no libFuzzer -----------------------
 $(BUILD)/replay_%: fuzz/fuzz_%.c fuzz/replay_main.c $(FUZZ_DEPS)
 	@mkdir -p $(BUILD)
-	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) fuzz/replay_main.c $< -o $@ $(LDLIBS)
+	$(CC) $(ALL_CFLAGS) $(FUZZ_SAN_FLAGS) fuzz/replay_main.c $< -o $@ $(LDLIBS)
 
 fuzz-replay: $(addprefix $(BUILD)/replay_,$(FUZZ_HARNESSES))
 	@set -e; for h in $(FUZZ_HARNESSES); do \
