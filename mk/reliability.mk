@@ -12,6 +12,7 @@ FUZZ_SECONDS     ?= 60
 FUZZ_SMOKE_SECONDS ?= 20
 FUZZ_MAX_LEN     ?= 4096
 FUZZ_ARGS        ?=
+FUZZ_NICE        ?= nice -n 10
 SAN_FLAGS         = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 # the fuzz and replay builds also trap float division by zero: the library
 # never divides by zero (tests may, to make a NaN on purpose)
@@ -37,7 +38,7 @@ $(BUILD)/fuzz/fuzz_%: fuzz/fuzz_%.c $(FUZZ_DEPS)
 
 fuzz-build: $(addprefix $(BUILD)/fuzz/fuzz_,$(FUZZ_HARNESSES))
 
-# One process at a time; new inputs go to build/fuzz/corpus-<harness>, the
+# One process at a time (niced); new inputs go to build/fuzz/corpus-<harness>, the
 # committed seeds in fuzz/corpus/<harness> are only read. Findings are written
 # as build/fuzz/<harness>-crash-*; copy them to fuzz/corpus/<harness>/ once fixed.
 fuzz: fuzz-build
@@ -45,7 +46,7 @@ fuzz: fuzz-build
 	  mkdir -p $(BUILD)/fuzz/corpus-$$h; \
 	  echo "fuzz: $$h for $(FUZZ_SECONDS) s"; \
 	  len=$(FUZZ_MAX_LEN); [ $$h = recon ] && len=$(FUZZ_LEN_recon); \
-	  $(SAN_ENV) $(BUILD)/fuzz/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -max_len=$$len \
+	  $(SAN_ENV) $(FUZZ_NICE) $(BUILD)/fuzz/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -max_len=$$len \
 	    -dict=fuzz/spkr.dict -artifact_prefix=$(BUILD)/fuzz/$$h- -print_final_stats=1 $(FUZZ_ARGS) \
 	    $(BUILD)/fuzz/corpus-$$h fuzz/corpus/$$h 2>&1 | tee $(BUILD)/fuzz/$$h.log | grep -E '^(#[0-9]+.*DONE|stat::number_of_executed_units|==[0-9]+==ERROR|SUMMARY)' || true; \
 	  if grep -qE '^==[0-9]+==ERROR|check failed|runtime error|deadly signal|Test unit written' $(BUILD)/fuzz/$$h.log; then \
