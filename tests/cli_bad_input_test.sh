@@ -81,9 +81,9 @@ row U28 1 "simulate: unknown option '--bogus'" -- "$TOOL" simulate "$T/img.pgm" 
 absent U17-28 "$T/u.dat"
 row U29 1 "usage: spikerecon reconstruct FILE" -- "$TOOL" reconstruct "$S" -W 16 -H 16 -o "$T/u.png"
 row U30 1 "usage: spikerecon reconstruct FILE" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 --from 1 --to 2 -o "$T/u.png"
-row U31 1 "--method: 'magic' is not one of tfi, tfp" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method magic --at 1 -o "$T/u.png"
+row U31 1 "--method: 'magic' is not one of" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method magic --at 1 -o "$T/u.png"
 row U32 1 "--window: '0' is not a whole number in [1, 65535]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --window 0 --at 1 -o "$T/u.png"
-row U33 1 "--tfi-m: '0' is not a whole number in [1, 1000]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method tfi --tfi-m 0 --at 1 -o "$T/u.png"
+row U33 1 "--tfi-m: '0' is not a whole number in [1, 64]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method tfi --tfi-m 0 --at 1 -o "$T/u.png"
 row U34 1 "--search: '0' is not a whole number in [1, 65535]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method tfi --search 0 --at 1 -o "$T/u.png"
 row U35 1 "--rate: '0' is not a number in [1e-06, 1]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --rate 0 --at 1 -o "$T/u.png"
 row U36 1 "--at: '-1' is not a whole number" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at -1 -o "$T/u.png"
@@ -94,6 +94,12 @@ row U40 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 1
 row U41 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u%d%d.png"
 row U42 1 "--gt compares one frame: use it with --at" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u%d.png" --gt "$T/img.pgm"
 row U43 1 "usage: spikerecon demo" -- "$TOOL" demo --bogus
+row U50 1 "--preset: 'turbo' is not a valid choice" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --preset turbo
+row U51 1 "--interp: 'nearest' is not a valid choice" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --interp nearest
+row U52 1 "--prelim: 'raw' is not a valid choice" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --prelim raw
+row U53 1 "--ridge: '0' is not a number in [1e-06, 1e+06]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ridge 0
+row U54 1 "--ltf-radius: '9' is not a whole number in [1, 8]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ltf-radius 9
+row U55 1 "--local-window: '2' is not a whole number in [3, 255]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --local-window 2
 absent U29-43 "$T/u.png" "$T/u1.png" "$T/u%s.png"
 
 # --- bad data (status 2) ----------------------------------------------------
