@@ -6,7 +6,7 @@
 #   make sanitize              the test runner and CLI tests under ASan/UBSan
 #   make valgrind              memcheck of build/spikerecon: info, simulate, reconstruct
 
-FUZZ_HARNESSES    = decode push rowtag recon flo
+FUZZ_HARNESSES    = decode push rowtag recon flo framer
 FUZZ_CC          ?= clang
 FUZZ_SECONDS     ?= 60
 FUZZ_SMOKE_SECONDS ?= 20
