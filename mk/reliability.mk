@@ -84,7 +84,8 @@ sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon
 # --- valgrind memcheck of the command-line tool ----------------------------
 # A 16x16 gray gradient as a binary PGM (stb_image reads PNM), simulated for
 # 60 polls, then described and reconstructed (TFI, TFP, multi-cycle TFI with a
-# ground truth, a range); a noisy moving simulation with ground truth; and four
+# ground truth, a range, MAHTF one poll and a range); flow between two
+# reconstructions; a noisy moving simulation with ground truth; and four
 # error paths, which must exit 2 without a valgrind error or leak.
 VG_DIR = $(BUILD)/valgrind
 valgrind: $(BUILD)/spikerecon
@@ -96,7 +97,10 @@ valgrind: $(BUILD)/spikerecon
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfi --at 30 -o $(VG_DIR)/tfi.png
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfp --at 30 -o $(VG_DIR)/tfp.png
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfi --tfi-m 3 --at 20 -o $(VG_DIR)/gt.png --gt $(VG_DIR)/scene.pgm
-	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --from 0 --to 50 --step 10 -o $(VG_DIR)/f%02d.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfp --from 0 --to 50 --step 10 -o $(VG_DIR)/f%02d.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method mahtf --at 30 -o $(VG_DIR)/mahtf.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method mahtf --preset fast --from 20 --to 40 --step 10 -o $(VG_DIR)/m%02d.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon flow $(VG_DIR)/tfi.png $(VG_DIR)/tfp.png -o $(VG_DIR)/f.flo --vis $(VG_DIR)/f.png
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/n.dat --frames 20 --photons 5 --dark 0.1 --hot 0.1 --vx 0.3 --rot 2 --gt-at 1,2 --gt-prefix $(VG_DIR)/gt_
 	@# error paths: status 2 from the tool, 99 would be a valgrind error
 	head -c 100 $(VG_DIR)/s.dat > $(VG_DIR)/cut.dat
