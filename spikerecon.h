@@ -346,8 +346,15 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
    Where fewer than m spikes are found on a side, the spikes found (at most m
    on each side, inside the search window) are used: (count-1) / (last - first) for count >= 2, and
    1 / (2*search) for a single spike (the longest interval); no spike at all
-   gives 0. */
+   gives 0. Uses scratch memory from the stream's allocator (about 1 MB, more only
+   for m and search in the tens of thousands; SPKR_ERROR_OUT_OF_MEMORY when that fails). */
 SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate);
+/* TFI of every poll t in [t0, t0 + count), frame-major: poll t0 + i goes to
+   rate[i*W*H .. (i+1)*W*H) (count*W*H floats). Bit for bit the same as calling
+   spkr_tfi for each poll (spkr_tfi is this function with count 1), but one
+   sweep through the spikes serves the whole range (docs/mahtf.md, "Speed").
+   The range must lie in the stream. */
+SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, int m, int search, float *rate);
 
 /* gray = 255 * rate / white_rate, rounded and clamped to 0..255. */
 SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray);
@@ -511,7 +518,7 @@ typedef enum spkr_mahtf_preset {
     SPKR_PRESET_DEFAULT = 0, /* = SPKR_PRESET_BALANCED */
     SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp */
     SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25 */
-    SPKR_PRESET_QUALITY      /* window 56 (three LTF taps each side), bicubic sampling */
+    SPKR_PRESET_QUALITY      /* window 64 (four LTF taps each side), bicubic sampling */
 } spkr_mahtf_preset;
 
 /* All fields zero = the paper's defaults. */
@@ -526,7 +533,7 @@ typedef struct spkr_mahtf_desc {
     int ltf_radius;      /* r_l, taps each side; 0 = from window; at most 8 */
     int local_window;    /* side of the square fitting window Omega, pixels; 0 = 25 (odd) */
     int block;           /* weights are fitted every `block` pixels and blended; 0 = 8 */
-    float ridge;         /* eta of eq. 19 relative to the estimated noise variance; 0 = 1 */
+    float ridge;         /* eta of eq. 19 relative to the estimated noise variance; 0 = 10 */
     float occlusion;     /* a tap whose local residual exceeds this many noise deviations is
                             dropped at that pixel; 0 = 3; negative = no occlusion check */
     spkr_prelim prelim;
@@ -1589,6 +1596,25 @@ static spkr_result spkr__check_poll(const spkr_stream *s, int t, const void *out
     return SPKR_OK;
 }
 
+/* 64 pixels i..i+63 (i a multiple of 8) at one poll as a 64-bit word (bit j
+   = pixel i + j), from the nby <= 8 bytes that hold them. */
+static uint64_t spkr__tfi_word(const uint8_t *p, int nby) {
+    uint64_t v = 0;
+    int b;
+    if (nby == 8)
+        return (uint64_t)p[0] | (uint64_t)p[1] << 8 | (uint64_t)p[2] << 16 | (uint64_t)p[3] << 24 |
+               (uint64_t)p[4] << 32 | (uint64_t)p[5] << 40 | (uint64_t)p[6] << 48 | (uint64_t)p[7] << 56;
+    for (b = 0; b < nby; b++) v |= (uint64_t)p[b] << (8 * b);
+    return v;
+}
+/* Index of the single set bit of x (a power of two): de Bruijn multiplication. */
+static int spkr__bit_index(uint64_t x) {
+    static const unsigned char idx[64] = {
+        0, 1, 48, 2, 57, 49, 28, 3, 61, 58, 50, 42, 38, 29, 17, 4, 62, 55, 59, 36, 53, 51, 43, 22, 45, 39, 33, 30, 24, 18, 12, 5,
+        63, 47, 56, 27, 60, 41, 37, 16, 54, 35, 52, 21, 44, 32, 23, 11, 46, 26, 40, 15, 34, 20, 31, 10, 25, 14, 19, 9, 13, 8, 7, 6};
+    return idx[(x * 0x03F79D71B4CB0A89ull) >> 58];
+}
+
 SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rate) {
     size_t n, k;
     int t0, t1, tt;
@@ -1601,57 +1627,188 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rat
     t0 = spkr__clampi(t - window / 2, 0, s->frames);
     t1 = spkr__clampi(t - window / 2 + window, 0, s->frames);
     memset(rate, 0, n * sizeof(float));
-    for (tt = t0; tt < t1; tt++) {
+    for (tt = t0; tt < t1; tt++) { /* counts (exact in float), visiting only the spikes */
         const uint8_t *f = s->bits + (size_t)tt * s->frame_bytes;
-        for (k = 0; k < n; k++) rate[k] += (float)((f[k >> 3] >> (k & 7)) & 1);
+        for (k = 0; k < n; k += 64) {
+            size_t lim = n - k < 64 ? n - k : 64;
+            uint64_t v = spkr__tfi_word(f + (k >> 3), (int)((lim + 7) >> 3));
+            if (lim < 64) v &= ((uint64_t)1 << lim) - 1u; /* bits past the last pixel */
+            while (v) {
+                uint64_t low = v & (~v + 1u);
+                rate[k + (size_t)spkr__bit_index(low)] += 1.0f;
+                v ^= low;
+            }
+        }
     }
     inv = 1.0f / (float)(t1 - t0); /* t1 > t0: t is inside the stream and window >= 1 */
     for (k = 0; k < n; k++) rate[k] *= inv;
     return SPKR_OK;
 }
 
-SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate) {
-    size_t n, k;
-    int lo, hi;
-    spkr_result r = spkr__check_poll(s, t, rate);
-    if (r != SPKR_OK) return r;
-    if (m < 0 || search < 0 || m > 65535 || search > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (m == 0) m = 1;
-    if (search == 0) search = 40;
-    n = (size_t)s->width * (size_t)s->height;
-    lo = t - search < 0 ? 0 : t - search;                          /* earliest poll searched */
-    hi = t + search - 1 >= s->frames ? s->frames - 1 : t + search - 1; /* latest poll searched */
-    for (k = 0; k < n; k++) {
-        size_t byte = k >> 3;
-        unsigned bit = (unsigned)(k & 7);
-        int before = 0, after = 0, first = -1, last = -1, q;
-        /* m-th spike before t (k < t) */
-        for (q = t - 1; q >= lo && before < m; q--)
-            if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { before++; first = q; }
-        /* m-th spike at or after t */
-        for (q = t; q <= hi && after < m; q++)
-            if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { after++; last = q; }
-        if (before == m && after == m) rate[k] = (float)(2 * m - 1) / (float)(last - first);
-        else {
-            int count = before + after;
-            if (count >= 2) {
-                if (first < 0) { /* all found spikes after t: first is the earliest of them */
-                    for (q = t; q <= hi; q++)
-                        if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { first = q; break; }
-                }
-                if (last < 0) { /* all before t: last is the latest of them */
-                    for (q = t - 1; q >= lo; q--)
-                        if ((s->bits[(size_t)q * s->frame_bytes + byte] >> bit) & 1) { last = q; break; }
-                }
-                rate[k] = (float)(count - 1) / (float)(last - first);
-            } else if (count == 1) {
-                rate[k] = 1.0f / (float)(2 * search); /* one spike in the window: the longest interval */
-            } else {
-                rate[k] = 0.0f;
+/* ---- TFI over a range of polls (spkr_tfi is the range of one poll) ------
+   Per pixel, the rate at t needs the nearest R = min(m, search) spikes before
+   t (inside [t - search, t - 1]) and the nearest R at or after t (inside
+   [t, t + search - 1]); a window of search polls cannot hold more. For a
+   range [t0, t1] and a chunk of pixels:
+     forward:  a register per pixel holds its nearest spikes before t, nearest
+               first: filled at t0 by scanning back from t0 - 1 (8 pixels at a
+               time, stopping once all 8 have R), then advanced one poll at a
+               time (a spike at t shifts the register and becomes entry 0). At
+               each t it gives how many lie in the window (b), the farthest of
+               those (F) and the nearest (P1), recorded per output poll;
+     backward: the same for the spikes at or after t, filled at t1 by scanning
+               forward, then moved back to t0: count a, farthest L, nearest N1;
+               and the two sides combine into the rate:
+       c = a + b >= 2:  (c - 1) / (last - first), first = b ? F : N1,
+                        last = a ? L : P1            (c = 2m: eq. 9)
+       c == 1:          1 / (2 search);   c == 0:  0.
+   Pixels go in chunks of whole bytes and output polls in runs, so the scratch
+   stays near SPKR__TFI_BUDGET bytes whatever the stream; the inner loops run
+   over the pixels of a chunk, reading each frame's bytes in order. */
+#define SPKR__TFI_BUDGET (1 << 20) /* scratch bytes aimed at (L2-sized) */
+#define SPKR__TFI_RUN 256          /* most output polls per sweep */
+#define SPKR__TFI_PAST (-(1 << 30))  /* "no spike" before: below every t - search (>= -65535) */
+#define SPKR__TFI_FUTURE (1 << 30)   /* "no spike" after: above every t + search - 1 */
+
+/* Fills the registers (R rows of cap ints, for npix pixels) with the first R
+   spikes of each pixel met scanning polls q0, q0 + dir, ... for `steps`
+   polls (the nearest first); rows not reached hold `none`. Scans 64 pixels at
+   a time and stops as soon as all of them have R. */
+static void spkr__tfi_fill(int *reg, int R, size_t cap, const uint8_t *bits, size_t fb, int npix, int q0, int steps,
+                           int dir, int none) {
+    int i, r, st;
+    int cnt[64]; /* spikes found per pixel of the word */
+    for (r = 0; r < R; r++) for (i = 0; i < npix; i++) reg[(size_t)r * cap + (size_t)i] = none;
+    for (i = 0; i < npix; i += 64) {
+        int lim = npix - i < 64 ? npix - i : 64, nby = (lim + 7) >> 3, q = q0;
+        uint64_t pending = lim == 64 ? ~(uint64_t)0 : (((uint64_t)1 << lim) - 1u); /* pixels that want spikes */
+        const uint8_t *col = bits + (i >> 3);
+        int *row = reg + i;
+        memset(cnt, 0, sizeof(cnt));
+        for (st = 0; st < steps && pending; st++, q += dir) {
+            uint64_t v = spkr__tfi_word(col + (size_t)q * fb, nby) & pending;
+            while (v) {
+                uint64_t low = v & (~v + 1u);
+                int j = spkr__bit_index(low);
+                v ^= low;
+                row[(size_t)cnt[j] * cap + (size_t)j] = q;
+                if (++cnt[j] == R) pending ^= low;
             }
         }
     }
+}
+
+/* Advances the registers by one poll q (the chunk's bytes f): a pixel that
+   fired shifts its register outwards and takes q as entry 0. */
+static void spkr__tfi_push(int *reg, int R, size_t cap, const uint8_t *f, int npix, int q) {
+    int i, r;
+    for (i = 0; i < npix; i += 64) {
+        int lim = npix - i < 64 ? npix - i : 64;
+        uint64_t v = spkr__tfi_word(f + (i >> 3), (lim + 7) >> 3);
+        if (lim < 64) v &= ((uint64_t)1 << lim) - 1u; /* bits past the last pixel */
+        while (v) {
+            uint64_t low = v & (~v + 1u);
+            size_t z = (size_t)(i + spkr__bit_index(low));
+            v ^= low;
+            for (r = R - 1; r > 0; r--) reg[(size_t)r * cap + z] = reg[(size_t)(r - 1) * cap + z];
+            reg[z] = q;
+        }
+    }
+}
+
+/* How many register entries lie within [lo, hi] (entries are sorted from the
+   nearest outwards, so those inside come first) and the farthest of them,
+   into cnt[] and far[] for the npix pixels. */
+static void spkr__tfi_window(const int *reg, int R, size_t cap, int npix, int lo, int hi, int *cnt, int *far) {
+    int i, r;
+    for (i = 0; i < npix; i++) { /* entry 0 */
+        int in = reg[i] >= lo && reg[i] <= hi;
+        cnt[i] = in;
+        far[i] = in ? reg[i] : 0;
+    }
+    for (r = 1; r < R; r++) {
+        const int *e = reg + r * cap;
+        for (i = 0; i < npix; i++) {
+            int in = e[i] >= lo && e[i] <= hi;
+            cnt[i] += in;
+            far[i] = in ? e[i] : far[i];
+        }
+    }
+}
+
+/* One run: output polls [t0, t0 + count) of the pixels [k0, k0 + npix). */
+static void spkr__tfi_run(const spkr_stream *s, int t0, int count, int R, int search, size_t k0, int npix, size_t cap,
+                          int *scratch, float *rate) {
+    size_t n = (size_t)s->width * (size_t)s->height, fb = s->frame_bytes, o;
+    int *reg = scratch, *sb = reg + (size_t)R * cap, *sf = sb + (size_t)count * cap, *sp = sf + (size_t)count * cap;
+    int *a = sp + (size_t)count * cap, *lst = a + cap;
+    const uint8_t *bits = s->bits + (k0 >> 3);
+    int q, i, t1 = t0 + count - 1;
+    int qlo = t0 - search < 0 ? 0 : t0 - search;                              /* earliest poll read */
+    int qhi = t1 + search - 1 >= s->frames ? s->frames - 1 : t1 + search - 1; /* latest poll read */
+    float one = 1.0f / (float)(2 * search); /* a single spike in the window: the longest interval */
+    /* forward: the spikes before each output poll */
+    spkr__tfi_fill(reg, R, cap, bits, fb, npix, t0 - 1, t0 - qlo, -1, SPKR__TFI_PAST);
+    for (q = t0; q <= t1; q++) {
+        o = (size_t)(q - t0) * cap;
+        if (q > t0) spkr__tfi_push(reg, R, cap, bits + (size_t)(q - 1) * fb, npix, q - 1);
+        spkr__tfi_window(reg, R, cap, npix, q - search, q - 1, sb + o, sf + o);
+        for (i = 0; i < npix; i++) sp[o + (size_t)i] = reg[i];
+    }
+    /* backward: the spikes at or after each output poll, and the rate */
+    spkr__tfi_fill(reg, R, cap, bits, fb, npix, t1, qhi - t1 + 1, 1, SPKR__TFI_FUTURE);
+    for (q = t1; q >= t0; q--) {
+        float *out = rate + (size_t)(q - t0) * n + k0;
+        o = (size_t)(q - t0) * cap;
+        if (q < t1) spkr__tfi_push(reg, R, cap, bits + (size_t)q * fb, npix, q);
+        spkr__tfi_window(reg, R, cap, npix, q, q + search - 1, a, lst);
+        for (i = 0; i < npix; i++) {
+            int b = sb[o + (size_t)i], c = a[i] + b;
+            int first = b > 0 ? sf[o + (size_t)i] : reg[i];  /* nearest spike at or after t when none before */
+            int last = a[i] > 0 ? lst[i] : sp[o + (size_t)i]; /* nearest spike before t when none after */
+            /* c >= 2: first < last are two distinct spikes; otherwise the
+               placeholder 1 keeps the unused quotient finite */
+            int d = c >= 2 ? last - first : 1;
+            float v = (float)(c - 1) / (float)d;
+            out[i] = c >= 2 ? v : (c == 1 ? one : 0.0f);
+        }
+    }
+}
+
+SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, int m, int search, float *rate) {
+    size_t n, cap, per, ints, k0;
+    int R, run, t;
+    int *scratch;
+    spkr_result r = spkr__check_poll(s, t0, rate);
+    if (r != SPKR_OK) return r;
+    if (count < 1 || m < 0 || search < 0 || m > 65535 || search > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (count > s->frames - t0) return SPKR_ERROR_OUT_OF_RANGE;
+    if (m == 0) m = 1;
+    if (search == 0) search = 40;
+    n = (size_t)s->width * (size_t)s->height;
+    R = m < search ? m : search;
+    run = count < SPKR__TFI_RUN ? count : SPKR__TFI_RUN;
+    /* ints per pixel of a chunk: the register (R), b / F / P1 per output poll, a and L */
+    per = (size_t)R + 3u * (size_t)run + 2u;
+    cap = (size_t)SPKR__TFI_BUDGET / sizeof(int) / per;
+    cap = cap < 8 ? 8 : cap & ~(size_t)7; /* whole bytes of every frame */
+    if (cap > ((n + 7) & ~(size_t)7)) cap = (n + 7) & ~(size_t)7;
+    if (!spkr__mul_size(per, cap, &ints)) return SPKR_ERROR_TOO_BIG;
+    scratch = ints <= SIZE_MAX / sizeof(int) ? (int *)spkr__alloc(&s->allocator, ints * sizeof(int)) : NULL;
+    if (!scratch) return SPKR_ERROR_OUT_OF_MEMORY;
+    for (k0 = 0; k0 < n; k0 += cap) {
+        int npix = n - k0 < cap ? (int)(n - k0) : (int)cap;
+        for (t = t0; t < t0 + count; t += run) {
+            int c = t0 + count - t < run ? t0 + count - t : run;
+            spkr__tfi_run(s, t, c, R, search, k0, npix, cap, scratch, rate + (size_t)(t - t0) * n);
+        }
+    }
+    spkr__free(&s->allocator, scratch);
     return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate) {
+    return spkr_tfi_range(s, t, 1, m, search, rate);
 }
 
 SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray) {
@@ -2505,30 +2662,39 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 /* In-place mean over the (2r+1)^2 box around each pixel, the box clipped to
    the image (so the mean is over the pixels that exist: no dark borders).
    Running sums in double: a float sum over a 25-wide window of values around
-   1e-2 would lose ~1e-7 relative per step, which adds up over a 400-px row. */
-static void spkr__box_mean(float *img, int w, int h, int r, float *tmp) {
-    int x, y;
+   1e-2 would lose ~1e-7 relative per step, which adds up over a 400-px row.
+   The vertical pass keeps one running sum per column (col, w doubles) and
+   moves all of them a row at a time: each column sees the same additions in
+   the same order as a column-by-column walk, with memory read row by row. */
+static void spkr__box_mean(float *img, int w, int h, int r, float *tmp, double *col) {
+    int x, y, lo = 0, hi = -1;
     for (y = 0; y < h; y++) {
         const float *row = img + (size_t)y * w;
         float *out = tmp + (size_t)y * w;
         double s = 0.0;
-        int lo = 0, hi = -1;
+        int l = 0, u = -1;
         for (x = 0; x < w; x++) {
             int nlo = x - r < 0 ? 0 : x - r, nhi = x + r >= w ? w - 1 : x + r;
-            while (hi < nhi) s += row[++hi];
-            while (lo < nlo) s -= row[lo++];
-            out[x] = (float)(s / (double)(hi - lo + 1));
+            while (u < nhi) s += row[++u];
+            while (l < nlo) s -= row[l++];
+            out[x] = (float)(s / (double)(u - l + 1));
         }
     }
-    for (x = 0; x < w; x++) {
-        double s = 0.0;
-        int lo = 0, hi = -1;
-        for (y = 0; y < h; y++) {
-            int nlo = y - r < 0 ? 0 : y - r, nhi = y + r >= h ? h - 1 : y + r;
-            while (hi < nhi) s += tmp[(size_t)(++hi) * w + x];
-            while (lo < nlo) s -= tmp[(size_t)(lo++) * w + x];
-            img[(size_t)y * w + x] = (float)(s / (double)(hi - lo + 1));
+    for (x = 0; x < w; x++) col[x] = 0.0;
+    for (y = 0; y < h; y++) {
+        int nlo = y - r < 0 ? 0 : y - r, nhi = y + r >= h ? h - 1 : y + r;
+        double cnt;
+        float *out = img + (size_t)y * w;
+        while (hi < nhi) {
+            const float *add = tmp + (size_t)(++hi) * w;
+            for (x = 0; x < w; x++) col[x] += add[x];
         }
+        while (lo < nlo) {
+            const float *sub = tmp + (size_t)(lo++) * w;
+            for (x = 0; x < w; x++) col[x] -= sub[x];
+        }
+        cnt = (double)(hi - lo + 1);
+        for (x = 0; x < w; x++) out[x] = (float)(col[x] / cnt);
     }
 }
 
@@ -2578,7 +2744,7 @@ typedef struct spkr__mahtf_int {
     int kr;              /* knots each side: max(r_l, 1) */
     int ring;            /* preliminary frames cached */
     float *prelim;       /* ring * n */
-    int *prelim_poll;    /* poll held by each slot, -1 = none */
+    int *prelim_poll;    /* poll held by each slot, -1 = none (in the block of col) */
     int cring;           /* coarse frames cached */
     float *coarse;       /* cring * n, rates */
     int *coarse_poll;
@@ -2591,6 +2757,8 @@ typedef struct spkr__mahtf_int {
     float *t0, *t1, *t2, *t3, *t4, *t5; /* n each: scratch (flow inputs, flows, confidences) */
     float *stf_w;        /* 2*r_s+1 Gaussian weights */
     float *kc;           /* (2*kr+1) * n: flow confidence of each knot, [0,1] */
+    double *col;         /* width: running column sums of spkr__box_mean */
+    int key_ref;         /* the flow workspace holds the pyramid of this key's coarse frame */
     spkr_flow_workspace ws;
 } spkr__mahtf_int;
 
@@ -2603,7 +2771,7 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
         if (d.window == 0) d.window = 24;
         if (d.flow.iterations == 0) d.flow.iterations = 10;
     } else if (d.preset == SPKR_PRESET_QUALITY) {
-        if (d.window == 0) d.window = 56;
+        if (d.window == 0) d.window = 64;
         if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BICUBIC;
     }
     if (d.method == SPKR_MAHTF_DEFAULT) d.method = SPKR_MAHTF_FULL;
@@ -2628,7 +2796,7 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
     if (d.local_window == 0) d.local_window = 25;
     if (d.local_window % 2 == 0) d.local_window++;
     if (d.block == 0) d.block = 8;
-    if (d.ridge == 0.0f) d.ridge = 1.0f;
+    if (d.ridge == 0.0f) d.ridge = 10.0f; /* measured: docs/mahtf.md, "Ridge" */
     if (d.occlusion == 0.0f) d.occlusion = 3.0f;
     if (d.tfi_cycles == 0) d.tfi_cycles = 1;
     if (d.coarse_window == 0) d.coarse_window = 2 * d.stf_radius + 1 > d.ltf_interval + 1 ? 2 * d.stf_radius + 1 : d.ltf_interval + 1;
@@ -2648,7 +2816,7 @@ SPKRDEF void spkr_mahtf_free(spkr_mahtf_ctx *ctx) {
     in = (spkr__mahtf_int *)ctx->internal;
     spkr_flow_workspace_free(&in->ws);
     spkr__free(&ctx->desc.allocator, in->prelim);
-    spkr__free(&ctx->desc.allocator, in->prelim_poll);
+    spkr__free(&ctx->desc.allocator, in->col);
     spkr__free(&ctx->desc.allocator, in);
     ctx->internal = NULL;
 }
@@ -2691,13 +2859,16 @@ SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, c
     }
     floats += nblocks * (size_t)taps + 2 * 64 + 1;
     in->prelim = (float *)spkr__calloc(&c.desc.allocator, floats, sizeof(float));
-    in->prelim_poll = (int *)spkr__calloc(&c.desc.allocator, (size_t)(in->ring + in->cring), sizeof(int));
-    if (!in->prelim || !in->prelim_poll) {
+    /* one block: the column sums (w doubles) first, then the poll indices */
+    in->col = (double *)spkr__calloc(&c.desc.allocator, 1,
+                                     (size_t)s->width * sizeof(double) + (size_t)(in->ring + in->cring) * sizeof(int));
+    if (!in->prelim || !in->col) {
         spkr__free(&c.desc.allocator, in->prelim);
-        spkr__free(&c.desc.allocator, in->prelim_poll);
+        spkr__free(&c.desc.allocator, in->col);
         spkr__free(&c.desc.allocator, in);
         return SPKR_ERROR_OUT_OF_MEMORY;
     }
+    in->prelim_poll = (int *)(in->col + s->width);
     in->coarse_poll = in->prelim_poll + in->ring;
     for (i = 0; i < in->ring + in->cring; i++) in->prelim_poll[i] = -1;
     p = in->prelim + (size_t)in->ring * n;
@@ -2721,7 +2892,7 @@ SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, c
         r = spkr_flow_workspace_init(&in->ws, s->width, s->height, &c.desc.allocator);
         if (r != SPKR_OK) {
             spkr__free(&c.desc.allocator, in->prelim);
-            spkr__free(&c.desc.allocator, in->prelim_poll);
+            spkr__free(&c.desc.allocator, in->col);
             spkr__free(&c.desc.allocator, in);
             return r;
         }
@@ -2731,26 +2902,50 @@ SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, c
     return SPKR_OK;
 }
 
-/* Preliminary frame of poll p (in the stream), from the cache or computed. */
-static spkr_result spkr__mahtf_prelim(spkr_mahtf_ctx *c, int p, const float **out) {
+/* Whether offset t from the key lies in the STF support of one of the taps
+   [ilo, ihi] (gaps between the supports when T > 2 r_s + 1 are never read). */
+static int spkr__mahtf_used(int t, int ilo, int ihi, int T, int rs) {
+    int i;
+    for (i = ilo; i <= ihi; i++)
+        if (t - i * T >= -rs && t - i * T <= rs) return 1;
+    return 0;
+}
+
+/* Makes the cache hold the preliminary frame of every poll the gather of key
+   k reads (offsets ilo*T - r_s .. ihi*T + r_s in the stream). Missing frames
+   are computed in runs of consecutive polls whose slots are consecutive too,
+   one spkr_tfi_range call per run (one sweep through the spikes instead of a
+   search per poll and pixel). The ring holds 2*radius + 2 >= the polls read,
+   so nothing this key needs is evicted. */
+static spkr_result spkr__mahtf_prelims(spkr_mahtf_ctx *c, int k, int ilo, int ihi, int rs) {
     spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
-    int slot = p % in->ring;
-    float *f = in->prelim + (size_t)slot * in->n;
-    if (in->prelim_poll[slot] != p) {
+    const spkr_stream *s = c->stream;
+    int T = c->desc.ltf_interval, t = ilo * T - rs, tend = ihi * T + rs, p, p1, q;
+    while (t <= tend) {
+        float *f;
+        p = k + t;
+        if (p < 0 || p >= s->frames || !spkr__mahtf_used(t, ilo, ihi, T, rs)) { t++; continue; }
+        if (in->prelim_poll[p % in->ring] == p) { c->stats.prelim_cached++; t++; continue; }
+        for (p1 = p; p1 + 1 - k <= tend && p1 + 1 < s->frames && (p1 + 1) % in->ring != 0 &&
+                     in->prelim_poll[(p1 + 1) % in->ring] != p1 + 1 && spkr__mahtf_used(p1 + 1 - k, ilo, ihi, T, rs);
+             p1++) {
+        }
+        f = in->prelim + (size_t)(p % in->ring) * in->n;
+        for (q = p; q <= p1; q++) in->prelim_poll[q % in->ring] = -1; /* invalid until written */
         if (c->desc.prelim == SPKR_PRELIM_TFI) {
-            spkr_result r = spkr_tfi(c->stream, p, c->desc.tfi_cycles, 0, f);
+            spkr_result r = spkr_tfi_range(s, p, p1 - p + 1, c->desc.tfi_cycles, 0, f);
             if (r != SPKR_OK) return r;
         } else {
-            const uint8_t *bits = c->stream->bits + (size_t)p * c->stream->frame_bytes;
-            size_t k;
-            for (k = 0; k < in->n; k++) f[k] = (float)((bits[k >> 3] >> (k & 7)) & 1);
+            size_t z;
+            for (q = p; q <= p1; q++, f += in->n) {
+                const uint8_t *bits = s->bits + (size_t)q * s->frame_bytes;
+                for (z = 0; z < in->n; z++) f[z] = (float)((bits[z >> 3] >> (z & 7)) & 1);
+            }
         }
-        in->prelim_poll[slot] = p;
-        c->stats.prelim_computed++;
-    } else {
-        c->stats.prelim_cached++;
+        for (q = p; q <= p1; q++) in->prelim_poll[q % in->ring] = q;
+        c->stats.prelim_computed += p1 - p + 1;
+        t = p1 + 1 - k;
     }
-    *out = f;
     return SPKR_OK;
 }
 
@@ -2779,9 +2974,12 @@ static spkr_result spkr__mahtf_coarse(spkr_mahtf_ctx *c, int p, int near, const 
 /* THE flow call of this section. i0, i1 in gray levels; u, v hold the initial
    guess and receive the flow; conf receives a confidence in [0,1] (1 everywhere
    when a provider has none). Built-in: section 5's solver with a workspace
-   kept in the context, warm-started from u, v. */
+   kept in the context, warm-started from u, v. key_ref nonzero says i0 is the
+   key's coarse frame, the same image in every such call of one key poll: the
+   built-in flow then builds its pyramid once (spkr_flow_set_reference) and
+   reuses it (the same pyramid bit for bit, so the same flows). */
 static spkr_result spkr__mahtf_flow(spkr_mahtf_ctx *c, int p0, int p1, const float *i0, const float *i1, float *u, float *v,
-                                    float *conf) {
+                                    float *conf, int key_ref) {
     spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
     spkr_flow_desc fd = c->desc.flow;
     size_t k;
@@ -2789,7 +2987,16 @@ static spkr_result spkr__mahtf_flow(spkr_mahtf_ctx *c, int p0, int p1, const flo
     for (k = 0; k < in->n; k++) conf[k] = 1.0f;
     if (c->desc.flow_fn) return c->desc.flow_fn(c->desc.flow_user, p0, p1, i0, i1, c->width, c->height, u, v, conf);
     fd.use_initial = 1;
-    return spkr_flow_ws(&in->ws, i0, i1, &fd, u, v, conf);
+    if (!key_ref) {
+        in->key_ref = 0; /* this solve overwrites the workspace's reference */
+        return spkr_flow_ws(&in->ws, i0, i1, &fd, u, v, conf);
+    }
+    if (!in->key_ref) {
+        spkr_result r = spkr_flow_set_reference(&in->ws, i0, &fd);
+        if (r != SPKR_OK) return r;
+        in->key_ref = 1;
+    }
+    return spkr_flow_ws(&in->ws, NULL, i1, &fd, u, v, conf);
 }
 
 /* Static-scene shortcut: one flow between the first and the last knot's
@@ -2810,7 +3017,7 @@ static spkr_result spkr__mahtf_is_static(spkr_mahtf_ctx *c, int p0, int p1, cons
         while (lv > 0 && (side >> lv) < 48) lv--;
         if (c->desc.flow.finest_level >= 0 && c->desc.flow.finest_level < lv) c->desc.flow.finest_level = lv;
     }
-    r = spkr__mahtf_flow(c, p0, p1, in->t0, in->t1, in->t2, in->t3, in->t5);
+    r = spkr__mahtf_flow(c, p0, p1, in->t0, in->t1, in->t2, in->t3, in->t5, 0);
     c->desc.flow = keep;
     if (r != SPKR_OK) return r;
     for (z = 0; z < n; z++) {
@@ -2832,16 +3039,18 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
     size_t n = in->n, z;
     double sw = 0.0, sw2 = 0.0;
     const int bicubic = c->desc.interp == SPKR_INTERP_BICUBIC;
+    const float wl = (float)(w - 1), hl = (float)(h - 1); /* below these, x0 + 1 and y0 + 1 are inside */
+    spkr_result r = spkr__mahtf_prelims(c, k, ilo, ihi, rs);
+    if (r != SPKR_OK) return r;
     for (i = ilo; i <= ihi; i++) {
         memset(in->acc + (size_t)(i + kr) * n, 0, n * sizeof(float));
         memset(in->wsum + (size_t)(i + kr) * n, 0, n * sizeof(float));
     }
     for (t = ilo * T - rs; t <= ihi * T + rs; t++) {
         int p = k + t, seg, x, y, tl = 0, th = -1, ti;
-        float frac, tw[2 * SPKR__MAHTF_MAX_RADIUS + 1];
+        float frac, tw[2 * SPKR__MAHTF_MAX_RADIUS + 1], *acc[2 * SPKR__MAHTF_MAX_RADIUS + 1], *wsm[2 * SPKR__MAHTF_MAX_RADIUS + 1];
         int tidx[2 * SPKR__MAHTF_MAX_RADIUS + 1];
         const float *f, *ua, *ub, *va, *vb;
-        spkr_result r;
         if (p < 0 || p >= c->stream->frames) continue;
         /* taps whose STF support contains t */
         for (i = ilo; i <= ihi; i++)
@@ -2851,8 +3060,8 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
                 if (i == 0) { sw += tw[th]; sw2 += (double)tw[th] * tw[th]; }
             }
         if (th < tl) continue;
-        r = spkr__mahtf_prelim(c, p, &f);
-        if (r != SPKR_OK) return r;
+        SPKR_ASSERT(in->prelim_poll[p % in->ring] == p); /* spkr__mahtf_prelims put it there */
+        f = in->prelim + (size_t)(p % in->ring) * n;
         /* segment of the trajectory: floor(t / T), kept inside the knots */
         seg = t >= 0 ? t / T : -((-t + T - 1) / T);
         if (seg > khi - 1) seg = khi - 1;
@@ -2861,6 +3070,7 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
         frac = khi == klo ? 0.0f : (float)(t - seg * T) / (float)T;
         ua = in->ku + (size_t)(seg + kr) * n; va = in->kv + (size_t)(seg + kr) * n;
         ub = khi == klo ? ua : ua + n;        vb = khi == klo ? va : va + n;
+        for (ti = 0; ti <= th; ti++) { acc[ti] = in->acc + (size_t)tidx[ti] * n; wsm[ti] = in->wsum + (size_t)tidx[ti] * n; }
         for (y = 0, z = 0; y < h; y++)
             for (x = 0; x < w; x++, z++) {
                 float px = (float)x + ua[z] + frac * (ub[z] - ua[z]);
@@ -2868,10 +3078,20 @@ static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi
                 float sv;
                 /* more than half a pixel outside: the trajectory left the sensor */
                 if (!(px >= -0.5f && py >= -0.5f && px <= (float)w - 0.5f && py <= (float)h - 0.5f)) continue;
-                sv = bicubic ? spkr__bicubic(f, w, h, px, py) : spkr__bilin(f, w, h, px, py);
-                for (ti = 0; ti <= th; ti++) {
-                    in->acc[(size_t)tidx[ti] * n + z] += tw[ti] * sv;
-                    in->wsum[(size_t)tidx[ti] * n + z] += tw[ti];
+                if (!bicubic && px >= 0.0f && py >= 0.0f && px < wl && py < hl) {
+                    /* spkr__bilin without its clamps (none applies here): the same arithmetic */
+                    int x0 = (int)px, y0 = (int)py;
+                    float fx = px - (float)x0, fy = py - (float)y0;
+                    const float *r0 = f + (size_t)y0 * w + x0, *r1 = r0 + w;
+                    sv = (r0[0] * (1.0f - fx) + r0[1] * fx) * (1.0f - fy) + (r1[0] * (1.0f - fx) + r1[1] * fx) * fy;
+                } else {
+                    sv = bicubic ? spkr__bicubic(f, w, h, px, py) : spkr__bilin(f, w, h, px, py);
+                }
+                acc[0][z] += tw[0] * sv;
+                wsm[0][z] += tw[0];
+                for (ti = 1; ti <= th; ti++) {
+                    acc[ti][z] += tw[ti] * sv;
+                    wsm[ti][z] += tw[ti];
                 }
             }
     }
@@ -2996,7 +3216,7 @@ static void spkr__mahtf_ltf(spkr_mahtf_ctx *c, int ilo, int ihi, float q, float 
             if (i == j && c->desc.occlusion > 0.0f) {
                 float *m = in->mask + (size_t)(j - 1) * n, *e = in->t2;
                 memcpy(e, rr, n * sizeof(float));
-                spkr__box_mean(e, w, h, 1, in->t4);
+                spkr__box_mean(e, w, h, 1, in->t4, in->col);
                 /* full weight up to kappa^2 times the residual variance of a matching tap
                    (2 var: key and tap noise), falling to 0 at twice that */
                 for (z = 0; z < n; z++) {
@@ -3006,9 +3226,9 @@ static void spkr__mahtf_ltf(spkr_mahtf_ctx *c, int ilo, int ihi, float q, float 
                 }
             }
         }
-    for (p = 0; p < nn * (nn + 1) / 2; p++) spkr__box_mean(in->res + (size_t)p * n, w, h, lr, in->t4);
+    for (p = 0; p < nn * (nn + 1) / 2; p++) spkr__box_mean(in->res + (size_t)p * n, w, h, lr, in->t4, in->col);
     memcpy(vmean, in->var, n * sizeof(float));
-    spkr__box_mean(vmean, w, h, lr, in->t4);
+    spkr__box_mean(vmean, w, h, lr, in->t4, in->col);
     bw = (w + B - 1) / B; bh = (h + B - 1) / B;
     for (y = 0; y < bh; y++)
         for (x = 0; x < bw; x++) {
@@ -3016,11 +3236,22 @@ static void spkr__mahtf_ltf(spkr_mahtf_ctx *c, int ilo, int ihi, float q, float 
             size_t cz = (size_t)cy * w + cx;
             double rr[(2 * SPKR__MAHTF_MAX_RADIUS) * (2 * SPKR__MAHTF_MAX_RADIUS + 1) / 2], s0 = vmean[cz];
             for (p = 0; p < nn * (nn + 1) / 2; p++) rr[p] = in->res[(size_t)p * n + cz];
-            /* the key noise is at most half the residual energy of its best-matching tap
-               (key and tap noise add): the data caps the Bernoulli bound */
-            for (j = 1, p = 0; j <= nn; j++) {
-                if (rr[p] * 0.5 < s0) s0 = rr[p] * 0.5;
-                p += nn - j + 1;
+            /* the key noise is about half the residual energy of a matching tap (key and
+               tap noise add): the data caps the Bernoulli bound. The median over the taps,
+               not the minimum: the minimum of noisy estimates is biased low, and a low s0
+               over-trusts the key and adds its bias to every tap pair (C_jl = <r_j r_l> - s0),
+               which limits what many taps can average (static scene, window 64: 42.9 dB
+               with the minimum, 50.9 dB with the median; docs/mahtf.md) */
+            {
+                double half[2 * SPKR__MAHTF_MAX_RADIUS];
+                int hi, cnt = 0;
+                for (j = 1, p = 0; j <= nn; j++) { /* insertion sort of rr_jj / 2 */
+                    double v = rr[p] * 0.5;
+                    for (hi = cnt++; hi > 0 && half[hi - 1] > v; hi--) half[hi] = half[hi - 1];
+                    half[hi] = v;
+                    p += nn - j + 1;
+                }
+                if (cnt > 0 && half[(cnt - 1) / 2] < s0) s0 = half[(cnt - 1) / 2];
             }
             if (s0 < 1e-8) s0 = 1e-8; /* rate^2: (1e-4 spikes/poll)^2, keeps the ridge scale positive */
             if (!spkr__mahtf_fit(rr, nn, s0, c->desc.ridge, in->alpha + ((size_t)y * bw + x) * nt))
@@ -3071,6 +3302,7 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
     in = (spkr__mahtf_int *)c->internal;
     n = in->n; T = c->desc.ltf_interval; kr = in->kr; rs = spkr__mahtf_rs(c);
     memset(&c->stats, 0, sizeof(c->stats));
+    in->key_ref = 0; /* a new key: its coarse frame is not in the flow workspace yet */
     gs = 255.0f / c->white;
     /* taps whose centre lies in the stream: the window shrinks at the ends */
     ilo = -(k / T) < -kr ? -kr : -(k / T);
@@ -3114,7 +3346,7 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
                     float s = (float)i / (float)(i - 1);
                     for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
                 }
-                if ((r = spkr__mahtf_flow(c, k, k + j * T, in->t0, in->t1, u, v, in->kc + (size_t)(j + kr) * n)) != SPKR_OK)
+                if ((r = spkr__mahtf_flow(c, k, k + j * T, in->t0, in->t1, u, v, in->kc + (size_t)(j + kr) * n, 1)) != SPKR_OK)
                     return r;
             }
     }
@@ -3156,7 +3388,7 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
                     in->t2[z] = 0.0f; in->t3[z] = 0.0f;
                 }
                 /* the refined flow's confidence replaces the coarse one: it judges the aligned frames */
-                if ((r = spkr__mahtf_flow(c, k, k + i * T, in->t0, in->t1, in->t2, in->t3, in->kc + (size_t)(i + kr) * n)) != SPKR_OK)
+                if ((r = spkr__mahtf_flow(c, k, k + i * T, in->t0, in->t1, in->t2, in->t3, in->kc + (size_t)(i + kr) * n, 0)) != SPKR_OK)
                     return r;
                 /* compose: new U(z) = d(z) + U(z + d(z)) */
                 memcpy(in->t0, u, n * sizeof(float)); memcpy(in->t1, v, n * sizeof(float));
