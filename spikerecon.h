@@ -192,7 +192,9 @@ typedef struct spkr_decode_desc {
     spkr_format format;
     int keep_whole_frames;   /* nonzero: a trailing partial frame is dropped and
                                 reported in info->trailing_bytes instead of failing */
-    int max_frames;          /* 0 = all (up to SPKR_MAX_FRAMES) */
+    int max_frames;          /* 0 = all; a stream of more than SPKR_MAX_FRAMES whole
+                                frames is SPKR_ERROR_TOO_BIG unless max_frames (at
+                                most SPKR_MAX_FRAMES) asks for fewer */
     spkr_allocator allocator;
 } spkr_decode_desc;
 
@@ -524,7 +526,7 @@ typedef struct spkr_mahtf_desc {
     spkr_mahtf_method method;
     spkr_mahtf_preset preset;
     int window;          /* temporal window in polls; 0 = 40. Sets ltf_radius when that is 0:
-                            r_l = max(1, (window/2) / ltf_interval) */
+                            r_l = (window/2) / ltf_interval, clamped to 1..8 */
     int stf_radius;      /* r_s, polls; 0 = 6 (LTF_ONLY uses 0 regardless) */
     float stf_sigma;     /* Gaussian sigma of eq. 17, polls; 0 = stf_radius / 2 */
     int ltf_interval;    /* T, polls between LTF taps; 0 = 8 */
@@ -1095,7 +1097,9 @@ typedef struct spkr__decode_job {
     spkr_stream s;
     spkr__append_ctx ctx;
     size_t bytes_seen;
-    int full; /* max_frames reached */
+    int full;       /* ctx.max_frames frames held */
+    int user_limit; /* ctx.max_frames is the caller's max_frames, not SPKR_MAX_FRAMES */
+    size_t over;    /* bytes seen after SPKR_MAX_FRAMES frames (without a user limit) */
 } spkr__decode_job;
 
 static spkr_result spkr__decode_begin(spkr__decode_job *j, const spkr_decode_desc *desc) {
@@ -1108,7 +1112,8 @@ static spkr_result spkr__decode_begin(spkr__decode_job *j, const spkr_decode_des
     r = spkr_stream_init(&j->s, j->dec.format.width, j->dec.format.height, &desc->allocator);
     if (r != SPKR_OK) { spkr_decoder_free(&j->dec); return r; }
     j->ctx.s = &j->s;
-    j->ctx.max_frames = desc->max_frames > 0 && desc->max_frames < SPKR_MAX_FRAMES ? desc->max_frames : SPKR_MAX_FRAMES;
+    j->user_limit = desc->max_frames > 0 && desc->max_frames <= SPKR_MAX_FRAMES;
+    j->ctx.max_frames = j->user_limit ? desc->max_frames : SPKR_MAX_FRAMES;
     j->ctx.r = SPKR_OK;
     return SPKR_OK;
 }
@@ -1117,11 +1122,24 @@ static spkr_result spkr__decode_begin(spkr__decode_job *j, const spkr_decode_des
 static spkr_result spkr__decode_feed(spkr__decode_job *j, const uint8_t *p, size_t size) {
     spkr_result r;
     size_t room;
-    if (j->full || size == 0) return SPKR_OK;
+    if (size == 0) return SPKR_OK;
+    if (j->full) {
+        /* past the library's frame limit: a trailing partial frame is fine, another whole frame is not */
+        if (j->user_limit) return SPKR_OK;
+        j->over = size > SIZE_MAX - j->over ? SIZE_MAX : j->over + size;
+        return j->over >= j->dec.stored_frame_bytes ? SPKR_ERROR_TOO_BIG : SPKR_OK;
+    }
     /* never hand the decoder more than it may turn into frames, so that stopping is exact */
     if (!spkr__mul_size((size_t)(j->ctx.max_frames - j->s.frames), j->dec.stored_frame_bytes, &room)) room = SIZE_MAX;
     room -= j->dec.pending_size;
-    if (size > room) { size = room; j->full = 1; }
+    if (size > room) {
+        if (!j->user_limit) {
+            j->over = size - room;
+            if (j->over >= j->dec.stored_frame_bytes) return SPKR_ERROR_TOO_BIG;
+        }
+        size = room;
+        j->full = 1;
+    }
     j->bytes_seen += size;
     r = spkr_decoder_push(&j->dec, p, size, spkr__append_frame, &j->ctx, NULL);
     if (j->ctx.r != SPKR_OK) return j->ctx.r;
@@ -1134,7 +1152,7 @@ static spkr_result spkr__decode_end(spkr__decode_job *j, spkr_result r, int keep
     in.frames = j->s.frames;
     in.stored_frame_bytes = j->dec.stored_frame_bytes;
     in.bytes_used = (size_t)j->s.frames * j->dec.stored_frame_bytes;
-    in.trailing_bytes = j->full ? 0 : j->dec.pending_size;
+    in.trailing_bytes = j->full ? (j->user_limit ? 0 : j->over) : j->dec.pending_size;
     if (r == SPKR_OK && in.trailing_bytes > 0 && !keep_whole) r = SPKR_ERROR_TRUNCATED;
     if (info && (r == SPKR_OK || r == SPKR_ERROR_TRUNCATED)) *info = in;
     spkr_decoder_free(&j->dec);
@@ -1150,7 +1168,7 @@ SPKRDEF spkr_result spkr_decode_memory(const void *data, size_t size, const spkr
     if (!out || (!data && size)) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr__decode_begin(&j, desc);
     if (r != SPKR_OK) return r;
-    if (j.dec.stored_frame_bytes > 0 && size / j.dec.stored_frame_bytes > (size_t)SPKR_MAX_FRAMES && desc->max_frames == 0)
+    if (size / j.dec.stored_frame_bytes > (size_t)SPKR_MAX_FRAMES && !j.user_limit)
         r = SPKR_ERROR_TOO_BIG;
     if (r == SPKR_OK) {
         size_t whole = size / j.dec.stored_frame_bytes;
@@ -1169,7 +1187,7 @@ SPKRDEF spkr_result spkr_decode_callback(spkr_read_fn read, void *user, const sp
     if (!out || !read) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr__decode_begin(&j, desc);
     if (r != SPKR_OK) return r;
-    while (r == SPKR_OK && !j.full) {
+    while (r == SPKR_OK && !(j.full && j.user_limit)) {
         size_t got = read(user, buf, sizeof(buf));
         if (got == (size_t)-1 || got > sizeof(buf)) { r = SPKR_ERROR_IO; break; }
         if (got == 0) break;
@@ -1844,8 +1862,10 @@ SPKRDEF float spkr_auto_white_rate(const spkr_stream *s) {
         acc += hist[b];
         if (acc > target) break;
     }
-    if (b > 1024) b = 1024;
-    return (b + 1) / 1024.0f > 1e-6f ? (float)(b + 1) / 1024.0f : 1e-6f;
+    /* the top bin holds only pixels firing at every poll: its upper edge
+       would be 1025/1024, more than one spike per poll, so report 1 */
+    if (b > 1023) b = 1023;
+    return (float)(b + 1) / 1024.0f;
 }
 
 /* ======================================================================== */
@@ -2782,7 +2802,10 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
     if (d.stf_radius == 0) d.stf_radius = 6;
     if (d.stf_sigma == 0.0f) d.stf_sigma = (float)d.stf_radius / 2.0f;
     if (d.ltf_interval == 0) d.ltf_interval = 8;
-    if (d.ltf_radius == 0) d.ltf_radius = (d.window / 2) / d.ltf_interval < 1 ? 1 : (d.window / 2) / d.ltf_interval;
+    if (d.ltf_radius == 0) { /* derived from the window: clamped, so that a zero (default) field is never refused */
+        d.ltf_radius = (d.window / 2) / d.ltf_interval;
+        d.ltf_radius = d.ltf_radius < 1 ? 1 : (d.ltf_radius > SPKR__MAHTF_MAX_RADIUS ? SPKR__MAHTF_MAX_RADIUS : d.ltf_radius);
+    }
     if (d.local_window == 0) d.local_window = 25;
     if (d.local_window % 2 == 0) d.local_window++;
     if (d.block == 0) d.block = 8;
@@ -3330,7 +3353,9 @@ SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
                 if ((r = spkr__mahtf_coarse(c, k + j * T, k, &cj)) != SPKR_OK) return r;
                 for (z = 0; z < n; z++) in->t1[z] = cj[z] * gs;
                 if (i >= 2) { /* initial guess: constant velocity from the previous knot */
-                    const float *pu = u - (size_t)sgn * n, *pv = v - (size_t)sgn * n;
+                    /* the previous knot is j - sgn: n floats back for sgn = +1, forward for -1
+                       (not u - (size_t)sgn * n: a pointer minus 2^64 - n is undefined) */
+                    const float *pu = sgn > 0 ? u - n : u + n, *pv = sgn > 0 ? v - n : v + n;
                     float s = (float)i / (float)(i - 1);
                     for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
                 }

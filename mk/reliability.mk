@@ -1,0 +1,111 @@
+# mk/reliability.mk - fuzzing, sanitizers and valgrind (issue 6).
+# Included by the main Makefile; docs/reliability.md explains each target.
+#   make fuzz FUZZ_SECONDS=N   every harness N seconds (clang, libFuzzer + ASan/UBSan)
+#   make fuzz-smoke            every harness FUZZ_SMOKE_SECONDS, then the corpus replay
+#   make fuzz-replay           the committed corpus through gcc-built replay mains (ASan/UBSan)
+#   make sanitize              the test runner and CLI tests under ASan/UBSan
+#   make valgrind              memcheck of build/spikerecon: info, simulate, reconstruct
+
+FUZZ_HARNESSES    = decode push rowtag recon flo framer
+FUZZ_CC          ?= clang
+FUZZ_SECONDS     ?= 60
+FUZZ_SMOKE_SECONDS ?= 20
+FUZZ_MAX_LEN     ?= 4096
+FUZZ_ARGS        ?=
+FUZZ_NICE        ?= nice -n 10
+SAN_FLAGS         = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+# the fuzz and replay builds also trap float division by zero: the library
+# never divides by zero (tests may, to make a NaN on purpose)
+FUZZ_SAN_FLAGS    = $(SAN_FLAGS) -fsanitize=float-divide-by-zero
+FUZZ_FLAGS        = -g -O1 -fsanitize=fuzzer $(FUZZ_SAN_FLAGS)
+FUZZ_DEPS         = fuzz/fuzz_common.h $(HDR)
+# per harness: recon spends most of its time in loops over spikes, where
+# comparison tracing (CMP-guided mutation, of no use for spike bits) would
+# take 60% of the time; its inputs are at most 524 bytes.
+FUZZ_EXTRA_recon  = -fno-sanitize-coverage=trace-cmp
+FUZZ_LEN_recon    = 600
+SAN_ENV           = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+VALGRIND         ?= valgrind
+VALGRIND_FLAGS    = --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q
+VALGRIND_FLAGS_ERR = --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect -q
+
+.PHONY: fuzz fuzz-build fuzz-smoke fuzz-replay sanitize valgrind
+
+# --- libFuzzer builds: build/fuzz/fuzz_<harness> ---------------------------
+$(BUILD)/fuzz/fuzz_%: fuzz/fuzz_%.c $(FUZZ_DEPS)
+	@mkdir -p $(BUILD)/fuzz
+	$(FUZZ_CC) $(WARN) -ffp-contract=off $(FUZZ_FLAGS) $(FUZZ_EXTRA_$*) $< -o $@ $(LDLIBS)
+
+fuzz-build: $(addprefix $(BUILD)/fuzz/fuzz_,$(FUZZ_HARNESSES))
+
+# One process at a time (niced); new inputs go to build/fuzz/corpus-<harness>, the
+# committed seeds in fuzz/corpus/<harness> are only read. Findings are written
+# as build/fuzz/<harness>-crash-*; copy them to fuzz/corpus/<harness>/ once fixed.
+fuzz: fuzz-build
+	@set -e; for h in $(FUZZ_HARNESSES); do \
+	  mkdir -p $(BUILD)/fuzz/corpus-$$h; \
+	  echo "fuzz: $$h for $(FUZZ_SECONDS) s"; \
+	  len=$(FUZZ_MAX_LEN); [ $$h = recon ] && len=$(FUZZ_LEN_recon); \
+	  $(SAN_ENV) $(FUZZ_NICE) $(BUILD)/fuzz/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -max_len=$$len \
+	    -dict=fuzz/spkr.dict -artifact_prefix=$(BUILD)/fuzz/$$h- -print_final_stats=1 $(FUZZ_ARGS) \
+	    $(BUILD)/fuzz/corpus-$$h fuzz/corpus/$$h 2>&1 | tee $(BUILD)/fuzz/$$h.log | grep -E '^(#[0-9]+.*DONE|stat::number_of_executed_units|==[0-9]+==ERROR|SUMMARY)' || true; \
+	  if grep -qE '^==[0-9]+==ERROR|check failed|runtime error|deadly signal|Test unit written' $(BUILD)/fuzz/$$h.log; then \
+	    echo "fuzz: $$h found a problem, see $(BUILD)/fuzz/$$h.log"; exit 1; fi; \
+	done
+
+fuzz-smoke:
+	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
+	@$(MAKE) --no-print-directory fuzz-replay
+
+# --- replay mains: gcc (any C compiler), no libFuzzer -----------------------
+$(BUILD)/replay_%: fuzz/fuzz_%.c fuzz/replay_main.c $(FUZZ_DEPS)
+	@mkdir -p $(BUILD)
+	$(CC) $(ALL_CFLAGS) $(FUZZ_SAN_FLAGS) fuzz/replay_main.c $< -o $@ $(LDLIBS)
+
+fuzz-replay: $(addprefix $(BUILD)/replay_,$(FUZZ_HARNESSES))
+	@set -e; for h in $(FUZZ_HARNESSES); do \
+	  printf '%-8s ' $$h; $(SAN_ENV) $(BUILD)/replay_$$h fuzz/corpus/$$h; done
+
+# --- the test suite under ASan/UBSan: build/san/ ----------------------------
+SAN_BUILD = $(BUILD)/san
+$(SAN_BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
+	@mkdir -p $(SAN_BUILD)
+	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+$(SAN_BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
+	@mkdir -p $(SAN_BUILD)
+	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon
+	$(SAN_ENV) $(SAN_BUILD)/test_runner
+	@# cli_test.sh also runs the parts' tests/cli_*_test.sh (cli_bad_input_test.sh among them)
+	$(SAN_ENV) sh tests/cli_test.sh $(SAN_BUILD)/spikerecon
+
+# --- valgrind memcheck of the command-line tool ----------------------------
+# A 16x16 gray gradient as a binary PGM (stb_image reads PNM), simulated for
+# 60 polls, then described and reconstructed (TFI, TFP, multi-cycle TFI with a
+# ground truth, a range, MAHTF one poll and a range); flow between two
+# reconstructions; a noisy moving simulation with ground truth; and four
+# error paths, which must exit 2 without a valgrind error or leak.
+VG_DIR = $(BUILD)/valgrind
+valgrind: $(BUILD)/spikerecon
+	@mkdir -p $(VG_DIR)
+	@rm -f $(VG_DIR)/*
+	@{ printf 'P5\n16 16\n255\n'; i=0; while [ $$i -lt 256 ]; do printf "\\$$(printf '%03o' $$i)"; i=$$((i+1)); done; } > $(VG_DIR)/scene.pgm
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/s.dat --frames 60 --seed 7
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon info $(VG_DIR)/s.dat -W 16 -H 16
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfi --at 30 -o $(VG_DIR)/tfi.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfp --at 30 -o $(VG_DIR)/tfp.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfi --tfi-m 3 --at 20 -o $(VG_DIR)/gt.png --gt $(VG_DIR)/scene.pgm
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfp --from 0 --to 50 --step 10 -o $(VG_DIR)/f%02d.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method mahtf --at 30 -o $(VG_DIR)/mahtf.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method mahtf --preset fast --from 20 --to 40 --step 10 -o $(VG_DIR)/m%02d.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon flow $(VG_DIR)/tfi.png $(VG_DIR)/tfp.png -o $(VG_DIR)/f.flo --vis $(VG_DIR)/f.png
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/n.dat --frames 20 --photons 5 --dark 0.1 --hot 0.1 --vx 0.3 --rot 2 --gt-at 1,2 --gt-prefix $(VG_DIR)/gt_
+	@# error paths: status 2 from the tool, 99 would be a valgrind error
+	head -c 100 $(VG_DIR)/s.dat > $(VG_DIR)/cut.dat
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon info $(VG_DIR)/cut.dat -W 16 -H 16; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --at 5 -o $(VG_DIR)/no/x.png; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/no/s.dat --gt-at 1,2 --gt-prefix $(VG_DIR)/gt2_; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon simulate $(VG_DIR)/missing.pgm -o $(VG_DIR)/m.dat; test $$? -eq 2
+	@echo "valgrind: no errors, no leaks"
