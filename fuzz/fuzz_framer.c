@@ -155,11 +155,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         FZ_CHECK(st.bytes_in == (uint64_t)st.frames_out * m.sfb + st.bytes_dropped + spkr_framer_pending(&fr));
         FZ_CHECK(st.frames_out == ctx.next);
     }
-    /* frames held after a stop come out on an empty push */
-    while (ctx.next < ctx.count) {
+    /* bytes held after a stop are examined on the next push: empty pushes
+       until nothing changes */
+    for (;;) {
         int64_t before = ctx.next;
+        size_t held = spkr_framer_pending(&fr);
         FZ_CHECK(spkr_framer_push(&fr, NULL, 0, fz_framer_frame, &ctx, NULL) == SPKR_OK);
-        if (ctx.next == before) break;
+        if (ctx.next == before && spkr_framer_pending(&fr) == held) break;
     }
     FZ_CHECK(ctx.next == ctx.count);
     FZ_CHECK(spkr_framer_stats(&fr, &st) == SPKR_OK);
