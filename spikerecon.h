@@ -729,6 +729,9 @@ SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n);
    K2 0.03, L 255, mean over the positions where the window fits (the whole
    image when it is smaller than 11 px: the window is then clipped). */
 SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height);
+/* The same with an allocator for its scratch (6 doubles per pixel; NULL =
+   malloc). Both return 0 when the scratch cannot be had. */
+SPKRDEF double spkr_ssim_alloc(const float *a, const float *b, int width, int height, const spkr_allocator *allocator);
 
 #ifdef __cplusplus
 }
@@ -3804,6 +3807,10 @@ SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n) {
 
 /* Separable Gaussian SSIM: window sums of a, b, a^2, b^2, ab by two 1-D passes. */
 SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height) {
+    return spkr_ssim_alloc(a, b, width, height, NULL);
+}
+
+SPKRDEF double spkr_ssim_alloc(const float *a, const float *b, int width, int height, const spkr_allocator *allocator) {
     const double c1 = (0.01 * 255) * (0.01 * 255), c2 = (0.03 * 255) * (0.03 * 255);
     double g[11], gs = 0.0, total = 0.0;
     size_t n;
@@ -3813,9 +3820,9 @@ SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height) 
     for (i = 0; i < 11; i++) { g[i] = exp(-(i - 5) * (i - 5) / (2.0 * 1.5 * 1.5)); gs += g[i]; }
     for (i = 0; i < 11; i++) g[i] /= gs;
     if (!spkr__mul_size((size_t)width, (size_t)height, &n) || n > SIZE_MAX / (6 * sizeof(double))) return 0.0;
-    buf = (double *)malloc(n * 5 * sizeof(double));
-    tmp = (double *)malloc(n * sizeof(double));
-    if (!buf || !tmp) { free(buf); free(tmp); return 0.0; }
+    buf = (double *)spkr__alloc(allocator, n * 5 * sizeof(double));
+    tmp = (double *)spkr__alloc(allocator, n * sizeof(double));
+    if (!buf || !tmp) { spkr__free(allocator, buf); spkr__free(allocator, tmp); return 0.0; }
     /* window fits: centres [5, size-6]; for images under 11 px use every pixel and clip */
     x0 = width >= 11 ? 5 : 0;  x1 = width >= 11 ? width - 6 : width - 1;
     y0 = height >= 11 ? 5 : 0; y1 = height >= 11 ? height - 6 : height - 1;
@@ -3855,8 +3862,8 @@ SPKRDEF double spkr_ssim(const float *a, const float *b, int width, int height) 
             total += ((2 * ma * mb + c1) * (2 * cov + c2)) / ((ma * ma + mb * mb + c1) * (va + vb + c2));
             count++;
         }
-    free(buf);
-    free(tmp);
+    spkr__free(allocator, buf);
+    spkr__free(allocator, tmp);
     return count ? total / count : 0.0;
 }
 

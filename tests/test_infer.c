@@ -199,7 +199,36 @@ static void tfi_range_matches(void) {
     CHECKF(fails == 0 && checked > 100000, "tfi_range: %d of %d values differ", fails, checked);
 }
 
+/* Section 8: PSNR and SSIM on known cases, and SSIM's scratch through an allocator. */
+typedef struct eval_alloc { int live, fail; } eval_alloc;
+static void *eval_alloc_fn(size_t size, void *user) {
+    eval_alloc *e = (eval_alloc *)user;
+    if (e->fail) return NULL;
+    e->live++;
+    return malloc(size);
+}
+static void eval_free_fn(void *p, void *user) { ((eval_alloc *)user)->live--; free(p); }
+
+static void evaluation(void) {
+    enum { W = 32, H = 24, N = W * H };
+    float a[N], b[N], c[N];
+    eval_alloc ea = {0, 0};
+    spkr_allocator al;
+    int k;
+    spkr_sim_test_scene(W, H, a);
+    for (k = 0; k < N; k++) { b[k] = a[k] + 1.0f; c[k] = 255.0f - a[k]; }
+    CHECK(fabs(spkr_psnr(a, b, N) - 10.0 * log10(255.0 * 255.0)) < 1e-3); /* MSE 1 (up to float rounding of a + 1) */
+    CHECK(fabs(spkr_ssim(a, a, W, H) - 1.0) < 1e-9);
+    CHECK(spkr_ssim(a, b, W, H) > 0.99 && spkr_ssim(a, c, W, H) < 0.0); /* an inverted image correlates negatively */
+    al.alloc_fn = eval_alloc_fn; al.free_fn = eval_free_fn; al.user = &ea;
+    CHECK(fabs(spkr_ssim_alloc(a, b, W, H, &al) - spkr_ssim(a, b, W, H)) < 1e-12 && ea.live == 0);
+    ea.fail = 1;
+    CHECK(spkr_ssim_alloc(a, b, W, H, &al) == 0.0 && ea.live == 0);
+    CHECK(fabs(spkr_ssim(a, a, 5, 3) - 1.0) < 1e-9); /* smaller than the window: clipped */
+}
+
 void test_infer(void) {
+    evaluation();
     known_answers();
     gray_conversion();
     simulated();
