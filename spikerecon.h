@@ -15,8 +15,13 @@
        if (spkr_decode_file("scene.dat", &dd, &s, &info) != SPKR_OK) ...;
        float *rate = malloc(sizeof(float) * s.width * s.height);
        unsigned char *gray = malloc(s.width * s.height);
-       spkr_tfp(&s, 150, 41, rate);               // spikes per poll, window of 41 polls
+       spkr_tfp(&s, 150, 41, rate);               // baseline: spikes per poll, 41-poll window
+       spkr_mahtf_desc md = {0};                  // zero = the paper's MAHTF parameters
+       spkr_mahtf_ctx ctx;                        // reuses work between neighbouring polls
+       spkr_mahtf_init(&ctx, &s, &md);
+       spkr_mahtf_frame(&ctx, 150, rate);         // motion-aligned reconstruction of poll 150
        spkr_rate_to_gray(rate, s.width * s.height, 0.6f, gray);  // 0.6 = rate of white
+       spkr_mahtf_free(&ctx);
        spkr_stream_free(&s);
 
    CONFIGURATION MACROS (define before including)
