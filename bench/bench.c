@@ -529,6 +529,11 @@ int main(int argc, char **argv) {
         printf("%s\n", dominated(i, nm, mean_ms, mean_psnr) ? "" : "  *");
     }
     printf("(ms/frame: median over scenes of each scene's median; * = on the Pareto front of mean PSNR against ms)\n");
+    printf("\nagainst the camera (40,000 polls/s): output frames per second on one core\n");
+    for (i = 0; i < nm; i++)
+        if (mean_ms[i] > 0.0)
+            printf("  %-14s %9.1f frames/s = 1/%.0f of the poll rate\n", methods[i].name, 1000.0 / mean_ms[i],
+                   40000.0 / (1000.0 / mean_ms[i]));
     csv = fopen(csv_path, "w");
     if (csv) {
         fprintf(csv, "method,family,scene,ms_median,ms_min,ms_max,psnr,ssim\n");
