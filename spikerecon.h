@@ -1,4 +1,4 @@
-/* spikerecon.h - v0.1.0 - spike camera image reconstruction - MIT licence (end of file)
+/* spikerecon.h - v0.2.0 - spike camera image reconstruction - MIT licence (end of file)
 
    Turns the binary output of a spike camera (integrate-and-fire pixels read
    at 20-40 kHz, e.g. the PKU 400x250 camera) into images of high-speed scenes.
@@ -8,30 +8,34 @@
    before you include this file in *one* C or C++ file to create the
    implementation. Every other file includes it without the define.
 
-   QUICK START
-       spkr_stream s = {0};
-       spkr_decode_desc dd = {0};                 // zero = 400x250, vertical flip
-       spkr_decode_info info;
-       if (spkr_decode_file("scene.dat", &dd, &s, &info) != SPKR_OK) ...;
-       float *rate = malloc(sizeof(float) * s.width * s.height);
-       unsigned char *gray = malloc(s.width * s.height);
-       spkr_tfp(&s, 150, 41, rate);               // baseline: spikes per poll, 41-poll window
-       spkr_mahtf_desc md = {0};                  // zero = the paper's MAHTF parameters
-       spkr_mahtf_ctx ctx;                        // reuses work between neighbouring polls
-       spkr_mahtf_init(&ctx, &s, &md);
-       spkr_mahtf_frame(&ctx, 150, rate);         // motion-aligned reconstruction of poll 150
-       spkr_rate_to_gray(rate, s.width * s.height, 0.6f, gray);  // 0.6 = rate of white
-       spkr_mahtf_free(&ctx);
-       spkr_stream_free(&s);
+   QUICK START: one reconstructor for every method, fed frames in order
+       spkr_recon_desc rd = {0};                  // zero = MAHTF, the paper's parameters
+       spkr_recon r;
+       rd.width = 400; rd.height = 250;
+       rd.white_rate = 0.6f;                      // spikes per poll of white (0 = estimate it)
+       spkr_recon_init(&r, &rd);                  // keeps only the frames its window needs
+       for (each upright packed frame f of the stream, in order) {   // decoder, camera, simulator...
+           spkr_recon_push(&r, f);
+           while (spkr_recon_ready(&r, next) == SPKR_OK)              // r.latency polls behind the newest
+               spkr_recon_frame_gray(&r, next++, gray);              // width*height gray levels
+       }
+       spkr_recon_finish(&r);                     // the stream ended: its last polls become ready
+       while (spkr_recon_ready(&r, next) == SPKR_OK) spkr_recon_frame_gray(&r, next++, gray);
+       spkr_recon_free(&r);
+   A file decodes straight into it: spkr_decoder_push(&dec, bytes, n, spkr_recon_push_fn, &r, NULL).
+   For a stream already in memory, spkr_reconstruct(&stream, poll, &rd, rate) does one poll.
 
    CONFIGURATION MACROS (define before including)
        SPIKERECON_IMPLEMENTATION  emit the implementation (one translation unit)
        SPIKERECON_STATIC          make every function static (private copy)
        SPKR_NO_STDIO              drop the file helpers (spkr_*_file); the rest
                                   works from memory, callbacks and push decoding
+       SPKR_NO_THREADS            no worker threads (spkr_recon_desc.workers is
+                                  then always 1); otherwise POSIX threads (link
+                                  with -pthread) or, on _WIN32, Windows threads
        SPKR_MAX_DIMENSION         largest accepted width or height (default 16384)
        SPKR_MAX_PIXELS            largest accepted width*height (default 1<<26)
-       SPKR_MAX_FRAMES            largest accepted frame count (default 1<<24)
+       SPKR_MAX_FRAMES            largest frame count of a stream in memory (default 1<<24)
        SPKR_ASSERT(x)             internal assertion (default: assert.h)
        SPIKERECON_WITH_HIDAPI     (implementation file) camera capture from HID
                                   devices through hidapi: include path
@@ -43,25 +47,28 @@
    UNITS
        Time is counted in polls (one camera read-out, 25 us at 40 kHz). Light is
        inferred in spikes per poll (0..1). Images are gray levels 0..255: a pixel
-       of gray g fires about rate_white * g / 255 spikes per poll.
+       of gray g fires about white_rate * g / 255 spikes per poll.
 
    MEMORY
        Every allocation goes through an spkr_allocator (malloc/free when its
-       functions are NULL). Structures filled by the library (spkr_stream,
-       spkr_decoder, spkr_sim) own their memory until their *_free function.
-       On failure, outputs are left untouched and partial allocations freed.
+       functions are NULL), given in the desc of the object that allocates.
+       Objects filled by the library (spkr_stream, spkr_decoder, spkr_recon, ...)
+       own their memory until their *_free function. On failure, outputs are
+       left untouched and partial allocations freed. The reconstructor's memory
+       depends on the frame size and its window, never on the stream's length.
        There is no global or thread-local state: distinct objects may be used
        from distinct threads at once.
 
    SECTIONS (the data flows one way through them)
-       1. common: results, allocator, limits
+       1. common: results, allocator, limits, worker threads
        2. spike streams: format, decoding (memory, callback, push), writing
        3. simulator: integrate-and-fire sensor over a moving scene
-       4. light inference: TFI, multi-cycle TFI, TFP, gray conversion
+       4. light inference: pixel statistics and exposure, TFP, TFI
        5. optical flow
-       6. temporal filtering: STF, LTF, MAHTF
-       7. camera capture: resynchronising framer, reader (hidapi or callback)
-       8. evaluation: PSNR and SSIM against ground truth
+       6. temporal filtering: motion-aligned STF and LTF (MAHTF)
+       7. reconstruction: the streaming reconstructor every method goes through
+       8. camera capture: resynchronising framer, reader (hidapi or callback)
+       9. evaluation: PSNR and SSIM against ground truth
 */
 #ifndef SPIKERECON_H
 #define SPIKERECON_H
@@ -70,9 +77,9 @@
 #include <stdint.h>
 
 #define SPKR_VERSION_MAJOR 0
-#define SPKR_VERSION_MINOR 1
+#define SPKR_VERSION_MINOR 2
 #define SPKR_VERSION_PATCH 0
-#define SPKR_VERSION_STRING "0.1.0"
+#define SPKR_VERSION_STRING "0.2.0"
 
 /* Limits on untrusted sizes (override by defining them first). */
 #ifndef SPKR_MAX_DIMENSION
@@ -115,8 +122,9 @@ typedef enum spkr_result {
     SPKR_ERROR_IO,               /* a read or write failed */
     SPKR_ERROR_DEVICE,           /* the camera failed or went away */
     SPKR_ERROR_UNSUPPORTED,      /* a valid request this build cannot serve */
-    SPKR_ERROR_OUT_OF_RANGE,     /* a poll index outside the stream */
+    SPKR_ERROR_OUT_OF_RANGE,     /* a poll outside the stream, or whose frames are gone */
     SPKR_ERROR_CANCELLED,        /* a progress callback asked to stop */
+    SPKR_ERROR_NOT_READY,        /* a poll whose frames have not all arrived yet */
     SPKR_RESULT_COUNT
 } spkr_result;
 
@@ -124,10 +132,11 @@ typedef enum spkr_result {
 SPKRDEF const char *spkr_result_string(spkr_result r);
 SPKRDEF const char *spkr_version(void);
 
-/* Allocator hook: both NULL means malloc/free. alloc_fn returns NULL on failure. */
+/* Allocator hook: both NULL means malloc/free. alloc_fn returns NULL on
+   failure. Like every callback of the library, it gets `user` first. */
 typedef struct spkr_allocator {
-    void *(*alloc_fn)(size_t size, void *user);
-    void (*free_fn)(void *ptr, void *user);
+    void *(*alloc_fn)(void *user, size_t size);
+    void (*free_fn)(void *user, void *ptr);
     void *user;
 } spkr_allocator;
 
@@ -168,7 +177,8 @@ SPKRDEF spkr_result spkr_format_frame_bytes(const spkr_format *format, size_t *s
 
 /* Spikes in memory: one bit per pixel per poll, upright, packed. Frame t,
    pixel (x, y) (y = 0 at the top) is bit k%8 of bits[t*frame_bytes + k/8],
-   k = y*width + x. A 301-frame 400x250 stream takes 3.8 MB. */
+   k = y*width + x. A 301-frame 400x250 stream takes 3.8 MB. For streams of
+   any length, feed the frames to a reconstructor (section 7) instead. */
 typedef struct spkr_stream {
     int width, height;        /* pixels */
     int frames;               /* polls held */
@@ -178,8 +188,14 @@ typedef struct spkr_stream {
     spkr_allocator allocator;
 } spkr_stream;
 
+/* Frame size and allocator of a stream (and of other per-frame objects). */
+typedef struct spkr_stream_desc {
+    int width, height;        /* pixels, >= 1 each, within the limits */
+    spkr_allocator allocator;
+} spkr_stream_desc;
+
 /* Empty stream of the given size (any width, height >= 1 within the limits). */
-SPKRDEF spkr_result spkr_stream_init(spkr_stream *s, int width, int height, const spkr_allocator *allocator);
+SPKRDEF spkr_result spkr_stream_init(spkr_stream *s, const spkr_stream_desc *desc);
 SPKRDEF spkr_result spkr_stream_reserve(spkr_stream *s, int frames);
 /* Appends one upright packed frame of s->frame_bytes bytes (NULL: all zero). */
 SPKRDEF spkr_result spkr_stream_append(spkr_stream *s, const uint8_t *frame_bits);
@@ -220,8 +236,13 @@ typedef size_t (*spkr_read_fn)(void *user, void *buf, size_t size);
 SPKRDEF spkr_result spkr_decode_callback(spkr_read_fn read, void *user, const spkr_decode_desc *desc,
                                          spkr_stream *out, spkr_decode_info *info);
 
-/* Push decoder: feed bytes in chunks of any size, get whole upright frames. */
+/* Push decoder: feed bytes in chunks of any size, get whole upright frames
+   (a stream of any length in constant memory: one stored frame). */
 typedef int (*spkr_frame_fn)(void *user, const uint8_t *frame_bits, int64_t index); /* nonzero: stop */
+typedef struct spkr_decoder_desc {
+    spkr_format format;
+    spkr_allocator allocator;
+} spkr_decoder_desc;
 typedef struct spkr_decoder {
     spkr_format format;         /* resolved (no zero fields) */
     size_t stored_frame_bytes;  /* bytes per stored frame */
@@ -232,7 +253,7 @@ typedef struct spkr_decoder {
     int64_t frames_out;         /* frames emitted so far */
     spkr_allocator allocator;
 } spkr_decoder;
-SPKRDEF spkr_result spkr_decoder_init(spkr_decoder *d, const spkr_format *format, const spkr_allocator *allocator);
+SPKRDEF spkr_result spkr_decoder_init(spkr_decoder *d, const spkr_decoder_desc *desc);
 /* Emits every frame completed by these bytes. If on_frame asks to stop, the
    push ends right after that frame; *consumed (may be NULL) says how many of
    the bytes were taken, the rest are the caller's to push again. */
@@ -242,8 +263,12 @@ SPKRDEF spkr_result spkr_decoder_push(spkr_decoder *d, const void *data, size_t 
 SPKRDEF size_t spkr_decoder_pending(const spkr_decoder *d);
 SPKRDEF void spkr_decoder_free(spkr_decoder *d);
 
-/* Writing: the exact inverse of decoding with the same format. frames
-   [first, first+count) of s are written; count < 0 means to the end. */
+/* Writing: the exact inverse of decoding with the same format. */
+/* One upright packed frame (ceil(W*H/8) bytes) into `stored`
+   (spkr_format_frame_bytes bytes); no zero fields in format other than
+   orientation 0 (= vertical flip) and row_tag_bits 0 are filled in here. */
+SPKRDEF spkr_result spkr_encode_frame(const spkr_format *format, const uint8_t *upright, void *stored);
+/* Frames [first, first+count) of s; count < 0 means to the end. */
 typedef size_t (*spkr_write_fn)(void *user, const void *data, size_t size); /* returns bytes written */
 SPKRDEF spkr_result spkr_encoded_size(const spkr_stream *s, const spkr_format *format, int first, int count, size_t *size);
 /* Writes into buf of capacity bytes (use spkr_encoded_size first). */
@@ -337,38 +362,76 @@ SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_st
 SPKRDEF void spkr_sim_test_scene(int width, int height, float *gray);
 
 /* ======================================================================== */
-/* 4. Light inference: TFI, multi-cycle TFI, TFP, gray conversion           */
+/* 4. Light inference: pixel statistics and exposure, TFP, TFI              */
 /* ======================================================================== */
+/* Light of one poll in spikes per poll, pixel by pixel, from the spikes
+   around it: the baselines, and the preliminary light the filters refine. */
+
+/* Per-pixel spike counts gathered frame by frame, for statistics of a stream
+   of any length in 6 bytes per pixel (`spikerecon info`, automatic exposure). */
+typedef struct spkr_census {
+    int width, height;
+    int64_t frames;           /* frames added */
+    uint32_t *counts;         /* spikes per pixel up to the last flush */
+    uint16_t *recent;         /* spikes per pixel since (flushed every 65535 frames) */
+    int recent_frames;
+    spkr_allocator allocator;
+} spkr_census;
+typedef struct spkr_census_summary {
+    int64_t frames;
+    double mean_rate;         /* spikes per poll over every pixel and frame */
+    float white_rate;         /* automatic exposure: see spkr_auto_white_rate */
+    int64_t hot_pixels;       /* fire at more than 95% of the polls (counted from 20 frames on) */
+    int64_t dead_pixels;      /* never fired */
+} spkr_census_summary;
+SPKRDEF spkr_result spkr_census_init(spkr_census *c, const spkr_stream_desc *desc);
+/* Adds one upright packed frame. */
+SPKRDEF void spkr_census_add(spkr_census *c, const uint8_t *frame_bits);
+SPKRDEF spkr_result spkr_census_summary_of(const spkr_census *c, spkr_census_summary *out);
+SPKRDEF void spkr_census_free(spkr_census *c);
+
+/* Automatic exposure for streams of unknown white rate: the 99.5th percentile
+   of the per-pixel mean firing rate (in 1/1024 steps), ignoring pixels that
+   fire at more than 95% of polls (hot pixels; from 20 polls on). Never less
+   than 1e-6 (an empty stream) nor more than 1. The reconstructor estimates it
+   once, from the frames of the first poll it reconstructs, so brightness does
+   not flicker; this function does it over a whole stream in memory. */
+SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
+/* gray = 255 * rate / white_rate, rounded and clamped to 0..255. */
+SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray);
 
 /* TFP: spikes per poll averaged over the window of `window` polls centred on
    poll t, [t - window/2, t - window/2 + window), clipped to the stream (the
-   average is then over the polls that exist). window 0 = 41. */
-SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rate);
+   average is then over the polls that exist: no fade at the ends). */
+typedef struct spkr_tfp_desc {
+    int window;               /* polls, 1..65535; 0 = 41 */
+} spkr_tfp_desc;
 
 /* TFI (paper eq. 8-11): with P the m-th spike before t (k < t) and N the m-th
-   spike at or after t (k >= t), rate = (2m-1) / (N - P) spikes per poll.
-   m 0 = 1 (eq. 8). The search goes at most `search` polls each way (0 = 40).
-   Where fewer than m spikes are found on a side, the spikes found (at most m
-   on each side, inside the search window) are used: (count-1) / (last - first) for count >= 2, and
-   1 / (2*search) for a single spike (the longest interval); no spike at all
-   gives 0. Uses scratch memory from the stream's allocator (about 1 MB, more only
-   for m and search in the tens of thousands; SPKR_ERROR_OUT_OF_MEMORY when that fails). */
-SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate);
-/* TFI of every poll t in [t0, t0 + count), frame-major: poll t0 + i goes to
-   rate[i*W*H .. (i+1)*W*H) (count*W*H floats). Bit for bit the same as calling
-   spkr_tfi for each poll (spkr_tfi is this function with count 1), but one
-   sweep through the spikes serves the whole range (docs/mahtf.md, "Speed").
-   The range must lie in the stream. */
-SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, int m, int search, float *rate);
+   spike at or after t (k >= t), rate = (2m-1) / (N - P) spikes per poll. The
+   search goes at most `search` polls each way: before t in [t - search, t - 1],
+   after it in [t, t + search - 1]. Where fewer than m spikes are found on a
+   side, the spikes found (at most m on each side) are used: (count-1) / (last -
+   first) for count >= 2, 1 / (2*search) for a single spike (the longest
+   interval), 0 for none.
+   Stream ends: where a side's search window is cut by the first or last poll
+   of the stream and holds fewer than m spikes, the interval on that side is
+   unknown rather than long, so the pixel's rate is the spike count over the
+   search window clipped to the stream, divided by its length (an unbiased
+   estimate: brightness neither fades nor jumps near the ends). */
+typedef struct spkr_tfi_desc {
+    int cycles;               /* m, 1..64; 0 = 1 (eq. 8) */
+    int search;               /* polls each way, 1..65535; 0 = 40 */
+} spkr_tfi_desc;
 
-/* gray = 255 * rate / white_rate, rounded and clamped to 0..255. */
-SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray);
-/* Automatic exposure for streams of unknown white rate: the 99.5th percentile
-   of the per-pixel mean firing rate over the whole stream, ignoring pixels that
-   fire at more than 95% of polls (hot pixels). One value per stream, so the
-   brightness of reconstructed frames does not flicker over time. Never returns
-   less than 1e-6 (an empty stream). */
-SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
+/* One poll of a stream in memory into rate (width*height floats). desc NULL
+   means the defaults. */
+SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, const spkr_tfp_desc *desc, float *rate);
+SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, const spkr_tfi_desc *desc, float *rate);
+/* TFI of every poll in [t0, t0 + count), frame-major: poll t0 + i goes to
+   rate[i*W*H .. (i+1)*W*H). Bit for bit the same as spkr_tfi poll by poll,
+   but one sweep through the spikes serves the whole range. */
+SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, const spkr_tfi_desc *desc, float *rate);
 
 /* ======================================================================== */
 /* 5. Optical flow: dense variational flow, warping, .flo files, colours     */
@@ -415,13 +478,16 @@ SPKRDEF spkr_result spkr_flow(const float *i0, const float *i1, int width, int h
                               float *u, float *v, float *confidence);
 
 /* Reusable workspace for repeated calls at one size: no allocation per call,
-   and the pyramid of a fixed reference image can be kept. */
+   and the pyramid of a fixed reference image can be kept. desc gives the
+   allocator and the options the workspace will be used with (the finest level
+   solved sizes its buffers; a later call that solves finer levels is refused
+   with SPKR_ERROR_INVALID_ARGUMENT); NULL = defaults. */
 struct spkr__flow_ws;
 typedef struct spkr_flow_workspace {
     int width, height;
     struct spkr__flow_ws *impl; /* owned; NULL before init and after free */
 } spkr_flow_workspace;
-SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width, int height, const spkr_allocator *allocator);
+SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width, int height, const spkr_flow_desc *desc);
 SPKRDEF void spkr_flow_workspace_free(spkr_flow_workspace *ws);
 /* Builds and keeps the pyramid of i0 (pre-smoothing, levels and gradients)
    for later spkr_flow_ws calls with i0 == NULL (MAHTF: the key frame is fixed,
@@ -465,13 +531,13 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
                                      uint8_t *rgb);
 
 /* ======================================================================== */
-/* 6. Temporal filtering: STF, LTF, MAHTF                                   */
+/* 6. Temporal filtering: motion-aligned STF and LTF (MAHTF)                */
 /* ======================================================================== */
 /* Motion-aligned hierarchical temporal filtering (MAHTF, paper sections
    IV-V): reconstructs the light of one key poll from the spikes around it by
    following the motion. For a key poll k:
-     1. preliminary light per poll (raw spikes or TFI, eq. 8-9) and coarse
-        TFP frames at the LTF tap centres k + i*T, i = -r_l..r_l;
+     1. preliminary light per poll (TFI, eq. 8-9, or the raw spikes) and
+        coarse TFP frames at the LTF tap centres k + i*T, i = -r_l..r_l;
      2. motion estimation between the key's coarse frame and its neighbours';
         the trajectory of every key pixel is the piecewise-linear path through
         those displacements (sub-pixel, sampled with the chosen interpolator);
@@ -485,19 +551,15 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
         2*r_l+1 aligned STF frames fitted on a local window by ridge-
         regularised least squares (sum of weights 1), blended between block
         centres, with a per-pixel occlusion check.
-   See docs/mahtf.md for the derivation of the weight fit and measurements. */
-
-typedef enum spkr_mahtf_method {
-    SPKR_MAHTF_DEFAULT = 0,  /* = SPKR_MAHTF_FULL */
-    SPKR_MAHTF_FULL,         /* STF then LTF: the paper's MAHTF */
-    SPKR_MAHTF_STF_ONLY,     /* motion-aligned STF of the key poll only */
-    SPKR_MAHTF_LTF_ONLY      /* LTF over preliminary frames, no STF (paper Fig. 16 ablation) */
-} spkr_mahtf_method;
+   Near the stream's ends the taps whose centre lies outside the stream are
+   left out and the weights renormalised. It runs inside the reconstructor
+   (section 7: SPKR_METHOD_STF, _LTF, _MAHTF); docs/mahtf.md has the
+   derivation of the weight fit and the measurements. */
 
 typedef enum spkr_prelim {
     SPKR_PRELIM_DEFAULT = 0, /* = SPKR_PRELIM_TFI */
-    SPKR_PRELIM_TFI,         /* interval inference per poll, eq. 8 (m = 1) or 9 (the paper's choice;
-                                +1.9 dB over spikes on the REDS files, docs/mahtf.md) */
+    SPKR_PRELIM_TFI,         /* interval inference per poll (the reconstructor's tfi desc; the
+                                paper's choice, +1.9 dB over spikes on the REDS files) */
     SPKR_PRELIM_SPIKES       /* the spike bit of each poll (0 or 1): STF is then a
                                 motion-aligned, Gaussian-weighted TFP (faster) */
 } spkr_prelim;
@@ -513,26 +575,17 @@ typedef enum spkr_interp {
    confidence may be NULL; if given, the provider may write [0,1] values into it
    and return SPKR_OK; it must leave it untouched if it has none (the caller
    fills it with 1 first). On entry u, v hold an initial guess (zeros or an
-   extrapolation). Polls let a test supply exact motion. */
-typedef spkr_result (*spkr_flow_provider_fn)(void *user, int poll0, int poll1, const float *i0, const float *i1,
+   extrapolation). Polls let a test supply exact motion. With several workers
+   the provider may be called from two threads at once. */
+typedef spkr_result (*spkr_flow_provider_fn)(void *user, int64_t poll0, int64_t poll1, const float *i0, const float *i1,
                                              int width, int height, float *u, float *v, float *confidence);
 
-/* Presets span the speed-quality range (measured in docs/benchmarks.md).
-   A preset only fills fields left at zero: explicit fields always win. */
-typedef enum spkr_mahtf_preset {
-    SPKR_PRESET_DEFAULT = 0, /* = SPKR_PRESET_BALANCED */
-    SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp */
-    SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25 */
-    SPKR_PRESET_QUALITY      /* window 64 (four LTF taps each side), bicubic sampling */
-} spkr_mahtf_preset;
-
-/* All fields zero = the paper's defaults. */
+/* Parameters of the motion-aligned filters; all fields zero = the paper's
+   defaults (or the preset's, see spkr_recon_desc.preset). */
 typedef struct spkr_mahtf_desc {
-    spkr_mahtf_method method;
-    spkr_mahtf_preset preset;
     int window;          /* temporal window in polls; 0 = 40. Sets ltf_radius when that is 0:
                             r_l = (window/2) / ltf_interval, clamped to 1..8 */
-    int stf_radius;      /* r_s, polls; 0 = 6 (LTF_ONLY uses 0 regardless) */
+    int stf_radius;      /* r_s, polls; 0 = 6 (the LTF method uses 0 regardless) */
     float stf_sigma;     /* Gaussian sigma of eq. 17, polls; 0 = stf_radius / 2 */
     int ltf_interval;    /* T, polls between LTF taps; 0 = 8 */
     int ltf_radius;      /* r_l, taps each side; 0 = from window; at most 8 */
@@ -542,7 +595,6 @@ typedef struct spkr_mahtf_desc {
     float occlusion;     /* a tap whose local residual exceeds this many noise deviations is
                             dropped at that pixel; 0 = 3; negative = no occlusion check */
     spkr_prelim prelim;
-    int tfi_cycles;      /* m of eq. 9 for SPKR_PRELIM_TFI; 0 = 1 */
     spkr_interp interp;
     int coarse_window;   /* TFP window of the frames used for the first motion estimate;
                             0 = 2*stf_radius+1 (at least ltf_interval+1) */
@@ -551,16 +603,75 @@ typedef struct spkr_mahtf_desc {
                             detection), so their effect can be measured */
     float static_threshold; /* static when 98% of the pixels move less than this (px) between the
                             first and the last tap (one 1/4-resolution flow); 0 = 0.5 */
-    spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults */
+    spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults
+                                      (its allocator is ignored: the reconstructor's is used) */
     spkr_flow_provider_fn flow_fn; /* NULL = spkr_flow of section 5; else every flow comes from here */
     void *flow_user;
-    spkr_progress_fn progress;     /* called with the pipeline stage done/total; may cancel */
-    void *progress_user;
-    spkr_allocator allocator;
 } spkr_mahtf_desc;
 
+/* ======================================================================== */
+/* 7. Reconstruction: one streaming reconstructor for every method          */
+/* ======================================================================== */
+/* Frames go in, in order, from any source (a push decoder, the camera
+   framer, the simulator, a stream in memory); the light of a poll comes out
+   once the frames it needs have arrived: `latency` polls after it (or when
+   the stream is finished). The reconstructor keeps only the frames its window
+   needs (history + latency + 1 polls and a little slack), so its memory does
+   not grow with the stream. Output is the same bit for bit whatever the
+   chunking of the input and the number of workers. */
+
+typedef enum spkr_method {
+    SPKR_METHOD_DEFAULT = 0, /* = SPKR_METHOD_MAHTF */
+    SPKR_METHOD_TFI,         /* interval inference (section 4), eq. 8-9 */
+    SPKR_METHOD_TFP,         /* window average (section 4) */
+    SPKR_METHOD_STF,         /* motion-aligned short-term filtering of the key poll only */
+    SPKR_METHOD_LTF,         /* motion-aligned long-term filtering of the preliminary frames,
+                                no STF (the paper's Fig. 16 ablation) */
+    SPKR_METHOD_MAHTF,       /* STF then LTF: the paper's method */
+    SPKR_METHOD_COUNT
+} spkr_method;
+
+/* Presets span the speed-quality range of the motion-aligned methods
+   (measured in docs/benchmarks.md). A preset only fills the spkr_mahtf_desc
+   fields left at zero: explicit fields always win. */
+typedef enum spkr_preset {
+    SPKR_PRESET_DEFAULT = 0, /* = SPKR_PRESET_BALANCED */
+    SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp */
+    SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25 */
+    SPKR_PRESET_QUALITY,     /* window 64 (four LTF taps each side), bicubic sampling */
+    SPKR_PRESET_COUNT
+} spkr_preset;
+
+/* Names for command lines and reports ("tfi", "tfp", "stf", "ltf", "mahtf";
+   "fast", "balanced", "quality"); NULL for values out of range. parse returns
+   SPKR_ERROR_INVALID_ARGUMENT for unknown names. */
+SPKRDEF const char *spkr_method_name(spkr_method m);
+SPKRDEF spkr_result spkr_method_parse(const char *name, spkr_method *out);
+SPKRDEF const char *spkr_preset_name(spkr_preset p);
+SPKRDEF spkr_result spkr_preset_parse(const char *name, spkr_preset *out);
+
+/* All fields zero (but the size) = MAHTF with the paper's parameters,
+   automatic exposure, one worker per core. */
+typedef struct spkr_recon_desc {
+    int width, height;          /* frame size in pixels (required) */
+    spkr_method method;
+    spkr_preset preset;
+    spkr_tfi_desc tfi;          /* the TFI method, and the preliminary light of STF/LTF/MAHTF */
+    spkr_tfp_desc tfp;          /* the TFP method */
+    spkr_mahtf_desc mahtf;      /* STF, LTF, MAHTF */
+    float white_rate;           /* spikes per poll of gray 255 (0.6 for the REDS-based sets):
+                                   the gray scale of the output and of the motion estimates;
+                                   0 = estimated once (spkr_auto_white_rate) from the frames
+                                   of the first poll reconstructed, then kept */
+    int workers;                /* threads sharing the work of a frame: 0 = one per core,
+                                   1 = none; at most 64 */
+    spkr_progress_fn progress;  /* stages of each frame (done/total); nonzero cancels it */
+    void *progress_user;
+    spkr_allocator allocator;
+} spkr_recon_desc;
+
 /* What the last frame cost: makes the shortcuts measurable. */
-typedef struct spkr_mahtf_stats {
+typedef struct spkr_recon_stats {
     int flows;            /* flow computations */
     int is_static;        /* the static shortcut fired (no flow at all) */
     int refine_skipped;   /* the small-motion shortcut skipped the refined motion */
@@ -568,34 +679,54 @@ typedef struct spkr_mahtf_stats {
     int prelim_computed;  /* preliminary frames computed (others came from the cache) */
     int prelim_cached;    /* preliminary frames reused from the previous key polls */
     int blocks_fallback;  /* blocks whose weight fit fell back to uniform weights */
-} spkr_mahtf_stats;
+} spkr_recon_stats;
 
-/* Reconstruction context for many key polls of one stream. The stream must
-   outlive the context and not change. Preliminary and coarse frames are cached
-   by poll index (exact: they depend only on the spikes), so neighbouring key
-   polls, e.g. a range with step 1, reuse almost all of them. Flows depend on
-   the key poll and are recomputed. */
-typedef struct spkr_mahtf_ctx {
-    const spkr_stream *stream;
-    spkr_mahtf_desc desc;     /* resolved: no zero fields */
-    spkr_mahtf_stats stats;   /* of the last spkr_mahtf_frame */
+struct spkr__recon;
+typedef struct spkr_recon {
+    spkr_recon_desc desc;     /* resolved: no zero fields (but white_rate until known) */
     int width, height;
-    int radius;               /* polls each side the pipeline reads: r_l*T + r_s */
-    float white;              /* rate mapped to gray 255 for the motion estimates */
-    void *internal;           /* buffers and caches (opaque) */
-} spkr_mahtf_ctx;
+    int history;              /* polls before a poll that its reconstruction reads */
+    int latency;              /* polls after it: poll p is ready once poll p + latency arrived */
+    int64_t next_poll;        /* the poll the next pushed frame is */
+    int64_t end_poll;         /* one past the last poll once finished, else -1 */
+    float white_rate;         /* in use; 0 until estimated */
+    spkr_recon_stats stats;   /* of the last frame */
+    struct spkr__recon *impl; /* frames, caches, workers (opaque) */
+} spkr_recon;
 
-SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, const spkr_mahtf_desc *desc);
-/* Reconstructs key poll k into rate (width*height, spikes per poll, 0..1). */
-SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *ctx, int k, float *rate);
-SPKRDEF void spkr_mahtf_free(spkr_mahtf_ctx *ctx);
-/* One-shot convenience: init, one frame, free. */
-SPKRDEF spkr_result spkr_mahtf(const spkr_stream *s, int k, const spkr_mahtf_desc *desc, float *rate);
+SPKRDEF spkr_result spkr_recon_init(spkr_recon *r, const spkr_recon_desc *desc);
 /* The desc with every zero field replaced by its default (for printing). */
-SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_desc *out);
+SPKRDEF spkr_result spkr_recon_resolve(const spkr_recon_desc *in, spkr_recon_desc *out);
+/* Before the first push: the first frame pushed is poll `poll` of its stream
+   (a seek; default 0). The polls before it exist but are not given, so polls
+   whose window reaches them cannot be reconstructed (SPKR_ERROR_OUT_OF_RANGE):
+   start at p - history to reconstruct p exactly as from the whole stream. */
+SPKRDEF spkr_result spkr_recon_start_at(spkr_recon *r, int64_t poll);
+/* Appends the next frame (upright packed, ceil(W*H/8) bytes). Frames too old
+   for any poll still to come are dropped. */
+SPKRDEF spkr_result spkr_recon_push(spkr_recon *r, const uint8_t *frame_bits);
+/* The same as an spkr_frame_fn, to pass to spkr_decoder_push, spkr_framer_push
+   or spkr_camera_read with user = the spkr_recon (the index is not used).
+   Returns nonzero (stop) only if the frame could not be taken. */
+SPKRDEF int spkr_recon_push_fn(void *user, const uint8_t *frame_bits, int64_t index);
+/* No more frames: the last frame pushed is the stream's last poll. */
+SPKRDEF spkr_result spkr_recon_finish(spkr_recon *r);
+/* SPKR_OK when poll can be reconstructed now, SPKR_ERROR_NOT_READY when it
+   needs frames still to come, SPKR_ERROR_OUT_OF_RANGE when it is outside the
+   stream or needs frames already dropped (or before the start). */
+SPKRDEF spkr_result spkr_recon_ready(const spkr_recon *r, int64_t poll);
+/* Light of a poll in spikes per poll (width*height floats, 0..1). Any order
+   of polls works; neighbouring polls in increasing order reuse the most. */
+SPKRDEF spkr_result spkr_recon_frame(spkr_recon *r, int64_t poll, float *rate);
+/* The same as gray levels (spkr_rate_to_gray with white_rate). */
+SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *gray);
+SPKRDEF void spkr_recon_free(spkr_recon *r);
+/* One poll of a stream in memory: a reconstructor fed just the frames it
+   needs. desc width/height 0 = the stream's. */
+SPKRDEF spkr_result spkr_reconstruct(const spkr_stream *s, int poll, const spkr_recon_desc *desc, float *rate);
 
 /* ======================================================================== */
-/* 7. Camera capture: a resynchronising framer and a live reader            */
+/* 8. Camera capture: a resynchronising framer and a live reader            */
 /* ======================================================================== */
 
 /* For reading a live camera (or a raw capture file) whose bytes may arrive
@@ -723,7 +854,7 @@ SPKRDEF const char *spkr_camera_error(const spkr_camera *cam);
 SPKRDEF void spkr_camera_close(spkr_camera *cam);
 
 /* ======================================================================== */
-/* 8. Evaluation: PSNR and SSIM against a ground truth                      */
+/* 9. Evaluation: PSNR and SSIM against a ground truth                      */
 /* ======================================================================== */
 
 /* PSNR in dB of a against b (gray levels 0..255, n values); identical images
@@ -760,6 +891,17 @@ SPKRDEF double spkr_ssim_alloc(const float *a, const float *b, int width, int he
 #define SPKR_ASSERT(x) assert(x)
 #endif
 #include <stdlib.h>
+#ifndef SPKR_NO_THREADS
+#ifdef _WIN32
+#ifndef WIN32_LEAN_AND_MEAN
+#define WIN32_LEAN_AND_MEAN
+#endif
+#include <windows.h>
+#else
+#include <pthread.h>
+#include <unistd.h>
+#endif
+#endif
 
 
 /* ======================================================================== */
@@ -777,8 +919,9 @@ SPKRDEF const char *spkr_result_string(spkr_result r) {
     case SPKR_ERROR_IO: return "input/output error";
     case SPKR_ERROR_DEVICE: return "device error";
     case SPKR_ERROR_UNSUPPORTED: return "unsupported";
-    case SPKR_ERROR_OUT_OF_RANGE: return "poll index out of range";
+    case SPKR_ERROR_OUT_OF_RANGE: return "poll out of range (outside the stream, or its frames are gone)";
     case SPKR_ERROR_CANCELLED: return "cancelled";
+    case SPKR_ERROR_NOT_READY: return "not ready (the frames this poll needs have not all arrived)";
     default: return "unknown result";
     }
 }
@@ -787,12 +930,12 @@ SPKRDEF const char *spkr_version(void) { return SPKR_VERSION_STRING; }
 
 static void *spkr__alloc(const spkr_allocator *a, size_t size) {
     if (size == 0) size = 1;
-    if (a && a->alloc_fn) return a->alloc_fn(size, a->user);
+    if (a && a->alloc_fn) return a->alloc_fn(a->user, size);
     return malloc(size);
 }
 static void spkr__free(const spkr_allocator *a, void *p) {
     if (!p) return;
-    if (a && a->free_fn) a->free_fn(p, a->user);
+    if (a && a->free_fn) a->free_fn(a->user, p);
     else free(p);
 }
 /* a*b into *out; 0 when it would overflow size_t. */
@@ -811,6 +954,240 @@ static void *spkr__calloc(const spkr_allocator *a, size_t count, size_t elem) {
     return p;
 }
 static int spkr__clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+/* --- one allocation for many buffers ------------------------------------ */
+/* A layout adds up the sizes of the buffers of an object (each aligned to 64
+   bytes, sizes checked against overflow); one allocation then holds them
+   all, and one free releases them. Typical use:
+       spkr__layout l = {0};  size_t a = spkr__layout_add(&l, n, sizeof(float)); ...
+       base = spkr__layout_alloc(&l, allocator);  float *pa = (float *)(base + a); */
+typedef struct spkr__layout { size_t size; int overflow; } spkr__layout;
+static size_t spkr__layout_add(spkr__layout *l, size_t count, size_t elem) {
+    size_t bytes, at = (l->size + 63u) & ~(size_t)63u;
+    if (at < l->size || !spkr__mul_size(count, elem, &bytes) || bytes > SIZE_MAX - at - 64u) {
+        l->overflow = 1;
+        return 0;
+    }
+    l->size = at + bytes;
+    return at;
+}
+/* The block (64-byte aligned offsets need a 64-byte aligned base: the
+   allocation is over-sized and the base rounded up; *raw keeps what to free).
+   Contents are not initialised: untouched pages cost no resident memory. */
+static unsigned char *spkr__layout_alloc(const spkr__layout *l, const spkr_allocator *a, void **raw) {
+    unsigned char *p;
+    *raw = NULL;
+    if (l->overflow || l->size > SIZE_MAX - 64u) return NULL;
+    p = (unsigned char *)spkr__alloc(a, l->size + 64u);
+    if (!p) return NULL;
+    *raw = p;
+    return p + ((64u - ((uintptr_t)p & 63u)) & 63u);
+}
+
+/* --- worker threads ------------------------------------------------------ */
+/* A pool runs the items 0..count-1 of a task on its threads and the caller's
+   (worker 0), each item once, and returns when all are done. Items must not
+   depend on which worker runs them or in what order (they write disjoint
+   outputs; `worker` only selects scratch), so results are the same for every
+   worker count. Without threads (SPKR_NO_THREADS, or workers 1) the caller
+   runs every item in order. */
+#define SPKR__MAX_WORKERS 64
+typedef void (*spkr__task_fn)(void *ctx, int item, int worker);
+struct spkr__pool;
+typedef struct spkr__pool_arg { struct spkr__pool *pool; int worker; } spkr__pool_arg;
+
+typedef struct spkr__pool {
+    int workers;                 /* threads sharing a task, the caller included */
+#ifndef SPKR_NO_THREADS
+    int started;                 /* helper threads running */
+    spkr__task_fn fn;
+    void *ctx;
+    int count, next, busy;       /* items, next item to hand out, helpers still working */
+    unsigned generation;         /* bumped per task: wakes the helpers */
+    int quit;
+#ifdef _WIN32
+    HANDLE thread[SPKR__MAX_WORKERS];
+    CRITICAL_SECTION lock;
+    CONDITION_VARIABLE wake, done;
+#else
+    pthread_t thread[SPKR__MAX_WORKERS];
+    pthread_mutex_t lock;
+    pthread_cond_t wake, done;
+#endif
+    spkr__pool_arg arg[SPKR__MAX_WORKERS];
+#endif
+} spkr__pool;
+
+#ifndef SPKR_NO_THREADS
+#ifdef _WIN32
+#define SPKR__LOCK(p) EnterCriticalSection(&(p)->lock)
+#define SPKR__UNLOCK(p) LeaveCriticalSection(&(p)->lock)
+#define SPKR__WAIT(p, c) SleepConditionVariableCS(&(p)->c, &(p)->lock, INFINITE)
+#define SPKR__WAKE_ALL(p, c) WakeAllConditionVariable(&(p)->c)
+#else
+#define SPKR__LOCK(p) pthread_mutex_lock(&(p)->lock)
+#define SPKR__UNLOCK(p) pthread_mutex_unlock(&(p)->lock)
+#define SPKR__WAIT(p, c) pthread_cond_wait(&(p)->c, &(p)->lock)
+#define SPKR__WAKE_ALL(p, c) pthread_cond_broadcast(&(p)->c)
+#endif
+
+/* Hands out items until none is left. */
+static void spkr__pool_work(spkr__pool *p, int worker) {
+    for (;;) {
+        int item;
+        SPKR__LOCK(p);
+        item = p->next < p->count ? p->next++ : -1;
+        SPKR__UNLOCK(p);
+        if (item < 0) return;
+        p->fn(p->ctx, item, worker);
+    }
+}
+
+static void spkr__pool_helper(spkr__pool_arg *a) {
+    spkr__pool *p = a->pool;
+    unsigned seen = 0;
+    for (;;) {
+        SPKR__LOCK(p);
+        while (p->generation == seen && !p->quit) SPKR__WAIT(p, wake);
+        if (p->quit) { SPKR__UNLOCK(p); return; }
+        seen = p->generation;
+        SPKR__UNLOCK(p);
+        spkr__pool_work(p, a->worker);
+        SPKR__LOCK(p);
+        if (--p->busy == 0) SPKR__WAKE_ALL(p, done);
+        SPKR__UNLOCK(p);
+    }
+}
+#ifdef _WIN32
+static DWORD WINAPI spkr__pool_thread(LPVOID a) { spkr__pool_helper((spkr__pool_arg *)a); return 0; }
+#else
+static void *spkr__pool_thread(void *a) { spkr__pool_helper((spkr__pool_arg *)a); return NULL; }
+#endif
+#endif /* SPKR_NO_THREADS */
+
+/* Logical processors (1 when unknown or without threads). */
+static int spkr__cpu_count(void) {
+#if defined(SPKR_NO_THREADS)
+    return 1;
+#elif defined(_WIN32)
+    SYSTEM_INFO si;
+    GetSystemInfo(&si);
+    return si.dwNumberOfProcessors > 0 ? (int)si.dwNumberOfProcessors : 1;
+#elif defined(_SC_NPROCESSORS_ONLN)
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n > 0 ? (int)(n < SPKR__MAX_WORKERS ? n : SPKR__MAX_WORKERS) : 1;
+#else
+    return 1;
+#endif
+}
+
+/* workers: 0 = one per processor. The pool must not move once started (the
+   threads hold its address). If threads cannot be started, fewer are used. */
+static void spkr__pool_start(spkr__pool *p, int workers) {
+    memset(p, 0, sizeof(*p));
+    if (workers <= 0) workers = spkr__cpu_count();
+    if (workers > SPKR__MAX_WORKERS) workers = SPKR__MAX_WORKERS;
+    p->workers = 1;
+#ifndef SPKR_NO_THREADS
+    if (workers < 2) return;
+#ifdef _WIN32
+    InitializeCriticalSection(&p->lock);
+    InitializeConditionVariable(&p->wake);
+    InitializeConditionVariable(&p->done);
+#else
+    if (pthread_mutex_init(&p->lock, NULL) != 0) return;
+    if (pthread_cond_init(&p->wake, NULL) != 0) { pthread_mutex_destroy(&p->lock); return; }
+    if (pthread_cond_init(&p->done, NULL) != 0) {
+        pthread_cond_destroy(&p->wake);
+        pthread_mutex_destroy(&p->lock);
+        return;
+    }
+#endif
+    while (p->workers < workers) {
+        spkr__pool_arg *a = &p->arg[p->started];
+        a->pool = p;
+        a->worker = p->workers;
+#ifdef _WIN32
+        p->thread[p->started] = CreateThread(NULL, 0, spkr__pool_thread, a, 0, NULL);
+        if (!p->thread[p->started]) break;
+#else
+        if (pthread_create(&p->thread[p->started], NULL, spkr__pool_thread, a) != 0) break;
+#endif
+        p->started++;
+        p->workers++;
+    }
+    if (p->started == 0) { /* no thread could start: the caller works alone */
+#ifdef _WIN32
+        DeleteCriticalSection(&p->lock);
+#else
+        pthread_cond_destroy(&p->done);
+        pthread_cond_destroy(&p->wake);
+        pthread_mutex_destroy(&p->lock);
+#endif
+    }
+#else
+    (void)workers;
+#endif
+}
+
+/* Runs items 0..count-1 of fn; returns when every item is done. */
+static void spkr__pool_run(spkr__pool *p, int count, spkr__task_fn fn, void *ctx) {
+    int i;
+#ifndef SPKR_NO_THREADS
+    if (p->started > 0 && count > 1) {
+        SPKR__LOCK(p);
+        p->fn = fn;
+        p->ctx = ctx;
+        p->count = count;
+        p->next = 0;
+        p->busy = p->started;
+        p->generation++;
+        SPKR__WAKE_ALL(p, wake);
+        SPKR__UNLOCK(p);
+        spkr__pool_work(p, 0);
+        SPKR__LOCK(p);
+        while (p->busy > 0) SPKR__WAIT(p, done);
+        SPKR__UNLOCK(p);
+        return;
+    }
+#endif
+    (void)p;
+    for (i = 0; i < count; i++) fn(ctx, i, 0);
+}
+
+static void spkr__pool_stop(spkr__pool *p) {
+#ifndef SPKR_NO_THREADS
+    int i;
+    if (p->started == 0) return;
+    SPKR__LOCK(p);
+    p->quit = 1;
+    SPKR__WAKE_ALL(p, wake);
+    SPKR__UNLOCK(p);
+    for (i = 0; i < p->started; i++) {
+#ifdef _WIN32
+        WaitForSingleObject(p->thread[i], INFINITE);
+        CloseHandle(p->thread[i]);
+#else
+        pthread_join(p->thread[i], NULL);
+#endif
+    }
+#ifdef _WIN32
+    DeleteCriticalSection(&p->lock);
+#else
+    pthread_cond_destroy(&p->done);
+    pthread_cond_destroy(&p->wake);
+    pthread_mutex_destroy(&p->lock);
+#endif
+    p->started = 0;
+#endif
+    p->workers = 1;
+}
+
+/* Rows [y0, y1) of band `item` when h rows are cut into `bands` bands. */
+static void spkr__band(int item, int bands, int h, int *y0, int *y1) {
+    *y0 = (int)((int64_t)h * item / bands);
+    *y1 = (int)((int64_t)h * (item + 1) / bands);
+}
 
 /* ======================================================================== */
 /* 2. Spike streams                                                         */
@@ -851,16 +1228,16 @@ SPKRDEF spkr_result spkr_format_frame_bytes(const spkr_format *format, size_t *s
     return SPKR_OK;
 }
 
-SPKRDEF spkr_result spkr_stream_init(spkr_stream *s, int width, int height, const spkr_allocator *allocator) {
+SPKRDEF spkr_result spkr_stream_init(spkr_stream *s, const spkr_stream_desc *desc) {
     spkr_result r;
-    if (!s) return SPKR_ERROR_INVALID_ARGUMENT;
-    r = spkr__check_size(width, height);
+    if (!s || !desc) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr__check_size(desc->width, desc->height);
     if (r != SPKR_OK) return r;
     memset(s, 0, sizeof(*s));
-    s->width = width;
-    s->height = height;
-    s->frame_bytes = ((size_t)width * (size_t)height + 7u) / 8u;
-    if (allocator) s->allocator = *allocator;
+    s->width = desc->width;
+    s->height = desc->height;
+    s->frame_bytes = ((size_t)desc->width * (size_t)desc->height + 7u) / 8u;
+    s->allocator = desc->allocator;
     return SPKR_OK;
 }
 
@@ -905,28 +1282,94 @@ SPKRDEF void spkr_stream_free(spkr_stream *s) {
     s->frames = s->capacity = 0;
 }
 
+/* --- spike counting: the one place frames are added up per pixel -------- */
+/* Bit j of a byte as 8 uint16 lanes of 0/1, in memory order on every host:
+   adding (or subtracting) 16 bytes of it to 8 uint16 counts counts 8 pixels
+   with two 64-bit additions (no carry crosses a lane while counts stay below
+   65536). */
+#define SPKR__SPREAD1(b) {(b) & 1, ((b) >> 1) & 1, ((b) >> 2) & 1, ((b) >> 3) & 1, \
+                          ((b) >> 4) & 1, ((b) >> 5) & 1, ((b) >> 6) & 1, ((b) >> 7) & 1}
+#define SPKR__SPREAD4(b) SPKR__SPREAD1(b), SPKR__SPREAD1((b) + 1), SPKR__SPREAD1((b) + 2), SPKR__SPREAD1((b) + 3)
+#define SPKR__SPREAD16(b) SPKR__SPREAD4(b), SPKR__SPREAD4((b) + 4), SPKR__SPREAD4((b) + 8), SPKR__SPREAD4((b) + 12)
+#define SPKR__SPREAD64(b) SPKR__SPREAD16(b), SPKR__SPREAD16((b) + 16), SPKR__SPREAD16((b) + 32), SPKR__SPREAD16((b) + 48)
+static const uint16_t spkr__spread[256][8] = {SPKR__SPREAD64(0), SPKR__SPREAD64(64), SPKR__SPREAD64(128),
+                                              SPKR__SPREAD64(192)};
+
+/* counts[k] += bit k of frame (sign > 0) or -= (sign < 0), k < n. The
+   caller keeps every count in 0..65535. */
+static void spkr__count_frame(uint16_t *counts, const uint8_t *frame, size_t n, int sign) {
+    size_t i, whole = n / 8u, k;
+    for (i = 0; i < whole; i++) {
+        uint64_t c0, c1, s0, s1;
+        uint16_t *c = counts + 8u * i;
+        memcpy(&s0, spkr__spread[frame[i]], 8);
+        memcpy(&s1, spkr__spread[frame[i]] + 4, 8);
+        memcpy(&c0, c, 8);
+        memcpy(&c1, c + 4, 8);
+        if (sign > 0) { c0 += s0; c1 += s1; }
+        else { c0 -= s0; c1 -= s1; }
+        memcpy(c, &c0, 8);
+        memcpy(c + 4, &c1, 8);
+    }
+    for (k = 8u * whole; k < n; k++) { /* the pixels of a last partial byte */
+        uint16_t bit = (uint16_t)((frame[k >> 3] >> (k & 7)) & 1);
+        counts[k] = (uint16_t)(sign > 0 ? counts[k] + bit : counts[k] - bit);
+    }
+}
+
 SPKRDEF spkr_result spkr_stream_count(const spkr_stream *s, int t0, int t1, uint16_t *counts) {
-    size_t n, k;
+    size_t n;
     int t;
     if (!s || !counts || !s->bits) return SPKR_ERROR_INVALID_ARGUMENT;
     n = (size_t)s->width * (size_t)s->height;
-    memset(counts, 0, n * sizeof(uint16_t));
     t0 = spkr__clampi(t0, 0, s->frames);
     t1 = spkr__clampi(t1, 0, s->frames);
     if (t1 - t0 > 65535) return SPKR_ERROR_TOO_BIG; /* uint16 counts */
-    for (t = t0; t < t1; t++) {
-        const uint8_t *f = s->bits + (size_t)t * s->frame_bytes;
-        for (k = 0; k + 8 <= n; k += 8) {
-            unsigned b = f[k >> 3];
-            if (!b) continue; /* most bytes of dim scenes are empty */
-            counts[k + 0] += (uint16_t)(b & 1);        counts[k + 1] += (uint16_t)((b >> 1) & 1);
-            counts[k + 2] += (uint16_t)((b >> 2) & 1); counts[k + 3] += (uint16_t)((b >> 3) & 1);
-            counts[k + 4] += (uint16_t)((b >> 4) & 1); counts[k + 5] += (uint16_t)((b >> 5) & 1);
-            counts[k + 6] += (uint16_t)((b >> 6) & 1); counts[k + 7] += (uint16_t)((b >> 7) & 1);
-        }
-        for (; k < n; k++) counts[k] += (uint16_t)((f[k >> 3] >> (k & 7)) & 1);
-    }
+    memset(counts, 0, n * sizeof(uint16_t));
+    for (t = t0; t < t1; t++) spkr__count_frame(counts, s->bits + (size_t)t * s->frame_bytes, n, 1);
     return SPKR_OK;
+}
+
+/* --- frames of a stream: what light inference and the filters read ------ */
+/* A run of upright packed frames, polls [first, first + count), of a stream
+   whose polls are [begin, end) (end = SPKR__NO_END while the stream goes on):
+   a stream in memory, or the reconstructor's window of a stream of any
+   length. Windows clip to [begin, end); reading a poll outside [first,
+   first + count) is a bug of the caller (asserted). */
+#define SPKR__NO_END INT64_MAX
+typedef struct spkr__frames {
+    const uint8_t *bits;      /* frame storage: poll `first` is at slot `start` */
+    size_t frame_bytes;
+    int width, height;
+    int64_t first, count;
+    int64_t begin, end;
+    int64_t start, slots;     /* a ring of `slots` frames (0: contiguous from bits) */
+} spkr__frames;
+
+static spkr__frames spkr__stream_frames(const spkr_stream *s) {
+    spkr__frames f;
+    f.bits = s->bits;
+    f.frame_bytes = s->frame_bytes;
+    f.width = s->width;
+    f.height = s->height;
+    f.first = 0;
+    f.count = s->frames;
+    f.begin = 0;
+    f.end = s->frames;
+    f.start = f.slots = 0;
+    return f;
+}
+static const uint8_t *spkr__frame_at(const spkr__frames *f, int64_t poll) {
+    int64_t i = poll - f->first + f->start;
+    SPKR_ASSERT(poll >= f->first && poll < f->first + f->count);
+    if (f->slots && i >= f->slots) i -= f->slots;
+    return f->bits + (size_t)i * f->frame_bytes;
+}
+/* Polls [lo, hi) clipped to the stream. */
+static void spkr__clip_polls(const spkr__frames *f, int64_t *lo, int64_t *hi) {
+    if (*lo < f->begin) *lo = f->begin;
+    if (*hi > f->end) *hi = f->end;
+    if (*hi < *lo) *hi = *lo;
 }
 
 /* --- frame conversion between stored and upright layouts --------------- */
@@ -966,74 +1409,87 @@ static size_t spkr__stored_index(const spkr_format *f, size_t x, size_t y) {
     }
 }
 
-/* Stored frame -> upright frame. data_bits is the stored frame without tags;
-   when the format has row tags, `stored` is first compacted into `scratch`. */
-static void spkr__stored_to_upright(const spkr_format *f, const uint8_t *stored, uint8_t *upright, uint8_t *scratch) {
-    size_t w = (size_t)f->width, h = (size_t)f->height, n = w * h, nb = n / 8u, x, y;
-    const uint8_t *data = stored;
-    if (f->row_tag_bits > 0) { /* width and tags are whole bytes: drop the tag bytes of each row */
+/* Stored frame -> upright frame, and back (the exact inverse; tags written
+   as zero). With row tags (width and tags whole bytes) rows move one at a
+   time: stored row y holds upright row h-1-y (vertical flip), row y (none), or
+   row h-1-y reversed pixel by pixel (rotate 180). */
+static void spkr__stored_to_upright(const spkr_format *f, const uint8_t *stored, uint8_t *upright) {
+    size_t w = (size_t)f->width, h = (size_t)f->height, nb = w * h / 8u, x, y, j;
+    if (f->row_tag_bits > 0) {
         size_t row = w / 8u, stride = row + (size_t)f->row_tag_bits / 8u;
-        for (y = 0; y < h; y++) memcpy(scratch + y * row, stored + y * stride, row);
-        data = scratch;
-    }
-    if (f->orientation == SPKR_ORIENT_NONE) {
-        memcpy(upright, data, nb);
+        for (y = 0; y < h; y++) {
+            const uint8_t *src = stored + y * stride;
+            if (f->orientation == SPKR_ORIENT_NONE) memcpy(upright + y * row, src, row);
+            else if (f->orientation == SPKR_ORIENT_ROTATE_180)
+                for (j = 0; j < row; j++) upright[(h - 1u - y) * row + row - 1u - j] = spkr__reversed_bits[src[j]];
+            else memcpy(upright + (h - 1u - y) * row, src, row);
+        }
+    } else if (f->orientation == SPKR_ORIENT_NONE) {
+        memcpy(upright, stored, nb);
     } else if (f->orientation == SPKR_ORIENT_ROTATE_180) {
-        size_t j; /* pixel k <-> W*H-1-k: reverse the byte order and the bits in each byte */
-        for (j = 0; j < nb; j++) upright[j] = spkr__reversed_bits[data[nb - 1u - j]];
+        /* pixel k <-> W*H-1-k: reverse the byte order and the bits in each byte */
+        for (j = 0; j < nb; j++) upright[j] = spkr__reversed_bits[stored[nb - 1u - j]];
     } else if (w % 8u == 0) {
         size_t row = w / 8u;
-        for (y = 0; y < h; y++) memcpy(upright + y * row, data + (h - 1u - y) * row, row);
+        for (y = 0; y < h; y++) memcpy(upright + y * row, stored + (h - 1u - y) * row, row);
     } else { /* rows are not byte aligned: move bit by bit */
         memset(upright, 0, nb);
         for (y = 0; y < h; y++)
             for (x = 0; x < w; x++)
-                if (spkr__get_bit(data, spkr__stored_index(f, x, y))) spkr__put_bit(upright, y * w + x, 1);
+                if (spkr__get_bit(stored, spkr__stored_index(f, x, y))) spkr__put_bit(upright, y * w + x, 1);
     }
 }
 
-/* Upright frame -> stored frame (tags zero). scratch holds W*H/8 bytes. */
-static void spkr__upright_to_stored(const spkr_format *f, const uint8_t *upright, uint8_t *stored, uint8_t *scratch) {
-    size_t w = (size_t)f->width, h = (size_t)f->height, n = w * h, nb = n / 8u, x, y;
-    uint8_t *data = f->row_tag_bits > 0 ? scratch : stored;
-    if (f->orientation == SPKR_ORIENT_NONE) {
-        memcpy(data, upright, nb);
-    } else if (f->orientation == SPKR_ORIENT_ROTATE_180) {
-        size_t j;
-        for (j = 0; j < nb; j++) data[j] = spkr__reversed_bits[upright[nb - 1u - j]];
-    } else if (w % 8u == 0) {
-        size_t row = w / 8u;
-        for (y = 0; y < h; y++) memcpy(data + (h - 1u - y) * row, upright + y * row, row);
-    } else {
-        memset(data, 0, nb);
-        for (y = 0; y < h; y++)
-            for (x = 0; x < w; x++)
-                if (spkr__get_bit(upright, y * w + x)) spkr__put_bit(data, spkr__stored_index(f, x, y), 1);
-    }
+static void spkr__upright_to_stored(const spkr_format *f, const uint8_t *upright, uint8_t *stored) {
+    size_t w = (size_t)f->width, h = (size_t)f->height, nb = w * h / 8u, x, y, j;
     if (f->row_tag_bits > 0) {
         size_t row = w / 8u, tag = (size_t)f->row_tag_bits / 8u;
         for (y = 0; y < h; y++) {
-            memcpy(stored + y * (row + tag), scratch + y * row, row);
-            memset(stored + y * (row + tag) + row, 0, tag);
+            uint8_t *dst = stored + y * (row + tag);
+            if (f->orientation == SPKR_ORIENT_NONE) memcpy(dst, upright + y * row, row);
+            else if (f->orientation == SPKR_ORIENT_ROTATE_180)
+                for (j = 0; j < row; j++) dst[j] = spkr__reversed_bits[upright[(h - 1u - y) * row + row - 1u - j]];
+            else memcpy(dst, upright + (h - 1u - y) * row, row);
+            memset(dst + row, 0, tag);
         }
+    } else if (f->orientation == SPKR_ORIENT_NONE) {
+        memcpy(stored, upright, nb);
+    } else if (f->orientation == SPKR_ORIENT_ROTATE_180) {
+        for (j = 0; j < nb; j++) stored[j] = spkr__reversed_bits[upright[nb - 1u - j]];
+    } else if (w % 8u == 0) {
+        size_t row = w / 8u;
+        for (y = 0; y < h; y++) memcpy(stored + (h - 1u - y) * row, upright + y * row, row);
+    } else {
+        memset(stored, 0, nb);
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++)
+                if (spkr__get_bit(upright, y * w + x)) spkr__put_bit(stored, spkr__stored_index(f, x, y), 1);
     }
+}
+
+SPKRDEF spkr_result spkr_encode_frame(const spkr_format *format, const uint8_t *upright, void *stored) {
+    spkr_format f;
+    spkr_result r = spkr__resolve_format(format, &f);
+    if (r != SPKR_OK) return r;
+    if (!upright || !stored) return SPKR_ERROR_INVALID_ARGUMENT;
+    spkr__upright_to_stored(&f, upright, (uint8_t *)stored);
+    return SPKR_OK;
 }
 
 /* --- push decoder ------------------------------------------------------ */
 
-SPKRDEF spkr_result spkr_decoder_init(spkr_decoder *d, const spkr_format *format, const spkr_allocator *allocator) {
+SPKRDEF spkr_result spkr_decoder_init(spkr_decoder *d, const spkr_decoder_desc *desc) {
     spkr_decoder nd;
     spkr_result r;
-    if (!d || !format) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (!d || !desc) return SPKR_ERROR_INVALID_ARGUMENT;
     memset(&nd, 0, sizeof(nd));
-    if (allocator) nd.allocator = *allocator;
-    r = spkr__resolve_format(format, &nd.format);
+    nd.allocator = desc->allocator;
+    r = spkr__resolve_format(&desc->format, &nd.format);
     if (r != SPKR_OK) return r;
     r = spkr_format_frame_bytes(&nd.format, &nd.stored_frame_bytes);
     if (r != SPKR_OK) return r;
     nd.frame_bytes = (size_t)nd.format.width * (size_t)nd.format.height / 8u;
-    /* pending holds one stored frame plus, behind it, the tag-free scratch */
-    nd.pending = (uint8_t *)spkr__alloc(&nd.allocator, nd.stored_frame_bytes + nd.frame_bytes);
+    nd.pending = (uint8_t *)spkr__alloc(&nd.allocator, nd.stored_frame_bytes); /* one partial stored frame */
     nd.frame = (uint8_t *)spkr__alloc(&nd.allocator, nd.frame_bytes);
     if (!nd.pending || !nd.frame) {
         spkr__free(&nd.allocator, nd.pending);
@@ -1047,10 +1503,8 @@ SPKRDEF spkr_result spkr_decoder_init(spkr_decoder *d, const spkr_format *format
 SPKRDEF spkr_result spkr_decoder_push(spkr_decoder *d, const void *data, size_t size, spkr_frame_fn on_frame, void *user,
                                       size_t *consumed) {
     const uint8_t *p = (const uint8_t *)data;
-    uint8_t *scratch;
     if (consumed) *consumed = 0;
     if (!d || !d->pending || (!data && size) || !on_frame) return SPKR_ERROR_INVALID_ARGUMENT;
-    scratch = d->pending + d->stored_frame_bytes;
     while (size > 0) {
         const uint8_t *whole;
         if (d->pending_size > 0 || size < d->stored_frame_bytes) { /* assemble a frame from pieces */
@@ -1067,7 +1521,7 @@ SPKRDEF spkr_result spkr_decoder_push(spkr_decoder *d, const void *data, size_t 
             p += d->stored_frame_bytes;
             size -= d->stored_frame_bytes;
         }
-        spkr__stored_to_upright(&d->format, whole, d->frame, scratch);
+        spkr__stored_to_upright(&d->format, whole, d->frame);
         d->pending_size = 0;
         if (on_frame(user, d->frame, d->frames_out++)) break;
     }
@@ -1115,9 +1569,18 @@ static spkr_result spkr__decode_begin(spkr__decode_job *j, const spkr_decode_des
     memset(j, 0, sizeof(*j));
     if (!desc) return SPKR_ERROR_INVALID_ARGUMENT;
     if (desc->max_frames < 0) return SPKR_ERROR_INVALID_ARGUMENT;
-    r = spkr_decoder_init(&j->dec, &desc->format, &desc->allocator);
-    if (r != SPKR_OK) return r;
-    r = spkr_stream_init(&j->s, j->dec.format.width, j->dec.format.height, &desc->allocator);
+    {
+        spkr_decoder_desc dd;
+        spkr_stream_desc sd;
+        dd.format = desc->format;
+        dd.allocator = desc->allocator;
+        r = spkr_decoder_init(&j->dec, &dd);
+        if (r != SPKR_OK) return r;
+        sd.width = j->dec.format.width;
+        sd.height = j->dec.format.height;
+        sd.allocator = desc->allocator;
+        r = spkr_stream_init(&j->s, &sd);
+    }
     if (r != SPKR_OK) { spkr_decoder_free(&j->dec); return r; }
     j->ctx.s = &j->s;
     j->user_limit = desc->max_frames > 0 && desc->max_frames <= SPKR_MAX_FRAMES;
@@ -1249,10 +1712,10 @@ SPKRDEF spkr_result spkr_encode_callback(const spkr_stream *s, const spkr_format
     spkr_result r = spkr__encode_range(s, format, first, &count, &f, &stored);
     if (r != SPKR_OK) return r;
     if (!write) return SPKR_ERROR_INVALID_ARGUMENT;
-    buf = (uint8_t *)spkr__alloc(&s->allocator, stored + s->frame_bytes); /* stored frame + scratch */
+    buf = (uint8_t *)spkr__alloc(&s->allocator, stored);
     if (!buf) return SPKR_ERROR_OUT_OF_MEMORY;
     for (t = first; t < first + count && r == SPKR_OK; t++) {
-        spkr__upright_to_stored(&f, s->bits + (size_t)t * s->frame_bytes, buf, buf + stored);
+        spkr__upright_to_stored(&f, s->bits + (size_t)t * s->frame_bytes, buf);
         if (write(user, buf, stored) != stored) r = SPKR_ERROR_IO;
     }
     spkr__free(&s->allocator, buf);
@@ -1592,7 +2055,13 @@ SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_st
     r = spkr_sim_init(&sim, desc);
     if (r != SPKR_OK) return r;
     memset(&s, 0, sizeof(s)); /* a failed init must not leave s.bits for spkr_stream_free to free */
-    r = spkr_stream_init(&s, sim.width, sim.height, &sim.desc.allocator);
+    {
+        spkr_stream_desc sd;
+        sd.width = sim.width;
+        sd.height = sim.height;
+        sd.allocator = sim.desc.allocator;
+        r = spkr_stream_init(&s, &sd);
+    }
     if (r == SPKR_OK) r = spkr_stream_reserve(&s, frames);
     for (t = 0; t < frames && r == SPKR_OK; t++) {
         r = spkr_sim_step(&sim, s.bits + (size_t)t * s.frame_bytes);
@@ -1605,231 +2074,124 @@ SPKRDEF spkr_result spkr_simulate(const spkr_sim_desc *desc, int frames, spkr_st
 }
 
 /* ======================================================================== */
-/* 4. Light inference: TFI, multi-cycle TFI, TFP, gray conversion           */
+/* 4. Light inference: pixel statistics and exposure, TFP, TFI              */
 /* ======================================================================== */
 /* Turns spikes around one poll into light in spikes per poll, pixel by pixel,
    without looking at neighbours or motion: the preliminary estimates that the
-   temporal filters refine, and the baselines they are measured against. */
+   temporal filters refine, and the baselines they are measured against. All
+   of it reads frames through an spkr__frames window (section 2), so it serves
+   a stream in memory and the reconstructor's window of a stream alike. */
 
-static spkr_result spkr__check_poll(const spkr_stream *s, int t, const void *out) {
-    if (!s || !s->bits || !out) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (t < 0 || t >= s->frames) return SPKR_ERROR_OUT_OF_RANGE;
+/* --- per-pixel statistics and automatic exposure ------------------------- */
+
+SPKRDEF spkr_result spkr_census_init(spkr_census *c, const spkr_stream_desc *desc) {
+    spkr_census nc;
+    size_t n;
+    spkr_result r;
+    if (!c || !desc) return SPKR_ERROR_INVALID_ARGUMENT;
+    r = spkr__check_size(desc->width, desc->height);
+    if (r != SPKR_OK) return r;
+    memset(&nc, 0, sizeof(nc));
+    nc.width = desc->width;
+    nc.height = desc->height;
+    nc.allocator = desc->allocator;
+    n = (size_t)desc->width * (size_t)desc->height;
+    nc.counts = (uint32_t *)spkr__calloc(&nc.allocator, n, sizeof(uint32_t));
+    nc.recent = (uint16_t *)spkr__calloc(&nc.allocator, n, sizeof(uint16_t));
+    if (!nc.counts || !nc.recent) {
+        spkr__free(&nc.allocator, nc.counts);
+        spkr__free(&nc.allocator, nc.recent);
+        return SPKR_ERROR_OUT_OF_MEMORY;
+    }
+    *c = nc;
     return SPKR_OK;
 }
 
-/* 64 pixels i..i+63 (i a multiple of 8) at one poll as a 64-bit word (bit j
-   = pixel i + j), from the nby <= 8 bytes that hold them. */
-static uint64_t spkr__tfi_word(const uint8_t *p, int nby) {
-    uint64_t v = 0;
-    int b;
-    if (nby == 8)
-        return (uint64_t)p[0] | (uint64_t)p[1] << 8 | (uint64_t)p[2] << 16 | (uint64_t)p[3] << 24 |
-               (uint64_t)p[4] << 32 | (uint64_t)p[5] << 40 | (uint64_t)p[6] << 48 | (uint64_t)p[7] << 56;
-    for (b = 0; b < nby; b++) v |= (uint64_t)p[b] << (8 * b);
-    return v;
-}
-/* Index of the single set bit of x (a power of two): de Bruijn multiplication. */
-static int spkr__bit_index(uint64_t x) {
-    static const unsigned char idx[64] = {
-        0, 1, 48, 2, 57, 49, 28, 3, 61, 58, 50, 42, 38, 29, 17, 4, 62, 55, 59, 36, 53, 51, 43, 22, 45, 39, 33, 30, 24, 18, 12, 5,
-        63, 47, 56, 27, 60, 41, 37, 16, 54, 35, 52, 21, 44, 32, 23, 11, 46, 26, 40, 15, 34, 20, 31, 10, 25, 14, 19, 9, 13, 8, 7, 6};
-    return idx[(x * 0x03F79D71B4CB0A89ull) >> 58];
-}
-
-SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, int window, float *rate) {
+SPKRDEF void spkr_census_add(spkr_census *c, const uint8_t *frame_bits) {
     size_t n, k;
-    int t0, t1, tt;
-    float inv;
-    spkr_result r = spkr__check_poll(s, t, rate);
-    if (r != SPKR_OK) return r;
-    if (window < 0 || window > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (window == 0) window = 41;
-    n = (size_t)s->width * (size_t)s->height;
-    t0 = spkr__clampi(t - window / 2, 0, s->frames);
-    t1 = spkr__clampi(t - window / 2 + window, 0, s->frames);
-    memset(rate, 0, n * sizeof(float));
-    for (tt = t0; tt < t1; tt++) { /* counts (exact in float), visiting only the spikes */
-        const uint8_t *f = s->bits + (size_t)tt * s->frame_bytes;
-        for (k = 0; k < n; k += 64) {
-            size_t lim = n - k < 64 ? n - k : 64;
-            uint64_t v = spkr__tfi_word(f + (k >> 3), (int)((lim + 7) >> 3));
-            if (lim < 64) v &= ((uint64_t)1 << lim) - 1u; /* bits past the last pixel */
-            while (v) {
-                uint64_t low = v & (~v + 1u);
-                rate[k + (size_t)spkr__bit_index(low)] += 1.0f;
-                v ^= low;
-            }
-        }
+    if (!c || !c->counts || !frame_bits) return;
+    n = (size_t)c->width * (size_t)c->height;
+    spkr__count_frame(c->recent, frame_bits, n, 1);
+    c->frames++;
+    if (++c->recent_frames == 65535) { /* uint16 counts are full: move them on */
+        for (k = 0; k < n; k++) { c->counts[k] += c->recent[k]; c->recent[k] = 0; }
+        c->recent_frames = 0;
     }
-    inv = 1.0f / (float)(t1 - t0); /* t1 > t0: t is inside the stream and window >= 1 */
-    for (k = 0; k < n; k++) rate[k] *= inv;
+}
+
+SPKRDEF spkr_result spkr_census_summary_of(const spkr_census *c, spkr_census_summary *out) {
+    size_t n, k, hist_total = 0, target, acc = 0;
+    uint32_t hist[1025];
+    uint64_t total = 0;
+    int64_t hot = 0, dead = 0;
+    double hot_limit;
+    int b;
+    if (!c || !c->counts || !out) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(out, 0, sizeof(*out));
+    out->frames = c->frames;
+    out->white_rate = 1e-6f; /* an empty stream */
+    if (c->frames <= 0) return SPKR_OK;
+    n = (size_t)c->width * (size_t)c->height;
+    /* histogram of per-pixel rates in 1/1024 steps; hot pixels left out of it */
+    memset(hist, 0, sizeof(hist));
+    hot_limit = 0.95 * (double)c->frames;
+    for (k = 0; k < n; k++) {
+        uint64_t count = (uint64_t)c->counts[k] + c->recent[k];
+        int is_hot = (double)count > hot_limit;
+        total += count;
+        dead += count == 0;
+        hot += is_hot;
+        if (c->frames >= 20 && is_hot) continue;
+        hist[(size_t)((double)count / (double)c->frames * 1024.0)]++;
+        hist_total++;
+    }
+    out->mean_rate = (double)total / ((double)n * (double)c->frames);
+    out->hot_pixels = hot;
+    out->dead_pixels = dead;
+    if (hist_total == 0) { out->white_rate = 1.0f; return SPKR_OK; } /* every pixel hot */
+    target = (size_t)(0.995 * (double)hist_total);
+    for (b = 0; b <= 1024; b++) {
+        acc += hist[b];
+        if (acc > target) break;
+    }
+    /* the top bin holds only pixels firing at every poll: its upper edge
+       would be 1025/1024, more than one spike per poll, so report 1 */
+    if (b > 1023) b = 1023;
+    out->white_rate = (float)(b + 1) / 1024.0f;
     return SPKR_OK;
 }
 
-/* ---- TFI over a range of polls (spkr_tfi is the range of one poll) ------
-   Per pixel, the rate at t needs the nearest R = min(m, search) spikes before
-   t (inside [t - search, t - 1]) and the nearest R at or after t (inside
-   [t, t + search - 1]); a window of search polls cannot hold more. For a
-   range [t0, t1] and a chunk of pixels:
-     forward:  a register per pixel holds its nearest spikes before t, nearest
-               first: filled at t0 by scanning back from t0 - 1 (8 pixels at a
-               time, stopping once all 8 have R), then advanced one poll at a
-               time (a spike at t shifts the register and becomes entry 0). At
-               each t it gives how many lie in the window (b), the farthest of
-               those (F) and the nearest (P1), recorded per output poll;
-     backward: the same for the spikes at or after t, filled at t1 by scanning
-               forward, then moved back to t0: count a, farthest L, nearest N1;
-               and the two sides combine into the rate:
-       c = a + b >= 2:  (c - 1) / (last - first), first = b ? F : N1,
-                        last = a ? L : P1            (c = 2m: eq. 9)
-       c == 1:          1 / (2 search);   c == 0:  0.
-   Pixels go in chunks of whole bytes and output polls in runs, so the scratch
-   stays near SPKR__TFI_BUDGET bytes whatever the stream; the inner loops run
-   over the pixels of a chunk, reading each frame's bytes in order. */
-#define SPKR__TFI_BUDGET (1 << 20) /* scratch bytes aimed at (L2-sized) */
-#define SPKR__TFI_RUN 256          /* most output polls per sweep */
-#define SPKR__TFI_PAST (-(1 << 30))  /* "no spike" before: below every t - search (>= -65535) */
-#define SPKR__TFI_FUTURE (1 << 30)   /* "no spike" after: above every t + search - 1 */
-
-/* Fills the registers (R rows of cap ints, for npix pixels) with the first R
-   spikes of each pixel met scanning polls q0, q0 + dir, ... for `steps`
-   polls (the nearest first); rows not reached hold `none`. Scans 64 pixels at
-   a time and stops as soon as all of them have R. */
-static void spkr__tfi_fill(int *reg, int R, size_t cap, const uint8_t *bits, size_t fb, int npix, int q0, int steps,
-                           int dir, int none) {
-    int i, r, st;
-    int cnt[64]; /* spikes found per pixel of the word */
-    for (r = 0; r < R; r++) for (i = 0; i < npix; i++) reg[(size_t)r * cap + (size_t)i] = none;
-    for (i = 0; i < npix; i += 64) {
-        int lim = npix - i < 64 ? npix - i : 64, nby = (lim + 7) >> 3, q = q0;
-        uint64_t pending = lim == 64 ? ~(uint64_t)0 : (((uint64_t)1 << lim) - 1u); /* pixels that want spikes */
-        const uint8_t *col = bits + (i >> 3);
-        int *row = reg + i;
-        memset(cnt, 0, sizeof(cnt));
-        for (st = 0; st < steps && pending; st++, q += dir) {
-            uint64_t v = spkr__tfi_word(col + (size_t)q * fb, nby) & pending;
-            while (v) {
-                uint64_t low = v & (~v + 1u);
-                int j = spkr__bit_index(low);
-                v ^= low;
-                row[(size_t)cnt[j] * cap + (size_t)j] = q;
-                if (++cnt[j] == R) pending ^= low;
-            }
-        }
-    }
+SPKRDEF void spkr_census_free(spkr_census *c) {
+    if (!c) return;
+    spkr__free(&c->allocator, c->counts);
+    spkr__free(&c->allocator, c->recent);
+    c->counts = NULL;
+    c->recent = NULL;
 }
 
-/* Advances the registers by one poll q (the chunk's bytes f): a pixel that
-   fired shifts its register outwards and takes q as entry 0. */
-static void spkr__tfi_push(int *reg, int R, size_t cap, const uint8_t *f, int npix, int q) {
-    int i, r;
-    for (i = 0; i < npix; i += 64) {
-        int lim = npix - i < 64 ? npix - i : 64;
-        uint64_t v = spkr__tfi_word(f + (i >> 3), (lim + 7) >> 3);
-        if (lim < 64) v &= ((uint64_t)1 << lim) - 1u; /* bits past the last pixel */
-        while (v) {
-            uint64_t low = v & (~v + 1u);
-            size_t z = (size_t)(i + spkr__bit_index(low));
-            v ^= low;
-            for (r = R - 1; r > 0; r--) reg[(size_t)r * cap + z] = reg[(size_t)(r - 1) * cap + z];
-            reg[z] = q;
-        }
-    }
+/* Automatic exposure over polls [lo, hi) of a window (the reconstructor's
+   estimate, and spkr_auto_white_rate over a whole stream). 1 when the
+   statistics cannot be had (no memory): the full scale. */
+static float spkr__auto_white(const spkr__frames *f, int64_t lo, int64_t hi, const spkr_allocator *al) {
+    spkr_census c;
+    spkr_census_summary sum;
+    spkr_stream_desc d;
+    int64_t q;
+    d.width = f->width;
+    d.height = f->height;
+    d.allocator = *al;
+    if (spkr_census_init(&c, &d) != SPKR_OK) return 1.0f;
+    for (q = lo; q < hi; q++) spkr_census_add(&c, spkr__frame_at(f, q));
+    spkr_census_summary_of(&c, &sum);
+    spkr_census_free(&c);
+    return sum.white_rate;
 }
 
-/* How many register entries lie within [lo, hi] (entries are sorted from the
-   nearest outwards, so those inside come first) and the farthest of them,
-   into cnt[] and far[] for the npix pixels. */
-static void spkr__tfi_window(const int *reg, int R, size_t cap, int npix, int lo, int hi, int *cnt, int *far) {
-    int i, r;
-    for (i = 0; i < npix; i++) { /* entry 0 */
-        int in = reg[i] >= lo && reg[i] <= hi;
-        cnt[i] = in;
-        far[i] = in ? reg[i] : 0;
-    }
-    for (r = 1; r < R; r++) {
-        const int *e = reg + r * cap;
-        for (i = 0; i < npix; i++) {
-            int in = e[i] >= lo && e[i] <= hi;
-            cnt[i] += in;
-            far[i] = in ? e[i] : far[i];
-        }
-    }
-}
-
-/* One run: output polls [t0, t0 + count) of the pixels [k0, k0 + npix). */
-static void spkr__tfi_run(const spkr_stream *s, int t0, int count, int R, int search, size_t k0, int npix, size_t cap,
-                          int *scratch, float *rate) {
-    size_t n = (size_t)s->width * (size_t)s->height, fb = s->frame_bytes, o;
-    int *reg = scratch, *sb = reg + (size_t)R * cap, *sf = sb + (size_t)count * cap, *sp = sf + (size_t)count * cap;
-    int *a = sp + (size_t)count * cap, *lst = a + cap;
-    const uint8_t *bits = s->bits + (k0 >> 3);
-    int q, i, t1 = t0 + count - 1;
-    int qlo = t0 - search < 0 ? 0 : t0 - search;                              /* earliest poll read */
-    int qhi = t1 + search - 1 >= s->frames ? s->frames - 1 : t1 + search - 1; /* latest poll read */
-    float one = 1.0f / (float)(2 * search); /* a single spike in the window: the longest interval */
-    /* forward: the spikes before each output poll */
-    spkr__tfi_fill(reg, R, cap, bits, fb, npix, t0 - 1, t0 - qlo, -1, SPKR__TFI_PAST);
-    for (q = t0; q <= t1; q++) {
-        o = (size_t)(q - t0) * cap;
-        if (q > t0) spkr__tfi_push(reg, R, cap, bits + (size_t)(q - 1) * fb, npix, q - 1);
-        spkr__tfi_window(reg, R, cap, npix, q - search, q - 1, sb + o, sf + o);
-        for (i = 0; i < npix; i++) sp[o + (size_t)i] = reg[i];
-    }
-    /* backward: the spikes at or after each output poll, and the rate */
-    spkr__tfi_fill(reg, R, cap, bits, fb, npix, t1, qhi - t1 + 1, 1, SPKR__TFI_FUTURE);
-    for (q = t1; q >= t0; q--) {
-        float *out = rate + (size_t)(q - t0) * n + k0;
-        o = (size_t)(q - t0) * cap;
-        if (q < t1) spkr__tfi_push(reg, R, cap, bits + (size_t)q * fb, npix, q);
-        spkr__tfi_window(reg, R, cap, npix, q, q + search - 1, a, lst);
-        for (i = 0; i < npix; i++) {
-            int b = sb[o + (size_t)i], c = a[i] + b;
-            int first = b > 0 ? sf[o + (size_t)i] : reg[i];  /* nearest spike at or after t when none before */
-            int last = a[i] > 0 ? lst[i] : sp[o + (size_t)i]; /* nearest spike before t when none after */
-            /* c >= 2: first < last are two distinct spikes; otherwise the
-               placeholder 1 keeps the unused quotient finite */
-            int d = c >= 2 ? last - first : 1;
-            float v = (float)(c - 1) / (float)d;
-            out[i] = c >= 2 ? v : (c == 1 ? one : 0.0f);
-        }
-    }
-}
-
-SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, int m, int search, float *rate) {
-    size_t n, cap, per, ints, k0;
-    int R, run, t;
-    int *scratch;
-    spkr_result r = spkr__check_poll(s, t0, rate);
-    if (r != SPKR_OK) return r;
-    if (count < 1 || m < 0 || search < 0 || m > 65535 || search > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (count > s->frames - t0) return SPKR_ERROR_OUT_OF_RANGE;
-    if (m == 0) m = 1;
-    if (search == 0) search = 40;
-    n = (size_t)s->width * (size_t)s->height;
-    R = m < search ? m : search;
-    run = count < SPKR__TFI_RUN ? count : SPKR__TFI_RUN;
-    /* ints per pixel of a chunk: the register (R), b / F / P1 per output poll, a and L */
-    per = (size_t)R + 3u * (size_t)run + 2u;
-    cap = (size_t)SPKR__TFI_BUDGET / sizeof(int) / per;
-    cap = cap < 8 ? 8 : cap & ~(size_t)7; /* whole bytes of every frame */
-    if (cap > ((n + 7) & ~(size_t)7)) cap = (n + 7) & ~(size_t)7;
-    if (!spkr__mul_size(per, cap, &ints)) return SPKR_ERROR_TOO_BIG;
-    scratch = ints <= SIZE_MAX / sizeof(int) ? (int *)spkr__alloc(&s->allocator, ints * sizeof(int)) : NULL;
-    if (!scratch) return SPKR_ERROR_OUT_OF_MEMORY;
-    for (k0 = 0; k0 < n; k0 += cap) {
-        int npix = n - k0 < cap ? (int)(n - k0) : (int)cap;
-        for (t = t0; t < t0 + count; t += run) {
-            int c = t0 + count - t < run ? t0 + count - t : run;
-            spkr__tfi_run(s, t, c, R, search, k0, npix, cap, scratch, rate + (size_t)(t - t0) * n);
-        }
-    }
-    spkr__free(&s->allocator, scratch);
-    return SPKR_OK;
-}
-
-SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, int m, int search, float *rate) {
-    return spkr_tfi_range(s, t, 1, m, search, rate);
+SPKRDEF float spkr_auto_white_rate(const spkr_stream *s) {
+    spkr__frames f;
+    if (!s || !s->bits || s->frames <= 0) return 1e-6f;
+    f = spkr__stream_frames(s);
+    return spkr__auto_white(&f, 0, s->frames, &s->allocator);
 }
 
 SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray) {
@@ -1842,38 +2204,460 @@ SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, ui
     }
 }
 
-SPKRDEF float spkr_auto_white_rate(const spkr_stream *s) {
-    size_t n, k, hist_total = 0, target, acc = 0;
-    uint32_t *count, hot_limit;
-    uint32_t hist[1025];
-    int t, b;
-    if (!s || !s->bits || s->frames <= 0) return 1e-6f;
+/* --- spike counts over a sliding window of polls ------------------------- */
+/* Per-pixel counts over polls [lo, hi) (at most 65535 polls), moved along a
+   stream by adding the frames that enter and subtracting those that leave;
+   recounted when that would be more work. Serves TFP, the coarse frames of
+   the filters and TFI at the stream ends. */
+typedef struct spkr__window_count {
+    uint16_t *counts;        /* n pixels */
+    int64_t lo, hi;          /* polls counted; lo == hi: empty */
+} spkr__window_count;
+
+static void spkr__window_count_move(spkr__window_count *w, const spkr__frames *f, int64_t lo, int64_t hi) {
+    size_t n = (size_t)f->width * (size_t)f->height;
+    int64_t q, overlap_lo = lo > w->lo ? lo : w->lo, overlap_hi = hi < w->hi ? hi : w->hi;
+    SPKR_ASSERT(hi - lo <= 65535);
+    if (lo == w->lo && hi == w->hi) return;
+    if (overlap_hi - overlap_lo <= 0 || (w->hi - w->lo) + (hi - lo) - 2 * (overlap_hi - overlap_lo) >= hi - lo ||
+        w->lo < f->first || w->hi > f->first + f->count) { /* cheaper, or the frames that leave are gone: recount */
+        memset(w->counts, 0, n * sizeof(uint16_t));
+        for (q = lo; q < hi; q++) spkr__count_frame(w->counts, spkr__frame_at(f, q), n, 1);
+    } else { /* leaving frames first, so no count ever leaves 0..65535 */
+        for (q = w->lo; q < overlap_lo; q++) spkr__count_frame(w->counts, spkr__frame_at(f, q), n, -1);
+        for (q = overlap_hi; q < w->hi; q++) spkr__count_frame(w->counts, spkr__frame_at(f, q), n, -1);
+        for (q = lo; q < overlap_lo; q++) spkr__count_frame(w->counts, spkr__frame_at(f, q), n, 1);
+        for (q = overlap_hi; q < hi; q++) spkr__count_frame(w->counts, spkr__frame_at(f, q), n, 1);
+    }
+    w->lo = lo;
+    w->hi = hi;
+}
+
+/* --- TFP --------------------------------------------------------------- */
+
+static spkr_result spkr__tfp_resolve(const spkr_tfp_desc *d, int *window) {
+    *window = d ? d->window : 0;
+    if (*window < 0 || *window > 65535) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (*window == 0) *window = 41;
+    return SPKR_OK;
+}
+/* Polls [lo, hi) of the TFP window of poll t, clipped to the stream. */
+static void spkr__tfp_polls(const spkr__frames *f, int64_t t, int window, int64_t *lo, int64_t *hi) {
+    *lo = t - window / 2;
+    *hi = *lo + window;
+    spkr__clip_polls(f, lo, hi);
+}
+/* rate = count / polls: the average over the polls that exist. The count is
+   exact in float, so this is the sum of the spikes times 1/polls. */
+static void spkr__counts_to_rate(const uint16_t *counts, size_t n, int64_t polls, float *rate) {
+    float inv = 1.0f / (float)polls; /* polls >= 1: the window holds t */
+    size_t k;
+    for (k = 0; k < n; k++) rate[k] = (float)counts[k] * inv;
+}
+
+static spkr_result spkr__check_poll(const spkr_stream *s, int t, const void *out) {
+    if (!s || !s->bits || !out) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (t < 0 || t >= s->frames) return SPKR_ERROR_OUT_OF_RANGE;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, const spkr_tfp_desc *desc, float *rate) {
+    spkr__frames f;
+    spkr__window_count w;
+    int window;
+    int64_t lo, hi;
+    spkr_result r = spkr__check_poll(s, t, rate);
+    if (r != SPKR_OK) return r;
+    if ((r = spkr__tfp_resolve(desc, &window)) != SPKR_OK) return r;
+    f = spkr__stream_frames(s);
+    w.counts = (uint16_t *)spkr__alloc(&s->allocator, (size_t)s->width * (size_t)s->height * sizeof(uint16_t));
+    if (!w.counts) return SPKR_ERROR_OUT_OF_MEMORY;
+    w.lo = w.hi = 0;
+    spkr__tfp_polls(&f, t, window, &lo, &hi);
+    spkr__window_count_move(&w, &f, lo, hi);
+    spkr__counts_to_rate(w.counts, (size_t)s->width * (size_t)s->height, hi - lo, rate);
+    spkr__free(&s->allocator, w.counts);
+    return SPKR_OK;
+}
+
+/* --- TFI: the spikes nearest to a poll, followed poll by poll ------------ */
+/* State per pixel, for the poll t it describes: `before`, the R = min(m,
+   search) nearest spikes before t (k < t), nearest first (spikes farther than
+   `search` stay in it until pushed out, and are left out when the rate is
+   formed); `after`, the first n_after <= R spikes in [t, t + search - 1],
+   nearest first. Moving to t+1:
+     - a pixel that fired at t puts t in front of `before`, and t leaves the
+       front of `after`. If its `after` list was full it had looked only up to
+       its last entry, so it looks on from there to t + search;
+     - a pixel whose list is short had looked through t + search - 1 and now
+       looks only at frame t + search.
+   With m = 1 every pixel that fired at t looks on from t + 1: 64 pixels at a
+   time. The rate of the state is coded (spkr__tfi_codes) so that a frame of
+   TFI costs one byte per pixel in the filters' caches:
+       0  no spike;  1  one spike: 1 / (2 search);
+       2 + (num-1)(2 search-1) + (d-1)  num spikes-1 over d polls: num / d;
+       censor + count  a side cut by the stream's end: count / window polls.
+   Positions are int32 offsets from `base`; SPKR__TFI_NONE is "no spike". */
+#define SPKR__TFI_NONE (-(1 << 30))
+#define SPKR__TFI_MAX_SEARCH 32767 /* 2 search - 1 polls fit the counts and codes */
+
+typedef struct spkr__tfi {
+    int R, search;
+    size_t n, words;          /* pixels; words of 64 pixels */
+    int64_t t, base;          /* the poll its owner brought it to; poll of offset 0 */
+    int32_t *before, *after;  /* R rows of n: the r-th nearest is row r */
+    uint8_t *n_after;         /* n */
+    uint64_t *short_list;     /* words: pixels with n_after < R */
+    spkr__window_count window; /* counts over the clipped window, at the ends */
+    int codes;                /* number of codes */
+    int censor;               /* first censored code */
+} spkr__tfi;
+
+static spkr_result spkr__tfi_resolve(const spkr_tfi_desc *d, int *m, int *search) {
+    *m = d ? d->cycles : 0;
+    *search = d ? d->search : 0;
+    if (*m < 0 || *m > 64 || *search < 0 || *search > SPKR__TFI_MAX_SEARCH) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (*m == 0) *m = 1;
+    if (*search == 0) *search = 40;
+    return SPKR_OK;
+}
+
+/* The layout of a TFI state of n pixels (one allocation with its owner's). */
+typedef struct spkr__tfi_layout { size_t before, after, n_after, short_list, window; } spkr__tfi_layout;
+static void spkr__tfi_plan(spkr__layout *l, spkr__tfi_layout *o, int R, size_t n) {
+    size_t words = (n + 63u) / 64u;
+    o->before = spkr__layout_add(l, (size_t)R * n, sizeof(int32_t));
+    o->after = spkr__layout_add(l, (size_t)R * n, sizeof(int32_t));
+    o->n_after = spkr__layout_add(l, n, 1);
+    o->short_list = spkr__layout_add(l, words, sizeof(uint64_t));
+    o->window = spkr__layout_add(l, n, sizeof(uint16_t));
+}
+static void spkr__tfi_bind(spkr__tfi *s, unsigned char *base, const spkr__tfi_layout *o, int m, int search, size_t n) {
+    memset(s, 0, sizeof(*s));
+    s->R = m < search ? m : search;
+    s->search = search;
+    s->n = n;
+    s->words = (n + 63u) / 64u;
+    s->before = (int32_t *)(base + o->before);
+    s->after = (int32_t *)(base + o->after);
+    s->n_after = base + o->n_after;
+    s->short_list = (uint64_t *)(base + o->short_list);
+    s->window.counts = (uint16_t *)(base + o->window);
+    s->t = INT64_MIN;
+    s->censor = 2 + (2 * s->R - 1) * (2 * search - 1);
+    s->codes = s->censor + 2 * search + 1;
+}
+
+/* 64 pixels 64w.. of a frame as a word (bit j = pixel 64w + j), pixels past n zero. */
+static uint64_t spkr__frame_word(const uint8_t *frame, size_t w, size_t n) {
+    size_t k0 = 64u * w, nby = n - k0 >= 64u ? 8u : (n - k0 + 7u) / 8u, b;
+    uint64_t v = 0;
+    for (b = 0; b < nby; b++) v |= (uint64_t)frame[8u * w + b] << (8u * b);
+    if (n - k0 < 64u) v &= ((uint64_t)1 << (n - k0)) - 1u;
+    return v;
+}
+/* Index of the single set bit of x (a power of two): de Bruijn multiplication. */
+static int spkr__bit_index(uint64_t x) {
+    static const unsigned char idx[64] = {
+        0, 1, 48, 2, 57, 49, 28, 3, 61, 58, 50, 42, 38, 29, 17, 4, 62, 55, 59, 36, 53, 51, 43, 22, 45, 39, 33, 30, 24, 18, 12, 5,
+        63, 47, 56, 27, 60, 41, 37, 16, 54, 35, 52, 21, 44, 32, 23, 11, 46, 26, 40, 15, 34, 20, 31, 10, 25, 14, 19, 9, 13, 8, 7, 6};
+    return idx[(x * 0x03F79D71B4CB0A89ull) >> 58];
+}
+static int32_t spkr__tfi_at(const spkr__tfi *s, int64_t poll) { return (int32_t)(poll - s->base); }
+
+/* Words [w0, w1) of the state at poll t: scan back from t - 1 and forward
+   from t (within search and the stream) for the first R spikes of each pixel,
+   64 pixels at a time, stopping once all of a word have R. base must be at
+   most t - search - 1. The functions of the state read no field that another
+   share of the pixels writes, so workers may run them on disjoint words. */
+static void spkr__tfi_fill(spkr__tfi *s, const spkr__frames *f, int64_t t, size_t w0, size_t w1) {
+    size_t n = s->n, w;
+    int R = s->R, r, side;
+    for (w = w0; w < w1; w++) {
+        size_t k0 = 64u * w, lim = n - k0 < 64u ? n - k0 : 64u, j;
+        for (side = 0; side < 2; side++) { /* 0: before t, going back; 1: from t on, going forward */
+            int32_t *reg = side ? s->after : s->before;
+            int cnt[64];
+            int64_t q = side ? t : t - 1, stop = side ? t + s->search : t - 1 - s->search, dir = side ? 1 : -1;
+            uint64_t pending = lim == 64u ? ~(uint64_t)0 : (((uint64_t)1 << lim) - 1u);
+            if (side) { if (stop > f->end) stop = f->end; }
+            else if (stop < f->begin - 1) stop = f->begin - 1;
+            for (r = 0; r < R; r++) for (j = 0; j < lim; j++) reg[(size_t)r * n + k0 + j] = SPKR__TFI_NONE;
+            memset(cnt, 0, sizeof(cnt));
+            for (; q != stop && pending; q += dir) {
+                uint64_t v = spkr__frame_word(spkr__frame_at(f, q), w, n) & pending;
+                while (v) {
+                    uint64_t low = v & (~v + 1u);
+                    int b = spkr__bit_index(low);
+                    v ^= low;
+                    reg[(size_t)cnt[b] * n + k0 + (size_t)b] = spkr__tfi_at(s, q);
+                    if (++cnt[b] == R) pending ^= low;
+                }
+            }
+            if (side) {
+                uint64_t shorts = 0;
+                for (j = 0; j < lim; j++) {
+                    s->n_after[k0 + j] = (uint8_t)cnt[j];
+                    if (cnt[j] < R) shorts |= (uint64_t)1 << j;
+                }
+                s->short_list[w] = shorts;
+            }
+        }
+    }
+}
+
+/* Words [w0, w1) of the state from poll t to t + 1. Frames t .. min(t +
+   search, end - 1) must be in f. */
+static void spkr__tfi_step(spkr__tfi *s, const spkr__frames *f, int64_t t, size_t w0, size_t w1) {
+    size_t n = s->n, w;
+    int R = s->R, r;
+    int64_t q_new = t + s->search, q_last = q_new < f->end ? q_new : f->end - 1;
+    const uint8_t *ft = spkr__frame_at(f, t), *fnew = q_new < f->end ? spkr__frame_at(f, q_new) : NULL;
+    int32_t at_t = spkr__tfi_at(s, t);
+    for (w = w0; w < w1; w++) {
+        uint64_t fired = spkr__frame_word(ft, w, n), was_short = s->short_list[w], looks_on = 0, v;
+        size_t k0 = 64u * w;
+        /* fired at t: t moves from the front of `after` to the front of `before` */
+        for (v = fired; v;) {
+            uint64_t low = v & (~v + 1u);
+            size_t k = k0 + (size_t)spkr__bit_index(low);
+            int na = s->n_after[k];
+            v ^= low;
+            for (r = R - 1; r > 0; r--) s->before[(size_t)r * n + k] = s->before[(size_t)(r - 1) * n + k];
+            s->before[k] = at_t;
+            SPKR_ASSERT(na >= 1 && s->after[k] == at_t);
+            for (r = 1; r < na; r++) s->after[(size_t)(r - 1) * n + k] = s->after[(size_t)r * n + k];
+            s->n_after[k] = (uint8_t)(na - 1);
+            if (na == R) looks_on |= low; /* full: it stopped at its last entry */
+        }
+        if (R == 1) { /* every such pixel looks on from t + 1: a word at a time */
+            int64_t q;
+            uint64_t pending = looks_on;
+            for (q = t + 1; q <= q_last && pending; q++) {
+                uint64_t hit = spkr__frame_word(spkr__frame_at(f, q), w, n) & pending;
+                pending ^= hit;
+                for (v = hit; v;) {
+                    uint64_t low = v & (~v + 1u);
+                    size_t k = k0 + (size_t)spkr__bit_index(low);
+                    v ^= low;
+                    s->after[k] = spkr__tfi_at(s, q);
+                    s->n_after[k] = 1;
+                }
+            }
+        } else {
+            for (v = looks_on; v;) { /* from the entry after its last one */
+                uint64_t low = v & (~v + 1u);
+                size_t k = k0 + (size_t)spkr__bit_index(low);
+                int64_t q = (R >= 2 ? s->after[(size_t)(R - 2) * n + k] : at_t) + s->base + 1;
+                v ^= low;
+                for (; q <= q_last && s->n_after[k] < R; q++)
+                    if ((spkr__frame_at(f, q)[k >> 3] >> (k & 7)) & 1) {
+                        s->after[(size_t)s->n_after[k] * n + k] = spkr__tfi_at(s, q);
+                        s->n_after[k]++;
+                    }
+            }
+        }
+        /* short lists (that were short before t, so looked through t + search - 1) see the new frame */
+        if (fnew) {
+            for (v = spkr__frame_word(fnew, w, n) & was_short; v;) {
+                uint64_t low = v & (~v + 1u);
+                size_t k = k0 + (size_t)spkr__bit_index(low);
+                v ^= low;
+                s->after[(size_t)s->n_after[k] * n + k] = spkr__tfi_at(s, q_new);
+                s->n_after[k]++;
+            }
+        }
+        { /* the short lists now */
+            size_t lim = n - k0 < 64u ? n - k0 : 64u, j;
+            uint64_t shorts = 0;
+            for (j = 0; j < lim; j++) if (s->n_after[k0 + j] < R) shorts |= (uint64_t)1 << j;
+            s->short_list[w] = shorts;
+        }
+    }
+}
+
+/* Offsets grow with the poll: far from base (the state at poll t), move base
+   forward (every stored spike in use is within search of t; older ones are
+   clamped, still older than any window). */
+static void spkr__tfi_rebase(spkr__tfi *s, int64_t t) {
+    int64_t shift = t - s->base - 2 * (int64_t)s->search - 1;
+    size_t i, cells = (size_t)s->R * s->n;
+    if (t - s->base < (1 << 29)) return;
+    for (i = 0; i < cells; i++) {
+        int64_t b = (int64_t)s->before[i] - shift, a = (int64_t)s->after[i] - shift;
+        s->before[i] = s->before[i] == SPKR__TFI_NONE || b < SPKR__TFI_NONE ? SPKR__TFI_NONE : (int32_t)b;
+        s->after[i] = s->after[i] == SPKR__TFI_NONE || a < SPKR__TFI_NONE ? SPKR__TFI_NONE : (int32_t)a;
+    }
+    s->base += shift;
+}
+
+/* The polls a TFI of poll t reads: [t - search, t + search - 1], clipped. */
+static void spkr__tfi_polls(const spkr__frames *f, int64_t t, int search, int64_t *lo, int64_t *hi) {
+    *lo = t - search;
+    *hi = t + search;
+    spkr__clip_polls(f, lo, hi);
+}
+
+/* The codes of the state at poll t for pixels [k0, k1) (spkr__tfi_code_rate
+   turns them into rates); spkr__tfi_prepare_ends(t) first. */
+static void spkr__tfi_codes(const spkr__tfi *s, const spkr__frames *f, int64_t t, size_t k0, size_t k1, uint32_t *codes) {
+    size_t n = s->n, k;
+    int R = s->R, S = s->search, stride = 2 * S - 1;
+    int32_t lo = spkr__tfi_at(s, t - S);
+    int cut_before = t - S < f->begin, cut_after = t + S > f->end;
+    if (R == 1) {
+        for (k = k0; k < k1; k++) {
+            int b = s->before[k] >= lo, a = s->n_after[k];
+            int d = s->after[k] - s->before[k];
+            codes[k] = (uint32_t)(a & b ? 1 + d : a | b);
+        }
+    } else {
+        for (k = k0; k < k1; k++) {
+            int b = 0, a = s->n_after[k], c, first, last;
+            while (b < R && s->before[(size_t)b * n + k] >= lo) b++;
+            c = a + b;
+            if (c < 2) { codes[k] = (uint32_t)c; continue; }
+            first = b ? s->before[(size_t)(b - 1) * n + k] : s->after[k];
+            last = a ? s->after[(size_t)(a - 1) * n + k] : s->before[k];
+            codes[k] = (uint32_t)(2 + (c - 2) * stride + (last - first - 1));
+        }
+    }
+    if (cut_before || cut_after) { /* the stream ends: a short side is not a long interval */
+        for (k = k0; k < k1; k++) {
+            int b = 0;
+            while (b < R && s->before[(size_t)b * n + k] >= lo) b++;
+            if ((cut_before && b < R) || (cut_after && s->n_after[k] < R))
+                codes[k] = (uint32_t)s->censor + s->window.counts[k];
+        }
+    }
+}
+
+/* The counts the codes of poll t need at the stream ends (all pixels). */
+static void spkr__tfi_prepare_ends(spkr__tfi *s, const spkr__frames *f, int64_t t) {
+    int64_t lo, hi;
+    if (!(t - s->search < f->begin || t + s->search > f->end)) return;
+    spkr__tfi_polls(f, t, s->search, &lo, &hi);
+    spkr__window_count_move(&s->window, f, lo, hi);
+}
+
+/* The rate of a code of a poll whose clipped window holds window_polls polls. */
+static float spkr__tfi_code_rate(const spkr__tfi *s, uint32_t code, int64_t window_polls) {
+    uint32_t stride = 2u * (uint32_t)s->search - 1u;
+    if (code == 0) return 0.0f;
+    if (code == 1) return 1.0f / (float)(2 * s->search); /* a single spike: the longest interval */
+    if (code < (uint32_t)s->censor) return (float)((code - 2u) / stride + 1u) / (float)((code - 2u) % stride + 1u);
+    return (float)(code - (uint32_t)s->censor) / (float)(window_polls > 0 ? window_polls : 1);
+}
+/* Polls in the clipped window of poll t (the divisor of the censored codes). */
+static int64_t spkr__tfi_window_polls(const spkr__tfi *s, const spkr__frames *f, int64_t t) {
+    int64_t lo, hi;
+    spkr__tfi_polls(f, t, s->search, &lo, &hi);
+    return hi - lo;
+}
+/* table[c] = the rate of code c < entries, for poll t. */
+static void spkr__tfi_table(const spkr__tfi *s, const spkr__frames *f, int64_t t, float *table, uint32_t entries) {
+    int64_t polls = spkr__tfi_window_polls(s, f, t);
+    uint32_t c;
+    for (c = 0; c < entries; c++) table[c] = spkr__tfi_code_rate(s, c, polls);
+}
+/* Largest table worth building (more codes: the rate is computed per pixel). */
+#define SPKR__TFI_TABLE_MAX 65536u
+
+/* Brings the state to poll p and writes its codes: stepped from where it is
+   when that is cheaper and the frames on the way are still in f, else filled
+   afresh (the same state either way). The pixels are shared out between the
+   pool's workers in whole words. s->t = the poll the state is at (INT64_MIN:
+   none yet). */
+typedef struct spkr__tfi_task {
+    spkr__tfi *s;
+    const spkr__frames *f;
+    int64_t from, to;
+    int fill, items;
+    uint32_t *codes;
+} spkr__tfi_task;
+static void spkr__tfi_task_run(void *ctx, int item, int worker) {
+    spkr__tfi_task *c = (spkr__tfi_task *)ctx;
+    spkr__tfi *s = c->s;
+    size_t w0 = s->words * (size_t)item / (size_t)c->items, w1 = s->words * (size_t)(item + 1) / (size_t)c->items;
+    size_t k1 = 64u * w1 < s->n ? 64u * w1 : s->n;
+    int64_t q;
+    (void)worker;
+    if (c->fill) spkr__tfi_fill(s, c->f, c->to, w0, w1);
+    else for (q = c->from; q < c->to; q++) spkr__tfi_step(s, c->f, q, w0, w1);
+    spkr__tfi_codes(s, c->f, c->to, 64u * w0, k1, c->codes);
+}
+static void spkr__tfi_advance(spkr__tfi *s, const spkr__frames *f, int64_t p, uint32_t *codes, spkr__pool *pool) {
+    spkr__tfi_task task;
+    task.s = s;
+    task.f = f;
+    task.from = s->t;
+    task.to = p;
+    task.codes = codes;
+    task.fill = s->t == INT64_MIN || s->t > p || p - s->t > 2 * (int64_t)s->search || s->t < f->first;
+    if (task.fill) s->base = p - s->search - 1;
+    else spkr__tfi_rebase(s, p);
+    task.items = pool->workers > 1 ? 4 * pool->workers : 1;
+    if ((size_t)task.items > s->words) task.items = (int)s->words;
+    spkr__tfi_prepare_ends(s, f, p);
+    spkr__pool_run(pool, task.items, spkr__tfi_task_run, &task);
+    s->t = p;
+}
+
+SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, const spkr_tfi_desc *desc, float *rate) {
+    spkr__frames f;
+    spkr__tfi st;
+    spkr__tfi_layout lay;
+    spkr__layout l;
+    unsigned char *base;
+    void *raw;
+    float *table;
+    uint32_t *codes, entries;
+    size_t n, k, tab_at, codes_at;
+    int m, search, i, R;
+    spkr_result r = spkr__check_poll(s, t0, rate);
+    if (r != SPKR_OK) return r;
+    if ((r = spkr__tfi_resolve(desc, &m, &search)) != SPKR_OK) return r;
+    if (count < 1) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (count > s->frames - t0) return SPKR_ERROR_OUT_OF_RANGE;
     n = (size_t)s->width * (size_t)s->height;
-    count = (uint32_t *)spkr__calloc(&s->allocator, n, sizeof(uint32_t));
-    if (!count) return 1.0f; /* no memory for the statistics: assume the full scale */
-    for (t = 0; t < s->frames; t++) {
-        const uint8_t *f = s->bits + (size_t)t * s->frame_bytes;
-        for (k = 0; k < n; k++) count[k] += (uint32_t)((f[k >> 3] >> (k & 7)) & 1);
+    R = m < search ? m : search;
+    entries = (uint32_t)(2 + (2 * R - 1) * (2 * search - 1) + 2 * search + 1);
+    if (entries > SPKR__TFI_TABLE_MAX) entries = 0;
+    memset(&l, 0, sizeof(l));
+    spkr__tfi_plan(&l, &lay, R, n);
+    codes_at = spkr__layout_add(&l, n, sizeof(uint32_t));
+    tab_at = spkr__layout_add(&l, entries, sizeof(float));
+    base = spkr__layout_alloc(&l, &s->allocator, &raw);
+    if (!base) return l.overflow ? SPKR_ERROR_TOO_BIG : SPKR_ERROR_OUT_OF_MEMORY;
+    spkr__tfi_bind(&st, base, &lay, m, search, n);
+    codes = (uint32_t *)(base + codes_at);
+    table = (float *)(base + tab_at);
+    f = spkr__stream_frames(s);
+    st.base = (int64_t)t0 - search - 1;
+    spkr__tfi_fill(&st, &f, t0, 0, st.words);
+    for (i = 0; i < count; i++) {
+        float *out = rate + (size_t)i * n;
+        int64_t t = (int64_t)t0 + i;
+        if (i > 0) {
+            spkr__tfi_step(&st, &f, t - 1, 0, st.words);
+            spkr__tfi_rebase(&st, t);
+        }
+        spkr__tfi_prepare_ends(&st, &f, t);
+        spkr__tfi_codes(&st, &f, t, 0, n, codes);
+        if (entries) {
+            spkr__tfi_table(&st, &f, t, table, entries);
+            for (k = 0; k < n; k++) out[k] = table[codes[k]];
+        } else {
+            int64_t polls = spkr__tfi_window_polls(&st, &f, t);
+            for (k = 0; k < n; k++) out[k] = spkr__tfi_code_rate(&st, codes[k], polls);
+        }
     }
-    /* histogram of per-pixel rates in 1/1024 steps; hot pixels left out */
-    memset(hist, 0, sizeof(hist));
-    hot_limit = (uint32_t)(0.95 * s->frames);
-    for (k = 0; k < n; k++) {
-        if (s->frames >= 20 && count[k] > hot_limit) continue;
-        hist[(size_t)((double)count[k] / s->frames * 1024.0)]++;
-        hist_total++;
-    }
-    spkr__free(&s->allocator, count);
-    if (hist_total == 0) return 1.0f; /* every pixel hot */
-    target = (size_t)(0.995 * (double)hist_total);
-    for (b = 0; b <= 1024; b++) {
-        acc += hist[b];
-        if (acc > target) break;
-    }
-    /* the top bin holds only pixels firing at every poll: its upper edge
-       would be 1025/1024, more than one spike per poll, so report 1 */
-    if (b > 1023) b = 1023;
-    return (float)(b + 1) / 1024.0f;
+    spkr__free(&s->allocator, raw);
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, const spkr_tfi_desc *desc, float *rate) {
+    return spkr_tfi_range(s, t, 1, desc, rate);
 }
 
 /* ======================================================================== */
@@ -1915,8 +2699,14 @@ struct spkr__flow_ws {
     int nlev;                                  /* levels with storage */
     int w[SPKR__FLOW_MAX_LEVELS], h[SPKR__FLOW_MAX_LEVELS];
     float *pyr[2][3][SPKR__FLOW_MAX_LEVELS];   /* [slot][image, d/dx, d/dy][level] */
-    /* full-size working arrays (coarser levels use their first w*h entries) */
-    float *u, *v, *uc, *vc, *u0, *v0, *nx, *ny, *nt, *a12, *c1, *c2, *d1, *d2, *wx, *wy, *t0, *t1, *ub, *vb;
+    /* working arrays, sized at init for the finest level solved (coarser
+       levels use their first w*h entries): u, v, uc, vc, t0, t1 hold level
+       min(finest, 1) (the last upsampling writes the caller's arrays), the
+       linearised system (u0 .. wy) level finest, ub, vb (the backward flow of
+       the forward-backward check, full size) only when asked for at init */
+    float *u, *v, *uc, *vc, *t0, *t1, *u0, *v0, *nx, *ny, *nt, *a12, *c1, *c2, *d1, *d2, *wx, *wy, *ub, *vb;
+    float *rows;                               /* row ring of the separable filters: 2*32+1 rows */
+    int finest_cap, fb_cap;                    /* what the arrays were sized for */
     int ref_ready;                             /* slot 0 holds a reference pyramid */
     int ref_levels, ref_finest;
     float ref_presmooth;
@@ -1963,21 +2753,22 @@ static spkr_result spkr__flow_resolve(const struct spkr__flow_ws *W, const spkr_
     return SPKR_OK;
 }
 
-SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width, int height, const spkr_allocator *allocator) {
+SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width, int height, const spkr_flow_desc *desc) {
     struct spkr__flow_ws *W;
-    spkr_allocator al;
-    size_t n, total = 0, off = 0;
+    spkr_flow_desc zero;
+    spkr__flow_params p;
+    size_t total = 0, off = 0, n_a, n_b, n0;
     int l, s, c, k;
     float **work;
     spkr_result r;
     if (!ws) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr__check_size(width, height);
     if (r != SPKR_OK) return r;
-    memset(&al, 0, sizeof(al));
-    if (allocator) al = *allocator;
-    W = (struct spkr__flow_ws *)spkr__calloc(&al, 1, sizeof(*W));
+    memset(&zero, 0, sizeof(zero));
+    if (!desc) desc = &zero;
+    W = (struct spkr__flow_ws *)spkr__calloc(&desc->allocator, 1, sizeof(*W));
     if (!W) return SPKR_ERROR_OUT_OF_MEMORY;
-    W->allocator = al;
+    W->allocator = desc->allocator;
     W->w[0] = width;
     W->h[0] = height;
     W->nlev = 1;
@@ -1986,19 +2777,32 @@ SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width,
         W->h[W->nlev] = (W->h[W->nlev - 1] + 1) / 2;
         W->nlev++;
     }
-    n = (size_t)width * (size_t)height; /* <= SPKR_MAX_PIXELS: the sums below cannot overflow */
-    for (l = 0; l < W->nlev; l++) total += 6u * (size_t)W->w[l] * (size_t)W->h[l];
-    total += 20u * n;
-    W->block = spkr__alloc(&al, total * sizeof(float));
-    if (!W->block) { spkr__free(&al, W); return SPKR_ERROR_OUT_OF_MEMORY; }
+    r = spkr__flow_resolve(W, desc, &p);
+    if (r != SPKR_OK) { spkr__free(&desc->allocator, W); return r; }
+    W->finest_cap = p.finest;
+    W->fb_cap = p.fb;
+    /* sizes in floats (<= a few times SPKR_MAX_PIXELS: no overflow) */
+    n0 = (size_t)width * (size_t)height;
+    n_a = (size_t)W->w[p.finest >= 1 ? 1 : 0] * (size_t)W->h[p.finest >= 1 ? 1 : 0];
+    n_b = (size_t)W->w[p.finest] * (size_t)W->h[p.finest];
+    for (l = 0; l < W->nlev; l++) total += (l >= p.finest ? 6u : 2u) * (size_t)W->w[l] * (size_t)W->h[l];
+    total += 6u * n_a + 12u * n_b + (p.fb ? 2u * n0 : 0u) + 65u * (size_t)width;
+    W->block = spkr__alloc(&W->allocator, total * sizeof(float));
+    if (!W->block) { spkr__free(&W->allocator, W); return SPKR_ERROR_OUT_OF_MEMORY; }
     for (l = 0; l < W->nlev; l++)
         for (s = 0; s < 2; s++)
             for (c = 0; c < 3; c++) {
+                if (c > 0 && l < p.finest) continue; /* no gradients below the finest level solved */
                 W->pyr[s][c][l] = (float *)W->block + off;
                 off += (size_t)W->w[l] * (size_t)W->h[l];
             }
     work = &W->u;
-    for (k = 0; k < 20; k++) { work[k] = (float *)W->block + off; off += n; } /* the 20 pointers u..vb in order */
+    for (k = 0; k < 20; k++) { /* the 20 pointers u .. vb in their order */
+        size_t len = k < 6 ? n_a : (k < 18 ? n_b : (p.fb ? n0 : 0u));
+        work[k] = len ? (float *)W->block + off : NULL;
+        off += len;
+    }
+    W->rows = (float *)W->block + off;
     ws->width = width;
     ws->height = height;
     ws->impl = W;
@@ -2014,29 +2818,31 @@ SPKRDEF void spkr_flow_workspace_free(spkr_flow_workspace *ws) {
     ws->impl = NULL;
 }
 
-/* Separable Gaussian blur with clamped borders; tmp holds w*h floats. src may equal dst. */
-static void spkr__flow_blur(const float *src, float *dst, float *tmp, int w, int h, float sigma) {
+/* Separable Gaussian blur of img in place, borders clamped. The horizontal
+   pass of a row goes into a ring of 2R+1 rows (rows, R <= 32) just before
+   the vertical pass first needs it, while the row is still unchanged. */
+static void spkr__flow_blur(float *img, float *rows, int w, int h, float sigma) {
     float k[65], sum = 0;
-    int R = (int)ceilf(3.0f * sigma), i, x, y;
+    int R = (int)ceilf(3.0f * sigma), i, x, y, done = 0;
     if (R > 32) R = 32;
-    if (R < 1) { if (src != dst) memcpy(dst, src, sizeof(float) * (size_t)w * (size_t)h); return; }
+    if (R < 1) return;
     for (i = -R; i <= R; i++) { k[i + R] = expf(-0.5f * (float)(i * i) / (sigma * sigma)); sum += k[i + R]; }
     for (i = 0; i <= 2 * R; i++) k[i] /= sum;
     for (y = 0; y < h; y++) {
-        const float *s = src + (size_t)y * w;
-        float *t = tmp + (size_t)y * w;
-        for (x = 0; x < w; x++) {
-            float acc = 0;
-            if (x >= R && x < w - R) for (i = -R; i <= R; i++) acc += k[i + R] * s[x + i];
-            else for (i = -R; i <= R; i++) acc += k[i + R] * s[spkr__clampi(x + i, 0, w - 1)];
-            t[x] = acc;
+        float *d = img + (size_t)y * w;
+        for (; done < h && done <= y + R; done++) { /* horizontal pass of row `done` */
+            const float *s = img + (size_t)done * w;
+            float *t = rows + (size_t)(done % (2 * R + 1)) * w;
+            for (x = 0; x < w; x++) {
+                float acc = 0;
+                if (x >= R && x < w - R) for (i = -R; i <= R; i++) acc += k[i + R] * s[x + i];
+                else for (i = -R; i <= R; i++) acc += k[i + R] * s[spkr__clampi(x + i, 0, w - 1)];
+                t[x] = acc;
+            }
         }
-    }
-    for (y = 0; y < h; y++) {
-        float *d = dst + (size_t)y * w;
         for (x = 0; x < w; x++) d[x] = 0;
         for (i = -R; i <= R; i++) {
-            const float *t = tmp + (size_t)spkr__clampi(y + i, 0, h - 1) * w;
+            const float *t = rows + (size_t)(spkr__clampi(y + i, 0, h - 1) % (2 * R + 1)) * w;
             float kk = k[i + R];
             for (x = 0; x < w; x++) d[x] += kk * t[x];
         }
@@ -2058,23 +2864,26 @@ static void spkr__flow_down2(const float *src, int sw, int sh, float *dst, int d
 /* Anti-aliased halving: the binomial filter (1 3 3 1)/8 in each direction
    (= ((1+z)/2)^3: a zero at the Nyquist frequency, close to a Gaussian of
    sigma 0.87 px), evaluated only at the coarse pixels. Coarse X is centred on
-   fine 2X + 0.5 and reads fine 2X-1 .. 2X+2 (clamped). tmp: dw*sh floats. */
-static void spkr__flow_down_aa(const float *src, int sw, int sh, float *tmp, float *dst, int dw, int dh) {
-    int x, y;
-    for (y = 0; y < sh; y++) {
-        const float *r = src + (size_t)y * sw;
-        float *t = tmp + (size_t)y * dw;
-        for (x = 0; x < dw; x++) {
-            int a = 2 * x - 1 < 0 ? 0 : 2 * x - 1, b = 2 * x, c = 2 * x + 1 < sw ? 2 * x + 1 : sw - 1;
-            int d = 2 * x + 2 < sw ? 2 * x + 2 : sw - 1;
-            t[x] = 0.125f * (r[a] + r[d]) + 0.375f * (r[b] + r[c]);
-        }
-    }
+   fine 2X + 0.5 and reads fine 2X-1 .. 2X+2 (clamped). The horizontal pass
+   of a fine row goes into a ring of 4 rows of dw (rows) when first needed. */
+static void spkr__flow_down_aa(const float *src, int sw, int sh, float *rows, float *dst, int dw, int dh) {
+    int x, y, done = 0;
     for (y = 0; y < dh; y++) {
-        const float *ra = tmp + (size_t)(2 * y - 1 < 0 ? 0 : 2 * y - 1) * dw, *rb = tmp + (size_t)(2 * y) * dw;
-        const float *rc = tmp + (size_t)(2 * y + 1 < sh ? 2 * y + 1 : sh - 1) * dw;
-        const float *rd = tmp + (size_t)(2 * y + 2 < sh ? 2 * y + 2 : sh - 1) * dw;
+        const float *ra, *rb, *rc, *rd;
         float *o = dst + (size_t)y * dw;
+        for (; done < sh && done <= 2 * y + 2; done++) {
+            const float *r = src + (size_t)done * sw;
+            float *t = rows + (size_t)(done % 4) * dw;
+            for (x = 0; x < dw; x++) {
+                int a = 2 * x - 1 < 0 ? 0 : 2 * x - 1, b = 2 * x, c = 2 * x + 1 < sw ? 2 * x + 1 : sw - 1;
+                int d = 2 * x + 2 < sw ? 2 * x + 2 : sw - 1;
+                t[x] = 0.125f * (r[a] + r[d]) + 0.375f * (r[b] + r[c]);
+            }
+        }
+        ra = rows + (size_t)((2 * y - 1 < 0 ? 0 : 2 * y - 1) % 4) * dw;
+        rb = rows + (size_t)((2 * y) % 4) * dw;
+        rc = rows + (size_t)((2 * y + 1 < sh ? 2 * y + 1 : sh - 1) % 4) * dw;
+        rd = rows + (size_t)((2 * y + 2 < sh ? 2 * y + 2 : sh - 1) % 4) * dw;
         for (x = 0; x < dw; x++) o[x] = 0.125f * (ra[x] + rd[x]) + 0.375f * (rb[x] + rc[x]);
     }
 }
@@ -2133,9 +2942,9 @@ static void spkr__flow_build(struct spkr__flow_ws *W, int s, const float *img, c
         if (g > SPKR__FLOW_IMG_CLAMP) g = SPKR__FLOW_IMG_CLAMP;
         l0[i] = g;
     }
-    if (p->presmooth > 0) spkr__flow_blur(l0, l0, W->t0, W->w[0], W->h[0], p->presmooth);
+    if (p->presmooth > 0) spkr__flow_blur(l0, W->rows, W->w[0], W->h[0], p->presmooth);
     for (l = 1; l < p->levels; l++)
-        spkr__flow_down_aa(W->pyr[s][0][l - 1], W->w[l - 1], W->h[l - 1], W->t0, W->pyr[s][0][l], W->w[l], W->h[l]);
+        spkr__flow_down_aa(W->pyr[s][0][l - 1], W->w[l - 1], W->h[l - 1], W->rows, W->pyr[s][0][l], W->w[l], W->h[l]);
     for (l = p->finest; l < p->levels; l++)
         spkr__flow_gradient(W->pyr[s][0][l], W->w[l], W->h[l], W->pyr[s][1][l], W->pyr[s][2][l]);
 }
@@ -2293,20 +3102,43 @@ static void spkr__flow_sor(struct spkr__flow_ws *W, int l, float alpha) {
     spkr__flow_sor_row(W, w, h, h - 1, 1, alpha);
 }
 
+/* Guard of the flow values (see the section comment): into [-lim, lim] px, NaN -> 0. */
+static void spkr__flow_guard(float *u, size_t n, float lim) {
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (!(u[i] >= -lim && u[i] <= lim)) u[i] = u[i] > 0 ? lim : (u[i] < 0 ? -lim : 0);
+}
+static float spkr__flow_guarded(float u, float lim) { return u >= -lim && u <= lim ? u : (u > 0 ? lim : (u < 0 ? -lim : 0)); }
+/* spkr__flow_down2 (scale 0.5) of the guarded values of src. */
+static void spkr__flow_down2_guarded(const float *src, int sw, int sh, float *dst, int dw, int dh, float lim) {
+    int x, y;
+    for (y = 0; y < dh; y++) {
+        const float *r0 = src + (size_t)(2 * y) * sw, *r1 = src + (size_t)(2 * y + 1 < sh ? 2 * y + 1 : sh - 1) * sw;
+        for (x = 0; x < dw; x++) {
+            int x0 = 2 * x, x1 = 2 * x + 1 < sw ? 2 * x + 1 : sw - 1;
+            dst[(size_t)y * dw + x] = 0.25f * 0.5f * (spkr__flow_guarded(r0[x0], lim) + spkr__flow_guarded(r0[x1], lim) +
+                                                      spkr__flow_guarded(r1[x0], lim) + spkr__flow_guarded(r1[x1], lim));
+        }
+    }
+}
+
 /* Coarse-to-fine solve of the flow from slot ref to slot tgt; result at full size in out_u, out_v. */
 static void spkr__flow_solve(struct spkr__flow_ws *W, int ref, int tgt, const spkr__flow_params *p,
                              const float *init_u, const float *init_v, float *out_u, float *out_v) {
     int l, k, it, L = p->levels;
-    size_t n0 = (size_t)W->w[0] * (size_t)W->h[0], i;
+    size_t n0 = (size_t)W->w[0] * (size_t)W->h[0];
     float lim = 2.0f * (float)(W->w[0] > W->h[0] ? W->w[0] : W->h[0]) + 16.0f; /* px at full size */
     if (init_u) { /* warm start: 2x2 means down to the coarsest level, halving the vectors */
-        memcpy(W->u, init_u, n0 * sizeof(float));
-        memcpy(W->v, init_v, n0 * sizeof(float));
-        for (i = 0; i < n0; i++) { /* guard: non-finite or absurd warm starts become 0 / the limit */
-            if (!(W->u[i] >= -lim && W->u[i] <= lim)) W->u[i] = W->u[i] > 0 ? lim : (W->u[i] < 0 ? -lim : 0);
-            if (!(W->v[i] >= -lim && W->v[i] <= lim)) W->v[i] = W->v[i] > 0 ? lim : (W->v[i] < 0 ? -lim : 0);
+        if (L == 1) { /* the full-size flow is the coarsest level (finest 0: u is full size) */
+            memcpy(W->u, init_u, n0 * sizeof(float));
+            memcpy(W->v, init_v, n0 * sizeof(float));
+            spkr__flow_guard(W->u, n0, lim);
+            spkr__flow_guard(W->v, n0, lim);
+        } else { /* level 1 straight from the guarded full-size values */
+            spkr__flow_down2_guarded(init_u, W->w[0], W->h[0], W->u, W->w[1], W->h[1], lim);
+            spkr__flow_down2_guarded(init_v, W->w[0], W->h[0], W->v, W->w[1], W->h[1], lim);
         }
-        for (l = 1; l < L; l++) {
+        for (l = 2; l < L; l++) {
             spkr__flow_down2(W->u, W->w[l - 1], W->h[l - 1], W->t0, W->w[l], W->h[l], 0.5f);
             spkr__flow_down2(W->v, W->w[l - 1], W->h[l - 1], W->t1, W->w[l], W->h[l], 0.5f);
             memcpy(W->u, W->t0, (size_t)W->w[l] * W->h[l] * sizeof(float));
@@ -2337,21 +3169,24 @@ static void spkr__flow_solve(struct spkr__flow_ws *W, int ref, int tgt, const sp
                 if (it % SPKR__FLOW_RELIN == 0) spkr__flow_weights(W, l, p);
                 spkr__flow_sor(W, l, p->alpha);
             }
-            for (i = 0; i < nl; i++) { /* guard: see the section comment (also turns NaN into 0) */
-                if (!(W->u[i] >= -ll && W->u[i] <= ll)) W->u[i] = W->u[i] > 0 ? ll : (W->u[i] < 0 ? -ll : 0);
-                if (!(W->v[i] >= -ll && W->v[i] <= ll)) W->v[i] = W->v[i] > 0 ? ll : (W->v[i] < 0 ? -ll : 0);
-            }
+            spkr__flow_guard(W->u, nl, ll);
+            spkr__flow_guard(W->v, nl, ll);
         }
     }
-    for (l = p->finest - 1; l >= 0; l--) { /* below the finest solved level: upsample only */
+    for (l = p->finest - 1; l >= 1; l--) { /* below the finest solved level: upsample only */
         float *t;
         spkr__flow_up2(W->u, W->w[l + 1], W->h[l + 1], W->uc, W->w[l], W->h[l], 2.0f);
         spkr__flow_up2(W->v, W->w[l + 1], W->h[l + 1], W->vc, W->w[l], W->h[l], 2.0f);
         t = W->u; W->u = W->uc; W->uc = t;
         t = W->v; W->v = W->vc; W->vc = t;
     }
-    memcpy(out_u, W->u, n0 * sizeof(float));
-    memcpy(out_v, W->v, n0 * sizeof(float));
+    if (p->finest >= 1) { /* the last upsampling writes the result */
+        spkr__flow_up2(W->u, W->w[1], W->h[1], out_u, W->w[0], W->h[0], 2.0f);
+        spkr__flow_up2(W->v, W->w[1], W->h[1], out_v, W->w[0], W->h[0], 2.0f);
+    } else {
+        memcpy(out_u, W->u, n0 * sizeof(float));
+        memcpy(out_v, W->v, n0 * sizeof(float));
+    }
 }
 
 /* Confidence in [0, 1] from the frame test, the warped residual against a
@@ -2412,6 +3247,7 @@ SPKRDEF spkr_result spkr_flow_set_reference(spkr_flow_workspace *ws, const float
     if (!ws || !ws->impl || !i0) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr__flow_resolve(ws->impl, desc, &p);
     if (r != SPKR_OK) return r;
+    if (p.finest < ws->impl->finest_cap) return SPKR_ERROR_INVALID_ARGUMENT; /* not sized for it */
     spkr__flow_build(ws->impl, 0, i0, &p);
     ws->impl->ref_ready = 1;
     ws->impl->ref_levels = p.levels;
@@ -2431,6 +3267,7 @@ SPKRDEF spkr_result spkr_flow_ws(spkr_flow_workspace *ws, const float *i0, const
     if (r != SPKR_OK) return r;
     if (!i0 && (!W->ref_ready || W->ref_levels != p.levels || W->ref_finest != p.finest || W->ref_presmooth != p.presmooth))
         return SPKR_ERROR_INVALID_ARGUMENT;
+    if (p.finest < W->finest_cap || (p.fb && confidence && !W->fb_cap)) return SPKR_ERROR_INVALID_ARGUMENT; /* not sized for it */
     if (i0) { spkr__flow_build(W, 0, i0, &p); W->ref_ready = 0; }
     spkr__flow_build(W, 1, i1, &p);
     if (i0 == NULL && W->ref_ready) { /* slot 0 still holds the reference */ }
@@ -2447,7 +3284,7 @@ SPKRDEF spkr_result spkr_flow(const float *i0, const float *i1, int width, int h
     spkr_flow_workspace ws;
     spkr_result r;
     if (!i0 || !i1 || !u || !v || !desc) return SPKR_ERROR_INVALID_ARGUMENT;
-    r = spkr_flow_workspace_init(&ws, width, height, &desc->allocator);
+    r = spkr_flow_workspace_init(&ws, width, height, desc);
     if (r != SPKR_OK) return r;
     r = spkr_flow_ws(&ws, i0, i1, desc, u, v, confidence);
     spkr_flow_workspace_free(&ws);
@@ -2667,142 +3504,40 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 }
 
 /* ======================================================================== */
-/* 6. Temporal filtering: STF, LTF, MAHTF                                   */
+/* 6. Temporal filtering: motion-aligned STF and LTF (MAHTF)                */
 /* ======================================================================== */
 /* Follows the motion through the spikes around a key poll and averages along
    it: short-term Gaussian filtering (STF), then long-term TAR filtering (LTF)
-   with weights fitted to the local content. Reads sections 2 and 4 (spikes,
-   TFP, TFI) and the flow of section 5; everything it allocates lives in the
-   spkr_mahtf context. Units: rates in spikes per poll unless a name says
-   "gray" (0..255, what the flow sees); displacements in pixels. */
+   with weights fitted to the local content. Reads frames through an
+   spkr__frames window (section 2), light through section 4 (TFI codes, window
+   counts) and motion through section 5; runs inside the reconstructor
+   (section 7), whose workers share the work of a frame. Units: rates in
+   spikes per poll unless a name says "gray" (0..255, what the flow sees);
+   displacements in pixels; time in polls. */
 
-#define SPKR__MAHTF_MAX_RADIUS 8 /* largest r_l: 17 taps, 136 residual products */
+#define SPKR__MAHTF_MAX_RADIUS 8                               /* largest r_l */
+#define SPKR__MAHTF_MAX_TAPS (2 * SPKR__MAHTF_MAX_RADIUS + 1)  /* 17 taps */
+#define SPKR__MAHTF_MAX_PAIRS (SPKR__MAHTF_MAX_TAPS * (SPKR__MAHTF_MAX_TAPS - 1) / 2) /* 136 residual products */
+#define SPKR__MAHTF_FLOW_SLOTS 2    /* flows solved at once: the two sides of the key */
+#define SPKR__MAHTF_SLOT_PLANES 5   /* scratch planes of a flow slot: neighbour gray, flow, old knot copy */
+#define SPKR__MAHTF_VALID_SHARE 0.3f /* a tap sample is valid with >= 30% of its STF weight in the image */
 
-/* ---- small image helpers ---------------------------------------------- */
-
-/* In-place mean over the (2r+1)^2 box around each pixel, the box clipped to
-   the image (so the mean is over the pixels that exist: no dark borders).
-   Running sums in double: a float sum over a 25-wide window of values around
-   1e-2 would lose ~1e-7 relative per step, which adds up over a 400-px row.
-   The vertical pass keeps one running sum per column (col, w doubles) and
-   moves all of them a row at a time: each column sees the same additions in
-   the same order as a column-by-column walk, with memory read row by row. */
-static void spkr__box_mean(float *img, int w, int h, int r, float *tmp, double *col) {
-    int x, y, lo = 0, hi = -1;
-    for (y = 0; y < h; y++) {
-        const float *row = img + (size_t)y * w;
-        float *out = tmp + (size_t)y * w;
-        double s = 0.0;
-        int l = 0, u = -1;
-        for (x = 0; x < w; x++) {
-            int nlo = x - r < 0 ? 0 : x - r, nhi = x + r >= w ? w - 1 : x + r;
-            while (u < nhi) s += row[++u];
-            while (l < nlo) s -= row[l++];
-            out[x] = (float)(s / (double)(u - l + 1));
-        }
-    }
-    for (x = 0; x < w; x++) col[x] = 0.0;
-    for (y = 0; y < h; y++) {
-        int nlo = y - r < 0 ? 0 : y - r, nhi = y + r >= h ? h - 1 : y + r;
-        double cnt;
-        float *out = img + (size_t)y * w;
-        while (hi < nhi) {
-            const float *add = tmp + (size_t)(++hi) * w;
-            for (x = 0; x < w; x++) col[x] += add[x];
-        }
-        while (lo < nlo) {
-            const float *sub = tmp + (size_t)(lo++) * w;
-            for (x = 0; x < w; x++) col[x] -= sub[x];
-        }
-        cnt = (double)(hi - lo + 1);
-        for (x = 0; x < w; x++) out[x] = (float)(col[x] / cnt);
-    }
-}
-
-/* Bilinear sample at (x, y), coordinates clamped to the image. */
-static float spkr__bilin(const float *img, int w, int h, float x, float y) {
-    int x0, y0, x1, y1;
-    float fx, fy;
-    const float *r0, *r1;
-    x = x < 0.0f ? 0.0f : (x > (float)(w - 1) ? (float)(w - 1) : x);
-    y = y < 0.0f ? 0.0f : (y > (float)(h - 1) ? (float)(h - 1) : y);
-    x0 = (int)x; y0 = (int)y;
-    fx = x - (float)x0; fy = y - (float)y0;
-    x1 = x0 + 1 < w ? x0 + 1 : x0;
-    y1 = y0 + 1 < h ? y0 + 1 : y0;
-    r0 = img + (size_t)y0 * w; r1 = img + (size_t)y1 * w;
-    return (r0[x0] * (1.0f - fx) + r0[x1] * fx) * (1.0f - fy) + (r1[x0] * (1.0f - fx) + r1[x1] * fx) * fy;
-}
-
-/* Catmull-Rom (a = -0.5) bicubic sample, indices clamped to the image. */
-static float spkr__bicubic(const float *img, int w, int h, float x, float y) {
-    int x0, y0, i, j;
-    float fx, fy, wx[4], wy[4], s = 0.0f;
-    x = x < 0.0f ? 0.0f : (x > (float)(w - 1) ? (float)(w - 1) : x);
-    y = y < 0.0f ? 0.0f : (y > (float)(h - 1) ? (float)(h - 1) : y);
-    x0 = (int)x; y0 = (int)y;
-    fx = x - (float)x0; fy = y - (float)y0;
-    for (i = 0; i < 2; i++) {
-        float t = i ? fy : fx, *wt = i ? wy : wx;
-        wt[0] = ((-0.5f * t + 1.0f) * t - 0.5f) * t;
-        wt[1] = (1.5f * t - 2.5f) * t * t + 1.0f;
-        wt[2] = ((-1.5f * t + 2.0f) * t + 0.5f) * t;
-        wt[3] = (0.5f * t - 0.5f) * t * t;
-    }
-    for (j = 0; j < 4; j++) {
-        const float *row = img + (size_t)spkr__clampi(y0 - 1 + j, 0, h - 1) * w;
-        float rs = 0.0f;
-        for (i = 0; i < 4; i++) rs += wx[i] * row[spkr__clampi(x0 - 1 + i, 0, w - 1)];
-        s += wy[j] * rs;
-    }
-    return s;
-}
-
-/* ---- MAHTF ------------------------------------------------------------- */
-
-typedef struct spkr__mahtf_int {
-    size_t n;
-    int kr;              /* knots each side: max(r_l, 1) */
-    int ring;            /* preliminary frames cached */
-    float *prelim;       /* ring * n */
-    int *prelim_poll;    /* poll held by each slot, -1 = none (in the block of col) */
-    int cring;           /* coarse frames cached */
-    float *coarse;       /* cring * n, rates */
-    int *coarse_poll;
-    float *ku, *kv;      /* trajectory knots (2*kr+1) * n: displacement from the key to poll k + i*T */
-    float *acc, *wsum;   /* (2*kr+1) * n: aligned STF frames (A_i) and their weight sums */
-    float *res;          /* residual products, up to 136 * n */
-    float *mask;         /* per neighbour tap occlusion weight, (2*kr) * n */
-    float *var;          /* n: noise variance bound of the key STF frame, rate^2 */
-    float *alpha;        /* blocks * (2*kr+1) */
-    float *t0, *t1, *t2, *t3, *t4, *t5; /* n each: scratch (flow inputs, flows, confidences) */
-    float *stf_w;        /* 2*r_s+1 Gaussian weights */
-    float *kc;           /* (2*kr+1) * n: flow confidence of each knot, [0,1] */
-    double *col;         /* width: running column sums of spkr__box_mean */
-    int key_ref;         /* the flow workspace holds the pyramid of this key's coarse frame */
-    spkr_flow_workspace ws;
-} spkr__mahtf_int;
-
-SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_desc *out) {
-    spkr_mahtf_desc d;
-    if (!in || !out) return SPKR_ERROR_INVALID_ARGUMENT;
-    d = *in;
-    if (d.preset < SPKR_PRESET_DEFAULT || d.preset > SPKR_PRESET_QUALITY) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (d.preset == SPKR_PRESET_FAST) {
+/* The filters' parameters with every default filled in (preset first). */
+static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc *in, spkr_mahtf_desc *out) {
+    spkr_mahtf_desc d = *in;
+    if (preset == SPKR_PRESET_FAST) {
         if (d.window == 0) d.window = 24;
         if (d.flow.iterations == 0) d.flow.iterations = 10;
-    } else if (d.preset == SPKR_PRESET_QUALITY) {
+    } else if (preset == SPKR_PRESET_QUALITY) {
         if (d.window == 0) d.window = 64;
         if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BICUBIC;
     }
-    if (d.method == SPKR_MAHTF_DEFAULT) d.method = SPKR_MAHTF_FULL;
-    if (d.method < SPKR_MAHTF_FULL || d.method > SPKR_MAHTF_LTF_ONLY) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;
     if (d.prelim < SPKR_PRELIM_TFI || d.prelim > SPKR_PRELIM_SPIKES) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR;
     if (d.interp < SPKR_INTERP_BILINEAR || d.interp > SPKR_INTERP_BICUBIC) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.window < 0 || d.stf_radius < 0 || d.ltf_interval < 0 || d.ltf_radius < 0 || d.local_window < 0 ||
-        d.block < 0 || d.tfi_cycles < 0 || d.coarse_window < 0)
+        d.block < 0 || d.coarse_window < 0)
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (!(d.stf_sigma >= 0.0f) || !(d.ridge >= 0.0f) || !(d.static_threshold >= 0.0f) || d.occlusion != d.occlusion)
         return SPKR_ERROR_INVALID_ARGUMENT; /* negative or NaN */
@@ -2819,109 +3554,204 @@ SPKRDEF spkr_result spkr_mahtf_resolve(const spkr_mahtf_desc *in, spkr_mahtf_des
     if (d.block == 0) d.block = 8;
     if (d.ridge == 0.0f) d.ridge = 10.0f; /* measured: docs/mahtf.md, "Ridge" */
     if (d.occlusion == 0.0f) d.occlusion = 3.0f;
-    if (d.tfi_cycles == 0) d.tfi_cycles = 1;
     if (d.coarse_window == 0) d.coarse_window = 2 * d.stf_radius + 1 > d.ltf_interval + 1 ? 2 * d.stf_radius + 1 : d.ltf_interval + 1;
     if (d.static_threshold == 0.0f) d.static_threshold = 0.5f;
     if (d.stf_radius > 64 || d.ltf_interval > 256 || d.ltf_radius > SPKR__MAHTF_MAX_RADIUS || d.local_window > 255 ||
-        d.block > 256 || d.tfi_cycles > 64 || d.coarse_window > 1024 || d.window > 65535)
+        d.block > 256 || d.coarse_window > 1024 || d.window > 65535)
         return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&d.flow.allocator, 0, sizeof(d.flow.allocator)); /* the reconstructor's is used */
     *out = d;
     return SPKR_OK;
 }
 
-static int spkr__mahtf_rs(const spkr_mahtf_ctx *c) { return c->desc.method == SPKR_MAHTF_LTF_ONLY ? 0 : c->desc.stf_radius; }
+/* One poll's share of the gather: the taps whose STF support holds it, with
+   their weights, and the trajectory segment it falls in (step 3). */
+typedef struct spkr__prelim_frame { const uint8_t *c8; const uint16_t *c16; const float *rate; } spkr__prelim_frame;
+typedef struct spkr__gather_poll {
+    spkr__prelim_frame pf;            /* its preliminary frame */
+    int ntaps, tap[SPKR__MAHTF_MAX_TAPS];
+    float w[SPKR__MAHTF_MAX_TAPS];
+    const float *ua, *ub, *va, *vb;   /* knots at the segment's ends */
+    float frac;                       /* position in the segment, 0..1 */
+} spkr__gather_poll;
 
-SPKRDEF void spkr_mahtf_free(spkr_mahtf_ctx *ctx) {
-    spkr__mahtf_int *in;
-    if (!ctx || !ctx->internal) return;
-    in = (spkr__mahtf_int *)ctx->internal;
-    spkr_flow_workspace_free(&in->ws);
-    spkr__free(&ctx->desc.allocator, in->prelim);
-    spkr__free(&ctx->desc.allocator, in->col);
-    spkr__free(&ctx->desc.allocator, in);
-    ctx->internal = NULL;
+/* Everything the filtering of key polls keeps between frames, in one
+   allocation. Caches are exact (functions of the spikes only): the
+   preliminary frames by poll, the coarse frames as sliding window counts per
+   knot. Everything else depends on the key and is recomputed. */
+typedef struct spkr__mahtf {
+    spkr_mahtf_desc d;           /* resolved */
+    spkr_method method;          /* STF, LTF or MAHTF */
+    int width, height;
+    size_t n;
+    int kr, taps, rs, T;         /* knots each side (r_l), 2 r_l + 1, STF radius used, LTF interval */
+    int radius;                  /* polls each side of the key the gather reads: r_l T + r_s */
+    float gs;                    /* rates to gray levels for the flows: 255 / white rate */
+    spkr__pool *pool;            /* the reconstructor's workers */
+    spkr_recon_stats *stats;
+    void *raw;                   /* the allocation */
+    /* preliminary frames: ring slots of codes (bytes when they fit) with a rate table each */
+    int ring, wide, entries;
+    void *codes;                 /* ring * n codes (uint8 or uint16) */
+    float *tables;               /* ring * entries */
+    int64_t *slot_poll;          /* poll held by each slot, -1 = none */
+    spkr__tfi tfi;               /* the TFI state behind them (prelim TFI) */
+    uint32_t *tfi_codes;         /* n: codes of the poll being made */
+    /* coarse frames (TFP of coarse_window polls at the knots k + i T) */
+    spkr__window_count coarse[SPKR__MAHTF_MAX_TAPS];
+    /* per key */
+    float *ku[SPKR__MAHTF_MAX_TAPS], *kv[SPKR__MAHTF_MAX_TAPS]; /* knots: displacement key -> k + i T (knot 0: zeros) */
+    float *kc[SPKR__MAHTF_MAX_TAPS];   /* flow confidence of each knot in [0, 1], then the tap's LTF mask */
+    float *acc[SPKR__MAHTF_MAX_TAPS];  /* aligned STF frames A_i (sums, then means) */
+    float *wsum[SPKR__MAHTF_MAX_TAPS]; /* their STF weight sums */
+    float *zeros;                /* n zeros: knot 0 */
+    float *key_gray;             /* n: the key's coarse frame (or STF frame) in gray levels */
+    float *slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES]; /* per flow slot scratch */
+    spkr_flow_workspace ws[SPKR__MAHTF_FLOW_SLOTS];
+    int flow_slots;
+    int key_ref[SPKR__MAHTF_FLOW_SLOTS]; /* the workspace holds this key's coarse pyramid */
+    float stf_w[2 * 64 + 1];     /* Gaussian weights of eq. 17 */
+    /* LTF */
+    int bw, bh, pairs;
+    float *alpha;                /* bw * bh * taps block weights */
+    uint8_t *fit_ok;             /* bw * bh: the fit did not fall back to uniform weights */
+    int *centre_x;               /* bw: the centre column of each block column */
+    struct spkr__gather_poll *gather_polls; /* 2 radius + 1: the gather's plan */
+    float *at_centres;           /* (pairs + 1) * bw * bh: local means of the residual products and of the noise */
+    float *box_ring;             /* workers * ring of box rows (see spkr__ltf_box) */
+    double *box_col;             /* workers * width */
+    size_t box_ring_floats;
+} spkr__mahtf;
+
+/* The filters of a method read: the polls each side of a key (STF supports
+   around the knots, TFI search around those, the coarse windows). */
+static void spkr__mahtf_reach(const spkr_mahtf_desc *d, spkr_method method, const spkr_tfi_desc *tfi, int *before,
+                              int *after) {
+    int rs = method == SPKR_METHOD_LTF ? 0 : d->stf_radius, kr = d->ltf_radius, T = d->ltf_interval;
+    int radius = kr * T + rs, search = tfi->search, cw = d->coarse_window;
+    int prelim_before = radius + (d->prelim == SPKR_PRELIM_TFI ? search : 0);
+    int prelim_after = radius + (d->prelim == SPKR_PRELIM_TFI ? search - 1 : 0);
+    int coarse_before = kr * T + cw / 2, coarse_after = kr * T + (cw - cw / 2 - 1);
+    *before = prelim_before > coarse_before ? prelim_before : coarse_before;
+    *after = prelim_after > coarse_after ? prelim_after : coarse_after;
 }
 
-SPKRDEF spkr_result spkr_mahtf_init(spkr_mahtf_ctx *ctx, const spkr_stream *s, const spkr_mahtf_desc *desc) {
-    spkr_mahtf_ctx c;
-    spkr__mahtf_int *in;
-    spkr_mahtf_desc zero;
-    size_t n, planes, nprod, nblocks, floats;
-    int kr, rs, taps, i, bw, bh;
+static void spkr__mahtf_free(spkr__mahtf *m, const spkr_allocator *al) {
+    int i;
+    for (i = 0; i < SPKR__MAHTF_FLOW_SLOTS; i++) spkr_flow_workspace_free(&m->ws[i]);
+    spkr__free(al, m->raw);
+    memset(m, 0, sizeof(*m));
+}
+
+/* tfi: the resolved TFI desc of the preliminary frames. */
+static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, spkr_method method, const spkr_tfi_desc *tfi,
+                                    int width, int height, spkr__pool *pool, spkr_recon_stats *stats,
+                                    const spkr_allocator *al) {
+    spkr__layout l;
+    spkr__tfi_layout tl;
+    size_t n = (size_t)width * (size_t)height, at_codes, at_tables, at_polls, at_tfi_codes, at_alpha, at_centres, at_ring,
+           at_col, at_zeros, at_key, at_fit, at_cx, at_plan, at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES];
+    size_t at_coarse[SPKR__MAHTF_MAX_TAPS], at_ku[SPKR__MAHTF_MAX_TAPS], at_kv[SPKR__MAHTF_MAX_TAPS],
+           at_kc[SPKR__MAHTF_MAX_TAPS], at_acc[SPKR__MAHTF_MAX_TAPS], at_wsum[SPKR__MAHTF_MAX_TAPS];
+    unsigned char *base;
+    int i, j, R, workers = pool->workers, lr;
     spkr_result r;
-    float *p;
-    if (!ctx || !s || !s->bits || s->frames <= 0) return SPKR_ERROR_INVALID_ARGUMENT;
-    memset(&zero, 0, sizeof(zero));
-    memset(&c, 0, sizeof(c));
-    r = spkr_mahtf_resolve(desc ? desc : &zero, &c.desc);
-    if (r != SPKR_OK) return r;
-    c.stream = s; c.width = s->width; c.height = s->height;
-    n = (size_t)s->width * (size_t)s->height;
-    kr = c.desc.ltf_radius;
-    rs = spkr__mahtf_rs(&c);
-    taps = 2 * kr + 1;
-    c.radius = kr * c.desc.ltf_interval + rs;
-    c.white = spkr_auto_white_rate(s);
-    if (c.white < 1e-3f) c.white = 1e-3f; /* a nearly empty stream: avoid a gray scale of millions */
-    bw = (s->width + c.desc.block - 1) / c.desc.block; bh = (s->height + c.desc.block - 1) / c.desc.block;
-    nblocks = (size_t)bw * (size_t)bh;
-    in = (spkr__mahtf_int *)spkr__calloc(&c.desc.allocator, 1, sizeof(*in));
-    if (!in) return SPKR_ERROR_OUT_OF_MEMORY;
-    in->n = n; in->kr = kr;
-    in->ring = 2 * c.radius + 2;
-    in->cring = taps + 2;
-    nprod = (size_t)(taps - 1) * (size_t)taps / 2;
-    /* planes of n floats: prelim ring, coarse ring, knots (2 * taps), acc, wsum,
-       residual products, masks, var, 6 scratch */
-    planes = (size_t)in->ring + (size_t)in->cring + 5 * (size_t)taps + nprod + (size_t)(taps - 1) + 1 + 6;
-    if (!spkr__mul_size(planes, n, &floats) || floats > SIZE_MAX / sizeof(float) - nblocks * taps - 200) {
-        spkr__free(&c.desc.allocator, in);
-        return SPKR_ERROR_TOO_BIG;
+    memset(m, 0, sizeof(*m));
+    m->d = *d;
+    m->method = method;
+    m->width = width;
+    m->height = height;
+    m->n = n;
+    m->kr = d->ltf_radius;
+    m->taps = 2 * m->kr + 1;
+    m->rs = method == SPKR_METHOD_LTF ? 0 : d->stf_radius;
+    m->T = d->ltf_interval;
+    m->radius = m->kr * m->T + m->rs;
+    m->pool = pool;
+    m->stats = stats;
+    m->ring = 2 * m->radius + 2; /* every poll one key reads, and room to spare */
+    R = tfi->cycles < tfi->search ? tfi->cycles : tfi->search;
+    m->entries = d->prelim == SPKR_PRELIM_TFI ? 2 + (2 * R - 1) * (2 * tfi->search - 1) + 2 * tfi->search + 1 : 2;
+    if (m->entries > 65536) return SPKR_ERROR_INVALID_ARGUMENT; /* codes must fit 16 bits */
+    m->wide = m->entries > 256;
+    m->bw = (width + d->block - 1) / d->block;
+    m->bh = (height + d->block - 1) / d->block;
+    m->pairs = m->taps * (m->taps - 1) / 2;
+    m->flow_slots = workers < SPKR__MAHTF_FLOW_SLOTS ? workers : SPKR__MAHTF_FLOW_SLOTS;
+    lr = d->local_window / 2;
+    m->box_ring_floats = (size_t)(2 * (lr > 1 ? lr : 1) + 3) * (size_t)width; /* a ring of 2r+2 rows (r <= lr, r = 1) and a row */
+    for (i = -(m->rs); i <= m->rs; i++) /* eq. 17 */
+        m->stf_w[i + m->rs] = m->rs == 0 ? 1.0f : expf(-(float)(i * i) / (2.0f * d->stf_sigma * d->stf_sigma));
+    /* the layout */
+    memset(&l, 0, sizeof(l));
+    at_codes = spkr__layout_add(&l, (size_t)m->ring * n, m->wide ? 2u : 1u);
+    at_tables = spkr__layout_add(&l, (size_t)m->ring * (size_t)m->entries, sizeof(float));
+    at_polls = spkr__layout_add(&l, (size_t)m->ring, sizeof(int64_t));
+    spkr__tfi_plan(&l, &tl, R, n);
+    at_tfi_codes = spkr__layout_add(&l, n, sizeof(uint32_t));
+    for (i = 0; i < m->taps; i++) {
+        at_coarse[i] = spkr__layout_add(&l, n, sizeof(uint16_t));
+        at_ku[i] = i == m->kr ? 0 : spkr__layout_add(&l, n, sizeof(float));
+        at_kv[i] = i == m->kr ? 0 : spkr__layout_add(&l, n, sizeof(float));
+        at_kc[i] = i == m->kr ? 0 : spkr__layout_add(&l, n, sizeof(float));
+        at_acc[i] = spkr__layout_add(&l, n, sizeof(float));
+        at_wsum[i] = spkr__layout_add(&l, n, sizeof(float));
     }
-    floats += nblocks * (size_t)taps + 2 * 64 + 1;
-    in->prelim = (float *)spkr__calloc(&c.desc.allocator, floats, sizeof(float));
-    /* one block: the column sums (w doubles) first, then the poll indices */
-    in->col = (double *)spkr__calloc(&c.desc.allocator, 1,
-                                     (size_t)s->width * sizeof(double) + (size_t)(in->ring + in->cring) * sizeof(int));
-    if (!in->prelim || !in->col) {
-        spkr__free(&c.desc.allocator, in->prelim);
-        spkr__free(&c.desc.allocator, in->col);
-        spkr__free(&c.desc.allocator, in);
-        return SPKR_ERROR_OUT_OF_MEMORY;
+    at_zeros = spkr__layout_add(&l, n, sizeof(float));
+    at_key = spkr__layout_add(&l, n, sizeof(float));
+    for (i = 0; i < m->flow_slots; i++)
+        for (j = 0; j < SPKR__MAHTF_SLOT_PLANES; j++) at_slot[i][j] = spkr__layout_add(&l, n, sizeof(float));
+    at_alpha = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh * (size_t)m->taps, sizeof(float));
+    at_fit = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh, 1);
+    at_cx = spkr__layout_add(&l, (size_t)m->bw, sizeof(int));
+    at_plan = spkr__layout_add(&l, (size_t)(2 * m->radius + 1), sizeof(struct spkr__gather_poll));
+    at_centres = spkr__layout_add(&l, (size_t)(m->pairs + 1) * (size_t)m->bw * (size_t)m->bh, sizeof(float));
+    at_ring = spkr__layout_add(&l, (size_t)workers * m->box_ring_floats, sizeof(float));
+    at_col = spkr__layout_add(&l, (size_t)workers * (size_t)width, sizeof(double));
+    base = spkr__layout_alloc(&l, al, &m->raw);
+    if (!base) return l.overflow ? SPKR_ERROR_TOO_BIG : SPKR_ERROR_OUT_OF_MEMORY;
+    m->codes = base + at_codes;
+    m->tables = (float *)(base + at_tables);
+    m->slot_poll = (int64_t *)(base + at_polls);
+    for (i = 0; i < m->ring; i++) m->slot_poll[i] = -1;
+    spkr__tfi_bind(&m->tfi, base, &tl, tfi->cycles, tfi->search, n);
+    m->tfi_codes = (uint32_t *)(base + at_tfi_codes);
+    m->zeros = (float *)(base + at_zeros);
+    memset(m->zeros, 0, n * sizeof(float));
+    for (i = 0; i < m->taps; i++) {
+        m->coarse[i].counts = (uint16_t *)(base + at_coarse[i]);
+        m->coarse[i].lo = m->coarse[i].hi = 0;
+        m->ku[i] = i == m->kr ? m->zeros : (float *)(base + at_ku[i]);
+        m->kv[i] = i == m->kr ? m->zeros : (float *)(base + at_kv[i]);
+        m->kc[i] = i == m->kr ? NULL : (float *)(base + at_kc[i]);
+        m->acc[i] = (float *)(base + at_acc[i]);
+        m->wsum[i] = (float *)(base + at_wsum[i]);
     }
-    in->prelim_poll = (int *)(in->col + s->width);
-    in->coarse_poll = in->prelim_poll + in->ring;
-    for (i = 0; i < in->ring + in->cring; i++) in->prelim_poll[i] = -1;
-    p = in->prelim + (size_t)in->ring * n;
-    in->coarse = p; p += (size_t)in->cring * n;
-    in->ku = p; p += (size_t)taps * n;
-    in->kv = p; p += (size_t)taps * n;
-    in->acc = p; p += (size_t)taps * n;
-    in->kc = p; p += (size_t)taps * n;
-    in->wsum = p; p += (size_t)taps * n;
-    in->res = p; p += nprod * n;
-    in->mask = p; p += (size_t)(taps - 1) * n;
-    in->var = p; p += n;
-    in->t0 = p; p += n; in->t1 = p; p += n; in->t2 = p; p += n;
-    in->t3 = p; p += n; in->t4 = p; p += n; in->t5 = p; p += n;
-    in->alpha = p; p += nblocks * (size_t)taps;
-    in->stf_w = p;
-    for (i = -rs; i <= rs; i++) /* eq. 17 */
-        in->stf_w[i + rs] = rs == 0 ? 1.0f : expf(-(float)(i * i) / (2.0f * c.desc.stf_sigma * c.desc.stf_sigma));
-    if (!c.desc.flow_fn) {
-        c.desc.flow.allocator = c.desc.allocator;
-        r = spkr_flow_workspace_init(&in->ws, s->width, s->height, &c.desc.allocator);
-        if (r != SPKR_OK) {
-            spkr__free(&c.desc.allocator, in->prelim);
-            spkr__free(&c.desc.allocator, in->col);
-            spkr__free(&c.desc.allocator, in);
-            return r;
+    m->key_gray = (float *)(base + at_key);
+    for (i = 0; i < m->flow_slots; i++)
+        for (j = 0; j < SPKR__MAHTF_SLOT_PLANES; j++) m->slot[i][j] = (float *)(base + at_slot[i][j]);
+    m->alpha = (float *)(base + at_alpha);
+    m->fit_ok = base + at_fit;
+    m->centre_x = (int *)(base + at_cx);
+    for (i = 0; i < m->bw; i++) m->centre_x[i] = spkr__clampi(i * d->block + d->block / 2, 0, width - 1);
+    m->gather_polls = (struct spkr__gather_poll *)(base + at_plan);
+    m->at_centres = (float *)(base + at_centres);
+    m->box_ring = (float *)(base + at_ring);
+    m->box_col = (double *)(base + at_col);
+    if (!d->flow_fn) {
+        for (i = 0; i < m->flow_slots; i++) {
+            spkr_flow_desc fd = d->flow;
+            fd.allocator = *al;
+            if ((r = spkr_flow_workspace_init(&m->ws[i], width, height, &fd)) != SPKR_OK) {
+                spkr__mahtf_free(m, al);
+                return r;
+            }
         }
     }
-    c.internal = in;
-    *ctx = c;
     return SPKR_OK;
 }
+
+/* --- step 1: preliminary frames ---------------------------------------- */
 
 /* Whether offset t from the key lies in the STF support of one of the taps
    [ilo, ihi] (gaps between the supports when T > 2 r_s + 1 are never read). */
@@ -2932,226 +3762,612 @@ static int spkr__mahtf_used(int t, int ilo, int ihi, int T, int rs) {
     return 0;
 }
 
-/* Makes the cache hold the preliminary frame of every poll the gather of key
-   k reads (offsets ilo*T - r_s .. ihi*T + r_s in the stream). Missing frames
-   are computed in runs of consecutive polls whose slots are consecutive too,
-   one spkr_tfi_range call per run (one sweep through the spikes instead of a
-   search per poll and pixel). The ring holds 2*radius + 2 >= the polls read,
-   so nothing this key needs is evicted. */
-static spkr_result spkr__mahtf_prelims(spkr_mahtf_ctx *c, int k, int ilo, int ihi, int rs) {
-    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
-    const spkr_stream *s = c->stream;
-    int T = c->desc.ltf_interval, t = ilo * T - rs, tend = ihi * T + rs, p, p1, q;
-    while (t <= tend) {
-        float *f;
-        p = k + t;
-        if (p < 0 || p >= s->frames || !spkr__mahtf_used(t, ilo, ihi, T, rs)) { t++; continue; }
-        if (in->prelim_poll[p % in->ring] == p) { c->stats.prelim_cached++; t++; continue; }
-        for (p1 = p; p1 + 1 - k <= tend && p1 + 1 < s->frames && (p1 + 1) % in->ring != 0 &&
-                     in->prelim_poll[(p1 + 1) % in->ring] != p1 + 1 && spkr__mahtf_used(p1 + 1 - k, ilo, ihi, T, rs);
-             p1++) {
-        }
-        f = in->prelim + (size_t)(p % in->ring) * in->n;
-        for (q = p; q <= p1; q++) in->prelim_poll[q % in->ring] = -1; /* invalid until written */
-        if (c->desc.prelim == SPKR_PRELIM_TFI) {
-            spkr_result r = spkr_tfi_range(s, p, p1 - p + 1, c->desc.tfi_cycles, 0, f);
-            if (r != SPKR_OK) return r;
-        } else {
-            size_t z;
-            for (q = p; q <= p1; q++, f += in->n) {
-                const uint8_t *bits = s->bits + (size_t)q * s->frame_bytes;
-                for (z = 0; z < in->n; z++) f[z] = (float)((bits[z >> 3] >> (z & 7)) & 1);
-            }
-        }
-        for (q = p; q <= p1; q++) in->prelim_poll[q % in->ring] = q;
-        c->stats.prelim_computed += p1 - p + 1;
-        t = p1 + 1 - k;
+/* The codes of poll p into its ring slot (and its table). */
+static void spkr__mahtf_make_prelim(spkr__mahtf *m, const spkr__frames *f, int64_t p) {
+    size_t n = m->n, k;
+    int slot = (int)(p % m->ring);
+    float *table = m->tables + (size_t)slot * (size_t)m->entries;
+    if (m->d.prelim == SPKR_PRELIM_TFI) {
+        spkr__tfi_advance(&m->tfi, f, p, m->tfi_codes, m->pool);
+        spkr__tfi_table(&m->tfi, f, p, table, (uint32_t)m->entries);
+        if (m->wide) { uint16_t *c = (uint16_t *)m->codes + (size_t)slot * n; for (k = 0; k < n; k++) c[k] = (uint16_t)m->tfi_codes[k]; }
+        else { uint8_t *c = (uint8_t *)m->codes + (size_t)slot * n; for (k = 0; k < n; k++) c[k] = (uint8_t)m->tfi_codes[k]; }
+    } else { /* the spike bits */
+        const uint8_t *bits = spkr__frame_at(f, p);
+        table[0] = 0.0f;
+        table[1] = 1.0f;
+        if (m->wide) { uint16_t *c = (uint16_t *)m->codes + (size_t)slot * n; for (k = 0; k < n; k++) c[k] = (uint16_t)((bits[k >> 3] >> (k & 7)) & 1); }
+        else { uint8_t *c = (uint8_t *)m->codes + (size_t)slot * n; for (k = 0; k < n; k++) c[k] = (uint8_t)((bits[k >> 3] >> (k & 7)) & 1); }
     }
-    return SPKR_OK;
+    m->slot_poll[slot] = p;
 }
 
-/* Coarse TFP frame (rates) centred on poll p, cached. Evicts the slot farthest
-   from the key poll `near` among those that are not knots of that key (there
-   are 2*r_l+3 slots for at most 2*r_l+1 knots), so a frame fetched for this
-   key stays valid while the next one is fetched. */
-static spkr_result spkr__mahtf_coarse(spkr_mahtf_ctx *c, int p, int near, const float **out) {
-    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
-    int i, best = 0, bestd = -1;
-    spkr_result r;
-    for (i = 0; i < in->cring; i++)
-        if (in->coarse_poll[i] == p) { *out = in->coarse + (size_t)i * in->n; return SPKR_OK; }
-    for (i = 0; i < in->cring; i++) {
-        int q = in->coarse_poll[i], d = q < 0 ? 1 << 30 : abs(q - near);
-        if (q >= 0 && (q - near) % c->desc.ltf_interval == 0 && d <= in->kr * c->desc.ltf_interval) continue;
-        if (d > bestd) { bestd = d; best = i; }
+/* Makes the ring hold the preliminary frame of every poll the gather of key
+   k reads (offsets ilo T - r_s .. ihi T + r_s, inside the stream). */
+static void spkr__mahtf_prelims(spkr__mahtf *m, const spkr__frames *f, int64_t k, int ilo, int ihi) {
+    int t;
+    for (t = ilo * m->T - m->rs; t <= ihi * m->T + m->rs; t++) {
+        int64_t p = k + t;
+        if (p < f->begin || p >= f->end || !spkr__mahtf_used(t, ilo, ihi, m->T, m->rs)) continue;
+        if (m->slot_poll[p % m->ring] == p) { m->stats->prelim_cached++; continue; }
+        spkr__mahtf_make_prelim(m, f, p);
+        m->stats->prelim_computed++;
     }
-    r = spkr_tfp(c->stream, p, c->desc.coarse_window, in->coarse + (size_t)best * in->n);
-    if (r != SPKR_OK) { in->coarse_poll[best] = -1; return r; }
-    in->coarse_poll[best] = p;
-    *out = in->coarse + (size_t)best * in->n;
-    return SPKR_OK;
 }
 
-/* THE flow call of this section. i0, i1 in gray levels; u, v hold the initial
-   guess and receive the flow; conf receives a confidence in [0,1] (1 everywhere
-   when a provider has none). Built-in: section 5's solver with a workspace
-   kept in the context, warm-started from u, v. key_ref nonzero says i0 is the
-   key's coarse frame, the same image in every such call of one key poll: the
-   built-in flow then builds its pyramid once (spkr_flow_set_reference) and
-   reuses it (the same pyramid bit for bit, so the same flows). */
-static spkr_result spkr__mahtf_flow(spkr_mahtf_ctx *c, int p0, int p1, const float *i0, const float *i1, float *u, float *v,
-                                    float *conf, int key_ref) {
-    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
-    spkr_flow_desc fd = c->desc.flow;
+/* The coarse frame of knot i (TFP of coarse_window polls around k + i T) in gray levels. */
+static void spkr__mahtf_coarse_gray(spkr__mahtf *m, const spkr__frames *f, int64_t k, int i, float *gray) {
+    spkr__window_count *w = &m->coarse[i + m->kr];
+    int64_t lo, hi;
+    size_t z;
+    float inv, gs = m->gs;
+    spkr__tfp_polls(f, k + (int64_t)i * m->T, m->d.coarse_window, &lo, &hi);
+    spkr__window_count_move(w, f, lo, hi);
+    inv = 1.0f / (float)(hi - lo);
+    for (z = 0; z < m->n; z++) gray[z] = (float)w->counts[z] * inv * gs; /* the TFP rate, then gray */
+}
+
+/* --- step 2: motion ------------------------------------------------------ */
+
+/* THE flow call of this section, on flow slot `slot`. i0, i1 in gray levels;
+   u, v hold the initial guess and receive the flow; conf (may be NULL)
+   receives a confidence in [0,1] (1 everywhere when a provider has none).
+   key_ref nonzero says i0 is the key's coarse frame, the same image in every
+   such call of one key: the built-in flow then builds its pyramid once per
+   slot and reuses it (the same pyramid bit for bit, so the same flows). */
+static spkr_result spkr__mahtf_flow(spkr__mahtf *m, int slot, const spkr_flow_desc *fd_in, int64_t p0, int64_t p1,
+                                    const float *i0, const float *i1, float *u, float *v, float *conf, int key_ref) {
+    spkr_flow_desc fd = *fd_in;
+    spkr_flow_workspace *ws = &m->ws[slot];
     size_t k;
-    c->stats.flows++;
-    for (k = 0; k < in->n; k++) conf[k] = 1.0f;
-    if (c->desc.flow_fn) return c->desc.flow_fn(c->desc.flow_user, p0, p1, i0, i1, c->width, c->height, u, v, conf);
+    if (conf) for (k = 0; k < m->n; k++) conf[k] = 1.0f;
+    if (m->d.flow_fn) return m->d.flow_fn(m->d.flow_user, p0, p1, i0, i1, m->width, m->height, u, v, conf);
     fd.use_initial = 1;
     if (!key_ref) {
-        in->key_ref = 0; /* this solve overwrites the workspace's reference */
-        return spkr_flow_ws(&in->ws, i0, i1, &fd, u, v, conf);
+        m->key_ref[slot] = 0; /* this solve overwrites the workspace's reference */
+        return spkr_flow_ws(ws, i0, i1, &fd, u, v, conf);
     }
-    if (!in->key_ref) {
-        spkr_result r = spkr_flow_set_reference(&in->ws, i0, &fd);
+    if (!m->key_ref[slot]) {
+        spkr_result r = spkr_flow_set_reference(ws, i0, &fd);
         if (r != SPKR_OK) return r;
-        in->key_ref = 1;
+        m->key_ref[slot] = 1;
     }
-    return spkr_flow_ws(&in->ws, NULL, i1, &fd, u, v, conf);
+    return spkr_flow_ws(ws, NULL, i1, &fd, u, v, conf);
 }
 
 /* Static-scene shortcut: one flow between the first and the last knot's
-   coarse frames, solved at 1/4 resolution only (finest_level 2: 1/16 of the
-   pixels; less reduction for images under 192 px), gives the largest displacement over the whole window. Static when
-   98% of the pixels move less than static_threshold px over that span: the
-   trajectories then stay within the interpolation blur, and every other flow
-   is skipped (the knots stay 0). */
-static spkr_result spkr__mahtf_is_static(spkr_mahtf_ctx *c, int p0, int p1, const float *a, const float *b, int *is_static) {
-    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
-    size_t n = in->n, z, over = 0;
-    float gs = 255.0f / c->white, lim = c->desc.static_threshold;
+   coarse frames, solved at 1/4 resolution only (finest level 2: 1/16 of the
+   pixels; less reduction for images under 192 px), gives the largest
+   displacement over the whole window. Static when 98% of the pixels move
+   less than static_threshold px over that span: the trajectories then stay
+   within the interpolation blur, and every other flow is skipped. */
+static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, int64_t k, int klo, int khi, int *is_static) {
+    float *a = m->slot[0][0], *b = m->slot[0][1], *u = m->slot[0][2], *v = m->slot[0][3];
+    float lim = m->d.static_threshold;
+    size_t z, over = 0, n = m->n;
+    spkr_flow_desc fd = m->d.flow;
     spkr_result r;
-    spkr_flow_desc keep = c->desc.flow;
-    for (z = 0; z < n; z++) { in->t0[z] = a[z] * gs; in->t1[z] = b[z] * gs; in->t2[z] = 0.0f; in->t3[z] = 0.0f; }
-    {   /* coarsest level that keeps >= 48 px on the smaller side (2 = 1/4 on 400x250) */
-        int lv = 2, side = c->width < c->height ? c->width : c->height;
-        while (lv > 0 && (side >> lv) < 48) lv--;
-        if (c->desc.flow.finest_level >= 0 && c->desc.flow.finest_level < lv) c->desc.flow.finest_level = lv;
-    }
-    r = spkr__mahtf_flow(c, p0, p1, in->t0, in->t1, in->t2, in->t3, in->t5, 0);
-    c->desc.flow = keep;
+    int lv = 2, side = m->width < m->height ? m->width : m->height;
+    while (lv > 0 && (side >> lv) < 48) lv--; /* coarsest level that keeps >= 48 px on the smaller side */
+    if (fd.finest_level >= 0 && fd.finest_level < lv) fd.finest_level = lv;
+    spkr__mahtf_coarse_gray(m, f, k, klo, a);
+    spkr__mahtf_coarse_gray(m, f, k, khi, b);
+    memset(u, 0, n * sizeof(float));
+    memset(v, 0, n * sizeof(float));
+    m->stats->flows++;
+    r = spkr__mahtf_flow(m, 0, &fd, k + (int64_t)klo * m->T, k + (int64_t)khi * m->T, a, b, u, v, NULL, 0);
     if (r != SPKR_OK) return r;
     for (z = 0; z < n; z++) {
-        float m2 = in->t2[z] * in->t2[z] + in->t3[z] * in->t3[z];
+        float m2 = u[z] * u[z] + v[z] * v[z];
         if (!(m2 <= lim * lim)) over++; /* NaN counts as moving */
     }
     *is_static = over <= n / 50;
     return SPKR_OK;
 }
 
+/* Coarse motion: the flow from the key's coarse frame to each knot's, on
+   the two sides of the key (one flow slot each). Knot i >= 2 starts from a
+   constant-velocity extrapolation of knot i - 1 on its side. */
+typedef struct spkr__motion_task { spkr__mahtf *m; const spkr__frames *f; int64_t k; int klo, khi; spkr_result r[2]; } spkr__motion_task;
+static void spkr__motion_task_run(void *ctx, int item, int worker) {
+    spkr__motion_task *c = (spkr__motion_task *)ctx;
+    spkr__mahtf *m = c->m;
+    int sgn = item == 0 ? -1 : 1, slot = item % m->flow_slots, i, last = sgn < 0 ? -c->klo : c->khi;
+    size_t n = m->n, z;
+    float *gray = m->slot[slot][0];
+    (void)worker;
+    c->r[item] = SPKR_OK;
+    for (i = 1; i <= last && c->r[item] == SPKR_OK; i++) {
+        int j = sgn * i;
+        float *u = m->ku[j + m->kr], *v = m->kv[j + m->kr];
+        if (i >= 2) { /* the previous knot on this side, scaled to this one */
+            const float *pu = m->ku[j - sgn + m->kr], *pv = m->kv[j - sgn + m->kr];
+            float s = (float)i / (float)(i - 1);
+            for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
+        }
+        spkr__mahtf_coarse_gray(m, c->f, c->k, j, gray);
+        c->r[item] = spkr__mahtf_flow(m, slot, &m->d.flow, c->k, c->k + (int64_t)j * m->T, m->key_gray, gray, u, v,
+                                      m->kc[j + m->kr], 1);
+    }
+}
+static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames *f, int64_t k, int klo, int khi) {
+    spkr__motion_task task;
+    int i;
+    task.m = m;
+    task.f = f;
+    task.k = k;
+    task.klo = klo;
+    task.khi = khi;
+    for (i = 0; i < SPKR__MAHTF_FLOW_SLOTS; i++) m->key_ref[i] = 0;
+    spkr__mahtf_coarse_gray(m, f, k, 0, m->key_gray); /* each side then moves its own knots' counts */
+    m->stats->flows += khi - klo;
+    spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
+    return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
+}
+
+/* --- step 3: short-term filtering along the trajectories ---------------- */
+
+/* Catmull-Rom (a = -0.5) weights of the 4 taps around fraction t. */
+static void spkr__cubic_weights(float t, float *wt) {
+    wt[0] = ((-0.5f * t + 1.0f) * t - 0.5f) * t;
+    wt[1] = (1.5f * t - 2.5f) * t * t + 1.0f;
+    wt[2] = ((-1.5f * t + 2.0f) * t + 0.5f) * t;
+    wt[3] = (0.5f * t - 0.5f) * t * t;
+}
+
+/* A preliminary frame: codes of a ring slot and their rates. */
+#define SPKR__PRELIM(pf, i) ((pf)->rate[(pf)->c8 ? (pf)->c8[i] : (pf)->c16[i]])
+
+/* Bilinear sample at (x, y), coordinates clamped to the image. */
+static float spkr__prelim_bilinear(const spkr__prelim_frame *pf, int w, int h, float x, float y) {
+    int x0, y0, x1, y1;
+    float fx, fy;
+    size_t r0, r1;
+    x = x < 0.0f ? 0.0f : (x > (float)(w - 1) ? (float)(w - 1) : x);
+    y = y < 0.0f ? 0.0f : (y > (float)(h - 1) ? (float)(h - 1) : y);
+    x0 = (int)x; y0 = (int)y;
+    fx = x - (float)x0; fy = y - (float)y0;
+    x1 = x0 + 1 < w ? x0 + 1 : x0;
+    y1 = y0 + 1 < h ? y0 + 1 : y0;
+    r0 = (size_t)y0 * w; r1 = (size_t)y1 * w;
+    return (SPKR__PRELIM(pf, r0 + x0) * (1.0f - fx) + SPKR__PRELIM(pf, r0 + x1) * fx) * (1.0f - fy) +
+           (SPKR__PRELIM(pf, r1 + x0) * (1.0f - fx) + SPKR__PRELIM(pf, r1 + x1) * fx) * fy;
+}
+/* Catmull-Rom bicubic sample, indices clamped to the image. */
+static float spkr__prelim_bicubic(const spkr__prelim_frame *pf, int w, int h, float x, float y) {
+    int x0, y0, i, j;
+    float fx, fy, wx[4], wy[4], s = 0.0f;
+    x = x < 0.0f ? 0.0f : (x > (float)(w - 1) ? (float)(w - 1) : x);
+    y = y < 0.0f ? 0.0f : (y > (float)(h - 1) ? (float)(h - 1) : y);
+    x0 = (int)x; y0 = (int)y;
+    fx = x - (float)x0; fy = y - (float)y0;
+    spkr__cubic_weights(fx, wx);
+    spkr__cubic_weights(fy, wy);
+    for (j = 0; j < 4; j++) {
+        size_t row = (size_t)spkr__clampi(y0 - 1 + j, 0, h - 1) * w;
+        float rs = 0.0f;
+        for (i = 0; i < 4; i++) rs += wx[i] * SPKR__PRELIM(pf, row + (size_t)spkr__clampi(x0 - 1 + i, 0, w - 1));
+        s += wy[j] * rs;
+    }
+    return s;
+}
+
+typedef struct spkr__gather_task {
+    spkr__mahtf *m;
+    int npolls, ilo, ihi, bands;
+    const spkr__gather_poll *polls;
+} spkr__gather_task;
+
+/* Rows of one band: every sample of every poll along the trajectory of each
+   key pixel, in poll order (so each pixel sums in the same order whatever
+   the bands), accumulated per tap; then A_i = acc_i / wsum_i. A sample whose
+   position falls more than half a pixel outside the image is skipped. */
+static void spkr__gather_band(void *ctx, int item, int worker) {
+    spkr__gather_task *c = (spkr__gather_task *)ctx;
+    spkr__mahtf *m = c->m;
+    int w = m->width, h = m->height, y0, y1, y, x, q, ti, i;
+    const int bicubic = m->d.interp == SPKR_INTERP_BICUBIC;
+    const float wl = (float)(w - 1), hl = (float)(h - 1); /* below these, x0 + 1 and y0 + 1 are inside */
+    (void)worker;
+    spkr__band(item, c->bands, h, &y0, &y1);
+    for (i = c->ilo; i <= c->ihi; i++) {
+        memset(m->acc[i + m->kr] + (size_t)y0 * w, 0, (size_t)(y1 - y0) * w * sizeof(float));
+        memset(m->wsum[i + m->kr] + (size_t)y0 * w, 0, (size_t)(y1 - y0) * w * sizeof(float));
+    }
+    for (y = y0; y < y1; y++) {
+        size_t row = (size_t)y * w;
+        for (q = 0; q < c->npolls; q++) {
+            const spkr__gather_poll *gp = &c->polls[q];
+            const spkr__prelim_frame *pf = &gp->pf;
+            const float *ua = gp->ua + row, *ub = gp->ub + row, *va = gp->va + row, *vb = gp->vb + row, *rate = pf->rate;
+            float *acc[SPKR__MAHTF_MAX_TAPS], *wsm[SPKR__MAHTF_MAX_TAPS], frac = gp->frac;
+            const int nt = gp->ntaps;
+            for (ti = 0; ti < nt; ti++) { acc[ti] = m->acc[gp->tap[ti]] + row; wsm[ti] = m->wsum[gp->tap[ti]] + row; }
+            /* one instance per code width, so the inner loop has no branch on it */
+#define SPKR__GATHER_ROW(codes)                                                                                            \
+            for (x = 0; x < w; x++) {                                                                                      \
+                float px = (float)x + ua[x] + frac * (ub[x] - ua[x]);                                                      \
+                float py = (float)y + va[x] + frac * (vb[x] - va[x]);                                                      \
+                float sv;                                                                                                  \
+                /* more than half a pixel outside: the trajectory left the sensor */                                       \
+                if (!(px >= -0.5f && py >= -0.5f && px <= (float)w - 0.5f && py <= (float)h - 0.5f)) continue;            \
+                if (!bicubic && px >= 0.0f && py >= 0.0f && px < wl && py < hl) {                                          \
+                    /* spkr__prelim_bilinear without its clamps (none applies here): the same arithmetic */                \
+                    int xi = (int)px, yi = (int)py;                                                                        \
+                    float fx = px - (float)xi, fy = py - (float)yi;                                                        \
+                    size_t r0 = (size_t)yi * w + xi, r1 = r0 + w;                                                          \
+                    sv = (rate[codes[r0]] * (1.0f - fx) + rate[codes[r0 + 1]] * fx) * (1.0f - fy) +                       \
+                         (rate[codes[r1]] * (1.0f - fx) + rate[codes[r1 + 1]] * fx) * fy;                                  \
+                } else {                                                                                                   \
+                    sv = bicubic ? spkr__prelim_bicubic(pf, w, h, px, py) : spkr__prelim_bilinear(pf, w, h, px, py);       \
+                }                                                                                                          \
+                if (nt == 1) { /* most polls feed one or two taps */                                                       \
+                    acc[0][x] += w0 * sv;                                                                                  \
+                    wsm[0][x] += w0;                                                                                       \
+                } else if (nt == 2) {                                                                                      \
+                    acc[0][x] += w0 * sv;                                                                                  \
+                    wsm[0][x] += w0;                                                                                       \
+                    acc[1][x] += w1 * sv;                                                                                  \
+                    wsm[1][x] += w1;                                                                                       \
+                } else {                                                                                                   \
+                    for (ti = 0; ti < nt; ti++) {                                                                          \
+                        acc[ti][x] += gp->w[ti] * sv;                                                                      \
+                        wsm[ti][x] += gp->w[ti];                                                                           \
+                    }                                                                                                      \
+                }                                                                                                          \
+            }
+            {
+                const float w0 = gp->w[0], w1 = nt > 1 ? gp->w[1] : 0.0f;
+                if (pf->c8) { const uint8_t *codes = pf->c8; SPKR__GATHER_ROW(codes) }
+                else { const uint16_t *codes = pf->c16; SPKR__GATHER_ROW(codes) }
+            }
+#undef SPKR__GATHER_ROW
+        }
+    }
+    for (i = c->ilo; i <= c->ihi; i++) {
+        float *a = m->acc[i + m->kr] + (size_t)y0 * w, *ws = m->wsum[i + m->kr] + (size_t)y0 * w;
+        size_t z, cnt = (size_t)(y1 - y0) * w;
+        for (z = 0; z < cnt; z++) a[z] = ws[z] > 0.0f ? a[z] / ws[z] : 0.0f;
+    }
+}
+
 /* Gathers the aligned STF frames of taps [ilo, ihi] along the trajectory of
    knots [klo, khi] (piecewise linear in time, extrapolated past the end
-   knots). A sample whose position falls more than half a pixel outside the
-   image is skipped (border handling); A_i = acc_i / wsum_i. Returns the sum of
-   squared and plain STF weights of the key tap through *q (for the noise bound). */
-static spkr_result spkr__mahtf_gather(spkr_mahtf_ctx *c, int k, int ilo, int ihi, int klo, int khi, int rs, float *q) {
-    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
-    int w = c->width, h = c->height, T = c->desc.ltf_interval, kr = in->kr, t, i;
-    size_t n = in->n, z;
+   knots). Returns through *q the sum of squared over squared summed STF
+   weights of the key tap (its variance factor, for the noise bound). */
+static void spkr__mahtf_gather(spkr__mahtf *m, const spkr__frames *f, int64_t k, int ilo, int ihi, int klo, int khi,
+                               float *q) {
+    spkr__gather_task task;
+    int T = m->T, kr = m->kr, rs = m->rs, t, i;
+    size_t n = m->n;
     double sw = 0.0, sw2 = 0.0;
-    const int bicubic = c->desc.interp == SPKR_INTERP_BICUBIC;
-    const float wl = (float)(w - 1), hl = (float)(h - 1); /* below these, x0 + 1 and y0 + 1 are inside */
-    spkr_result r = spkr__mahtf_prelims(c, k, ilo, ihi, rs);
-    if (r != SPKR_OK) return r;
-    for (i = ilo; i <= ihi; i++) {
-        memset(in->acc + (size_t)(i + kr) * n, 0, n * sizeof(float));
-        memset(in->wsum + (size_t)(i + kr) * n, 0, n * sizeof(float));
-    }
+    spkr__mahtf_prelims(m, f, k, ilo, ihi);
+    task.m = m;
+    task.ilo = ilo;
+    task.ihi = ihi;
+    task.npolls = 0;
+    task.polls = m->gather_polls;
     for (t = ilo * T - rs; t <= ihi * T + rs; t++) {
-        int p = k + t, seg, x, y, tl = 0, th = -1, ti;
-        float frac, tw[2 * SPKR__MAHTF_MAX_RADIUS + 1], *acc[2 * SPKR__MAHTF_MAX_RADIUS + 1], *wsm[2 * SPKR__MAHTF_MAX_RADIUS + 1];
-        int tidx[2 * SPKR__MAHTF_MAX_RADIUS + 1];
-        const float *f, *ua, *ub, *va, *vb;
-        if (p < 0 || p >= c->stream->frames) continue;
-        /* taps whose STF support contains t */
-        for (i = ilo; i <= ihi; i++)
+        int64_t p = k + t;
+        int seg, slot;
+        spkr__gather_poll *gp = &m->gather_polls[task.npolls];
+        if (p < f->begin || p >= f->end) continue;
+        gp->ntaps = 0;
+        for (i = ilo; i <= ihi; i++) /* taps whose STF support contains t */
             if (t - i * T >= -rs && t - i * T <= rs) {
-                tidx[++th] = i + kr;
-                tw[th] = in->stf_w[t - i * T + rs];
-                if (i == 0) { sw += tw[th]; sw2 += (double)tw[th] * tw[th]; }
+                gp->tap[gp->ntaps] = i + kr;
+                gp->w[gp->ntaps] = m->stf_w[t - i * T + rs];
+                if (i == 0) { sw += gp->w[gp->ntaps]; sw2 += (double)gp->w[gp->ntaps] * gp->w[gp->ntaps]; }
+                gp->ntaps++;
             }
-        if (th < tl) continue;
-        SPKR_ASSERT(in->prelim_poll[p % in->ring] == p); /* spkr__mahtf_prelims put it there */
-        f = in->prelim + (size_t)(p % in->ring) * n;
+        if (gp->ntaps == 0) continue;
+        slot = (int)(p % m->ring);
+        SPKR_ASSERT(m->slot_poll[slot] == p); /* spkr__mahtf_prelims put it there */
+        gp->pf.c8 = m->wide ? NULL : (const uint8_t *)m->codes + (size_t)slot * n;
+        gp->pf.c16 = m->wide ? (const uint16_t *)m->codes + (size_t)slot * n : NULL;
+        gp->pf.rate = m->tables + (size_t)slot * (size_t)m->entries;
         /* segment of the trajectory: floor(t / T), kept inside the knots */
         seg = t >= 0 ? t / T : -((-t + T - 1) / T);
         if (seg > khi - 1) seg = khi - 1;
         if (seg < klo) seg = klo;
         if (khi == klo) seg = klo; /* a single knot (0): no motion known, U = 0 */
-        frac = khi == klo ? 0.0f : (float)(t - seg * T) / (float)T;
-        ua = in->ku + (size_t)(seg + kr) * n; va = in->kv + (size_t)(seg + kr) * n;
-        ub = khi == klo ? ua : ua + n;        vb = khi == klo ? va : va + n;
-        for (ti = 0; ti <= th; ti++) { acc[ti] = in->acc + (size_t)tidx[ti] * n; wsm[ti] = in->wsum + (size_t)tidx[ti] * n; }
-        for (y = 0, z = 0; y < h; y++)
-            for (x = 0; x < w; x++, z++) {
-                float px = (float)x + ua[z] + frac * (ub[z] - ua[z]);
-                float py = (float)y + va[z] + frac * (vb[z] - va[z]);
-                float sv;
-                /* more than half a pixel outside: the trajectory left the sensor */
-                if (!(px >= -0.5f && py >= -0.5f && px <= (float)w - 0.5f && py <= (float)h - 0.5f)) continue;
-                if (!bicubic && px >= 0.0f && py >= 0.0f && px < wl && py < hl) {
-                    /* spkr__bilin without its clamps (none applies here): the same arithmetic */
-                    int x0 = (int)px, y0 = (int)py;
-                    float fx = px - (float)x0, fy = py - (float)y0;
-                    const float *r0 = f + (size_t)y0 * w + x0, *r1 = r0 + w;
-                    sv = (r0[0] * (1.0f - fx) + r0[1] * fx) * (1.0f - fy) + (r1[0] * (1.0f - fx) + r1[1] * fx) * fy;
-                } else {
-                    sv = bicubic ? spkr__bicubic(f, w, h, px, py) : spkr__bilin(f, w, h, px, py);
-                }
-                acc[0][z] += tw[0] * sv;
-                wsm[0][z] += tw[0];
-                for (ti = 1; ti <= th; ti++) {
-                    acc[ti][z] += tw[ti] * sv;
-                    wsm[ti][z] += tw[ti];
-                }
-            }
+        gp->frac = khi == klo ? 0.0f : (float)(t - seg * T) / (float)T;
+        gp->ua = m->ku[seg + kr]; gp->va = m->kv[seg + kr];
+        gp->ub = khi == klo ? gp->ua : m->ku[seg + 1 + kr];
+        gp->vb = khi == klo ? gp->va : m->kv[seg + 1 + kr];
+        task.npolls++;
     }
-    for (i = ilo; i <= ihi; i++) {
-        float *a = in->acc + (size_t)(i + kr) * n, *ws = in->wsum + (size_t)(i + kr) * n;
-        for (z = 0; z < n; z++) a[z] = ws[z] > 0.0f ? a[z] / ws[z] : 0.0f;
-    }
+    task.bands = m->pool->workers > 1 ? 4 * m->pool->workers : 1;
+    if (task.bands > m->height) task.bands = m->height;
+    spkr__pool_run(m->pool, task.bands, spkr__gather_band, &task);
     *q = sw > 0.0 ? (float)(sw2 / (sw * sw)) : 1.0f;
+}
+
+/* --- step 4: refined motion --------------------------------------------- */
+
+/* Noise bound of an STF rate r (spikes per poll) with variance factor q:
+   Bernoulli r(1-r) q, plus 1e-6 rate^2 ((0.001 spikes/poll)^2, far below any
+   reachable noise) so black areas have a nonzero scale. */
+static float spkr__stf_noise(float a, float q) {
+    float r = a < 0.0f ? 0.0f : (a > 1.0f ? 1.0f : a);
+    return r * (1.0f - r) * q + 1e-6f;
+}
+
+/* Small-motion test: every tap already matches the key within 1.2 times the
+   residual noise bound (2 var: key and tap noise): nothing to refine. */
+static int spkr__mahtf_needs_refinement(const spkr__mahtf *m, int ilo, int ihi, float q) {
+    const float *a0 = m->acc[m->kr];
+    double vs = 0.0;
+    size_t z, n = m->n;
+    int i;
+    for (z = 0; z < n; z++) vs += 2.0 * (double)spkr__stf_noise(a0[z], q);
+    for (i = ilo; i <= ihi; i++) {
+        const float *ai = m->acc[i + m->kr];
+        double e = 0.0;
+        if (i == 0) continue;
+        for (z = 0; z < n; z++) e += ((double)a0[z] - ai[z]) * ((double)a0[z] - ai[z]);
+        if (e > 1.2 * vs) return 1;
+    }
+    return 0;
+}
+
+/* Bilinear sample at (x, y), coordinates clamped to the image. */
+static float spkr__bilinear(const float *img, int w, int h, float x, float y) {
+    int x0, y0, x1, y1;
+    float fx, fy;
+    const float *r0, *r1;
+    x = x < 0.0f ? 0.0f : (x > (float)(w - 1) ? (float)(w - 1) : x);
+    y = y < 0.0f ? 0.0f : (y > (float)(h - 1) ? (float)(h - 1) : y);
+    x0 = (int)x; y0 = (int)y;
+    fx = x - (float)x0; fy = y - (float)y0;
+    x1 = x0 + 1 < w ? x0 + 1 : x0;
+    y1 = y0 + 1 < h ? y0 + 1 : y0;
+    r0 = img + (size_t)y0 * w; r1 = img + (size_t)y1 * w;
+    return (r0[x0] * (1.0f - fx) + r0[x1] * fx) * (1.0f - fy) + (r1[x0] * (1.0f - fx) + r1[x1] * fx) * fy;
+}
+
+/* Composition of flows: U(z) <- d(z) + U(z + d(z)); old holds a copy of U. */
+static void spkr__compose_flow(float *u, float *v, const float *du, const float *dv, const float *old_u, const float *old_v,
+                               int w, int h) {
+    int x, y;
+    size_t z;
+    for (y = 0, z = 0; y < h; y++)
+        for (x = 0; x < w; x++, z++) {
+            float px = (float)x + du[z], py = (float)y + dv[z];
+            u[z] = du[z] + spkr__bilinear(old_u, w, h, px, py);
+            v[z] = dv[z] + spkr__bilinear(old_v, w, h, px, py);
+        }
+}
+
+typedef struct spkr__refine_task {
+    spkr__mahtf *m;
+    int64_t k;
+    int count, tap[SPKR__MAHTF_MAX_TAPS];
+    spkr_result r[SPKR__MAHTF_MAX_TAPS];
+} spkr__refine_task;
+/* One tap: the residual flow from the key STF frame to the tap's aligned STF
+   frame corrects its knot; its confidence replaces the coarse one (it judges
+   the aligned frames). */
+static void spkr__refine_tap(spkr__refine_task *c, int item, int slot) {
+    spkr__mahtf *m = c->m;
+    int i = c->tap[item];
+    float *gray = m->slot[slot][0], *du = m->slot[slot][1], *dv = m->slot[slot][2], *ou = m->slot[slot][3], *ov = m->slot[slot][4];
+    float *u = m->ku[i + m->kr], *v = m->kv[i + m->kr], gs = m->gs;
+    const float *ai = m->acc[i + m->kr], *wi = m->wsum[i + m->kr], *a0 = m->acc[m->kr];
+    size_t z, n = m->n;
+    for (z = 0; z < n; z++) {
+        gray[z] = (wi[z] > 0.0f ? ai[z] : a0[z]) * gs; /* no sample: no false edge */
+        du[z] = 0.0f;
+        dv[z] = 0.0f;
+    }
+    c->r[item] = spkr__mahtf_flow(m, slot, &m->d.flow, c->k, c->k + (int64_t)i * m->T, m->key_gray, gray, du, dv,
+                                  m->kc[i + m->kr], 0);
+    if (c->r[item] != SPKR_OK) return;
+    memcpy(ou, u, n * sizeof(float));
+    memcpy(ov, v, n * sizeof(float));
+    spkr__compose_flow(u, v, du, dv, ou, ov, m->width, m->height);
+}
+/* Flow slot `item` takes the taps item, item + slots, ... */
+static void spkr__refine_task_run(void *ctx, int item, int worker) {
+    spkr__refine_task *c = (spkr__refine_task *)ctx;
+    int t;
+    (void)worker;
+    for (t = item; t < c->count; t += c->m->flow_slots) spkr__refine_tap(c, t, item);
+}
+static spkr_result spkr__mahtf_refine(spkr__mahtf *m, int64_t k, int ilo, int ihi) {
+    spkr__refine_task task;
+    const float *a0 = m->acc[m->kr];
+    size_t z;
+    int i, count = 0;
+    task.m = m;
+    task.k = k;
+    for (z = 0; z < m->n; z++) m->key_gray[z] = a0[z] * m->gs;
+    for (i = ilo; i <= ihi; i++) if (i != 0) task.tap[count++] = i;
+    task.count = count;
+    m->stats->flows += count;
+    spkr__pool_run(m->pool, count < m->flow_slots ? count : m->flow_slots, spkr__refine_task_run, &task);
+    for (i = 0; i < count; i++) if (task.r[i] != SPKR_OK) return task.r[i];
     return SPKR_OK;
+}
+
+/* --- step 5: long-term filtering --------------------------------------- */
+
+/* Box means of one plane (values produced a row at a time by `row_fn`) over
+   the (2r+1)^2 box around each pixel, clipped to the image (the mean over the
+   pixels that exist: no dark borders), delivered one output row at a time
+   (`out_fn`). Running sums in double: a float sum over a 25-wide window of
+   values around 1e-2 would lose ~1e-7 relative per step. The horizontal
+   mean of a row is kept in a ring of 2r+2 rows until the vertical running
+   sums (one per column, moved a row at a time) are done with it. Only the
+   columns listed in xs (all when xs is NULL) are summed vertically and
+   given out: the LTF needs its window means at the block centres only. */
+typedef void (*spkr__row_fn)(void *ctx, int y, float *row);
+typedef void (*spkr__out_fn)(void *ctx, int y, const double *col_sum, double count, const int *xs, int nx);
+static void spkr__box_rows(int w, int h, int r, const int *xs, int nx, spkr__row_fn row_fn, spkr__out_fn out_fn,
+                           void *ctx, float *ring, float *row, double *col) {
+    int x, y, lo = 0, hi = -1, j, slots = 2 * r + 2;
+    if (!xs) nx = w;
+    for (j = 0; j < nx; j++) col[j] = 0.0;
+    for (y = 0; y < h; y++) {
+        int nlo = y - r < 0 ? 0 : y - r, nhi = y + r >= h ? h - 1 : y + r;
+        while (hi < nhi) { /* horizontal means of row hi + 1 into the ring, then into the column sums */
+            float *out = ring + (size_t)((hi + 1) % slots) * w;
+            double s = 0.0;
+            int l = 0, u = -1;
+            row_fn(ctx, hi + 1, row);
+            for (x = 0; x < w; x++) {
+                int xlo = x - r < 0 ? 0 : x - r, xhi = x + r >= w ? w - 1 : x + r;
+                while (u < xhi) s += row[++u];
+                while (l < xlo) s -= row[l++];
+                out[x] = (float)(s / (double)(u - l + 1));
+            }
+            hi++;
+            for (j = 0; j < nx; j++) col[j] += out[xs ? xs[j] : j];
+        }
+        while (lo < nlo) {
+            const float *sub = ring + (size_t)(lo % slots) * w;
+            for (j = 0; j < nx; j++) col[j] -= sub[xs ? xs[j] : j];
+            lo++;
+        }
+        out_fn(ctx, y, col, (double)(hi - lo + 1), xs, nx);
+    }
+}
+
+/* Taps of the LTF: key first, then the taps [ilo, ihi] but 0. */
+typedef struct spkr__ltf {
+    spkr__mahtf *m;
+    int nt, tap[SPKR__MAHTF_MAX_TAPS];   /* tap slots (i + kr) */
+    int pair_j[SPKR__MAHTF_MAX_PAIRS], pair_i[SPKR__MAHTF_MAX_PAIRS]; /* residual products r_j r_i, j <= i (tap list indices) */
+    int npairs;
+    float q, kappa2;
+    float *out;
+    int bands;
+} spkr__ltf;
+
+/* Invalid tap samples (less than the valid share of the tap's largest STF
+   weight: mostly outside the image) are replaced by the key's and masked
+   out; valid ones keep the knot's flow confidence as their mask. */
+static void spkr__ltf_validity(spkr__ltf *L) {
+    spkr__mahtf *m = L->m;
+    const float *a0 = m->acc[m->kr];
+    size_t z, n = m->n;
+    int j;
+    for (j = 1; j < L->nt; j++) {
+        float *aj = m->acc[L->tap[j]], *mask = m->kc[L->tap[j]], wmax = 0.0f;
+        const float *ws = m->wsum[L->tap[j]];
+        for (z = 0; z < n; z++) if (ws[z] > wmax) wmax = ws[z];
+        for (z = 0; z < n; z++)
+            if (ws[z] < SPKR__MAHTF_VALID_SHARE * wmax) { aj[z] = a0[z]; mask[z] = 0.0f; }
+    }
+}
+
+/* Occlusion check of tap j (per pixel): full weight up to kappa^2 times the
+   residual variance of a matching tap (2 var: key and tap noise) over the
+   3x3 mean of r_j^2, falling to 0 at twice that. */
+typedef struct spkr__occlusion_ctx { spkr__ltf *L; int j; } spkr__occlusion_ctx;
+static void spkr__occlusion_row(void *ctx, int y, float *row) {
+    spkr__occlusion_ctx *c = (spkr__occlusion_ctx *)ctx;
+    spkr__mahtf *m = c->L->m;
+    const float *a0 = m->acc[m->kr] + (size_t)y * m->width, *aj = m->acc[c->L->tap[c->j]] + (size_t)y * m->width;
+    int x;
+    for (x = 0; x < m->width; x++) row[x] = (a0[x] - aj[x]) * (a0[x] - aj[x]);
+}
+static void spkr__occlusion_out(void *ctx, int y, const double *col, double count, const int *xs, int nx) {
+    spkr__occlusion_ctx *c = (spkr__occlusion_ctx *)ctx;
+    spkr__mahtf *m = c->L->m;
+    float *mask = m->kc[c->L->tap[c->j]] + (size_t)y * m->width;
+    const float *a0 = m->acc[m->kr] + (size_t)y * m->width;
+    int x;
+    (void)xs;
+    for (x = 0; x < nx; x++) {
+        float e = (float)(col[x] / count);
+        float s = e / (c->L->kappa2 * 2.0f * spkr__stf_noise(a0[x], c->L->q));
+        float mm = 2.0f - s;
+        mask[x] *= mm < 0.0f ? 0.0f : (mm > 1.0f ? 1.0f : mm);
+    }
+}
+
+/* Local means (the fitting window Omega) of residual product `p` (p ==
+   npairs: of the key's noise bound) at the block centres. */
+typedef struct spkr__centre_ctx { spkr__ltf *L; int p; } spkr__centre_ctx;
+static void spkr__centre_row(void *ctx, int y, float *row) {
+    spkr__centre_ctx *c = (spkr__centre_ctx *)ctx;
+    spkr__mahtf *m = c->L->m;
+    const float *a0 = m->acc[m->kr] + (size_t)y * m->width;
+    int x;
+    if (c->p == c->L->npairs) {
+        for (x = 0; x < m->width; x++) row[x] = spkr__stf_noise(a0[x], c->L->q);
+    } else {
+        const float *aj = m->acc[c->L->tap[c->L->pair_j[c->p]]] + (size_t)y * m->width;
+        const float *ai = m->acc[c->L->tap[c->L->pair_i[c->p]]] + (size_t)y * m->width;
+        for (x = 0; x < m->width; x++) row[x] = (a0[x] - aj[x]) * (a0[x] - ai[x]);
+    }
+}
+static void spkr__centre_out(void *ctx, int y, const double *col, double count, const int *xs, int nx) {
+    spkr__centre_ctx *c = (spkr__centre_ctx *)ctx;
+    spkr__mahtf *m = c->L->m;
+    int B = m->d.block, by = y / B, bx;
+    (void)xs;
+    /* the centre row of block row by is clamp(by B + B/2): only the last one
+       can be clamped, to h - 1, which is then in block row (h - 1) / B too */
+    if (by >= m->bh || spkr__clampi(by * B + B / 2, 0, m->height - 1) != y) return;
+    for (bx = 0; bx < nx; bx++)
+        m->at_centres[((size_t)c->p * m->bh + (size_t)by) * m->bw + (size_t)bx] = (float)(col[bx] / count);
+}
+
+/* The box passes: occlusion masks (one per tap) and centre means (one per
+   product, and the noise), each an independent item. */
+typedef struct spkr__box_task { spkr__ltf *L; int occlusion_items; } spkr__box_task;
+static void spkr__box_task_run(void *ctx, int item, int worker) {
+    spkr__box_task *c = (spkr__box_task *)ctx;
+    spkr__ltf *L = c->L;
+    spkr__mahtf *m = L->m;
+    float *ring = m->box_ring + (size_t)worker * m->box_ring_floats;
+    double *col = m->box_col + (size_t)worker * m->width;
+    if (item < c->occlusion_items) {
+        spkr__occlusion_ctx oc;
+        oc.L = L;
+        oc.j = item + 1;
+        spkr__box_rows(m->width, m->height, 1, NULL, 0, spkr__occlusion_row, spkr__occlusion_out, &oc, ring,
+                       ring + (size_t)4 * m->width, col);
+    } else {
+        spkr__centre_ctx cc;
+        int lr = m->d.local_window / 2;
+        cc.L = L;
+        cc.p = item - c->occlusion_items;
+        spkr__box_rows(m->width, m->height, lr, m->centre_x, m->bw, spkr__centre_row, spkr__centre_out, &cc, ring,
+                       ring + (size_t)(2 * lr + 2) * m->width, col);
+    }
 }
 
 /* Cholesky solve of the SPD system A x = b (n x n, row-major, overwritten).
    Returns 0 when a pivot is not above rel_eps times the largest diagonal
    entry (not numerically positive definite); b then holds garbage. */
 static int spkr__chol_solve(double *A, int n, double *b, double rel_eps) {
-    int i, j, m;
+    int i, j, k;
     double dmax = 0.0;
     for (i = 0; i < n; i++) if (A[i * n + i] > dmax) dmax = A[i * n + i];
     if (!(dmax > 0.0)) return 0;
     for (j = 0; j < n; j++) {
         double d = A[j * n + j];
-        for (m = 0; m < j; m++) d -= A[j * n + m] * A[j * n + m];
+        for (k = 0; k < j; k++) d -= A[j * n + k] * A[j * n + k];
         if (!(d > rel_eps * dmax)) return 0;
         d = sqrt(d);
         A[j * n + j] = d;
         for (i = j + 1; i < n; i++) {
             double s = A[i * n + j];
-            for (m = 0; m < j; m++) s -= A[i * n + m] * A[j * n + m];
+            for (k = 0; k < j; k++) s -= A[i * n + k] * A[j * n + k];
             A[i * n + j] = s / d;
         }
     }
     for (i = 0; i < n; i++) { /* L y = b */
         double s = b[i];
-        for (m = 0; m < i; m++) s -= A[i * n + m] * b[m];
+        for (k = 0; k < i; k++) s -= A[i * n + k] * b[k];
         b[i] = s / A[i * n + i];
     }
     for (i = n - 1; i >= 0; i--) { /* L^T x = y */
         double s = b[i];
-        for (m = i + 1; m < n; m++) s -= A[m * n + i] * b[m];
+        for (k = i + 1; k < n; k++) s -= A[k * n + i] * b[k];
         b[i] = s / A[i * n + i];
     }
     return 1;
@@ -3166,9 +4382,10 @@ static int spkr__chol_solve(double *A, int n, double *b, double rel_eps) {
    Perfectly aligned taps give uniform weights; a tap that does not match the
    key gets a large C_jj and little weight. Negative weights are clipped to 0
    and the rest renormalised (brightness kept: sum 1). Returns 0 when the
-   fit fell back to uniform weights. */
-static int spkr__mahtf_fit(const double *mean_rr, int nn, double s0, double ridge, float *alpha) {
-    double A[(2 * SPKR__MAHTF_MAX_RADIUS + 1) * (2 * SPKR__MAHTF_MAX_RADIUS + 1)], x[2 * SPKR__MAHTF_MAX_RADIUS + 1];
+   fit fell back to uniform weights. mean_rr is in the pairs' order: (1,1),
+   (1,2), .., (1,nn), (2,2), ... */
+static int spkr__ltf_fit(const double *mean_rr, int nn, double s0, double ridge, float *alpha) {
+    double A[SPKR__MAHTF_MAX_TAPS * SPKR__MAHTF_MAX_TAPS], x[SPKR__MAHTF_MAX_TAPS];
     int nt = nn + 1, i, j, tries, ok = 0;
     double eta = ridge * s0 + 1e-14, sum; /* 1e-14 rate^2 = (1e-7 spikes/poll)^2: keeps eta > 0 on black blocks */
     for (tries = 0; tries < 6 && !ok; tries++, eta *= 10.0) {
@@ -3194,262 +4411,504 @@ static int spkr__mahtf_fit(const double *mean_rr, int nn, double s0, double ridg
     return ok;
 }
 
-/* LTF over taps [ilo, ihi] (A_i aligned to the key), writes the result into out. */
-static void spkr__mahtf_ltf(spkr_mahtf_ctx *c, int ilo, int ihi, float q, float *out) {
-    spkr__mahtf_int *in = (spkr__mahtf_int *)c->internal;
-    int w = c->width, h = c->height, kr = in->kr, B = c->desc.block, lr = c->desc.local_window / 2;
-    int tap[2 * SPKR__MAHTF_MAX_RADIUS + 1], nt = 0, nn, i, j, p, x, y, bw, bh;
-    size_t n = in->n, z;
-    const float *a0 = in->acc + (size_t)kr * n;
-    float *vmean = in->t3, kappa2 = c->desc.occlusion * c->desc.occlusion;
-    float rmin = 0.3f; /* a tap sample is valid when it has at least 30% of its STF weight in the image */
-    tap[nt++] = kr;
-    for (i = ilo; i <= ihi; i++) if (i != 0) tap[nt++] = i + kr;
-    nn = nt - 1;
-    /* noise bound of the key STF frame: Bernoulli r(1-r) * sum w^2 / (sum w)^2,
-       plus 1e-6 rate^2 ((0.001 spikes/poll)^2, far below any reachable noise)
-       so black areas have a nonzero scale */
-    for (z = 0; z < n; z++) {
-        float r = a0[z] < 0.0f ? 0.0f : (a0[z] > 1.0f ? 1.0f : a0[z]);
-        in->var[z] = r * (1.0f - r) * q + 1e-6f;
+/* The key's noise s0 at a block centre: the local mean of its noise bound,
+   capped by half the median over the taps of the residual energy <r_j^2>
+   (key and tap noise add). The median, not the minimum: the minimum of noisy
+   estimates is biased low, and a low s0 over-trusts the key and adds its
+   bias to every tap pair (C_jl = <r_j r_l> - s0), which limits what many
+   taps can average (static scene, window 64: 42.9 dB with the minimum, 50.9
+   dB with the median; docs/mahtf.md). */
+static double spkr__ltf_key_noise(const double *rr, int nn, double bound) {
+    double half[SPKR__MAHTF_MAX_TAPS], s0 = bound;
+    int j, hi, cnt = 0, p = 0;
+    for (j = 1; j <= nn; j++) { /* insertion sort of <r_j^2> / 2 */
+        double v = rr[p] * 0.5;
+        for (hi = cnt++; hi > 0 && half[hi - 1] > v; hi--) half[hi] = half[hi - 1];
+        half[hi] = v;
+        p += nn - j + 1; /* the next (j, j) product */
     }
-    {
-        float wmax[2 * SPKR__MAHTF_MAX_RADIUS + 1];
-        for (j = 1; j <= nn; j++) {
-            const float *ws = in->wsum + (size_t)tap[j] * n;
-            wmax[j] = 0.0f;
-            for (z = 0; z < n; z++) if (ws[z] > wmax[j]) wmax[j] = ws[z];
-        }
-        for (j = 1; j <= nn; j++) {
-            float *aj = in->acc + (size_t)tap[j] * n, *m = in->mask + (size_t)(j - 1) * n;
-            const float *ws = in->wsum + (size_t)tap[j] * n, *kc = in->kc + (size_t)tap[j] * n;
-            for (z = 0; z < n; z++) {
-                if (ws[z] < rmin * wmax[j]) { aj[z] = a0[z]; m[z] = 0.0f; } else m[z] = kc[z];
-            }
-        }
+    if (cnt > 0 && half[(cnt - 1) / 2] < s0) s0 = half[(cnt - 1) / 2];
+    if (s0 < 1e-8) s0 = 1e-8; /* rate^2: (1e-4 spikes/poll)^2, keeps the ridge scale positive */
+    return s0;
+}
+
+/* Block weights of one row of blocks. */
+static void spkr__ltf_fit_row(void *ctx, int by, int worker) {
+    spkr__ltf *L = (spkr__ltf *)ctx;
+    spkr__mahtf *m = L->m;
+    int bx, p, nn = L->nt - 1;
+    (void)worker;
+    for (bx = 0; bx < m->bw; bx++) {
+        double rr[SPKR__MAHTF_MAX_PAIRS], s0;
+        size_t cz = (size_t)by * m->bw + (size_t)bx, plane = (size_t)m->bw * m->bh;
+        for (p = 0; p < L->npairs; p++) rr[p] = m->at_centres[(size_t)p * plane + cz];
+        s0 = spkr__ltf_key_noise(rr, nn, m->at_centres[(size_t)L->npairs * plane + cz]);
+        m->fit_ok[cz] = (uint8_t)spkr__ltf_fit(rr, nn, s0, m->d.ridge, m->alpha + cz * (size_t)L->nt);
     }
-    /* residual products r_j r_l, and the occlusion masks from a 3x3 mean of r_j^2 */
-    for (j = 1, p = 0; j <= nn; j++)
-        for (i = j; i <= nn; i++, p++) {
-            const float *aj = in->acc + (size_t)tap[j] * n, *ai = in->acc + (size_t)tap[i] * n;
-            float *rr = in->res + (size_t)p * n;
-            for (z = 0; z < n; z++) rr[z] = (a0[z] - aj[z]) * (a0[z] - ai[z]);
-            if (i == j && c->desc.occlusion > 0.0f) {
-                float *m = in->mask + (size_t)(j - 1) * n, *e = in->t2;
-                memcpy(e, rr, n * sizeof(float));
-                spkr__box_mean(e, w, h, 1, in->t4, in->col);
-                /* full weight up to kappa^2 times the residual variance of a matching tap
-                   (2 var: key and tap noise), falling to 0 at twice that */
-                for (z = 0; z < n; z++) {
-                    float s = e[z] / (kappa2 * 2.0f * in->var[z]);
-                    float mm = 2.0f - s;
-                    m[z] *= mm < 0.0f ? 0.0f : (mm > 1.0f ? 1.0f : mm);
-                }
-            }
-        }
-    for (p = 0; p < nn * (nn + 1) / 2; p++) spkr__box_mean(in->res + (size_t)p * n, w, h, lr, in->t4, in->col);
-    memcpy(vmean, in->var, n * sizeof(float));
-    spkr__box_mean(vmean, w, h, lr, in->t4, in->col);
-    bw = (w + B - 1) / B; bh = (h + B - 1) / B;
-    for (y = 0; y < bh; y++)
-        for (x = 0; x < bw; x++) {
-            int cx = spkr__clampi(x * B + B / 2, 0, w - 1), cy = spkr__clampi(y * B + B / 2, 0, h - 1);
-            size_t cz = (size_t)cy * w + cx;
-            double rr[(2 * SPKR__MAHTF_MAX_RADIUS) * (2 * SPKR__MAHTF_MAX_RADIUS + 1) / 2], s0 = vmean[cz];
-            for (p = 0; p < nn * (nn + 1) / 2; p++) rr[p] = in->res[(size_t)p * n + cz];
-            /* the key noise is about half the residual energy of a matching tap (key and
-               tap noise add): the data caps the Bernoulli bound. The median over the taps,
-               not the minimum: the minimum of noisy estimates is biased low, and a low s0
-               over-trusts the key and adds its bias to every tap pair (C_jl = <r_j r_l> - s0),
-               which limits what many taps can average (static scene, window 64: 42.9 dB
-               with the minimum, 50.9 dB with the median; docs/mahtf.md) */
-            {
-                double half[2 * SPKR__MAHTF_MAX_RADIUS];
-                int hi, cnt = 0;
-                for (j = 1, p = 0; j <= nn; j++) { /* insertion sort of rr_jj / 2 */
-                    double v = rr[p] * 0.5;
-                    for (hi = cnt++; hi > 0 && half[hi - 1] > v; hi--) half[hi] = half[hi - 1];
-                    half[hi] = v;
-                    p += nn - j + 1;
-                }
-                if (cnt > 0 && half[(cnt - 1) / 2] < s0) s0 = half[(cnt - 1) / 2];
-            }
-            if (s0 < 1e-8) s0 = 1e-8; /* rate^2: (1e-4 spikes/poll)^2, keeps the ridge scale positive */
-            if (!spkr__mahtf_fit(rr, nn, s0, c->desc.ridge, in->alpha + ((size_t)y * bw + x) * nt))
-                c->stats.blocks_fallback++;
-        }
-    /* blend the block weights bilinearly between block centres (no seams) */
-    for (y = 0, z = 0; y < h; y++) {
-        float fy = ((float)y - (float)(B / 2)) / (float)B;
-        int y0, y1;
-        float wy;
+}
+
+/* The weights blended bilinearly between block centres (no seams), masked
+   per pixel; one band of rows. */
+static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
+    spkr__ltf *L = (spkr__ltf *)ctx;
+    spkr__mahtf *m = L->m;
+    int w = m->width, B = m->d.block, bw = m->bw, bh = m->bh, nt = L->nt, y0, y1, y, x, j;
+    const float *a0 = m->acc[m->kr];
+    (void)worker;
+    spkr__band(item, L->bands, m->height, &y0, &y1);
+    for (y = y0; y < y1; y++) {
+        float fy = ((float)y - (float)(B / 2)) / (float)B, wy;
+        int by0, by1;
+        size_t z = (size_t)y * w;
         fy = fy < 0.0f ? 0.0f : (fy > (float)(bh - 1) ? (float)(bh - 1) : fy);
-        y0 = (int)fy; y1 = y0 + 1 < bh ? y0 + 1 : y0; wy = fy - (float)y0;
+        by0 = (int)fy; by1 = by0 + 1 < bh ? by0 + 1 : by0; wy = fy - (float)by0;
         for (x = 0; x < w; x++, z++) {
             float fx = ((float)x - (float)(B / 2)) / (float)B, wx, num = 0.0f, den = 0.0f, v;
-            int x0, x1;
+            int bx0, bx1;
             const float *a00, *a01, *a10, *a11;
             fx = fx < 0.0f ? 0.0f : (fx > (float)(bw - 1) ? (float)(bw - 1) : fx);
-            x0 = (int)fx; x1 = x0 + 1 < bw ? x0 + 1 : x0; wx = fx - (float)x0;
-            a00 = in->alpha + ((size_t)y0 * bw + x0) * nt; a01 = in->alpha + ((size_t)y0 * bw + x1) * nt;
-            a10 = in->alpha + ((size_t)y1 * bw + x0) * nt; a11 = in->alpha + ((size_t)y1 * bw + x1) * nt;
+            bx0 = (int)fx; bx1 = bx0 + 1 < bw ? bx0 + 1 : bx0; wx = fx - (float)bx0;
+            a00 = m->alpha + ((size_t)by0 * bw + bx0) * nt; a01 = m->alpha + ((size_t)by0 * bw + bx1) * nt;
+            a10 = m->alpha + ((size_t)by1 * bw + bx0) * nt; a11 = m->alpha + ((size_t)by1 * bw + bx1) * nt;
             for (j = 0; j < nt; j++) {
                 float al = (a00[j] * (1.0f - wx) + a01[j] * wx) * (1.0f - wy) + (a10[j] * (1.0f - wx) + a11[j] * wx) * wy;
-                float m = j == 0 ? 1.0f : in->mask[(size_t)(j - 1) * n + z];
-                num += al * m * in->acc[(size_t)tap[j] * n + z];
-                den += al * m;
+                float mk = j == 0 ? 1.0f : m->kc[L->tap[j]][z];
+                num += al * mk * m->acc[L->tap[j]][z];
+                den += al * mk;
             }
             /* den >= the key weight; under 1e-3 the taps left are too few to trust */
             v = den > 1e-3f ? num / den : a0[z];
-            out[z] = v;
+            L->out[z] = v;
         }
     }
 }
 
-static spkr_result spkr__mahtf_stage(spkr_mahtf_ctx *c, int done) {
-    if (c->desc.progress && c->desc.progress(c->desc.progress_user, done, 5)) return SPKR_ERROR_CANCELLED;
+/* LTF over taps [ilo, ihi] (A_i aligned to the key) into out. */
+static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *out) {
+    spkr__ltf L;
+    spkr__box_task bt;
+    int i, j, p, nn;
+    size_t b, blocks = (size_t)m->bw * m->bh;
+    memset(&L, 0, sizeof(L));
+    L.m = m;
+    L.q = q;
+    L.out = out;
+    L.kappa2 = m->d.occlusion * m->d.occlusion;
+    L.tap[L.nt++] = m->kr;
+    for (i = ilo; i <= ihi; i++) if (i != 0) L.tap[L.nt++] = i + m->kr;
+    nn = L.nt - 1;
+    for (j = 1, p = 0; j <= nn; j++)
+        for (i = j; i <= nn; i++, p++) { L.pair_j[p] = j; L.pair_i[p] = i; }
+    L.npairs = p;
+    spkr__ltf_validity(&L);
+    bt.L = &L;
+    bt.occlusion_items = m->d.occlusion > 0.0f ? nn : 0;
+    /* the occlusion masks first (they read the residuals only, as the centre means do) */
+    spkr__pool_run(m->pool, bt.occlusion_items + L.npairs + 1, spkr__box_task_run, &bt);
+    spkr__pool_run(m->pool, m->bh, spkr__ltf_fit_row, &L);
+    for (b = 0; b < blocks; b++) m->stats->blocks_fallback += !m->fit_ok[b];
+    L.bands = m->pool->workers > 1 ? 4 * m->pool->workers : 1;
+    if (L.bands > m->height) L.bands = m->height;
+    spkr__pool_run(m->pool, L.bands, spkr__ltf_blend_band, &L);
+}
+
+/* --- one key poll -------------------------------------------------------- */
+
+/* Taps whose centre lies in the stream (the window shrinks at the ends), and
+   the trajectory knots the gather follows (the STF method keeps only the key
+   tap but still follows knots -1..1). */
+typedef struct spkr__taps { int ilo, ihi, klo, khi; } spkr__taps;
+static spkr__taps spkr__mahtf_taps(const spkr__mahtf *m, const spkr__frames *f, int64_t k) {
+    spkr__taps t;
+    int64_t before = (k - f->begin) / m->T, after = f->end == SPKR__NO_END ? m->kr : (f->end - 1 - k) / m->T;
+    t.ilo = before > m->kr ? -m->kr : -(int)before;
+    t.ihi = after > m->kr ? m->kr : (int)after;
+    t.klo = t.ilo;
+    t.khi = t.ihi;
+    if (m->method == SPKR_METHOD_STF) {
+        t.klo = t.klo < -1 ? -1 : t.klo;
+        t.khi = t.khi > 1 ? 1 : t.khi;
+        t.ilo = t.ihi = 0;
+    }
+    return t;
+}
+
+static spkr_result spkr__mahtf_stage(spkr__mahtf *m, const spkr_recon_desc *rd, int done) {
+    if (rd->progress && rd->progress(rd->progress_user, done, 5)) return SPKR_ERROR_CANCELLED;
+    (void)m;
     return SPKR_OK;
 }
 
-SPKRDEF spkr_result spkr_mahtf_frame(spkr_mahtf_ctx *c, int k, float *rate) {
-    spkr__mahtf_int *in;
-    int T, kr, rs, ilo, ihi, klo, khi, i, sgn, moving = 1;
-    size_t n, z;
-    float q, gs;
+/* Reconstructs key poll k into rate (spikes per poll, 0..1). */
+static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int64_t k, const spkr_recon_desc *rd,
+                                     float *rate) {
+    spkr__taps tp = spkr__mahtf_taps(m, f, k);
+    int i, moving = tp.klo != tp.khi;
+    size_t n = m->n, z;
+    float q;
     spkr_result r;
-    const float *ck, *cj;
-    if (!c || !c->internal || !rate) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (k < 0 || k >= c->stream->frames) return SPKR_ERROR_OUT_OF_RANGE;
-    in = (spkr__mahtf_int *)c->internal;
-    n = in->n; T = c->desc.ltf_interval; kr = in->kr; rs = spkr__mahtf_rs(c);
-    memset(&c->stats, 0, sizeof(c->stats));
-    in->key_ref = 0; /* a new key: its coarse frame is not in the flow workspace yet */
-    gs = 255.0f / c->white;
-    /* taps whose centre lies in the stream: the window shrinks at the ends */
-    ilo = -(k / T) < -kr ? -kr : -(k / T);
-    ihi = (c->stream->frames - 1 - k) / T > kr ? kr : (c->stream->frames - 1 - k) / T;
-    klo = ilo; khi = ihi;
-    if (c->desc.method == SPKR_MAHTF_STF_ONLY) { ilo = ihi = 0; } /* knots +-1 still give the motion */
-    klo = klo < -1 ? -1 : klo; khi = khi > 1 && c->desc.method == SPKR_MAHTF_STF_ONLY ? 1 : khi;
-    if (c->desc.method != SPKR_MAHTF_STF_ONLY) { klo = ilo; khi = ihi; }
-    c->stats.taps = ihi - ilo + 1;
-    for (i = klo; i <= khi; i++) {
-        float *kc = in->kc + (size_t)(i + kr) * n;
-        memset(in->ku + (size_t)(i + kr) * n, 0, n * sizeof(float));
-        memset(in->kv + (size_t)(i + kr) * n, 0, n * sizeof(float));
-        for (z = 0; z < n; z++) kc[z] = 1.0f;
+    m->stats->taps = tp.ihi - tp.ilo + 1;
+    for (i = tp.klo; i <= tp.khi; i++) {
+        if (i == 0) continue;
+        memset(m->ku[i + m->kr], 0, n * sizeof(float));
+        memset(m->kv[i + m->kr], 0, n * sizeof(float));
+        for (z = 0; z < n; z++) m->kc[i + m->kr][z] = 1.0f;
     }
-    if ((r = spkr__mahtf_stage(c, 1)) != SPKR_OK) return r;
+    if ((r = spkr__mahtf_stage(m, rd, 1)) != SPKR_OK) return r;
     /* 1-2: coarse frames and motion from the key to every knot */
-    if (klo == khi) moving = 0;
-    if (moving && !c->desc.force_full) {
-        const float *a, *b;
+    if (moving && !m->d.force_full) {
         int st = 0;
-        if ((r = spkr__mahtf_coarse(c, k + klo * T, k, &a)) != SPKR_OK) return r;
-        if ((r = spkr__mahtf_coarse(c, k + khi * T, k, &b)) != SPKR_OK) return r;
-        if ((r = spkr__mahtf_is_static(c, k + klo * T, k + khi * T, a, b, &st)) != SPKR_OK) return r;
-        if (st) { moving = 0; c->stats.is_static = 1; }
+        if ((r = spkr__mahtf_is_static(m, f, k, tp.klo, tp.khi, &st)) != SPKR_OK) return r;
+        if (st) { moving = 0; m->stats->is_static = 1; }
     }
-    if (moving) {
-        for (i = 1; i <= (klo < -khi ? -klo : khi); i++)
-            for (sgn = -1; sgn <= 1; sgn += 2) {
-                int j = sgn * i;
-                float *u = in->ku + (size_t)(j + kr) * n, *v = in->kv + (size_t)(j + kr) * n;
-                if (j < klo || j > khi) continue;
-                if ((r = spkr__mahtf_coarse(c, k, k, &ck)) != SPKR_OK) return r;
-                for (z = 0; z < n; z++) in->t0[z] = ck[z] * gs;
-                if ((r = spkr__mahtf_coarse(c, k + j * T, k, &cj)) != SPKR_OK) return r;
-                for (z = 0; z < n; z++) in->t1[z] = cj[z] * gs;
-                if (i >= 2) { /* initial guess: constant velocity from the previous knot */
-                    /* the previous knot is j - sgn: n floats back for sgn = +1, forward for -1
-                       (not u - (size_t)sgn * n: a pointer minus 2^64 - n is undefined) */
-                    const float *pu = sgn > 0 ? u - n : u + n, *pv = sgn > 0 ? v - n : v + n;
-                    float s = (float)i / (float)(i - 1);
-                    for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
-                }
-                if ((r = spkr__mahtf_flow(c, k, k + j * T, in->t0, in->t1, u, v, in->kc + (size_t)(j + kr) * n, 1)) != SPKR_OK)
-                    return r;
-            }
-    }
-    if ((r = spkr__mahtf_stage(c, 2)) != SPKR_OK) return r;
+    if (moving && (r = spkr__mahtf_coarse_motion(m, f, k, tp.klo, tp.khi)) != SPKR_OK) return r;
+    if ((r = spkr__mahtf_stage(m, rd, 2)) != SPKR_OK) return r;
     /* 3: aligned STF frames */
-    if ((r = spkr__mahtf_gather(c, k, ilo, ihi, klo, khi, rs, &q)) != SPKR_OK) return r;
-    if ((r = spkr__mahtf_stage(c, 3)) != SPKR_OK) return r;
+    spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
+    if ((r = spkr__mahtf_stage(m, rd, 3)) != SPKR_OK) return r;
     /* 4: refined motion on the STF frames */
-    if (c->desc.method == SPKR_MAHTF_FULL && moving && !c->desc.no_refine && ihi > ilo) {
-        const float *a0 = in->acc + (size_t)kr * n;
-        int need = 1;
-        if (!c->desc.force_full) {
-            /* small-motion shortcut: every tap already matches the key within
-               1.2 times the residual noise bound (2 var): nothing to refine */
-            double vs = 0.0;
-            for (z = 0; z < n; z++) {
-                float rr = a0[z] < 0.0f ? 0.0f : (a0[z] > 1.0f ? 1.0f : a0[z]);
-                vs += 2.0 * (rr * (1.0f - rr) * q + 1e-6f);
-            }
-            need = 0;
-            for (i = ilo; i <= ihi && !need; i++) {
-                const float *ai = in->acc + (size_t)(i + kr) * n;
-                double e = 0.0;
-                if (i == 0) continue;
-                for (z = 0; z < n; z++) e += ((double)a0[z] - ai[z]) * ((double)a0[z] - ai[z]);
-                if (e > 1.2 * vs) need = 1;
-            }
-            if (!need) c->stats.refine_skipped = 1;
-        }
-        if (need) {
-            for (i = ilo; i <= ihi; i++) {
-                float *u = in->ku + (size_t)(i + kr) * n, *v = in->kv + (size_t)(i + kr) * n;
-                const float *ai = in->acc + (size_t)(i + kr) * n, *wi = in->wsum + (size_t)(i + kr) * n;
-                int x, y;
-                if (i == 0) continue;
-                for (z = 0; z < n; z++) {
-                    in->t0[z] = a0[z] * gs;
-                    in->t1[z] = (wi[z] > 0.0f ? ai[z] : a0[z]) * gs; /* no sample: no false edge */
-                    in->t2[z] = 0.0f; in->t3[z] = 0.0f;
-                }
-                /* the refined flow's confidence replaces the coarse one: it judges the aligned frames */
-                if ((r = spkr__mahtf_flow(c, k, k + i * T, in->t0, in->t1, in->t2, in->t3, in->kc + (size_t)(i + kr) * n, 0)) != SPKR_OK)
-                    return r;
-                /* compose: new U(z) = d(z) + U(z + d(z)) */
-                memcpy(in->t0, u, n * sizeof(float)); memcpy(in->t1, v, n * sizeof(float));
-                for (y = 0, z = 0; y < c->height; y++)
-                    for (x = 0; x < c->width; x++, z++) {
-                        float px = (float)x + in->t2[z], py = (float)y + in->t3[z];
-                        u[z] = in->t2[z] + spkr__bilin(in->t0, c->width, c->height, px, py);
-                        v[z] = in->t3[z] + spkr__bilin(in->t1, c->width, c->height, px, py);
-                    }
-            }
-            if ((r = spkr__mahtf_gather(c, k, ilo, ihi, klo, khi, rs, &q)) != SPKR_OK) return r;
+    if (m->method == SPKR_METHOD_MAHTF && moving && !m->d.no_refine && tp.ihi > tp.ilo) {
+        if (!m->d.force_full && !spkr__mahtf_needs_refinement(m, tp.ilo, tp.ihi, q)) {
+            m->stats->refine_skipped = 1;
+        } else {
+            if ((r = spkr__mahtf_refine(m, k, tp.ilo, tp.ihi)) != SPKR_OK) return r;
+            spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
         }
     }
-    if ((r = spkr__mahtf_stage(c, 4)) != SPKR_OK) return r;
+    if ((r = spkr__mahtf_stage(m, rd, 4)) != SPKR_OK) return r;
     /* 5: long-term filtering */
-    if (c->desc.method != SPKR_MAHTF_STF_ONLY && ihi > ilo) {
-        spkr__mahtf_ltf(c, ilo, ihi, q, rate);
-    } else {
-        memcpy(rate, in->acc + (size_t)kr * n, n * sizeof(float));
-    }
+    if (m->method != SPKR_METHOD_STF && tp.ihi > tp.ilo) spkr__mahtf_ltf(m, tp.ilo, tp.ihi, q, rate);
+    else memcpy(rate, m->acc[m->kr], n * sizeof(float));
     for (z = 0; z < n; z++) { /* spikes per poll: 0..1; NaN (cannot happen, but never leaves) -> 0 */
         float v = rate[z];
         rate[z] = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
     }
-    return spkr__mahtf_stage(c, 5);
-}
-
-SPKRDEF spkr_result spkr_mahtf(const spkr_stream *s, int k, const spkr_mahtf_desc *desc, float *rate) {
-    spkr_mahtf_ctx c;
-    spkr_result r;
-    if (!rate) return SPKR_ERROR_INVALID_ARGUMENT;
-    r = spkr_mahtf_init(&c, s, desc);
-    if (r != SPKR_OK) return r;
-    r = spkr_mahtf_frame(&c, k, rate);
-    spkr_mahtf_free(&c);
-    return r;
+    return spkr__mahtf_stage(m, rd, 5);
 }
 
 /* ======================================================================== */
-/* 7. Camera capture                                                        */
+/* 7. Reconstruction: one streaming reconstructor for every method          */
+/* ======================================================================== */
+/* The one place a method is chosen. Holds a ring of the last frames pushed
+   (history + latency + 1 polls and SPKR__RECON_SLACK more), presents them to
+   sections 4 and 6 as an spkr__frames window, and keeps each method's state
+   from one poll to the next (TFP window counts, the TFI state, the filters'
+   caches). */
+
+#define SPKR__RECON_SLACK 16 /* frames a source may push ahead of the next poll it wants */
+
+static const char *const spkr__method_names[SPKR_METHOD_COUNT] = {NULL, "tfi", "tfp", "stf", "ltf", "mahtf"};
+static const char *const spkr__preset_names[SPKR_PRESET_COUNT] = {NULL, "fast", "balanced", "quality"};
+
+SPKRDEF const char *spkr_method_name(spkr_method m) {
+    if (m == SPKR_METHOD_DEFAULT) m = SPKR_METHOD_MAHTF;
+    return m > SPKR_METHOD_DEFAULT && m < SPKR_METHOD_COUNT ? spkr__method_names[m] : NULL;
+}
+SPKRDEF spkr_result spkr_method_parse(const char *name, spkr_method *out) {
+    int i;
+    for (i = 1; name && out && i < SPKR_METHOD_COUNT; i++)
+        if (!strcmp(name, spkr__method_names[i])) { *out = (spkr_method)i; return SPKR_OK; }
+    return SPKR_ERROR_INVALID_ARGUMENT;
+}
+SPKRDEF const char *spkr_preset_name(spkr_preset p) {
+    if (p == SPKR_PRESET_DEFAULT) p = SPKR_PRESET_BALANCED;
+    return p > SPKR_PRESET_DEFAULT && p < SPKR_PRESET_COUNT ? spkr__preset_names[p] : NULL;
+}
+SPKRDEF spkr_result spkr_preset_parse(const char *name, spkr_preset *out) {
+    int i;
+    for (i = 1; name && out && i < SPKR_PRESET_COUNT; i++)
+        if (!strcmp(name, spkr__preset_names[i])) { *out = (spkr_preset)i; return SPKR_OK; }
+    return SPKR_ERROR_INVALID_ARGUMENT;
+}
+
+static int spkr__is_filter(spkr_method m) { return m == SPKR_METHOD_STF || m == SPKR_METHOD_LTF || m == SPKR_METHOD_MAHTF; }
+
+SPKRDEF spkr_result spkr_recon_resolve(const spkr_recon_desc *in, spkr_recon_desc *out) {
+    spkr_recon_desc d;
+    spkr_result r;
+    if (!in || !out) return SPKR_ERROR_INVALID_ARGUMENT;
+    d = *in;
+    if ((r = spkr__check_size(d.width, d.height)) != SPKR_OK) return r;
+    if (d.method == SPKR_METHOD_DEFAULT) d.method = SPKR_METHOD_MAHTF;
+    if (d.method <= SPKR_METHOD_DEFAULT || d.method >= SPKR_METHOD_COUNT) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (d.preset == SPKR_PRESET_DEFAULT) d.preset = SPKR_PRESET_BALANCED;
+    if (d.preset <= SPKR_PRESET_DEFAULT || d.preset >= SPKR_PRESET_COUNT) return SPKR_ERROR_INVALID_ARGUMENT;
+    if ((r = spkr__tfi_resolve(&in->tfi, &d.tfi.cycles, &d.tfi.search)) != SPKR_OK) return r;
+    if ((r = spkr__tfp_resolve(&in->tfp, &d.tfp.window)) != SPKR_OK) return r;
+    if ((r = spkr__mahtf_resolve(d.preset, &in->mahtf, &d.mahtf)) != SPKR_OK) return r;
+    if (!(d.white_rate >= 0.0f && d.white_rate <= 1.0f)) return SPKR_ERROR_INVALID_ARGUMENT; /* also NaN */
+    if (d.workers < 0 || d.workers > SPKR__MAX_WORKERS) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (d.workers == 0) d.workers = spkr__cpu_count();
+    memset(&d.mahtf.flow.allocator, 0, sizeof(d.mahtf.flow.allocator));
+    *out = d;
+    return SPKR_OK;
+}
+
+/* Polls before and after a poll that its method reads. */
+static void spkr__recon_reach(const spkr_recon_desc *d, int *before, int *after) {
+    if (d->method == SPKR_METHOD_TFP) {
+        *before = d->tfp.window / 2;
+        *after = d->tfp.window - d->tfp.window / 2 - 1;
+    } else if (d->method == SPKR_METHOD_TFI) {
+        *before = d->tfi.search;
+        *after = d->tfi.search - 1;
+    } else {
+        spkr__mahtf_reach(&d->mahtf, d->method, &d->tfi, before, after);
+    }
+}
+
+struct spkr__recon {
+    spkr__pool pool;             /* first: its threads hold its address, which never moves */
+    spkr_allocator allocator;
+    void *raw;                   /* the allocation of the buffers below */
+    uint8_t *ring;               /* slots frames of frame_bytes */
+    int64_t slots, start;        /* ring size; slot of poll `first` */
+    int64_t first, count;        /* polls [first, first + count) held */
+    size_t frame_bytes, n;
+    int finished;
+    /* the methods' states */
+    spkr__window_count tfp;      /* TFP: counts of the last window */
+    spkr__tfi tfi;               /* TFI */
+    uint32_t *codes;             /* n: TFI codes of a poll */
+    float *table;                /* TFI rates of the codes (entries) */
+    uint32_t entries;            /* 0: too many codes for a table */
+    spkr__mahtf mahtf;           /* STF, LTF, MAHTF */
+    int has_mahtf;
+    float *rate;                 /* n: for spkr_recon_frame_gray */
+};
+
+static spkr__frames spkr__recon_frames(const spkr_recon *r) {
+    const struct spkr__recon *I = r->impl;
+    spkr__frames f;
+    f.bits = I->ring;
+    f.frame_bytes = I->frame_bytes;
+    f.width = r->width;
+    f.height = r->height;
+    f.first = I->first;
+    f.count = I->count;
+    f.begin = 0;
+    f.end = r->end_poll >= 0 ? r->end_poll : SPKR__NO_END;
+    f.start = I->start;
+    f.slots = I->slots;
+    return f;
+}
+
+SPKRDEF void spkr_recon_free(spkr_recon *r) {
+    struct spkr__recon *I;
+    spkr_allocator al;
+    if (!r || !r->impl) return;
+    I = r->impl;
+    al = I->allocator;
+    spkr__pool_stop(&I->pool);
+    if (I->has_mahtf) spkr__mahtf_free(&I->mahtf, &al);
+    spkr__free(&al, I->raw);
+    spkr__free(&al, I);
+    r->impl = NULL;
+}
+
+SPKRDEF spkr_result spkr_recon_init(spkr_recon *r, const spkr_recon_desc *desc) {
+    spkr_recon nr;
+    struct spkr__recon *I;
+    spkr__layout l;
+    spkr__tfi_layout tl;
+    size_t at_ring, at_counts = 0, at_codes = 0, at_table = 0, at_rate;
+    unsigned char *base;
+    int before, after, R = 1;
+    spkr_result res;
+    if (!r || !desc) return SPKR_ERROR_INVALID_ARGUMENT;
+    memset(&nr, 0, sizeof(nr));
+    if ((res = spkr_recon_resolve(desc, &nr.desc)) != SPKR_OK) return res;
+    nr.width = nr.desc.width;
+    nr.height = nr.desc.height;
+    spkr__recon_reach(&nr.desc, &before, &after);
+    nr.history = before;
+    nr.latency = after;
+    nr.end_poll = -1;
+    nr.white_rate = nr.desc.white_rate;
+    I = (struct spkr__recon *)spkr__calloc(&nr.desc.allocator, 1, sizeof(*I));
+    if (!I) return SPKR_ERROR_OUT_OF_MEMORY;
+    I->allocator = nr.desc.allocator;
+    I->n = (size_t)nr.width * (size_t)nr.height;
+    I->frame_bytes = (I->n + 7u) / 8u;
+    I->slots = (int64_t)before + after + 1 + SPKR__RECON_SLACK;
+    /* the buffers */
+    memset(&l, 0, sizeof(l));
+    at_ring = spkr__layout_add(&l, (size_t)I->slots, I->frame_bytes);
+    if (nr.desc.method == SPKR_METHOD_TFP) at_counts = spkr__layout_add(&l, I->n, sizeof(uint16_t));
+    if (nr.desc.method == SPKR_METHOD_TFI) {
+        R = nr.desc.tfi.cycles < nr.desc.tfi.search ? nr.desc.tfi.cycles : nr.desc.tfi.search;
+        I->entries = (uint32_t)(2 + (2 * R - 1) * (2 * nr.desc.tfi.search - 1) + 2 * nr.desc.tfi.search + 1);
+        if (I->entries > SPKR__TFI_TABLE_MAX) I->entries = 0;
+        spkr__tfi_plan(&l, &tl, R, I->n);
+        at_codes = spkr__layout_add(&l, I->n, sizeof(uint32_t));
+        at_table = spkr__layout_add(&l, I->entries, sizeof(float));
+    }
+    at_rate = spkr__layout_add(&l, I->n, sizeof(float));
+    base = spkr__layout_alloc(&l, &I->allocator, &I->raw);
+    if (!base) {
+        spkr__free(&I->allocator, I);
+        return l.overflow ? SPKR_ERROR_TOO_BIG : SPKR_ERROR_OUT_OF_MEMORY;
+    }
+    I->ring = base + at_ring;
+    I->rate = (float *)(base + at_rate);
+    if (nr.desc.method == SPKR_METHOD_TFP) {
+        I->tfp.counts = (uint16_t *)(base + at_counts);
+        I->tfp.lo = I->tfp.hi = 0;
+    }
+    if (nr.desc.method == SPKR_METHOD_TFI) {
+        spkr__tfi_bind(&I->tfi, base, &tl, nr.desc.tfi.cycles, nr.desc.tfi.search, I->n);
+        I->codes = (uint32_t *)(base + at_codes);
+        I->table = (float *)(base + at_table);
+    }
+    nr.impl = I;
+    /* workers for the methods that share out their work */
+    spkr__pool_start(&I->pool, nr.desc.method == SPKR_METHOD_TFP ? 1 : nr.desc.workers);
+    nr.desc.workers = I->pool.workers;
+    if (spkr__is_filter(nr.desc.method)) {
+        res = spkr__mahtf_init(&I->mahtf, &nr.desc.mahtf, nr.desc.method, &nr.desc.tfi, nr.width, nr.height, &I->pool,
+                               &r->stats, &I->allocator);
+        if (res != SPKR_OK) {
+            spkr_recon_free(&nr);
+            return res;
+        }
+        I->has_mahtf = 1;
+    }
+    *r = nr;
+    if (I->has_mahtf) I->mahtf.stats = &r->stats; /* the caller's struct, not the local copy */
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_recon_start_at(spkr_recon *r, int64_t poll) {
+    if (!r || !r->impl || poll < 0 || r->impl->count > 0 || r->end_poll >= 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    r->impl->first = poll;
+    r->next_poll = poll;
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_recon_push(spkr_recon *r, const uint8_t *frame_bits) {
+    struct spkr__recon *I;
+    int64_t slot;
+    if (!r || !r->impl || !frame_bits || r->end_poll >= 0) return SPKR_ERROR_INVALID_ARGUMENT;
+    I = r->impl;
+    if (I->count == I->slots) { /* full: the oldest frame makes room */
+        I->first++;
+        I->count--;
+        if (++I->start == I->slots) I->start = 0;
+    }
+    slot = I->start + I->count;
+    if (slot >= I->slots) slot -= I->slots;
+    memcpy(I->ring + (size_t)slot * I->frame_bytes, frame_bits, I->frame_bytes);
+    I->count++;
+    r->next_poll++;
+    return SPKR_OK;
+}
+
+SPKRDEF int spkr_recon_push_fn(void *user, const uint8_t *frame_bits, int64_t index) {
+    (void)index;
+    return spkr_recon_push((spkr_recon *)user, frame_bits) != SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_recon_finish(spkr_recon *r) {
+    if (!r || !r->impl) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (r->end_poll < 0) r->end_poll = r->next_poll;
+    return SPKR_OK;
+}
+
+/* The polls [lo, hi) poll p reads, clipped to the stream. */
+static void spkr__recon_window(const spkr_recon *r, int64_t p, int64_t *lo, int64_t *hi) {
+    *lo = p - r->history < 0 ? 0 : p - r->history;
+    *hi = p + r->latency + 1;
+    if (r->end_poll >= 0 && *hi > r->end_poll) *hi = r->end_poll;
+}
+
+SPKRDEF spkr_result spkr_recon_ready(const spkr_recon *r, int64_t poll) {
+    const struct spkr__recon *I;
+    int64_t lo, hi;
+    if (!r || !r->impl) return SPKR_ERROR_INVALID_ARGUMENT;
+    I = r->impl;
+    if (poll < 0 || (r->end_poll >= 0 && poll >= r->end_poll)) return SPKR_ERROR_OUT_OF_RANGE;
+    spkr__recon_window(r, poll, &lo, &hi);
+    if (lo < I->first) return SPKR_ERROR_OUT_OF_RANGE; /* before the start, or dropped */
+    if (hi > I->first + I->count) return SPKR_ERROR_NOT_READY;
+    return SPKR_OK;
+}
+
+/* The white rate, estimated from the window of the first poll reconstructed. */
+static void spkr__recon_exposure(spkr_recon *r, const spkr__frames *f, int64_t p) {
+    int64_t lo, hi;
+    if (r->white_rate > 0.0f) return;
+    spkr__recon_window(r, p, &lo, &hi);
+    r->white_rate = spkr__auto_white(f, lo, hi, &r->impl->allocator);
+}
+
+SPKRDEF spkr_result spkr_recon_frame(spkr_recon *r, int64_t poll, float *rate) {
+    struct spkr__recon *I;
+    spkr__frames f;
+    spkr_result res;
+    size_t k;
+    if (!r || !r->impl || !rate) return SPKR_ERROR_INVALID_ARGUMENT;
+    if ((res = spkr_recon_ready(r, poll)) != SPKR_OK) return res;
+    I = r->impl;
+    f = spkr__recon_frames(r);
+    memset(&r->stats, 0, sizeof(r->stats));
+    spkr__recon_exposure(r, &f, poll);
+    switch (r->desc.method) {
+    case SPKR_METHOD_TFP: {
+        int64_t lo, hi;
+        spkr__tfp_polls(&f, poll, r->desc.tfp.window, &lo, &hi);
+        spkr__window_count_move(&I->tfp, &f, lo, hi);
+        spkr__counts_to_rate(I->tfp.counts, I->n, hi - lo, rate);
+        return SPKR_OK;
+    }
+    case SPKR_METHOD_TFI:
+        spkr__tfi_advance(&I->tfi, &f, poll, I->codes, &I->pool);
+        if (I->entries) {
+            spkr__tfi_table(&I->tfi, &f, poll, I->table, I->entries);
+            for (k = 0; k < I->n; k++) rate[k] = I->table[I->codes[k]];
+        } else {
+            int64_t polls = spkr__tfi_window_polls(&I->tfi, &f, poll);
+            for (k = 0; k < I->n; k++) rate[k] = spkr__tfi_code_rate(&I->tfi, I->codes[k], polls);
+        }
+        return SPKR_OK;
+    default: /* the motion-aligned filters */
+        /* a nearly empty stream: avoid a gray scale of millions for the flows */
+        I->mahtf.gs = 255.0f / (r->white_rate > 1e-3f ? r->white_rate : 1e-3f);
+        return spkr__mahtf_frame(&I->mahtf, &f, poll, &r->desc, rate);
+    }
+}
+
+SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *gray) {
+    spkr_result res;
+    if (!r || !r->impl || !gray) return SPKR_ERROR_INVALID_ARGUMENT;
+    if ((res = spkr_recon_frame(r, poll, r->impl->rate)) != SPKR_OK) return res;
+    spkr_rate_to_gray(r->impl->rate, r->impl->n, r->white_rate, gray);
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_reconstruct(const spkr_stream *s, int poll, const spkr_recon_desc *desc, float *rate) {
+    spkr_recon_desc d;
+    spkr_recon r;
+    spkr_result res;
+    int t;
+    if (!s || !s->bits || !desc || !rate) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (poll < 0 || poll >= s->frames) return SPKR_ERROR_OUT_OF_RANGE;
+    d = *desc;
+    if (d.width == 0 && d.height == 0) { d.width = s->width; d.height = s->height; }
+    if (d.width != s->width || d.height != s->height) return SPKR_ERROR_INVALID_ARGUMENT;
+    if ((res = spkr_recon_init(&r, &d)) != SPKR_OK) return res;
+    t = poll - r.history < 0 ? 0 : poll - r.history;
+    res = spkr_recon_start_at(&r, t);
+    for (; res == SPKR_OK && spkr_recon_ready(&r, poll) == SPKR_ERROR_NOT_READY; t++) {
+        if (t == s->frames) res = spkr_recon_finish(&r);
+        else res = spkr_recon_push(&r, s->bits + (size_t)t * s->frame_bytes);
+    }
+    if (res == SPKR_OK) res = spkr_recon_frame(&r, poll, rate);
+    spkr_recon_free(&r);
+    return res;
+}
+
+/* ======================================================================== */
+/* 8. Camera capture                                                        */
 /* ======================================================================== */
 
 #ifdef SPIKERECON_WITH_HIDAPI
@@ -3475,7 +4934,12 @@ SPKRDEF spkr_result spkr_framer_init(spkr_framer *f, const spkr_framer_desc *des
     spkr_result r;
     if (!f || !desc || desc->tag_shift < 0 || desc->tag_shift > 31) return SPKR_ERROR_INVALID_ARGUMENT;
     memset(&nf, 0, sizeof(nf));
-    r = spkr_decoder_init(&nf.dec, &desc->format, &desc->allocator);
+    {
+        spkr_decoder_desc dd;
+        dd.format = desc->format;
+        dd.allocator = desc->allocator;
+        r = spkr_decoder_init(&nf.dec, &dd);
+    }
     if (r != SPKR_OK) return r;
     nf.tag_fn = desc->tag_fn;
     nf.tag_user = desc->tag_user;
@@ -3785,7 +5249,7 @@ SPKRDEF void spkr_camera_close(spkr_camera *cam) {
 }
 
 /* ======================================================================== */
-/* 8. Evaluation                                                            */
+/* 9. Evaluation                                                            */
 /* ======================================================================== */
 
 /* PSNR of a mean squared error in gray levels^2; 100 dB cap for (near) identical images. */
