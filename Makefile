@@ -7,7 +7,7 @@ WARN    := -std=c99 -Wall -Wextra -pedantic -Wshadow -Wstrict-prototypes
 # scalar reference on every compiler and machine (the simulator promises this).
 CFLAGS  ?= $(OPT)
 ALL_CFLAGS = $(WARN) -ffp-contract=off $(CFLAGS) $(EXTRA_CFLAGS)
-LDLIBS  = -lm
+LDLIBS  = -lm -pthread
 STB_DIR ?= /usr/include/stb
 STB_INC = -isystem $(STB_DIR)
 DATA    ?= ../shared/data

@@ -1,55 +1,73 @@
-/* test_main.c - the one test runner: `build/test_runner` runs the unit tests,
-   `build/test_runner --data DIR` also checks the shared spike files in DIR
-   (../shared/data). Every test part is a function of its own file. */
+/* test_main.c - the one test runner (see test.h):
+       build/test_runner                   every unit case
+       build/test_runner --list            the case names
+       build/test_runner --filter TEXT     the cases whose name contains TEXT
+       build/test_runner --data DIR        the cases that read the shared data in DIR
+   Prints each failing check, then one line per case, then the totals; the
+   status is 1 when a case failed (or a filter matched nothing). */
 #define SPIKERECON_IMPLEMENTATION
 #include "test.h"
+#include <stdarg.h>
 #include <string.h>
 
-int spkr_test_passed, spkr_test_failed;
 const char *spkr_test_data_dir;
+int spkr_test_checks, spkr_test_failures;
 
-void test_stream(void);
-void test_sim(void);
-void test_infer(void);
-void test_flow(void);
-void test_filter(void);
-void test_camera(void);
-void test_stress(void);
-void test_infer_data(void);
-void test_filter_data(void);
+void spkr_test_fail(const char *file, int line, const char *expr, const char *fmt, ...) {
+    spkr_test_failures++;
+    fprintf(stderr, "FAIL %s:%d: %s", file, line, expr);
+    if (fmt) {
+        va_list ap;
+        va_start(ap, fmt);
+        fputs(": ", stderr);
+        vfprintf(stderr, fmt, ap);
+        va_end(ap);
+    }
+    fputc('\n', stderr);
+}
 
-typedef struct test_part { const char *name; void (*run)(void); int needs_data; } test_part;
-
-static const test_part parts[] = {
-    {"stream", test_stream, 0},
-    {"sim", test_sim, 0},
-    {"infer", test_infer, 0},
-    {"flow", test_flow, 0},
-    {"filter", test_filter, 0},
-    {"camera", test_camera, 0},
-    {"stress", test_stress, 0},
-    {"infer_data", test_infer_data, 1},
-    {"filter_data", test_filter_data, 1},
-};
+extern const test_case test_stream_cases[], test_sim_cases[], test_infer_cases[], test_flow_cases[],
+    test_filter_cases[], test_recon_cases[], test_camera_cases[], test_stress_cases[];
+static const test_case *const tables[] = {test_stream_cases, test_sim_cases,  test_infer_cases,  test_flow_cases,
+                                          test_filter_cases, test_recon_cases, test_camera_cases, test_stress_cases};
 
 int main(int argc, char **argv) {
-    size_t i;
-    const char *only = NULL;
-    int a;
+    const char *filter = NULL;
+    int a, list = 0, cases = 0, failed = 0, checks = 0;
+    size_t t;
     for (a = 1; a < argc; a++) {
         if (!strcmp(argv[a], "--data") && a + 1 < argc) spkr_test_data_dir = argv[++a];
-        else if (!strcmp(argv[a], "--only") && a + 1 < argc) only = argv[++a];
-        else { fprintf(stderr, "usage: %s [--data DIR] [--only PART]\n", argv[0]); return 1; }
+        else if (!strcmp(argv[a], "--filter") && a + 1 < argc) filter = argv[++a];
+        else if (!strcmp(argv[a], "--list")) list = 1;
+        else {
+            fprintf(stderr, "usage: %s [--list] [--filter TEXT] [--data DIR]\n", argv[0]);
+            return 1;
+        }
     }
-    for (i = 0; i < sizeof(parts) / sizeof(parts[0]); i++) {
-        int before_fail = spkr_test_failed, before_pass = spkr_test_passed;
-        if (parts[i].needs_data != (spkr_test_data_dir != NULL)) continue;
-        if (only && strcmp(only, parts[i].name)) continue;
-        parts[i].run();
-        fprintf(stderr, "[%s] checks: %d passed, %d failed\n", parts[i].name, spkr_test_passed - before_pass,
-                spkr_test_failed - before_fail);
+    for (t = 0; t < sizeof(tables) / sizeof(tables[0]); t++) {
+        const test_case *c;
+        for (c = tables[t]; c->name; c++) {
+            if (filter && !strstr(c->name, filter)) continue;
+            if (list) {
+                printf("%s%s\n", c->name, c->needs_data ? "  (--data)" : "");
+                continue;
+            }
+            if (c->needs_data != (spkr_test_data_dir != NULL)) continue;
+            spkr_test_checks = spkr_test_failures = 0;
+            c->run();
+            cases++;
+            checks += spkr_test_checks;
+            if (spkr_test_failures) failed++;
+            fprintf(stderr, "%-4s %s (%d checks%s)\n", spkr_test_failures ? "FAIL" : "ok", c->name, spkr_test_checks,
+                    spkr_test_failures ? ", failed" : "");
+        }
     }
+    if (list) return 0;
     fflush(stderr);
-    printf("%d passed, %d failed\n", spkr_test_passed, spkr_test_failed);
-    return spkr_test_failed ? 1 : 0;
+    printf("%d cases, %d checks: %d cases passed, %d failed\n", cases, checks, cases - failed, failed);
+    if (cases == 0) {
+        fprintf(stderr, "no case matched%s%s\n", filter ? " the filter " : "", filter ? filter : "");
+        return 1;
+    }
+    return failed ? 1 : 0;
 }
