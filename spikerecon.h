@@ -16,13 +16,19 @@
        spkr_recon_init(&r, &rd);                  // keeps only the frames its window needs
        for (each upright packed frame f of the stream, in order) {   // decoder, camera, simulator...
            spkr_recon_push(&r, f);
-           while (spkr_recon_ready(&r, next) == SPKR_OK)              // r.latency polls behind the newest
-               spkr_recon_frame_gray(&r, next++, gray);              // width*height gray levels
+           while (spkr_recon_ready(&r, r.want) == SPKR_OK)          // r.latency polls behind the newest
+               spkr_recon_frame_gray(&r, r.want, gray);            // width*height gray levels; want + 1
        }
        spkr_recon_finish(&r);                     // the stream ended: its last polls become ready
-       while (spkr_recon_ready(&r, next) == SPKR_OK) spkr_recon_frame_gray(&r, next++, gray);
+       while (spkr_recon_ready(&r, r.want) == SPKR_OK) spkr_recon_frame_gray(&r, r.want, gray);
        spkr_recon_free(&r);
-   A file decodes straight into it: spkr_decoder_push(&dec, bytes, n, spkr_recon_push_fn, &r, NULL).
+   Bytes of a file decode straight into it, the decoder stopping whenever the
+   reconstructor is full (so no frame a wanted poll needs is dropped):
+       while (n > 0) {
+           spkr_decoder_push(&dec, bytes, n, spkr_recon_push_fn, &r, &used);
+           bytes += used; n -= used;
+           while (spkr_recon_ready(&r, r.want) == SPKR_OK) spkr_recon_frame_gray(&r, r.want, gray);
+       }
    For a stream already in memory, spkr_reconstruct(&stream, poll, &rd, rate) does one poll.
 
    CONFIGURATION MACROS (define before including)
@@ -281,7 +287,7 @@ SPKRDEF spkr_result spkr_encode_callback(const spkr_stream *s, const spkr_format
 SPKRDEF spkr_result spkr_decode_file(const char *path, const spkr_decode_desc *desc, spkr_stream *out,
                                      spkr_decode_info *info);
 /* Writes to path.tmp and renames it over path, so a failed write leaves no
-   half-written file. */
+   half-written file; SPKR_ERROR_IO if path.tmp already exists (it is left alone). */
 SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, const spkr_format *format,
                                      int first, int count);
 #endif
@@ -381,7 +387,7 @@ typedef struct spkr_census_summary {
     int64_t frames;
     double mean_rate;         /* spikes per poll over every pixel and frame */
     float white_rate;         /* automatic exposure: see spkr_auto_white_rate */
-    int64_t hot_pixels;       /* fire at more than 95% of the polls (counted from 20 frames on) */
+    int64_t hot_pixels;       /* fire at more than 95% of the polls (left out of the exposure from 20 frames on) */
     int64_t dead_pixels;      /* never fired */
 } spkr_census_summary;
 SPKRDEF spkr_result spkr_census_init(spkr_census *c, const spkr_stream_desc *desc);
@@ -421,7 +427,7 @@ typedef struct spkr_tfp_desc {
    estimate: brightness neither fades nor jumps near the ends). */
 typedef struct spkr_tfi_desc {
     int cycles;               /* m, 1..64; 0 = 1 (eq. 8) */
-    int search;               /* polls each way, 1..65535; 0 = 40 */
+    int search;               /* polls each way, 1..32767; 0 = 40 */
 } spkr_tfi_desc;
 
 /* One poll of a stream in memory into rate (width*height floats). desc NULL
@@ -516,7 +522,8 @@ SPKRDEF spkr_result spkr_flo_info(const void *data, size_t size, int *width, int
 /* Decodes into u, v of pixel_capacity floats each (>= width*height). */
 SPKRDEF spkr_result spkr_flo_decode(const void *data, size_t size, float *u, float *v, size_t pixel_capacity);
 #ifndef SPKR_NO_STDIO
-/* Writes path.tmp and renames it over path (no half-written file on failure). */
+/* Writes path.tmp and renames it over path (no half-written file on failure);
+   SPKR_ERROR_IO if path.tmp already exists (it is left alone). */
 SPKRDEF spkr_result spkr_flo_save_file(const char *path, const float *u, const float *v, int width, int height);
 /* Allocates *u and *v with allocator (NULL = malloc); free them with it. */
 SPKRDEF spkr_result spkr_flo_load_file(const char *path, const spkr_allocator *allocator, float **u, float **v,
@@ -615,10 +622,12 @@ typedef struct spkr_mahtf_desc {
 /* Frames go in, in order, from any source (a push decoder, the camera
    framer, the simulator, a stream in memory); the light of a poll comes out
    once the frames it needs have arrived: `latency` polls after it (or when
-   the stream is finished). The reconstructor keeps only the frames its window
-   needs (history + latency + 1 polls and a little slack), so its memory does
-   not grow with the stream. Output is the same bit for bit whatever the
-   chunking of the input and the number of workers. */
+   the stream is finished). The reconstructor holds the last history +
+   latency + 1 + 16 frames pushed, so its memory does not grow with the
+   stream; `want`, the next poll the caller will ask for, says which frames
+   must not be dropped yet. Output is the same bit for bit whatever the
+   chunking of the input, the order of the requests and the number of
+   workers. */
 
 typedef enum spkr_method {
     SPKR_METHOD_DEFAULT = 0, /* = SPKR_METHOD_MAHTF */
@@ -689,6 +698,10 @@ typedef struct spkr_recon {
     int latency;              /* polls after it: poll p is ready once poll p + latency arrived */
     int64_t next_poll;        /* the poll the next pushed frame is */
     int64_t end_poll;         /* one past the last poll once finished, else -1 */
+    int64_t want;             /* the next poll the caller will ask for: spkr_recon_frame(p) sets
+                                 p + 1, spkr_recon_start_at(s) s + history (s = 0: 0); set it
+                                 to skip ahead. spkr_recon_push_fn stops its source rather than
+                                 drop a frame this poll needs. */
     float white_rate;         /* in use; 0 until estimated */
     spkr_recon_stats stats;   /* of the last frame */
     struct spkr__recon *impl; /* frames, caches, workers (opaque) */
@@ -702,12 +715,14 @@ SPKRDEF spkr_result spkr_recon_resolve(const spkr_recon_desc *in, spkr_recon_des
    whose window reaches them cannot be reconstructed (SPKR_ERROR_OUT_OF_RANGE):
    start at p - history to reconstruct p exactly as from the whole stream. */
 SPKRDEF spkr_result spkr_recon_start_at(spkr_recon *r, int64_t poll);
-/* Appends the next frame (upright packed, ceil(W*H/8) bytes). Frames too old
-   for any poll still to come are dropped. */
+/* Appends the next frame (upright packed, ceil(W*H/8) bytes). When full, the
+   oldest frame is dropped (whatever poll needed it). */
 SPKRDEF spkr_result spkr_recon_push(spkr_recon *r, const uint8_t *frame_bits);
 /* The same as an spkr_frame_fn, to pass to spkr_decoder_push, spkr_framer_push
    or spkr_camera_read with user = the spkr_recon (the index is not used).
-   Returns nonzero (stop) only if the frame could not be taken. */
+   Returns nonzero (stop) when the frame could not be taken, or when the next
+   frame would drop one that poll `want` needs: reconstruct, then push the
+   rest. */
 SPKRDEF int spkr_recon_push_fn(void *user, const uint8_t *frame_bits, int64_t index);
 /* No more frames: the last frame pushed is the stream's last poll. */
 SPKRDEF spkr_result spkr_recon_finish(spkr_recon *r);
@@ -1359,7 +1374,7 @@ static spkr__frames spkr__stream_frames(const spkr_stream *s) {
     f.start = f.slots = 0;
     return f;
 }
-static const uint8_t *spkr__frame_at(const spkr__frames *f, int64_t poll) {
+static inline const uint8_t *spkr__frame_at(const spkr__frames *f, int64_t poll) {
     int64_t i = poll - f->first + f->start;
     SPKR_ASSERT(poll >= f->first && poll < f->first + f->count);
     if (f->slots && i >= f->slots) i -= f->slots;
@@ -1744,6 +1759,13 @@ static size_t spkr__read_file(void *user, void *buf, size_t size) {
 static size_t spkr__write_file(void *user, const void *data, size_t size) {
     return fwrite(data, 1, size, (FILE *)user);
 }
+/* Opens path.tmp for writing, never over an existing file of that name (it
+   may be the user's): NULL then, and when it cannot be created. */
+static FILE *spkr__create_tmp(const char *tmp) {
+    FILE *f = fopen(tmp, "rb");
+    if (f) { fclose(f); return NULL; }
+    return fopen(tmp, "wb");
+}
 
 SPKRDEF spkr_result spkr_decode_file(const char *path, const spkr_decode_desc *desc, spkr_stream *out, spkr_decode_info *info) {
     FILE *f;
@@ -1768,7 +1790,7 @@ SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, con
     if (!tmp) return SPKR_ERROR_OUT_OF_MEMORY;
     memcpy(tmp, path, len);
     memcpy(tmp + len, ".tmp", 5);
-    f = fopen(tmp, "wb");
+    f = spkr__create_tmp(tmp);
     if (!f) { spkr__free(&s->allocator, tmp); return SPKR_ERROR_IO; }
     r = spkr_encode_callback(s, format, first, count, spkr__write_file, f);
     if (fclose(f) != 0 && r == SPKR_OK) r = SPKR_ERROR_IO;
@@ -2349,12 +2371,16 @@ static void spkr__tfi_bind(spkr__tfi *s, unsigned char *base, const spkr__tfi_la
 }
 
 /* 64 pixels 64w.. of a frame as a word (bit j = pixel 64w + j), pixels past n zero. */
-static uint64_t spkr__frame_word(const uint8_t *frame, size_t w, size_t n) {
-    size_t k0 = 64u * w, nby = n - k0 >= 64u ? 8u : (n - k0 + 7u) / 8u, b;
+static inline uint64_t spkr__frame_word(const uint8_t *frame, size_t w, size_t n) {
+    const uint8_t *p = frame + 8u * w;
+    size_t k0 = 64u * w, nby, b;
     uint64_t v = 0;
-    for (b = 0; b < nby; b++) v |= (uint64_t)frame[8u * w + b] << (8u * b);
-    if (n - k0 < 64u) v &= ((uint64_t)1 << (n - k0)) - 1u;
-    return v;
+    if (n - k0 >= 64u) /* a whole word (one load on most compilers) */
+        return (uint64_t)p[0] | (uint64_t)p[1] << 8 | (uint64_t)p[2] << 16 | (uint64_t)p[3] << 24 | (uint64_t)p[4] << 32 |
+               (uint64_t)p[5] << 40 | (uint64_t)p[6] << 48 | (uint64_t)p[7] << 56;
+    nby = (n - k0 + 7u) / 8u;
+    for (b = 0; b < nby; b++) v |= (uint64_t)p[b] << (8u * b);
+    return v & (((uint64_t)1 << (n - k0)) - 1u);
 }
 /* Index of the single set bit of x (a power of two): de Bruijn multiplication. */
 static int spkr__bit_index(uint64_t x) {
@@ -2432,7 +2458,7 @@ static void spkr__tfi_step(spkr__tfi *s, const spkr__frames *f, int64_t t, size_
         }
         if (R == 1) { /* every such pixel looks on from t + 1: a word at a time */
             int64_t q;
-            uint64_t pending = looks_on;
+            uint64_t pending = looks_on, seen_new = 0;
             for (q = t + 1; q <= q_last && pending; q++) {
                 uint64_t hit = spkr__frame_word(spkr__frame_at(f, q), w, n) & pending;
                 pending ^= hit;
@@ -2444,6 +2470,20 @@ static void spkr__tfi_step(spkr__tfi *s, const spkr__frames *f, int64_t t, size_
                     s->n_after[k] = 1;
                 }
             }
+            /* the lists still short: those that found nothing, and the short ones the new frame misses */
+            if (fnew) {
+                uint64_t hit = spkr__frame_word(fnew, w, n) & was_short;
+                seen_new = hit;
+                for (v = hit; v;) {
+                    uint64_t low = v & (~v + 1u);
+                    size_t k = k0 + (size_t)spkr__bit_index(low);
+                    v ^= low;
+                    s->after[k] = spkr__tfi_at(s, q_new);
+                    s->n_after[k] = 1;
+                }
+            }
+            s->short_list[w] = pending | (was_short & ~seen_new);
+            continue;
         } else {
             for (v = looks_on; v;) { /* from the entry after its last one */
                 uint64_t low = v & (~v + 1u);
@@ -2681,6 +2721,25 @@ SPKRDEF spkr_result spkr_tfi(const spkr_stream *s, int t, const spkr_tfi_desc *d
      px after each warp: a diverging or absurd warm start cannot overflow, and
      no true motion between two frames of the image can be larger. */
 
+/* SIMD: SSE2 where the compiler enables it (every x86-64 build) and
+   SPKR_NO_SIMD is not defined. Each SIMD lane performs the scalar code's
+   IEEE operations in the same order (no fused multiply-add; the Makefile
+   builds with -ffp-contract=off), so both paths give the same bits. */
+#if defined(__SSE2__) && !defined(SPKR_NO_SIMD)
+#include <emmintrin.h>
+#define SPKR__SSE2 1
+#endif
+
+/* t[x] += k * s[x] for x < n. */
+static void spkr__axpy(float *t, const float *s, float k, int n) {
+    int x = 0;
+#ifdef SPKR__SSE2
+    __m128 vk = _mm_set1_ps(k);
+    for (; x + 4 <= n; x += 4) _mm_storeu_ps(t + x, _mm_add_ps(_mm_loadu_ps(t + x), _mm_mul_ps(vk, _mm_loadu_ps(s + x))));
+#endif
+    for (; x < n; x++) t[x] += k * s[x];
+}
+
 #define SPKR__FLOW_MAX_LEVELS 16
 #define SPKR__FLOW_IMG_CLAMP 1e6f
 #define SPKR__FLOW_EPS_REG 1e-6f
@@ -2706,6 +2765,7 @@ struct spkr__flow_ws {
        the forward-backward check, full size) only when asked for at init */
     float *u, *v, *uc, *vc, *t0, *t1, *u0, *v0, *nx, *ny, *nt, *a12, *c1, *c2, *d1, *d2, *wx, *wy, *ub, *vb;
     float *rows;                               /* row ring of the separable filters: 2*32+1 rows */
+    void *up_tab;                              /* column tables of spkr__flow_up2: 3 * width */
     int finest_cap, fb_cap;                    /* what the arrays were sized for */
     int ref_ready;                             /* slot 0 holds a reference pyramid */
     int ref_levels, ref_finest;
@@ -2786,7 +2846,7 @@ SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width,
     n_a = (size_t)W->w[p.finest >= 1 ? 1 : 0] * (size_t)W->h[p.finest >= 1 ? 1 : 0];
     n_b = (size_t)W->w[p.finest] * (size_t)W->h[p.finest];
     for (l = 0; l < W->nlev; l++) total += (l >= p.finest ? 6u : 2u) * (size_t)W->w[l] * (size_t)W->h[l];
-    total += 6u * n_a + 12u * n_b + (p.fb ? 2u * n0 : 0u) + 65u * (size_t)width;
+    total += 6u * n_a + 12u * n_b + (p.fb ? 2u * n0 : 0u) + 65u * (size_t)width + 3u * (size_t)width;
     W->block = spkr__alloc(&W->allocator, total * sizeof(float));
     if (!W->block) { spkr__free(&W->allocator, W); return SPKR_ERROR_OUT_OF_MEMORY; }
     for (l = 0; l < W->nlev; l++)
@@ -2803,6 +2863,8 @@ SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width,
         off += len;
     }
     W->rows = (float *)W->block + off;
+    off += 65u * (size_t)width;
+    W->up_tab = (float *)W->block + off; /* ints and floats are both 4 bytes here, and 4-byte aligned */
     ws->width = width;
     ws->height = height;
     ws->impl = W;
@@ -2833,19 +2895,20 @@ static void spkr__flow_blur(float *img, float *rows, int w, int h, float sigma) 
         for (; done < h && done <= y + R; done++) { /* horizontal pass of row `done` */
             const float *s = img + (size_t)done * w;
             float *t = rows + (size_t)(done % (2 * R + 1)) * w;
-            for (x = 0; x < w; x++) {
+            for (x = 0; x < w; x++) { /* borders, clamped */
                 float acc = 0;
-                if (x >= R && x < w - R) for (i = -R; i <= R; i++) acc += k[i + R] * s[x + i];
-                else for (i = -R; i <= R; i++) acc += k[i + R] * s[spkr__clampi(x + i, 0, w - 1)];
+                if (x >= R && x < w - R) continue;
+                for (i = -R; i <= R; i++) acc += k[i + R] * s[spkr__clampi(x + i, 0, w - 1)];
                 t[x] = acc;
+            }
+            if (w > 2 * R) { /* interior: each pixel sums the taps in the same order, the loop runs over x */
+                for (x = R; x < w - R; x++) t[x] = 0;
+                for (i = -R; i <= R; i++) spkr__axpy(t + R, s + R + i, k[i + R], w - 2 * R);
             }
         }
         for (x = 0; x < w; x++) d[x] = 0;
-        for (i = -R; i <= R; i++) {
-            const float *t = rows + (size_t)(spkr__clampi(y + i, 0, h - 1) % (2 * R + 1)) * w;
-            float kk = k[i + R];
-            for (x = 0; x < w; x++) d[x] += kk * t[x];
-        }
+        for (i = -R; i <= R; i++)
+            spkr__axpy(d, rows + (size_t)(spkr__clampi(y + i, 0, h - 1) % (2 * R + 1)) * w, k[i + R], w);
     }
 }
 
@@ -2890,27 +2953,36 @@ static void spkr__flow_down_aa(const float *src, int sw, int sh, float *rows, fl
 
 /* Bilinear upsampling by the inverse mapping x_c = (x_f + 0.5)/2 - 0.5
    (clamped to the coarse image), times scale. */
-static void spkr__flow_up2(const float *src, int sw, int sh, float *dst, int dw, int dh, float scale) {
-    int x, y;
+/* The source columns and weight of each destination column, computed once
+   per call into tab (3 * dw entries: x0, x1 as ints, then ax). */
+static void spkr__flow_up2(const float *src, int sw, int sh, float *dst, int dw, int dh, float scale, void *tab) {
+    int x, y, *tx0 = (int *)tab, *tx1 = tx0 + dw;
+    float *tax = (float *)(tx1 + dw);
+    for (x = 0; x < dw; x++) {
+        float fx = 0.5f * (float)x - 0.25f;
+        if (fx < 0) fx = 0;
+        if (fx > (float)(sw - 1)) fx = (float)(sw - 1);
+        tx0[x] = (int)fx; /* fx >= 0: truncation is floor */
+        tx1[x] = tx0[x] + 1 < sw ? tx0[x] + 1 : sw - 1;
+        tax[x] = fx - (float)tx0[x];
+    }
     for (y = 0; y < dh; y++) {
         float fy = 0.5f * (float)y - 0.25f, ay;
         int y0, y1;
+        const float *r0, *r1;
+        float *o = dst + (size_t)y * dw;
         if (fy < 0) fy = 0;
         if (fy > (float)(sh - 1)) fy = (float)(sh - 1);
-        y0 = (int)fy; /* fy >= 0: truncation is floor */
+        y0 = (int)fy;
         y1 = y0 + 1 < sh ? y0 + 1 : sh - 1;
         ay = fy - (float)y0;
+        r0 = src + (size_t)y0 * sw;
+        r1 = src + (size_t)y1 * sw;
         for (x = 0; x < dw; x++) {
-            float fx = 0.5f * (float)x - 0.25f, ax, a, b;
-            int x0, x1;
-            if (fx < 0) fx = 0;
-            if (fx > (float)(sw - 1)) fx = (float)(sw - 1);
-            x0 = (int)fx;
-            x1 = x0 + 1 < sw ? x0 + 1 : sw - 1;
-            ax = fx - (float)x0;
-            a = src[(size_t)y0 * sw + x0] + ax * (src[(size_t)y0 * sw + x1] - src[(size_t)y0 * sw + x0]);
-            b = src[(size_t)y1 * sw + x0] + ax * (src[(size_t)y1 * sw + x1] - src[(size_t)y1 * sw + x0]);
-            dst[(size_t)y * dw + x] = scale * (a + ay * (b - a));
+            float ax = tax[x];
+            float a = r0[tx0[x]] + ax * (r0[tx1[x]] - r0[tx0[x]]);
+            float b = r1[tx0[x]] + ax * (r1[tx1[x]] - r1[tx0[x]]);
+            o[x] = scale * (a + ay * (b - a));
         }
     }
 }
@@ -3027,6 +3099,34 @@ static void spkr__flow_weights(struct spkr__flow_ws *W, int l, const spkr__flow_
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {
             size_t q = (size_t)y * w + x;
+#ifdef SPKR__SSE2
+            if (y + 1 < h && x + 4 < w) { /* four pixels with both forward neighbours */
+                const __m128 one = _mm_set1_ps(1.0f), reg = _mm_set1_ps(SPKR__FLOW_EPS_REG);
+                __m128 uq = _mm_loadu_ps(u + q), vq = _mm_loadu_ps(v + q);
+                __m128 ux = _mm_sub_ps(_mm_loadu_ps(u + q + 1), uq), vx = _mm_sub_ps(_mm_loadu_ps(v + q + 1), vq);
+                __m128 uy = _mm_sub_ps(_mm_loadu_ps(u + q + w), uq), vy = _mm_sub_ps(_mm_loadu_ps(v + q + w), vq);
+                __m128 s2 = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(ux, ux), _mm_mul_ps(uy, uy)), _mm_mul_ps(vx, vx)),
+                                                  _mm_mul_ps(vy, vy)), _mm_set1_ps(es2));
+                __m128 ps = _mm_div_ps(one, _mm_sqrt_ps(s2));
+                __m128 nx = _mm_loadu_ps(W->nx + q), ny = _mm_loadu_ps(W->ny + q), nt = _mm_loadu_ps(W->nt + q);
+                __m128 u0 = _mm_loadu_ps(W->u0 + q), v0 = _mm_loadu_ps(W->v0 + q);
+                __m128 rr = _mm_add_ps(_mm_add_ps(nt, _mm_mul_ps(nx, _mm_sub_ps(uq, u0))), _mm_mul_ps(ny, _mm_sub_ps(vq, v0)));
+                __m128 pd = _mm_div_ps(one, _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(rr, rr), _mm_set1_ps(ed2))));
+                __m128 pnx = _mm_mul_ps(pd, nx), pny = _mm_mul_ps(pd, ny);
+                __m128 a11 = _mm_mul_ps(pnx, nx), a12 = _mm_mul_ps(pnx, ny), a22 = _mm_mul_ps(pny, ny);
+                _mm_storeu_ps(W->wx + q, ps);
+                _mm_storeu_ps(W->a12 + q, a12);
+                _mm_storeu_ps(W->c1 + q, _mm_sub_ps(_mm_add_ps(_mm_mul_ps(_mm_add_ps(a11, reg), u0), _mm_mul_ps(a12, v0)),
+                                                    _mm_mul_ps(pnx, nt)));
+                _mm_storeu_ps(W->c2 + q, _mm_sub_ps(_mm_add_ps(_mm_mul_ps(a12, u0), _mm_mul_ps(_mm_add_ps(a22, reg), v0)),
+                                                    _mm_mul_ps(pny, nt)));
+                _mm_storeu_ps(W->d1 + q, a11);
+                _mm_storeu_ps(W->d2 + q, a22);
+                x += 3;
+                continue;
+            }
+#endif
+            {
             float ux = x + 1 < w ? u[q + 1] - u[q] : 0, vx = x + 1 < w ? v[q + 1] - v[q] : 0;
             float uy = y + 1 < h ? u[q + w] - u[q] : 0, vy = y + 1 < h ? v[q + w] - v[q] : 0;
             float ps = 1.0f / sqrtf(ux * ux + uy * uy + vx * vx + vy * vy + es2);
@@ -3040,12 +3140,26 @@ static void spkr__flow_weights(struct spkr__flow_ws *W, int l, const spkr__flow_
             W->c2[q] = a12 * W->u0[q] + (a22 + SPKR__FLOW_EPS_REG) * W->v0[q] - pd * ny * nt;
             W->d1[q] = a11; /* finished below once all edge weights are known */
             W->d2[q] = a22;
+            }
         }
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {
             size_t q = (size_t)y * w + x;
-            float sw = (x + 1 < w ? W->wx[q] : 0) + (y + 1 < h ? W->wx[q] : 0) + (x > 0 ? W->wx[q - 1] : 0) +
-                       (y > 0 ? W->wx[q - w] : 0);
+            float sw;
+#ifdef SPKR__SSE2
+            if (y > 0 && y + 1 < h && x > 0 && x + 4 < w) { /* four pixels with all four edges */
+                const __m128 one = _mm_set1_ps(1.0f), reg = _mm_set1_ps(SPKR__FLOW_EPS_REG), al = _mm_set1_ps(p->alpha);
+                __m128 wq = _mm_loadu_ps(W->wx + q);
+                __m128 s4 = _mm_add_ps(_mm_add_ps(_mm_add_ps(wq, wq), _mm_loadu_ps(W->wx + q - 1)), _mm_loadu_ps(W->wx + q - w));
+                __m128 as = _mm_mul_ps(al, s4);
+                _mm_storeu_ps(W->d1 + q, _mm_div_ps(one, _mm_add_ps(_mm_add_ps(_mm_loadu_ps(W->d1 + q), as), reg)));
+                _mm_storeu_ps(W->d2 + q, _mm_div_ps(one, _mm_add_ps(_mm_add_ps(_mm_loadu_ps(W->d2 + q), as), reg)));
+                x += 3;
+                continue;
+            }
+#endif
+            sw = (x + 1 < w ? W->wx[q] : 0) + (y + 1 < h ? W->wx[q] : 0) + (x > 0 ? W->wx[q - 1] : 0) +
+                 (y > 0 ? W->wx[q - w] : 0);
             W->d1[q] = 1.0f / (W->d1[q] + p->alpha * sw + SPKR__FLOW_EPS_REG);
             W->d2[q] = 1.0f / (W->d2[q] + p->alpha * sw + SPKR__FLOW_EPS_REG);
         }
@@ -3077,7 +3191,36 @@ static void spkr__flow_sor_row(struct spkr__flow_ws *W, int w, int h, int y, int
         return;
     }
     if (x0 == 0) spkr__flow_sor_px(W, (size_t)y * w, 0, y, w, h, alpha);
-    for (x = x0 == 0 ? 2 : 1; x < w - 1; x += 2) {
+    x = x0 == 0 ? 2 : 1;
+#ifdef SPKR__SSE2
+    /* four pixels of this colour, x .. x+6, at a time: loads of 8 neighbours split into even (this
+       colour) and odd lanes; the odd lanes (the other colour, not changed by this pass) are written back */
+    for (; x + 7 <= w - 1; x += 8) {
+        const size_t q = (size_t)y * w + x;
+        const __m128 va = _mm_set1_ps(alpha), om = _mm_set1_ps(SPKR__FLOW_OMEGA);
+#define SPKR__EVEN(a, at) _mm_shuffle_ps(_mm_loadu_ps((a) + (at)), _mm_loadu_ps((a) + (at) + 4), _MM_SHUFFLE(2, 0, 2, 0))
+#define SPKR__ODD(a, at) _mm_shuffle_ps(_mm_loadu_ps((a) + (at)), _mm_loadu_ps((a) + (at) + 4), _MM_SHUFFLE(3, 1, 3, 1))
+        __m128 wl = SPKR__ODD(ps, q - 2), wc = SPKR__EVEN(ps, q), wu = SPKR__EVEN(ps, q - w);
+        __m128 uq = SPKR__EVEN(u, q), vq = SPKR__EVEN(v, q), uo = SPKR__ODD(u, q), vo = SPKR__ODD(v, q);
+        __m128 su = _mm_add_ps(_mm_add_ps(_mm_mul_ps(wl, SPKR__ODD(u, q - 2)), _mm_mul_ps(wc, _mm_add_ps(uo, SPKR__EVEN(u, q + w)))),
+                               _mm_mul_ps(wu, SPKR__EVEN(u, q - w)));
+        __m128 sv = _mm_add_ps(_mm_add_ps(_mm_mul_ps(wl, SPKR__ODD(v, q - 2)), _mm_mul_ps(wc, _mm_add_ps(vo, SPKR__EVEN(v, q + w)))),
+                               _mm_mul_ps(wu, SPKR__EVEN(v, q - w)));
+        __m128 a = SPKR__EVEN(a12, q);
+        __m128 un = _mm_mul_ps(_mm_sub_ps(_mm_add_ps(SPKR__EVEN(c1, q), _mm_mul_ps(va, su)), _mm_mul_ps(a, vq)), SPKR__EVEN(d1, q));
+        __m128 vn;
+        uq = _mm_add_ps(uq, _mm_mul_ps(om, _mm_sub_ps(un, uq)));
+        vn = _mm_mul_ps(_mm_sub_ps(_mm_add_ps(SPKR__EVEN(c2, q), _mm_mul_ps(va, sv)), _mm_mul_ps(a, uq)), SPKR__EVEN(d2, q));
+        vq = _mm_add_ps(vq, _mm_mul_ps(om, _mm_sub_ps(vn, vq)));
+        _mm_storeu_ps(u + q, _mm_unpacklo_ps(uq, uo));
+        _mm_storeu_ps(u + q + 4, _mm_unpackhi_ps(uq, uo));
+        _mm_storeu_ps(v + q, _mm_unpacklo_ps(vq, vo));
+        _mm_storeu_ps(v + q + 4, _mm_unpackhi_ps(vq, vo));
+#undef SPKR__EVEN
+#undef SPKR__ODD
+    }
+#endif
+    for (; x < w - 1; x += 2) {
         size_t q = (size_t)y * w + x;
         float wl = ps[q - 1], wc = ps[q], wu = ps[q - w];
         float su = wl * u[q - 1] + wc * (u[q + 1] + u[q + w]) + wu * u[q - w];
@@ -3153,8 +3296,8 @@ static void spkr__flow_solve(struct spkr__flow_ws *W, int ref, int tgt, const sp
         float ll = lim / (float)(1 << l);
         if (l < L - 1) {
             float *t;
-            spkr__flow_up2(W->u, W->w[l + 1], W->h[l + 1], W->uc, W->w[l], W->h[l], 2.0f);
-            spkr__flow_up2(W->v, W->w[l + 1], W->h[l + 1], W->vc, W->w[l], W->h[l], 2.0f);
+            spkr__flow_up2(W->u, W->w[l + 1], W->h[l + 1], W->uc, W->w[l], W->h[l], 2.0f, W->up_tab);
+            spkr__flow_up2(W->v, W->w[l + 1], W->h[l + 1], W->vc, W->w[l], W->h[l], 2.0f, W->up_tab);
             t = W->u; W->u = W->uc; W->uc = t;
             t = W->v; W->v = W->vc; W->vc = t;
         }
@@ -3175,14 +3318,14 @@ static void spkr__flow_solve(struct spkr__flow_ws *W, int ref, int tgt, const sp
     }
     for (l = p->finest - 1; l >= 1; l--) { /* below the finest solved level: upsample only */
         float *t;
-        spkr__flow_up2(W->u, W->w[l + 1], W->h[l + 1], W->uc, W->w[l], W->h[l], 2.0f);
-        spkr__flow_up2(W->v, W->w[l + 1], W->h[l + 1], W->vc, W->w[l], W->h[l], 2.0f);
+        spkr__flow_up2(W->u, W->w[l + 1], W->h[l + 1], W->uc, W->w[l], W->h[l], 2.0f, W->up_tab);
+        spkr__flow_up2(W->v, W->w[l + 1], W->h[l + 1], W->vc, W->w[l], W->h[l], 2.0f, W->up_tab);
         t = W->u; W->u = W->uc; W->uc = t;
         t = W->v; W->v = W->vc; W->vc = t;
     }
     if (p->finest >= 1) { /* the last upsampling writes the result */
-        spkr__flow_up2(W->u, W->w[1], W->h[1], out_u, W->w[0], W->h[0], 2.0f);
-        spkr__flow_up2(W->v, W->w[1], W->h[1], out_v, W->w[0], W->h[0], 2.0f);
+        spkr__flow_up2(W->u, W->w[1], W->h[1], out_u, W->w[0], W->h[0], 2.0f, W->up_tab);
+        spkr__flow_up2(W->v, W->w[1], W->h[1], out_v, W->w[0], W->h[0], 2.0f, W->up_tab);
     } else {
         memcpy(out_u, W->u, n0 * sizeof(float));
         memcpy(out_v, W->v, n0 * sizeof(float));
@@ -3381,7 +3524,7 @@ SPKRDEF spkr_result spkr_flo_save_file(const char *path, const float *u, const f
     spkr_flo_encode(u, v, width, height, buf, need);
     memcpy(tmp, path, len);
     memcpy(tmp + len, ".tmp", 5);
-    f = fopen(tmp, "wb");
+    f = spkr__create_tmp(tmp);
     if (!f) r = SPKR_ERROR_IO;
     else {
         if (fwrite(buf, 1, need, f) != need) r = SPKR_ERROR_IO;
@@ -3958,6 +4101,65 @@ typedef struct spkr__gather_task {
     const spkr__gather_poll *polls;
 } spkr__gather_task;
 
+/* SSE2: four samples at once when all four fall inside [0, w-1) x [0, h-1)
+   (else those four go through the scalar code): each lane does the scalar
+   code's IEEE operations in the same order (no fused multiply-add), so the
+   result is the same bit for bit. SPKR_NO_SIMD turns it off. */
+#if defined(__SSE2__) && !defined(SPKR_NO_SIMD)
+#include <emmintrin.h>
+#define SPKR__GATHER_SIMD(CODE, NT)                                                                                        \
+    {                                                                                                                      \
+        const __m128 v_frac = _mm_set1_ps(frac), v_fy0 = _mm_set1_ps(fy0), v_zero = _mm_setzero_ps();                      \
+        const __m128 v_wl = _mm_set1_ps(wl), v_hl = _mm_set1_ps(hl), v_one = _mm_set1_ps(1.0f), v_w0 = _mm_set1_ps(w0);  \
+        const __m128 v_w1 = _mm_set1_ps(w1);                                                                               \
+        __m128 v_x = _mm_set_ps(3.0f, 2.0f, 1.0f, 0.0f);                                                                   \
+        for (; x + 4 <= w; x += 4, v_x = _mm_add_ps(v_x, _mm_set1_ps(4.0f))) {                                            \
+            __m128 ua4 = _mm_loadu_ps(ua + x), va4 = _mm_loadu_ps(va + x);                                                 \
+            __m128 vpx = _mm_add_ps(_mm_add_ps(v_x, ua4), _mm_mul_ps(v_frac, _mm_sub_ps(_mm_loadu_ps(ub + x), ua4)));       \
+            __m128 vpy = _mm_add_ps(_mm_add_ps(v_fy0, va4), _mm_mul_ps(v_frac, _mm_sub_ps(_mm_loadu_ps(vb + x), va4)));     \
+            __m128 inside = _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(vpx, v_zero), _mm_cmpge_ps(vpy, v_zero)),                    \
+                                       _mm_and_ps(_mm_cmplt_ps(vpx, v_wl), _mm_cmplt_ps(vpy, v_hl)));                         \
+            __m128i vxi, vyi;                                                                                                \
+            __m128 vfx, vfy, vsv;                                                                                             \
+            int ix[4], iy[4], j;                                                                                           \
+            float v00[4], v01[4], v10[4], v11[4];                                                                          \
+            if (_mm_movemask_ps(inside) != 15) { /* a lane needs the clamped or the skip path */                           \
+                int x_end = x + 4;                                                                                         \
+                for (; x < x_end; x++) SPKR__GATHER_PIXEL(CODE, 0, NT)                                                      \
+                x -= 4;                                                                                                    \
+                continue;                                                                                                  \
+            }                                                                                                              \
+            vxi = _mm_cvttps_epi32(vpx);                                                                                     \
+            vyi = _mm_cvttps_epi32(vpy);                                                                                     \
+            vfx = _mm_sub_ps(vpx, _mm_cvtepi32_ps(vxi));                                                                      \
+            vfy = _mm_sub_ps(vpy, _mm_cvtepi32_ps(vyi));                                                                      \
+            _mm_storeu_si128((__m128i *)ix, vxi);                                                                           \
+            _mm_storeu_si128((__m128i *)iy, vyi);                                                                           \
+            for (j = 0; j < 4; j++) {                                                                                      \
+                size_t r0 = (size_t)iy[j] * w + (size_t)ix[j], r1 = r0 + w;                                                \
+                v00[j] = rate[CODE(r0)];                                                                                   \
+                v01[j] = rate[CODE(r0 + 1)];                                                                               \
+                v10[j] = rate[CODE(r1)];                                                                                   \
+                v11[j] = rate[CODE(r1 + 1)];                                                                               \
+            }                                                                                                              \
+            {                                                                                                              \
+                __m128 gx = _mm_sub_ps(v_one, vfx), gy = _mm_sub_ps(v_one, vfy);                                             \
+                __m128 top = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(v00), gx), _mm_mul_ps(_mm_loadu_ps(v01), vfx));             \
+                __m128 bottom = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(v10), gx), _mm_mul_ps(_mm_loadu_ps(v11), vfx));          \
+                vsv = _mm_add_ps(_mm_mul_ps(top, gy), _mm_mul_ps(bottom, vfy));                                              \
+            }                                                                                                              \
+            _mm_storeu_ps(a0 + x, _mm_add_ps(_mm_loadu_ps(a0 + x), _mm_mul_ps(v_w0, vsv)));                                 \
+            _mm_storeu_ps(s0 + x, _mm_add_ps(_mm_loadu_ps(s0 + x), v_w0));                                                 \
+            if (NT == 2) {                                                                                                 \
+                _mm_storeu_ps(a1 + x, _mm_add_ps(_mm_loadu_ps(a1 + x), _mm_mul_ps(v_w1, vsv)));                             \
+                _mm_storeu_ps(s1 + x, _mm_add_ps(_mm_loadu_ps(s1 + x), v_w1));                                             \
+            }                                                                                                              \
+        }                                                                                                                  \
+    }
+#else
+#define SPKR__GATHER_SIMD(CODE, NT)
+#endif
+
 /* Rows of one band: every sample of every poll along the trajectory of each
    key pixel, in poll order (so each pixel sums in the same order whatever
    the bands), accumulated per tap; then A_i = acc_i / wsum_i. A sample whose
@@ -3976,52 +4178,73 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
     }
     for (y = y0; y < y1; y++) {
         size_t row = (size_t)y * w;
+        const float fy0 = (float)y, xmax = (float)w - 0.5f, ymax = (float)h - 0.5f;
         for (q = 0; q < c->npolls; q++) {
             const spkr__gather_poll *gp = &c->polls[q];
             const spkr__prelim_frame *pf = &gp->pf;
             const float *ua = gp->ua + row, *ub = gp->ub + row, *va = gp->va + row, *vb = gp->vb + row, *rate = pf->rate;
-            float *acc[SPKR__MAHTF_MAX_TAPS], *wsm[SPKR__MAHTF_MAX_TAPS], frac = gp->frac;
+            const uint8_t *c8 = pf->c8;
+            const uint16_t *c16 = pf->c16;
+            const float frac = gp->frac, w0 = gp->w[0], w1 = gp->ntaps > 1 ? gp->w[1] : 0.0f;
+            float *a0 = m->acc[gp->tap[0]] + row, *s0 = m->wsum[gp->tap[0]] + row;
+            float *a1 = gp->ntaps > 1 ? m->acc[gp->tap[1]] + row : a0, *s1 = gp->ntaps > 1 ? m->wsum[gp->tap[1]] + row : s0;
             const int nt = gp->ntaps;
-            for (ti = 0; ti < nt; ti++) { acc[ti] = m->acc[gp->tap[ti]] + row; wsm[ti] = m->wsum[gp->tap[ti]] + row; }
-            /* one instance per code width, so the inner loop has no branch on it */
-#define SPKR__GATHER_ROW(codes)                                                                                            \
-            for (x = 0; x < w; x++) {                                                                                      \
+            /* One instance per code width, sampler and tap count (most polls feed one or two taps),
+               so the inner loop has no branch on them. A sample more than half a pixel outside the
+               image is skipped (the trajectory left the sensor); inside [0, w-1) x [0, h-1) bilinear
+               sampling needs no clamp (the same arithmetic as spkr__prelim_bilinear). */
+#define SPKR__GATHER_PIXEL(CODE, BICUBIC, NT)                                                                             \
+            {                                                                                                              \
                 float px = (float)x + ua[x] + frac * (ub[x] - ua[x]);                                                      \
-                float py = (float)y + va[x] + frac * (vb[x] - va[x]);                                                      \
-                float sv;                                                                                                  \
-                /* more than half a pixel outside: the trajectory left the sensor */                                       \
-                if (!(px >= -0.5f && py >= -0.5f && px <= (float)w - 0.5f && py <= (float)h - 0.5f)) continue;            \
-                if (!bicubic && px >= 0.0f && py >= 0.0f && px < wl && py < hl) {                                          \
-                    /* spkr__prelim_bilinear without its clamps (none applies here): the same arithmetic */                \
+                float py = fy0 + va[x] + frac * (vb[x] - va[x]);                                                           \
+                float sv = 0.0f;                                                                                           \
+                int have = 1;                                                                                              \
+                if (!BICUBIC && px >= 0.0f && py >= 0.0f && px < wl && py < hl) {                                          \
                     int xi = (int)px, yi = (int)py;                                                                        \
                     float fx = px - (float)xi, fy = py - (float)yi;                                                        \
                     size_t r0 = (size_t)yi * w + xi, r1 = r0 + w;                                                          \
-                    sv = (rate[codes[r0]] * (1.0f - fx) + rate[codes[r0 + 1]] * fx) * (1.0f - fy) +                       \
-                         (rate[codes[r1]] * (1.0f - fx) + rate[codes[r1 + 1]] * fx) * fy;                                  \
+                    sv = (rate[CODE(r0)] * (1.0f - fx) + rate[CODE(r0 + 1)] * fx) * (1.0f - fy) +                         \
+                         (rate[CODE(r1)] * (1.0f - fx) + rate[CODE(r1 + 1)] * fx) * fy;                                    \
+                } else if (px >= -0.5f && py >= -0.5f && px <= xmax && py <= ymax) {                                      \
+                    sv = BICUBIC ? spkr__prelim_bicubic(pf, w, h, px, py) : spkr__prelim_bilinear(pf, w, h, px, py);       \
                 } else {                                                                                                   \
-                    sv = bicubic ? spkr__prelim_bicubic(pf, w, h, px, py) : spkr__prelim_bilinear(pf, w, h, px, py);       \
+                    have = 0; /* no sample */                                                                              \
                 }                                                                                                          \
-                if (nt == 1) { /* most polls feed one or two taps */                                                       \
-                    acc[0][x] += w0 * sv;                                                                                  \
-                    wsm[0][x] += w0;                                                                                       \
-                } else if (nt == 2) {                                                                                      \
-                    acc[0][x] += w0 * sv;                                                                                  \
-                    wsm[0][x] += w0;                                                                                       \
-                    acc[1][x] += w1 * sv;                                                                                  \
-                    wsm[1][x] += w1;                                                                                       \
+                if (!have) {                                                                                               \
+                } else if (NT == 1) {                                                                                             \
+                    a0[x] += w0 * sv;                                                                                      \
+                    s0[x] += w0;                                                                                           \
+                } else if (NT == 2) {                                                                                      \
+                    a0[x] += w0 * sv;                                                                                      \
+                    s0[x] += w0;                                                                                           \
+                    a1[x] += w1 * sv;                                                                                      \
+                    s1[x] += w1;                                                                                           \
                 } else {                                                                                                   \
                     for (ti = 0; ti < nt; ti++) {                                                                          \
-                        acc[ti][x] += gp->w[ti] * sv;                                                                      \
-                        wsm[ti][x] += gp->w[ti];                                                                           \
+                        m->acc[gp->tap[ti]][row + (size_t)x] += gp->w[ti] * sv;                                            \
+                        m->wsum[gp->tap[ti]][row + (size_t)x] += gp->w[ti];                                                \
                     }                                                                                                      \
                 }                                                                                                          \
             }
-            {
-                const float w0 = gp->w[0], w1 = nt > 1 ? gp->w[1] : 0.0f;
-                if (pf->c8) { const uint8_t *codes = pf->c8; SPKR__GATHER_ROW(codes) }
-                else { const uint16_t *codes = pf->c16; SPKR__GATHER_ROW(codes) }
-            }
+#define SPKR__GATHER_ROW(CODE, BICUBIC, NT)                                                                               \
+            x = 0;                                                                                                         \
+            if (!BICUBIC && NT != 0) SPKR__GATHER_SIMD(CODE, NT)                                                           \
+            for (; x < w; x++) SPKR__GATHER_PIXEL(CODE, BICUBIC, NT)
+#define SPKR__CODE8(i) c8[i]
+#define SPKR__CODE16(i) c16[i]
+#define SPKR__GATHER_TAPS(CODE, BICUBIC)                                                                                   \
+            if (nt == 1) { SPKR__GATHER_ROW(CODE, BICUBIC, 1) }                                                            \
+            else if (nt == 2) { SPKR__GATHER_ROW(CODE, BICUBIC, 2) }                                                       \
+            else { SPKR__GATHER_ROW(CODE, BICUBIC, 0) }
+            if (c8 && !bicubic) { SPKR__GATHER_TAPS(SPKR__CODE8, 0) }
+            else if (c8) { SPKR__GATHER_TAPS(SPKR__CODE8, 1) }
+            else if (!bicubic) { SPKR__GATHER_TAPS(SPKR__CODE16, 0) }
+            else { SPKR__GATHER_TAPS(SPKR__CODE16, 1) }
+#undef SPKR__GATHER_TAPS
+#undef SPKR__CODE16
+#undef SPKR__CODE8
 #undef SPKR__GATHER_ROW
+#undef SPKR__GATHER_PIXEL
         }
     }
     for (i = c->ilo; i <= c->ihi; i++) {
@@ -4213,13 +4436,18 @@ static void spkr__box_rows(int w, int h, int r, const int *xs, int nx, spkr__row
         while (hi < nhi) { /* horizontal means of row hi + 1 into the ring, then into the column sums */
             float *out = ring + (size_t)((hi + 1) % slots) * w;
             double s = 0.0;
-            int l = 0, u = -1;
+            int l = 0, u = -1, next = 0;
             row_fn(ctx, hi + 1, row);
             for (x = 0; x < w; x++) {
                 int xlo = x - r < 0 ? 0 : x - r, xhi = x + r >= w ? w - 1 : x + r;
                 while (u < xhi) s += row[++u];
                 while (l < xlo) s -= row[l++];
-                out[x] = (float)(s / (double)(u - l + 1));
+                /* the running sum moves at every column; the mean is taken where it is used */
+                if (!xs) out[x] = (float)(s / (double)(u - l + 1));
+                else if (next < nx && xs[next] == x) {
+                    out[x] = (float)(s / (double)(u - l + 1));
+                    while (next < nx && xs[next] == x) next++;
+                }
             }
             hi++;
             for (j = 0; j < nx; j++) col[j] += out[xs ? xs[j] : j];
@@ -4782,6 +5010,7 @@ SPKRDEF spkr_result spkr_recon_start_at(spkr_recon *r, int64_t poll) {
     if (!r || !r->impl || poll < 0 || r->impl->count > 0 || r->end_poll >= 0) return SPKR_ERROR_INVALID_ARGUMENT;
     r->impl->first = poll;
     r->next_poll = poll;
+    r->want = poll == 0 ? 0 : poll + r->history; /* the first poll whose window is all there */
     return SPKR_OK;
 }
 
@@ -4804,8 +5033,14 @@ SPKRDEF spkr_result spkr_recon_push(spkr_recon *r, const uint8_t *frame_bits) {
 }
 
 SPKRDEF int spkr_recon_push_fn(void *user, const uint8_t *frame_bits, int64_t index) {
+    spkr_recon *r = (spkr_recon *)user;
+    const struct spkr__recon *I;
+    int64_t needed;
     (void)index;
-    return spkr_recon_push((spkr_recon *)user, frame_bits) != SPKR_OK;
+    if (spkr_recon_push(r, frame_bits) != SPKR_OK) return 1;
+    I = r->impl;
+    needed = r->want - r->history < 0 ? 0 : r->want - r->history;
+    return I->count == I->slots && I->first >= needed; /* full, and the oldest frame still needed */
 }
 
 SPKRDEF spkr_result spkr_recon_finish(spkr_recon *r) {
@@ -4852,15 +5087,12 @@ SPKRDEF spkr_result spkr_recon_frame(spkr_recon *r, int64_t poll, float *rate) {
     f = spkr__recon_frames(r);
     memset(&r->stats, 0, sizeof(r->stats));
     spkr__recon_exposure(r, &f, poll);
-    switch (r->desc.method) {
-    case SPKR_METHOD_TFP: {
+    if (r->desc.method == SPKR_METHOD_TFP) {
         int64_t lo, hi;
         spkr__tfp_polls(&f, poll, r->desc.tfp.window, &lo, &hi);
         spkr__window_count_move(&I->tfp, &f, lo, hi);
         spkr__counts_to_rate(I->tfp.counts, I->n, hi - lo, rate);
-        return SPKR_OK;
-    }
-    case SPKR_METHOD_TFI:
+    } else if (r->desc.method == SPKR_METHOD_TFI) {
         spkr__tfi_advance(&I->tfi, &f, poll, I->codes, &I->pool);
         if (I->entries) {
             spkr__tfi_table(&I->tfi, &f, poll, I->table, I->entries);
@@ -4869,12 +5101,13 @@ SPKRDEF spkr_result spkr_recon_frame(spkr_recon *r, int64_t poll, float *rate) {
             int64_t polls = spkr__tfi_window_polls(&I->tfi, &f, poll);
             for (k = 0; k < I->n; k++) rate[k] = spkr__tfi_code_rate(&I->tfi, I->codes[k], polls);
         }
-        return SPKR_OK;
-    default: /* the motion-aligned filters */
+    } else { /* the motion-aligned filters */
         /* a nearly empty stream: avoid a gray scale of millions for the flows */
         I->mahtf.gs = 255.0f / (r->white_rate > 1e-3f ? r->white_rate : 1e-3f);
-        return spkr__mahtf_frame(&I->mahtf, &f, poll, &r->desc, rate);
+        res = spkr__mahtf_frame(&I->mahtf, &f, poll, &r->desc, rate);
     }
+    if (res == SPKR_OK) r->want = poll + 1;
+    return res;
 }
 
 SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *gray) {

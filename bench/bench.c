@@ -1,12 +1,12 @@
 /* bench.c - run time against error (make bench): every reconstruction method
-   and preset on one scene suite, in one run.
+   and preset on one scene suite, in one run, through the reconstructor.
 
-   For each (method, scene): ms per output frame (median over the key polls
-   and repeats, with min and max), PSNR and SSIM against the exact ground
-   truth. Writes a table to stdout, a CSV, and an SVG plot of mean PSNR
-   against median ms per frame (log scale) with the Pareto front marked.
-   Also measures decoding throughput and TFP/TFI speed against the camera's
-   40,000 polls/s. A progress line goes to stderr.
+   For each (method, scene): ms per output frame of a 30-poll sequence (the
+   median of the repeats, with 1 and 2 workers and the speed-up), PSNR and
+   SSIM against the exact ground truth. Writes a table to stdout, a CSV, and
+   an SVG/PNG plot of mean PSNR against median ms per frame (log scale) with
+   the Pareto front marked. Decoding throughput is `make bench-decode`. A
+   progress line goes to stderr.
 
    usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] */
 #define _POSIX_C_SOURCE 199309L
@@ -23,61 +23,26 @@
 
 #define MAX_METHODS 24
 #define MAX_SCENES 16
-#define MAX_KEYS 8
+#define MAX_KEYS 32  /* frames of a sequence */
 
 /* --- methods ------------------------------------------------------------ */
-/* A method reconstructs key polls of one stream; `begin` may build state
-   (a context) once per stream, outside the timing of single frames only when
-   it is shared work a user would also pay once (it is timed and reported). */
+/* A row of the table: a name and the reconstructor's desc (the library
+   chooses the method from it; this is data, not a dispatch). */
 typedef struct bench_method {
     const char *name;    /* e.g. "tfp-41", "mahtf-fast" */
     const char *family;  /* "baseline" or "mahtf" */
-    int kind;            /* which runner */
-    int param;           /* window, m, ... */
-    spkr_mahtf_desc mahtf;
+    spkr_recon_desc desc;
 } bench_method;
 
-enum { KIND_TFP, KIND_TFI, KIND_MAHTF };
-
-typedef struct bench_state { spkr_mahtf_ctx ctx; int has_ctx; } bench_state;
-
-static spkr_result method_begin(const bench_method *m, const spkr_stream *s, bench_state *st) {
-    st->has_ctx = 0;
-    if (m->kind != KIND_MAHTF) return SPKR_OK;
-    st->has_ctx = 1;
-    return spkr_mahtf_init(&st->ctx, s, &m->mahtf);
-}
-static spkr_result method_frame(const bench_method *m, const spkr_stream *s, bench_state *st, int t, float *rate) {
-    switch (m->kind) {
-    case KIND_TFP: return spkr_tfp(s, t, m->param, rate);
-    case KIND_TFI: return spkr_tfi(s, t, m->param, 40, rate);
-    default: return spkr_mahtf_frame(&st->ctx, t, rate);
-    }
-}
-static void method_end(bench_state *st) {
-    if (st->has_ctx) spkr_mahtf_free(&st->ctx);
-    st->has_ctx = 0;
-}
-
-/* The MAHTF rows: the paper's ablations (STF only, LTF only) and the presets. */
-static int bench_add_mahtf_methods(bench_method *m, int n, int cap) {
-    static const struct { const char *name; spkr_mahtf_method method; spkr_mahtf_preset preset; } rows[] = {
-        {"stf", SPKR_MAHTF_STF_ONLY, SPKR_PRESET_BALANCED},
-        {"ltf", SPKR_MAHTF_LTF_ONLY, SPKR_PRESET_BALANCED},
-        {"mahtf-fast", SPKR_MAHTF_FULL, SPKR_PRESET_FAST},
-        {"mahtf-balanced", SPKR_MAHTF_FULL, SPKR_PRESET_BALANCED},
-        {"mahtf-quality", SPKR_MAHTF_FULL, SPKR_PRESET_QUALITY},
-    };
-    size_t i;
-    for (i = 0; i < sizeof(rows) / sizeof(rows[0]) && n < cap; i++, n++) {
-        memset(&m[n], 0, sizeof(m[n]));
-        m[n].name = rows[i].name;
-        m[n].family = "mahtf";
-        m[n].kind = KIND_MAHTF;
-        m[n].mahtf.method = rows[i].method;
-        m[n].mahtf.preset = rows[i].preset;
-    }
-    return n;
+static int add_method(bench_method *m, int n, const char *name, spkr_method method, spkr_preset preset, int param) {
+    memset(&m[n], 0, sizeof(m[n]));
+    m[n].name = name;
+    m[n].family = method == SPKR_METHOD_TFI || method == SPKR_METHOD_TFP ? "baseline" : "mahtf";
+    m[n].desc.method = method;
+    m[n].desc.preset = preset;
+    if (method == SPKR_METHOD_TFI) m[n].desc.tfi.cycles = param;
+    if (method == SPKR_METHOD_TFP) m[n].desc.tfp.window = param;
+    return n + 1;
 }
 
 /* --- scenes ------------------------------------------------------------- */
@@ -132,9 +97,10 @@ static int make_scene(const scene_spec *sp, int w, int h, int frames, int first,
     out->first = first;
     out->frames = count;
     out->white = d.rate;
-    for (k = 0; k < count; k++) {
+    memset(out->gt, 0, sizeof(out->gt));
+    for (k = 0; k < count; k += (count >= 12 ? 6 : 1)) { /* scored frames */
         out->gt[k] = (float *)malloc(sizeof(float) * (size_t)w * h);
-        spkr_sim_ground_truth(&sim, first + k, out->gt[k]);
+        if (out->gt[k]) spkr_sim_ground_truth(&sim, first + k, out->gt[k]);
     }
     spkr_sim_free(&sim);
     free(img);
@@ -159,6 +125,7 @@ static int load_reds(const char *dir, const char *name, int count, bench_scene *
     }
     out->name = name;
     out->first = 151 - count / 2; /* the ground truth is poll 151, in the middle of the range */
+    if (count > MAX_KEYS) { spkr_stream_free(&out->stream); stbi_image_free(px); return 0; }
     out->white = 0.6f;             /* the REDS-based files' white rate */
     out->frames = count;
     memset(out->gt, 0, sizeof(out->gt));
@@ -169,44 +136,80 @@ static int load_reds(const char *dir, const char *name, int count, bench_scene *
 }
 
 /* --- results ------------------------------------------------------------ */
-typedef struct bench_result { double ms_median, ms_min, ms_max, psnr, ssim; int ok; } bench_result;
+typedef struct bench_result {
+    double ms_median[2], ms_min[2], ms_max[2]; /* [0]: 1 worker, [1]: 2 workers */
+    double psnr, ssim;
+    int ok;
+} bench_result;
 
+/* Reconstructs the scene's polls first .. first+frames-1 as a sequence with
+   a fresh reconstructor (frames pushed from first - history, as the tool
+   reads a range), `repeats` times per worker count. The time per frame is
+   the whole run (set-up, pushes, frames) over the frames: what a range
+   costs. Scoring (first repeat, 1 worker) is not timed. Both worker counts
+   must give the same bytes (checked). */
 static bench_result run_one(const bench_method *m, const bench_scene *sc, int repeats) {
     bench_result r;
-    bench_state st;
     size_t n = (size_t)sc->stream.width * sc->stream.height, p;
     float *rate = (float *)malloc(n * sizeof(float)), *rec = (float *)malloc(n * sizeof(float));
+    float *first_run = (float *)malloc(n * sizeof(float) * (size_t)sc->frames);
     uint8_t *g = (uint8_t *)malloc(n);
     double times[16], psnr = 0, ssim = 0;
-    int k, rep, scored = 0, ok = rate && rec && g;
+    int k, rep, scored = 0, ok = rate && rec && g && first_run, w;
     memset(&r, 0, sizeof(r));
     if (repeats > 16) repeats = 16;
-    for (rep = 0; rep < repeats && ok; rep++) {
-        double t0 = bench_now(), elapsed = 0;
-        ok = method_begin(m, &sc->stream, &st) == SPKR_OK; /* a fresh context: nothing cached */
-        for (k = 0; k < sc->frames && ok; k++) {
-            ok = method_frame(m, &sc->stream, &st, sc->first + k, rate) == SPKR_OK;
-            if (rep > 0 || !ok || !sc->gt[k]) continue;
-            elapsed += bench_now() - t0; /* scoring is not part of the time */
-            spkr_rate_to_gray(rate, n, sc->white, g);
-            for (p = 0; p < n; p++) rec[p] = g[p];
-            psnr += spkr_psnr(rec, sc->gt[k], n);
-            ssim += spkr_ssim(rec, sc->gt[k], sc->stream.width, sc->stream.height);
-            scored++;
-            t0 = bench_now();
+    for (w = 0; w < 2 && ok; w++)
+        for (rep = 0; rep < repeats && ok; rep++) {
+            spkr_recon_desc d = m->desc;
+            spkr_recon rc;
+            double t0 = bench_now(), elapsed = 0;
+            int t, start;
+            d.width = sc->stream.width;
+            d.height = sc->stream.height;
+            d.white_rate = sc->white;
+            d.workers = w + 1;
+            ok = spkr_recon_init(&rc, &d) == SPKR_OK;
+            if (!ok) break;
+            start = sc->first - rc.history < 0 ? 0 : sc->first - rc.history;
+            ok = spkr_recon_start_at(&rc, start) == SPKR_OK;
+            for (k = 0, t = start; ok && k < sc->frames; t++) {
+                if (t < sc->stream.frames) ok = spkr_recon_push(&rc, sc->stream.bits + (size_t)t * sc->stream.frame_bytes) == SPKR_OK;
+                else ok = spkr_recon_finish(&rc) == SPKR_OK;
+                while (ok && k < sc->frames && spkr_recon_ready(&rc, sc->first + k) == SPKR_OK) {
+                    ok = spkr_recon_frame(&rc, sc->first + k, rate) == SPKR_OK;
+                    if (!ok) break;
+                    if (rep == 0 && w == 0) memcpy(first_run + (size_t)k * n, rate, n * sizeof(float));
+                    else if (memcmp(first_run + (size_t)k * n, rate, n * sizeof(float))) {
+                        fprintf(stderr, "\nbench: %s on %s: %d workers gave other bytes at poll %d\n", m->name, sc->name,
+                                w + 1, sc->first + k);
+                        ok = 0;
+                    }
+                    if (rep == 0 && w == 0 && sc->gt[k]) {
+                        elapsed += bench_now() - t0; /* scoring is not part of the time */
+                        spkr_rate_to_gray(rate, n, sc->white, g);
+                        for (p = 0; p < n; p++) rec[p] = g[p];
+                        psnr += spkr_psnr(rec, sc->gt[k], n);
+                        ssim += spkr_ssim(rec, sc->gt[k], sc->stream.width, sc->stream.height);
+                        scored++;
+                        t0 = bench_now();
+                    }
+                    k++;
+                }
+            }
+            spkr_recon_free(&rc);
+            elapsed += bench_now() - t0;
+            times[rep] = elapsed * 1e3 / sc->frames;
+            if (rep == repeats - 1) {
+                bench_stats s = bench_summarise(times, repeats);
+                r.ms_median[w] = s.median; r.ms_min[w] = s.min; r.ms_max[w] = s.max;
+            }
         }
-        method_end(&st);
-        elapsed += bench_now() - t0;
-        times[rep] = elapsed * 1e3 / sc->frames;
-    }
     if (ok && scored > 0) {
-        bench_stats s = bench_summarise(times, repeats);
-        r.ms_median = s.median; r.ms_min = s.min; r.ms_max = s.max;
         r.psnr = psnr / scored;
         r.ssim = ssim / scored;
         r.ok = 1;
     }
-    free(rate); free(rec); free(g);
+    free(rate); free(rec); free(g); free(first_run);
     return r;
 }
 
@@ -324,7 +327,7 @@ static void draw_plot(canvas *c, const char *title, const char *machine, int nm,
         snprintf(num, sizeof(num), "%d", b);
         cv_text(c, L - 6, SY(b) + 4, num, "#000", 2, 12);
     }
-    cv_text(c, (L + W - R) / 2, H - 18, "ms per 400x250 frame, one core (log scale)", "#000", 1, 12);
+    cv_text(c, (L + W - R) / 2, H - 18, "ms per 400x250 frame in a sequence, 2 workers (log scale)", "#000", 1, 12);
     cv_text(c, 8, T - 8, "PSNR dB", "#000", 0, 12);
     /* the Pareto front as a line, fastest first */
     for (i = 0; i < nm; i++) if (!dominated(i, nm, ms, ps)) order[no++] = i;
@@ -386,41 +389,6 @@ static void write_plots(const char *svg_path, const char *png_path, const char *
     }
 }
 
-/* --- throughput ---------------------------------------------------------- */
-static int sink_frame(void *user, const uint8_t *frame, int64_t index) {
-    (void)index;
-    *(unsigned *)user += frame[0];
-    return 0;
-}
-
-static void throughput(const spkr_stream *s, int repeats) {
-    spkr_format f;
-    size_t size = 0;
-    uint8_t *buf;
-    double times[16];
-    int i;
-    bench_stats st;
-    memset(&f, 0, sizeof(f));
-    f.width = s->width; f.height = s->height;
-    if (spkr_encoded_size(s, &f, 0, -1, &size) != SPKR_OK || !(buf = (uint8_t *)malloc(size)) ||
-        spkr_encode_memory(s, &f, 0, -1, buf, size) != SPKR_OK) return;
-    for (i = 0; i < repeats; i++) {
-        spkr_decoder d;
-        unsigned sink = 0;
-        size_t off;
-        double t0 = bench_now();
-        spkr_decoder_init(&d, &f, NULL);
-        for (off = 0; off < size; off += 65536)
-            spkr_decoder_push(&d, buf + off, size - off < 65536 ? size - off : 65536, sink_frame, &sink, NULL);
-        spkr_decoder_free(&d);
-        times[i] = bench_now() - t0;
-    }
-    st = bench_summarise(times, repeats);
-    printf("decode (push, 64 KiB chunks): %.0f MB/s, %.0f polls/s at %dx%d = %.1fx the camera's 40,000 polls/s\n",
-           size / st.median / 1e6, s->frames / st.median, s->width, s->height, s->frames / st.median / 40000.0);
-    free(buf);
-}
-
 /* The machine, for the record: CPU model (Linux /proc/cpuinfo) and cores. */
 static void describe_machine(char *out, size_t size) {
     char line[512], model[256] = "unknown CPU";
@@ -438,18 +406,18 @@ static void describe_machine(char *out, size_t size) {
         }
         fclose(f);
     }
-    snprintf(out, size, "%s, %d logical cores; timings on one core", model, cores);
+    snprintf(out, size, "%s, %d logical cores", model, cores);
 }
 
 /* --- main ---------------------------------------------------------------- */
 int main(int argc, char **argv) {
     const char *data = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg", *png_path = NULL;
-    int smoke = 0, repeats = 3, a, nm = 0, ns = 0, i, j, done = 0;
+    int smoke = 0, repeats = 3, a, nm = 0, ns = 0, i, j, done = 0, seq = 30, w;
     float ridge = 0.0f; /* --ridge: the LTF ridge of every MAHTF row (0 = the library default) */
     static bench_method methods[MAX_METHODS];
     static bench_scene scenes[MAX_SCENES];
     static bench_result res[MAX_METHODS][MAX_SCENES];
-    double mean_ms[MAX_METHODS], mean_psnr[MAX_METHODS], mean_ssim[MAX_METHODS];
+    double mean_ms[2][MAX_METHODS], mean_psnr[MAX_METHODS], mean_ssim[MAX_METHODS];
     static const scene_spec suite[] = {
         {"static", 0, 0, 0, 0, 0, 0.6f, 0, 0},
         {"slow-translation", 0, 0.2, 0.1, 0, 0, 0.6f, 0, 0},
@@ -476,75 +444,82 @@ int main(int argc, char **argv) {
     describe_machine(machine, sizeof(machine));
     printf("machine: %s\n", machine);
     if (smoke) repeats = 1;
-    /* methods: the baselines, then the MAHTF presets */
-    methods[nm].name = "tfi"; methods[nm].family = "baseline"; methods[nm].kind = KIND_TFI; methods[nm++].param = 1;
-    methods[nm].name = "tfi-m4"; methods[nm].family = "baseline"; methods[nm].kind = KIND_TFI; methods[nm++].param = 4;
-    methods[nm].name = "tfp-13"; methods[nm].family = "baseline"; methods[nm].kind = KIND_TFP; methods[nm++].param = 13;
-    methods[nm].name = "tfp-21"; methods[nm].family = "baseline"; methods[nm].kind = KIND_TFP; methods[nm++].param = 21;
-    methods[nm].name = "tfp-41"; methods[nm].family = "baseline"; methods[nm].kind = KIND_TFP; methods[nm++].param = 41;
-    methods[nm].name = "tfp-81"; methods[nm].family = "baseline"; methods[nm].kind = KIND_TFP; methods[nm++].param = 81;
-    nm = bench_add_mahtf_methods(methods, nm, MAX_METHODS);
-    for (i = 0; i < nm; i++) methods[i].mahtf.ridge = ridge;
-    /* scenes */
+    /* methods: the baselines, then the motion-aligned methods and presets */
+    nm = add_method(methods, nm, "tfi", SPKR_METHOD_TFI, SPKR_PRESET_DEFAULT, 1);
+    nm = add_method(methods, nm, "tfi-m4", SPKR_METHOD_TFI, SPKR_PRESET_DEFAULT, 4);
+    nm = add_method(methods, nm, "tfp-13", SPKR_METHOD_TFP, SPKR_PRESET_DEFAULT, 13);
+    nm = add_method(methods, nm, "tfp-21", SPKR_METHOD_TFP, SPKR_PRESET_DEFAULT, 21);
+    nm = add_method(methods, nm, "tfp-41", SPKR_METHOD_TFP, SPKR_PRESET_DEFAULT, 41);
+    nm = add_method(methods, nm, "tfp-81", SPKR_METHOD_TFP, SPKR_PRESET_DEFAULT, 81);
+    nm = add_method(methods, nm, "stf", SPKR_METHOD_STF, SPKR_PRESET_BALANCED, 0);
+    nm = add_method(methods, nm, "ltf", SPKR_METHOD_LTF, SPKR_PRESET_BALANCED, 0);
+    nm = add_method(methods, nm, "mahtf-fast", SPKR_METHOD_MAHTF, SPKR_PRESET_FAST, 0);
+    nm = add_method(methods, nm, "mahtf-balanced", SPKR_METHOD_MAHTF, SPKR_PRESET_BALANCED, 0);
+    nm = add_method(methods, nm, "mahtf-quality", SPKR_METHOD_MAHTF, SPKR_PRESET_QUALITY, 0);
+    for (i = 0; i < nm; i++) methods[i].desc.mahtf.ridge = ridge;
+    if (smoke) seq = 4;
+    /* scenes: a sequence of seq polls each; ground truth of every 6th (sim) or of poll 151 (REDS) */
     for (i = 0; i < (int)(sizeof(suite) / sizeof(suite[0])) && ns < MAX_SCENES; i++) {
         if (smoke && i != 0 && i != 2) continue;
         fprintf(stderr, "\rbench: simulating scene %s...          ", suite[i].name);
-        if (make_scene(&suite[i], 400, 250, 201, 98, smoke ? 2 : 5, &scenes[ns])) ns++;
+        if (make_scene(&suite[i], 400, 250, 201, 100 - seq / 2, seq, &scenes[ns])) ns++;
     }
     if (data) {
         static const char *reds[] = {"200_part1", "200_part3", "203_part2"};
-        for (i = 0; i < (smoke ? 1 : 3); i++) if (load_reds(data, reds[i], smoke ? 1 : 5, &scenes[ns])) ns++;
+        for (i = 0; i < (smoke ? 1 : 3); i++) if (load_reds(data, reds[i], seq, &scenes[ns])) ns++;
     }
     fputc('\n', stderr);
-    throughput(&scenes[0].stream, smoke ? 3 : 9);
+    printf("each method reconstructs a sequence of %d polls per scene with a fresh reconstructor, %d repeat(s), with 1 and\n"
+           "2 workers (same bytes, checked); ms/frame = the whole run over the frames\n", seq, repeats);
     for (i = 0; i < nm; i++) {
         for (j = 0; j < ns; j++) {
             fprintf(stderr, "\rbench: %3d / %d  %-14s on %-18s", ++done, nm * ns, methods[i].name, scenes[j].name);
             res[i][j] = run_one(&methods[i], &scenes[j], repeats);
+            if (!res[i][j].ok) { fprintf(stderr, "\nbench: %s on %s failed\n", methods[i].name, scenes[j].name); return 2; }
         }
     }
     fputc('\n', stderr);
     /* table: per method, each scene's PSNR, then means */
-    printf("\n%-14s %9s %9s %9s %8s %7s", "method", "ms/frame", "min", "max", "PSNR", "SSIM");
+    printf("\n%-14s %8s %8s %6s %8s %7s", "method", "ms 1w", "ms 2w", "x", "PSNR", "SSIM");
     for (j = 0; j < ns; j++) printf(" %10.10s", scenes[j].name);
     printf("\n");
     for (i = 0; i < nm; i++) { /* every method's means first: the front needs them all */
-        double msv[MAX_SCENES];
+        double msv[2][MAX_SCENES];
         mean_psnr[i] = mean_ssim[i] = 0;
         for (j = 0; j < ns; j++) {
-            msv[j] = res[i][j].ms_median;
+            for (w = 0; w < 2; w++) msv[w][j] = res[i][j].ms_median[w];
             mean_psnr[i] += res[i][j].psnr / ns;
             mean_ssim[i] += res[i][j].ssim / ns;
         }
-        mean_ms[i] = bench_summarise(msv, ns).median;
+        for (w = 0; w < 2; w++) mean_ms[w][i] = bench_summarise(msv[w], ns).median;
     }
     for (i = 0; i < nm; i++) {
-        double mn = 1e30, mx = 0;
-        for (j = 0; j < ns; j++) {
-            if (res[i][j].ms_min < mn) mn = res[i][j].ms_min;
-            if (res[i][j].ms_max > mx) mx = res[i][j].ms_max;
-        }
-        printf("%-14s %9.2f %9.2f %9.2f %8.2f %7.4f", methods[i].name, mean_ms[i], mn, mx, mean_psnr[i], mean_ssim[i]);
+        printf("%-14s %8.2f %8.2f %6.2f %8.2f %7.4f", methods[i].name, mean_ms[0][i], mean_ms[1][i],
+               mean_ms[0][i] / mean_ms[1][i], mean_psnr[i], mean_ssim[i]);
         for (j = 0; j < ns; j++) printf(" %10.2f", res[i][j].psnr);
-        printf("%s\n", dominated(i, nm, mean_ms, mean_psnr) ? "" : "  *");
+        printf("%s\n", dominated(i, nm, mean_ms[1], mean_psnr) ? "" : "  *");
     }
-    printf("(ms/frame: median over scenes of each scene's median; * = on the Pareto front of mean PSNR against ms)\n");
-    printf("\nagainst the camera (40,000 polls/s): output frames per second on one core\n");
+    printf("(ms 1w / 2w: median over scenes of each scene's median ms per frame with 1 / 2 workers, x = the speed-up;\n"
+           " * = on the Pareto front of mean PSNR against ms with 2 workers)\n");
+    printf("\nagainst the camera (40,000 polls/s): output frames per second with 2 workers\n");
     for (i = 0; i < nm; i++)
-        if (mean_ms[i] > 0.0)
-            printf("  %-14s %9.1f frames/s = 1/%.0f of the poll rate\n", methods[i].name, 1000.0 / mean_ms[i],
-                   40000.0 / (1000.0 / mean_ms[i]));
+        if (mean_ms[1][i] > 0.0)
+            printf("  %-14s %9.1f frames/s = 1/%.0f of the poll rate\n", methods[i].name, 1000.0 / mean_ms[1][i],
+                   40000.0 / (1000.0 / mean_ms[1][i]));
     csv = fopen(csv_path, "w");
     if (csv) {
-        fprintf(csv, "method,family,scene,ms_median,ms_min,ms_max,psnr,ssim\n");
+        fprintf(csv, "method,family,scene,ms_median,ms_min,ms_max,ms_median_2w,ms_min_2w,ms_max_2w,psnr,ssim\n");
         for (i = 0; i < nm; i++)
             for (j = 0; j < ns; j++)
-                fprintf(csv, "%s,%s,%s,%.3f,%.3f,%.3f,%.3f,%.5f\n", methods[i].name, methods[i].family, scenes[j].name,
-                        res[i][j].ms_median, res[i][j].ms_min, res[i][j].ms_max, res[i][j].psnr, res[i][j].ssim);
-        fclose(csv);
-        printf("wrote %s\n", csv_path);
+                fprintf(csv, "%s,%s,%s,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.5f\n", methods[i].name, methods[i].family,
+                        scenes[j].name, res[i][j].ms_median[0], res[i][j].ms_min[0], res[i][j].ms_max[0],
+                        res[i][j].ms_median[1], res[i][j].ms_min[1], res[i][j].ms_max[1], res[i][j].psnr, res[i][j].ssim);
+        if (fclose(csv) == 0) printf("wrote %s\n", csv_path);
+        else fprintf(stderr, "bench: cannot write %s\n", csv_path);
+    } else {
+        fprintf(stderr, "bench: cannot write %s\n", csv_path);
     }
-    write_plots(svg_path, png_path, "spikerecon: quality against run time", machine, nm, methods, mean_ms, mean_psnr);
+    write_plots(svg_path, png_path, "spikerecon: quality against run time", machine, nm, methods, mean_ms[1], mean_psnr);
     for (j = 0; j < ns; j++) {
         int k;
         spkr_stream_free(&scenes[j].stream);

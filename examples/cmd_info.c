@@ -1,17 +1,28 @@
-/* cmd_info.c - `spikerecon info FILE`: what a spike file holds. */
+/* cmd_info.c - `spikerecon info FILE`: what a spike file holds. The file (or
+   stdin, `-`) is read frame by frame into a census of per-pixel spike counts:
+   constant memory whatever its length. */
+#define _POSIX_C_SOURCE 200809L
+#define _FILE_OFFSET_BITS 64
 #include "cli.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+static int add_frame(void *user, const uint8_t *bits, int64_t index) {
+    (void)index;
+    spkr_census_add((spkr_census *)user, bits);
+    return 0;
+}
+
 int cmd_info(int argc, char **argv) {
     cli_stream_options so;
     const char *path = NULL;
-    spkr_stream s;
-    int i, status = CLI_OK, hot = 0, dead = 0, t;
-    size_t n, k;
-    uint32_t *count;
-    uint64_t total = 0;
+    cli_input in;
+    spkr_census census;
+    spkr_census_summary sum;
+    spkr_stream_desc sd;
+    spkr_result r;
+    int i, status = CLI_OK;
     cli_stream_options_default(&so);
     for (i = 0; i < argc; i++) {
         if (cli_parse_stream_option(argc, argv, &i, &so, &status)) { if (status) return status; continue; }
@@ -19,26 +30,32 @@ int cmd_info(int argc, char **argv) {
         if (path) return cli_usage_error("info: one FILE only ('%s' and '%s')", path, argv[i]);
         path = argv[i];
     }
-    if (!path) return cli_usage_error("usage: spikerecon info FILE [-W 400 -H 250] [--flip vertical|none|rot180]");
-    if ((status = cli_load_stream(path, &so.format, so.keep_whole_frames, &s)) != CLI_OK) return status;
-    n = (size_t)s.width * (size_t)s.height;
-    count = (uint32_t *)calloc(n, sizeof(uint32_t));
-    if (!count) { spkr_stream_free(&s); return cli_data_error("%s: out of memory", path); }
-    for (t = 0; t < s.frames; t++)
-        for (k = 0; k < n; k++) count[k] += (uint32_t)((s.bits[(size_t)t * s.frame_bytes + k / 8] >> (k % 8)) & 1);
-    for (k = 0; k < n; k++) {
-        total += count[k];
-        if (count[k] == 0) dead++;
-        else if (count[k] > 0.95 * s.frames) hot++;
+    if (!path)
+        return cli_usage_error("usage: spikerecon info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] "
+                               "[--keep-whole-frames]");
+    if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;
+    memset(&sd, 0, sizeof(sd));
+    sd.width = so.format.width;
+    sd.height = so.format.height;
+    if ((r = spkr_census_init(&census, &sd)) != SPKR_OK) {
+        cli_input_close(&in);
+        return cli_data_error("%s: %s", in.name, spkr_result_string(r));
     }
-    printf("file          %s\n", path);
-    printf("size          %d x %d pixels, %d frames (polls)\n", s.width, s.height, s.frames);
-    printf("duration      %.3f ms at 20 kHz, %.3f ms at 40 kHz\n", s.frames / 20.0, s.frames / 40.0);
-    printf("mean rate     %.4f spikes per poll\n", (double)total / ((double)n * s.frames));
-    printf("auto white    %.4f spikes per poll (99.5th percentile of pixel rates)\n", spkr_auto_white_rate(&s));
-    printf("hot pixels    %d (fire at more than 95%% of polls)\n", hot);
-    printf("dead pixels   %d (no spike at all)\n", dead);
-    free(count);
-    spkr_stream_free(&s);
-    return CLI_OK;
+    status = cli_input_stream(&in, 0, add_frame, &census);
+    if (status == CLI_OK && (r = spkr_census_summary_of(&census, &sum)) != SPKR_OK)
+        status = cli_data_error("%s: %s", in.name, spkr_result_string(r));
+    if (status == CLI_OK) { /* every line at once, after the whole stream checked out */
+        double frames = (double)sum.frames;
+        printf("file          %s\n", in.is_stdin ? "- (stdin)" : path);
+        printf("size          %d x %d pixels, %lld frames (polls)\n", sd.width, sd.height, (long long)sum.frames);
+        printf("duration      %.3f ms at 20 kHz, %.3f ms at 40 kHz\n", frames / 20.0, frames / 40.0);
+        printf("mean rate     %.4f spikes per poll\n", sum.mean_rate);
+        printf("auto white    %.4f spikes per poll (99.5th percentile of pixel rates)\n", sum.white_rate);
+        printf("hot pixels    %lld (fire at more than 95%% of polls)\n", (long long)sum.hot_pixels);
+        printf("dead pixels   %lld (no spike at all)\n", (long long)sum.dead_pixels);
+        if (fflush(stdout) != 0 || ferror(stdout)) status = cli_data_error("stdout: cannot write");
+    }
+    spkr_census_free(&census);
+    cli_input_close(&in);
+    return status;
 }

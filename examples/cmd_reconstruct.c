@@ -1,60 +1,164 @@
 /* cmd_reconstruct.c - `spikerecon reconstruct FILE`: images from spikes, one
-   poll (--at T -o OUT.png) or a range (--from A --to B --step S -o PATTERN). */
+   poll (--at T) or a range (--from A --to B --step S), as PNG files or one
+   YUV4MPEG2 gray video (-o NAME.y4m, or -o - for stdout).
+
+   The file is read as a stream, in constant memory whatever its length: a
+   regular file is checked by its size, then read from the first frame the
+   first poll wanted needs (a seek); stdin (`-`) is read in order, the frames
+   before that discarded. Frames go through a push decoder into the one
+   streaming reconstructor (spkr_recon_*), each wanted poll is made as soon as
+   its frames have arrived, and reading stops once the last one is out. */
+#define _POSIX_C_SOURCE 200809L
+#define _FILE_OFFSET_BITS 64
 #include "cli.h"
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* Compares with a ground-truth image and prints PSNR / SSIM. */
-static int report_quality(const char *gt_path, const unsigned char *gray, int w, int h, int t) {
-    char err[512];
-    int gw, gh;
-    size_t k, n = (size_t)w * h;
-    float *gt = cli_load_gray(gt_path, &gw, &gh, err, sizeof(err)), *rec;
-    if (!gt) return cli_data_error("%s", err);
-    if (gw != w || gh != h) {
-        free(gt);
-        return cli_data_error("%s: ground truth is %dx%d, the stream %dx%d", gt_path, gw, gh, w, h);
+typedef struct job {
+    spkr_recon r;
+    const cli_input *in;
+    const char *out;            /* PNG path or pattern, NAME.y4m, or "-" */
+    int range;                  /* --from/--to (else --at) */
+    int y4m, to_stdout;
+    cli_out video;              /* -o NAME.y4m */
+    const char *gt_path;
+    float *gt, *recf;           /* ground truth, and the result as floats for PSNR / SSIM */
+    uint8_t *gray;
+    int64_t from, to, step, next;
+    int64_t written;            /* PNGs of the range written (polls from, from + step, ...) */
+    int auto_rate;
+    int done, total;
+    double t0;
+    int status;
+} job;
+
+static void report_quality(job *j, int64_t t) {
+    size_t k, n = (size_t)j->r.width * (size_t)j->r.height;
+    for (k = 0; k < n; k++) j->recf[k] = j->gray[k];
+    printf("poll %lld: PSNR %.2f dB, SSIM %.4f against %s\n", (long long)t, spkr_psnr(j->recf, j->gt, n),
+           spkr_ssim(j->recf, j->gt, j->r.width, j->r.height), j->gt_path);
+}
+
+static int write_frame(job *j, int64_t t) {
+    size_t n = (size_t)j->r.width * (size_t)j->r.height;
+    if (j->to_stdout) {
+        if (fwrite("FRAME\n", 1, 6, stdout) != 6 || fwrite(j->gray, 1, n, stdout) != n)
+            return cli_data_error("stdout: cannot write: %s", strerror(errno ? errno : EIO));
+        return CLI_OK;
     }
-    rec = (float *)malloc(n * sizeof(float));
-    if (!rec) { free(gt); return cli_data_error("out of memory"); }
-    for (k = 0; k < n; k++) rec[k] = gray[k];
-    printf("poll %d: PSNR %.2f dB, SSIM %.4f against %s\n", t, spkr_psnr(rec, gt, n), spkr_ssim(rec, gt, w, h), gt_path);
-    free(rec);
-    free(gt);
+    if (j->y4m) {
+        if (cli_out_write(&j->video, "FRAME\n", 6) != 0 || cli_out_write(&j->video, j->gray, n) != 0)
+            return cli_write_error(j->out, j->video.err);
+        return CLI_OK;
+    }
+    {
+        char file[4096];
+        if (cli_format_path(file, sizeof(file), j->out, (int)t) != 0) return cli_usage_error("-o: bad pattern '%s'", j->out);
+        /* never replace what the user gave us to read */
+        if (cli_same_file(file, j->in->is_stdin ? NULL : j->in->name))
+            return cli_usage_error("-o: %s is the spike file being read; not replaced", file);
+        if (j->gt_path && cli_same_file(file, j->gt_path))
+            return cli_usage_error("-o: %s is the ground truth; not replaced", file);
+        if (cli_write_png_atomic(file, j->gray, j->r.width, j->r.height, 1) != 0) return cli_write_error(file, errno);
+        if (j->range) j->written++;
+    }
     return CLI_OK;
+}
+
+/* Makes every wanted poll whose frames are all in. Returns nonzero when the
+   reading should stop (all done, or failed). */
+static int make_ready(job *j) {
+    while (j->status == CLI_OK && j->next <= j->to) {
+        spkr_result rr = spkr_recon_ready(&j->r, j->next);
+        if (rr == SPKR_ERROR_NOT_READY) return 0;
+        if (rr == SPKR_ERROR_OUT_OF_RANGE && j->r.end_poll >= 0 && j->next >= j->r.end_poll) {
+            j->status = cli_data_error("%s: poll %lld is beyond the last poll %lld of the stream", j->in->name,
+                                       (long long)j->to, (long long)j->r.end_poll - 1);
+            break;
+        }
+        if (rr == SPKR_OK) rr = spkr_recon_frame_gray(&j->r, j->next, j->gray);
+        if (rr != SPKR_OK) {
+            if (rr == SPKR_ERROR_CANCELLED && cli_interrupted()) j->status = cli_data_error("%s: interrupted", j->in->name);
+            else j->status = cli_data_error("%s: poll %lld: %s", j->in->name, (long long)j->next, spkr_result_string(rr));
+            break;
+        }
+        if (j->auto_rate && j->done == 0)
+            cli_note("reconstruct: automatic exposure: white = %.4f spikes per poll (estimated from the first frame's "
+                     "window; set --rate to fix it)", j->r.white_rate);
+        if (j->gt) report_quality(j, j->next); /* before writing, as a failed write may follow */
+        if ((j->status = write_frame(j, j->next)) != CLI_OK) break;
+        j->done++;
+        if (j->total > 1) {
+            double dt = cli_seconds() - j->t0;
+            cli_progress("reconstruct: %d / %d frames (%s, %.1f frames/s)", j->done, j->total,
+                         spkr_method_name(j->r.desc.method), dt > 0 ? j->done / dt : 0.0);
+        }
+        j->next += j->step;
+    }
+    return j->status != CLI_OK || j->next > j->to;
+}
+
+static int on_frame(void *user, const uint8_t *bits, int64_t index) {
+    job *j = (job *)user;
+    spkr_result rr;
+    (void)index;
+    if (cli_interrupted()) {
+        j->status = cli_data_error("%s: interrupted", j->in->name);
+        return 1;
+    }
+    if ((rr = spkr_recon_push(&j->r, bits)) != SPKR_OK) {
+        j->status = cli_data_error("%s: %s", j->in->name, spkr_result_string(rr));
+        return 1;
+    }
+    return make_ready(j);
+}
+
+/* The reconstructor's progress callback: lets a signal cancel a long frame. */
+static int cancel_on_signal(void *user, int done, int total) {
+    (void)user; (void)done; (void)total;
+    return cli_interrupted() != 0;
+}
+
+static int usage(void) {
+    cli_usage_error("usage: spikerecon reconstruct FILE|- [-W 400 -H 250 --flip vertical|none|rot180 --row-tags BITS "
+                    "--keep-whole-frames]\n"
+                    "         --at T -o OUT.png|OUT.y4m|- [--gt TRUTH.png]\n"
+                    "       | --from A --to B [--step S] -o frame_%%05d.png|OUT.y4m|- [--fps N]");
+    fputs(cli_recon_flags_help, stderr);
+    fputs("  --fps N           frame rate written in a .y4m header (25)\n", stderr);
+    return CLI_USAGE;
 }
 
 int cmd_reconstruct(int argc, char **argv) {
     cli_stream_options so;
-    cli_recon_options ro;
-    const char *path = NULL, *out = NULL, *gt = NULL;
-    int i, status = CLI_OK, at = -1, from = -1, to = -1, step = 1, t, done = 0, total;
-    double rate = 0.0;
-    spkr_stream s;
-    cli_reconstructor rec;
-    spkr_result rr;
-    float *light = NULL;
-    unsigned char *gray = NULL;
+    spkr_recon_desc rd;
+    cli_input in;
+    job j;
+    const char *path = NULL;
+    int i, status = CLI_OK, at = -1, from = -1, to = -1, step = 1, fps = 25, have_recon = 0;
+    int64_t first;
     size_t n;
+    spkr_result rr;
     cli_stream_options_default(&so);
-    memset(&ro, 0, sizeof(ro));
-    ro.method = CLI_METHOD_MAHTF;
+    cli_recon_desc_default(&rd);
+    memset(&j, 0, sizeof(j));
     for (i = 0; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         int ok = 1;
-        if (cli_parse_stream_option(argc, argv, &i, &so, &status) || cli_parse_recon_option(argc, argv, &i, &ro, &status)) {
+        if (cli_parse_stream_option(argc, argv, &i, &so, &status) || cli_parse_recon_option(argc, argv, &i, &rd, &status)) {
             if (status) return status;
             continue;
         }
         if ((!strcmp(a, "-o") || !strcmp(a, "--gt")) && !val) return cli_usage_error("%s needs a value", a);
-        if (!strcmp(a, "-o")) out = val;
-        else if (!strcmp(a, "--gt")) gt = val;
-        else if (!strcmp(a, "--at")) ok = cli_parse_int(a, val, 0, 1 << 24, &at);
-        else if (!strcmp(a, "--from")) ok = cli_parse_int(a, val, 0, 1 << 24, &from);
-        else if (!strcmp(a, "--to")) ok = cli_parse_int(a, val, 0, 1 << 24, &to);
-        else if (!strcmp(a, "--step")) ok = cli_parse_int(a, val, 1, 1 << 24, &step);
-        else if (!strcmp(a, "--rate")) ok = cli_parse_double(a, val, 1e-6, 1.0, &rate);
+        if (!strcmp(a, "-o")) j.out = val;
+        else if (!strcmp(a, "--gt")) j.gt_path = val;
+        else if (!strcmp(a, "--at")) ok = cli_parse_int(a, val, 0, 2147483647L, &at);
+        else if (!strcmp(a, "--from")) ok = cli_parse_int(a, val, 0, 2147483647L, &from);
+        else if (!strcmp(a, "--to")) ok = cli_parse_int(a, val, 0, 2147483647L, &to);
+        else if (!strcmp(a, "--step")) ok = cli_parse_int(a, val, 1, 2147483647L, &step);
+        else if (!strcmp(a, "--fps")) ok = cli_parse_int(a, val, 1, 1000000, &fps);
         else if (a[0] == '-' && a[1]) return cli_usage_error("reconstruct: unknown option '%s'", a);
         else {
             if (path) return cli_usage_error("reconstruct: one FILE only ('%s' and '%s')", path, a);
@@ -64,67 +168,102 @@ int cmd_reconstruct(int argc, char **argv) {
         if (!ok) return CLI_USAGE;
         i++;
     }
-    if (!path || !out || (at < 0 && (from < 0 || to < 0)) || (at >= 0 && (from >= 0 || to >= 0)))
-    {
-        cli_usage_error("usage: spikerecon reconstruct FILE [-W 400 -H 250 --flip vertical|none|rot180] [--rate R]\n"
-                        "         --at T -o OUT.png [--gt TRUTH.png] | --from A --to B [--step S] -o frame_%%05d.png");
-        fputs(cli_recon_flags_help, stderr);
-        return CLI_USAGE;
-    }
+    if (!path || !j.out || (at < 0 && (from < 0 || to < 0)) || (at >= 0 && (from >= 0 || to >= 0))) return usage();
+    j.range = at < 0;
     if (at >= 0) from = to = at;
     if (from > to) return cli_usage_error("reconstruct: --from %d is after --to %d", from, to);
-    if (at < 0) {
+    j.to_stdout = !strcmp(j.out, "-");
+    j.y4m = j.to_stdout || cli_has_suffix(j.out, ".y4m");
+    if (j.range && !j.y4m) {
         char probe[4096];
-        if (cli_format_path(probe, sizeof(probe), out, from) != 0 || !strchr(out, '%'))
-            return cli_usage_error("-o: a range needs a pattern with one %%d, like frame_%%05d.png ('%s')", out);
+        if (cli_format_path(probe, sizeof(probe), j.out, from) != 0 || !strchr(j.out, '%'))
+            return cli_usage_error("-o: a range needs a pattern with one %%d, like frame_%%05d.png ('%s')", j.out);
     }
-    if (gt && at < 0) return cli_usage_error("--gt compares one frame: use it with --at");
-    if ((status = cli_load_stream(path, &so.format, so.keep_whole_frames, &s)) != CLI_OK) return status;
-    if (to >= s.frames) {
-        status = cli_data_error("%s: poll %d is beyond the last poll %d of the stream", path, to, s.frames - 1);
-        spkr_stream_free(&s);
-        return status;
-    }
-    if (rate == 0.0) {
-        rate = spkr_auto_white_rate(&s);
-        fprintf(stderr, "reconstruct: automatic exposure: white = %.4f spikes per poll (set --rate to fix it)\n", rate);
-    }
-    if ((rr = cli_reconstructor_init(&rec, &s, &ro)) != SPKR_OK) {
-        status = rr == SPKR_ERROR_INVALID_ARGUMENT ? cli_usage_error("reconstruct: these options do not fit together (%s)",
-                                                                     spkr_result_string(rr))
-                                                   : cli_data_error("%s: %s", path, spkr_result_string(rr));
-        spkr_stream_free(&s);
-        return status;
-    }
-    n = (size_t)s.width * (size_t)s.height;
-    light = (float *)malloc(n * sizeof(float));
-    gray = (unsigned char *)malloc(n);
-    if (!light || !gray) status = cli_data_error("out of memory");
-    total = (to - from) / step + 1;
-/* an error message starts a line of its own, not the end of the progress line */
-#define END_PROGRESS() do { if (total > 1 && done > 0) fputc('\n', stderr); } while (0)
-    for (t = from; t <= to && status == CLI_OK; t += step) {
+    if (j.gt_path && j.range) return cli_usage_error("--gt compares one frame: use it with --at");
+    if (j.gt_path && j.to_stdout) return cli_usage_error("--gt prints to stdout: it cannot be used with -o - (the video goes there)");
+    if (!j.to_stdout && (j.y4m || !j.range)) { /* one output file: never one the user gave us to read */
         char file[4096];
-        spkr_result r = cli_reconstruct_frame(&rec, t, light);
-        if (r != SPKR_OK) { END_PROGRESS(); status = cli_data_error("%s: poll %d: %s", path, t, spkr_result_string(r)); break; }
-        spkr_rate_to_gray(light, n, (float)rate, gray);
-        if (gt && (status = report_quality(gt, gray, s.width, s.height, t)) != CLI_OK) break; /* before writing */
-        if (cli_format_path(file, sizeof(file), out, t) != 0) { END_PROGRESS(); status = cli_usage_error("-o: bad pattern '%s'", out); break; }
-        if (cli_write_png_atomic(file, gray, s.width, s.height, 1) != 0) { END_PROGRESS(); status = cli_data_error("%s: cannot write", file); break; }
-        done++;
-        if (total > 1) fprintf(stderr, "\rreconstruct: %d / %d frames (%s)", done, total, cli_method_name(ro.method));
+        if (j.y4m) snprintf(file, sizeof(file), "%s", j.out);
+        else if (cli_format_path(file, sizeof(file), j.out, from) != 0) return cli_usage_error("-o: bad pattern '%s'", j.out);
+        if (cli_same_file(file, path)) return cli_usage_error("-o: %s is the spike file being read; not replaced", file);
+        if (j.gt_path && cli_same_file(file, j.gt_path)) return cli_usage_error("-o: %s is the ground truth; not replaced", file);
     }
-    if (total > 1 && status == CLI_OK) fputc('\n', stderr);
-    if (status != CLI_OK && at < 0) { /* a failed range leaves no frames behind (as simulate does) */
-        int u;
-        char file[4096];
-        for (u = from; u < t; u += step)
-            if (cli_format_path(file, sizeof(file), out, u) == 0) remove(file);
+    j.from = from;
+    j.to = to;
+    j.step = step;
+    j.next = from;
+    j.total = (to - from) / step + 1;
+    j.auto_rate = rd.white_rate == 0.0f;
+
+    /* the input: for a regular file, its size and the polls wanted are checked before any output */
+    if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;
+    j.in = &in;
+    if (in.regular && to >= in.frames) {
+        status = cli_data_error("%s: poll %d is beyond the last poll %lld of the stream", in.name, to, (long long)in.frames - 1);
+        goto done;
     }
-#undef END_PROGRESS
-    cli_reconstructor_free(&rec);
-    free(light);
-    free(gray);
-    spkr_stream_free(&s);
+    n = (size_t)so.format.width * (size_t)so.format.height;
+    if (j.gt_path) {
+        char err[512];
+        int gw, gh;
+        if (!(j.gt = cli_load_gray(j.gt_path, &gw, &gh, err, sizeof(err)))) { status = cli_data_error("%s", err); goto done; }
+        if (gw != so.format.width || gh != so.format.height) {
+            status = cli_data_error("%s: ground truth is %dx%d, the stream %dx%d", j.gt_path, gw, gh, so.format.width,
+                                    so.format.height);
+            goto done;
+        }
+    }
+    j.gray = (uint8_t *)malloc(n);
+    j.recf = (float *)malloc(n * sizeof(float));
+    if (!j.gray || !j.recf) { status = cli_data_error("%s: out of memory", in.name); goto done; }
+
+    rd.width = so.format.width;
+    rd.height = so.format.height;
+    rd.progress = cancel_on_signal;
+    if ((rr = spkr_recon_init(&j.r, &rd)) != SPKR_OK) { status = cli_recon_error("reconstruct", rr); goto done; }
+    have_recon = 1;
+    first = from - j.r.history > 0 ? from - j.r.history : 0; /* the first frame poll `from` reads */
+    if ((rr = spkr_recon_start_at(&j.r, first)) != SPKR_OK) { status = cli_recon_error("reconstruct", rr); goto done; }
+
+    if (j.y4m) {
+        char head[128];
+        int len = snprintf(head, sizeof(head), "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 Cmono\n", so.format.width, so.format.height, fps);
+        if (j.to_stdout) {
+            if (fwrite(head, 1, (size_t)len, stdout) != (size_t)len) { status = cli_data_error("stdout: cannot write: %s", strerror(errno)); goto done; }
+        } else if (cli_out_open(&j.video, j.out) != 0 || cli_out_write(&j.video, head, (size_t)len) != 0) {
+            status = cli_write_error(j.out, j.video.f ? j.video.err : errno);
+            goto done;
+        }
+    }
+
+    j.t0 = cli_seconds();
+    status = cli_input_stream(&in, first, on_frame, &j);
+    if (status == CLI_OK) status = j.status;
+    if (status == CLI_OK && j.next <= j.to) { /* the data ended: its last polls become ready */
+        spkr_recon_finish(&j.r);
+        make_ready(&j);
+        status = j.status;
+        if (status == CLI_OK && j.next <= j.to) /* cannot happen: finish makes every poll of the stream ready */
+            status = cli_data_error("%s: poll %lld could not be reconstructed", in.name, (long long)j.next);
+    }
+    if (status == CLI_OK && j.to_stdout && (fflush(stdout) != 0 || ferror(stdout)))
+        status = cli_data_error("stdout: cannot write: %s", strerror(errno ? errno : EIO));
+    if (status == CLI_OK && j.y4m && !j.to_stdout && cli_out_commit(&j.video) != 0) status = cli_write_error(j.out, errno);
+
+done:
+    cli_progress_end();
+    if (status != CLI_OK) { /* leave nothing behind: the video's temporary, the frames of the range */
+        int64_t u;
+        if (j.y4m && !j.to_stdout) cli_out_abort(&j.video);
+        for (u = 0; u < j.written; u++) {
+            char file[4096];
+            if (cli_format_path(file, sizeof(file), j.out, (int)(j.from + u * j.step)) == 0) remove(file);
+        }
+    }
+    if (have_recon) spkr_recon_free(&j.r);
+    cli_input_close(&in);
+    free(j.gt);
+    free(j.recf);
+    free(j.gray);
     return status;
 }

@@ -1,6 +1,11 @@
 /* cmd_simulate.c - `spikerecon simulate IMAGE -o OUT.dat`: spikes of a still
-   image moved under a simulated sensor, with optional ground-truth frames. */
+   image moved under a simulated sensor, with optional ground-truth frames.
+   Frames are written as they are made (OUT.dat.tmp, renamed at the end), so
+   memory does not grow with --frames. */
+#define _POSIX_C_SOURCE 200809L
+#define _FILE_OFFSET_BITS 64
 #include "cli.h"
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -8,31 +13,34 @@
 
 #define SIM_MAX_GT 256
 
-static int write_ground_truth(const spkr_sim *sim, const char *prefix, const int *polls, int count, char *written, size_t wsize) {
+static int gt_path(char *out, size_t size, const char *prefix, int poll) {
+    int n = snprintf(out, size, "%s%d.png", prefix, poll);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
+
+/* Writes the ground truth of each poll; *written counts the files made (the
+   first *written entries of polls), for clean-up on a later failure. */
+static int write_ground_truth(const spkr_sim *sim, const char *prefix, const int *polls, int count, int *written) {
     size_t n = (size_t)sim->width * (size_t)sim->height, k;
     float *gt = (float *)malloc(n * sizeof(float));
     unsigned char *g8 = (unsigned char *)malloc(n);
     int i, status = CLI_OK;
-    size_t used = 0;
-    written[0] = 0;
+    spkr_result r;
+    *written = 0;
     if (!gt || !g8) status = cli_data_error("simulate: out of memory");
     for (i = 0; i < count && status == CLI_OK; i++) {
         char path[4096];
-        if (snprintf(path, sizeof(path), "%s%d.png", prefix, polls[i]) >= (int)sizeof(path)) {
-            status = cli_usage_error("--gt-prefix: path too long");
+        if (gt_path(path, sizeof(path), prefix, polls[i]) != 0) { status = cli_usage_error("--gt-prefix: path too long"); break; }
+        if ((r = spkr_sim_ground_truth(sim, polls[i], gt)) != SPKR_OK) {
+            status = cli_data_error("simulate: ground truth of poll %d: %s", polls[i], spkr_result_string(r));
             break;
         }
-        spkr_sim_ground_truth(sim, polls[i], gt);
         for (k = 0; k < n; k++) g8[k] = (unsigned char)(gt[k] + 0.5f);
         if (cli_write_png_atomic(path, g8, sim->width, sim->height, 1) != 0) {
-            status = cli_data_error("%s: cannot write ground truth", path);
+            status = cli_data_error("%s: cannot write ground truth: %s", path, strerror(errno));
             break;
         }
-        if (used + strlen(path) + 2 < wsize) { /* remember for clean-up on a later failure */
-            memcpy(written + used, path, strlen(path) + 1);
-            used += strlen(path) + 1;
-            written[used] = 0;
-        }
+        (*written)++;
     }
     free(gt);
     free(g8);
@@ -44,23 +52,25 @@ int cmd_simulate(int argc, char **argv) {
     spkr_sim_desc d;
     spkr_image im;
     spkr_sim sim;
-    spkr_stream s;
     spkr_format fmt;
     spkr_result r;
-    int frames = 100, i, status = CLI_OK, gt_polls[SIM_MAX_GT], gt_count = 0, w = 0, h = 0, t;
+    cli_out o;
+    int frames = 100, i, status = CLI_OK, gt_polls[SIM_MAX_GT], gt_count = 0, gt_written = 0, w = 0, h = 0, t, opened = 0;
     double v;
     char err[512];
-    static char written[65536];
     float *pixels;
+    uint8_t *upright = NULL, *stored = NULL;
+    size_t stored_bytes = 0;
     memset(&d, 0, sizeof(d));
     memset(&fmt, 0, sizeof(fmt));
+    memset(&o, 0, sizeof(o));
     fmt.orientation = SPKR_ORIENT_FLIP_VERTICAL;
     for (i = 0; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         int ok = 1, takes = 1;
         if ((!strcmp(a, "-o") || !strcmp(a, "--gt-prefix")) && !val) return cli_usage_error("%s needs a value", a);
         if (!strcmp(a, "-o")) out = val;
-        else if (!strcmp(a, "--frames")) ok = cli_parse_int(a, val, 1, 1 << 24, &frames);
+        else if (!strcmp(a, "--frames")) ok = cli_parse_int(a, val, 1, 2147483647L, &frames);
         else if (!strcmp(a, "-W")) ok = cli_parse_int(a, val, 1, 16384, &d.width);
         else if (!strcmp(a, "-H")) ok = cli_parse_int(a, val, 1, 16384, &d.height);
         else if (!strcmp(a, "--vx")) ok = cli_parse_double(a, val, -1e4, 1e4, &d.motion.vx);
@@ -91,6 +101,13 @@ int cmd_simulate(int argc, char **argv) {
                                "--zoom REL --rate R --photons P --dark D --seed S --gt-at LIST --gt-prefix P]");
     for (i = 0; i < gt_count; i++)
         if (gt_polls[i] >= frames) return cli_usage_error("--gt-at: poll %d is not below --frames %d", gt_polls[i], frames);
+    /* nothing the user gave is replaced: not the image, not the output by a ground truth */
+    if (cli_same_file(out, image)) return cli_usage_error("-o: %s is the input image; not replaced", out);
+    for (i = 0; i < gt_count; i++) {
+        char p[4096];
+        if (gt_path(p, sizeof(p), gt_prefix, gt_polls[i]) != 0) return cli_usage_error("--gt-prefix: path too long");
+        if (cli_same_file(p, image)) return cli_usage_error("--gt-prefix: %s is the input image; not replaced", p);
+    }
     pixels = cli_load_gray(image, &w, &h, err, sizeof(err));
     if (!pixels) return cli_data_error("%s", err);
     im.width = w; im.height = h; im.pixels = pixels;
@@ -105,26 +122,45 @@ int cmd_simulate(int argc, char **argv) {
     }
     r = spkr_sim_init(&sim, &d);
     if (r != SPKR_OK) { free(pixels); return cli_usage_error("simulate: %s", spkr_result_string(r)); }
-    r = spkr_stream_init(&s, sim.width, sim.height, NULL);
-    if (r == SPKR_OK) r = spkr_stream_reserve(&s, frames);
-    for (t = 0; t < frames && r == SPKR_OK; t++) {
-        r = spkr_sim_step(&sim, s.bits + (size_t)t * s.frame_bytes);
-        s.frames += r == SPKR_OK;
-        if (frames >= 1000 && t % 1000 == 999) fprintf(stderr, "\rsimulate: %d / %d polls", t + 1, frames);
+    fmt.width = sim.width;
+    fmt.height = sim.height;
+    if ((r = spkr_format_frame_bytes(&fmt, &stored_bytes)) != SPKR_OK) {
+        status = cli_usage_error("simulate: %dx%d: %s", sim.width, sim.height, spkr_result_string(r));
+        goto done;
     }
-    if (frames >= 1000) fputc('\n', stderr);
-    if (r != SPKR_OK) status = cli_data_error("simulate: %s", spkr_result_string(r));
-    if (status == CLI_OK) status = write_ground_truth(&sim, gt_prefix, gt_polls, gt_count, written, sizeof(written));
-    if (status == CLI_OK && (r = spkr_encode_file(out, &s, &fmt, 0, -1)) != SPKR_OK)
-        status = cli_data_error("%s: cannot write: %s", out, spkr_result_string(r));
+    upright = (uint8_t *)malloc(((size_t)sim.width * (size_t)sim.height + 7u) / 8u);
+    stored = (uint8_t *)malloc(stored_bytes);
+    if (!upright || !stored) { status = cli_data_error("simulate: out of memory"); goto done; }
+    if (cli_out_open(&o, out) != 0) { status = cli_write_error(out, errno); goto done; }
+    opened = 1;
+    /* the ground truth first: a bad --gt-prefix fails before the long part */
+    if ((status = write_ground_truth(&sim, gt_prefix, gt_polls, gt_count, &gt_written)) != CLI_OK) goto done;
+    for (t = 0; t < frames && status == CLI_OK; t++) {
+        if (cli_interrupted()) { status = cli_data_error("simulate: interrupted"); break; }
+        if ((r = spkr_sim_step(&sim, upright)) != SPKR_OK || (r = spkr_encode_frame(&fmt, upright, stored)) != SPKR_OK) {
+            status = cli_data_error("simulate: poll %d: %s", t, spkr_result_string(r));
+            break;
+        }
+        if (cli_out_write(&o, stored, stored_bytes) != 0) { status = cli_write_error(out, o.err); break; }
+        if (frames >= 1000 && (t % 1000 == 999 || t == frames - 1)) cli_progress("simulate: %d / %d polls", t + 1, frames);
+    }
+    cli_progress_end();
+    if (status == CLI_OK) {
+        opened = 0;
+        if (cli_out_commit(&o) != 0) status = cli_write_error(out, errno);
+    }
+    if (status == CLI_OK) cli_note("simulate: wrote %s: %d frames of %dx%d", out, frames, sim.width, sim.height);
+done:
     if (status != CLI_OK) { /* leave nothing half done behind */
-        const char *p;
-        for (p = written; *p; p += strlen(p) + 1) remove(p);
-    } else {
-        fprintf(stderr, "simulate: wrote %s: %d frames of %dx%d\n", out, s.frames, s.width, s.height);
+        if (opened) cli_out_abort(&o);
+        for (i = 0; i < gt_written; i++) {
+            char p[4096];
+            if (gt_path(p, sizeof(p), gt_prefix, gt_polls[i]) == 0) remove(p);
+        }
     }
-    spkr_stream_free(&s);
     spkr_sim_free(&sim);
+    free(upright);
+    free(stored);
     free(pixels);
     return status;
 }

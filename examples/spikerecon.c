@@ -13,9 +13,11 @@ int cmd_demo(int argc, char **argv);
 typedef struct command { const char *name; int (*run)(int argc, char **argv); const char *usage; } command;
 
 static const command commands[] = {
-    {"info", cmd_info, "info FILE [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS]"},
+    {"info", cmd_info, "info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] [--keep-whole-frames]"},
     {"simulate", cmd_simulate, "simulate IMAGE -o OUT.dat [--frames N --vx --vy --rot --zoom --rate --photons --dark --seed --gt-at LIST --gt-prefix P]"},
-    {"reconstruct", cmd_reconstruct, "reconstruct FILE [--method mahtf|stf|ltf|tfi|tfp] [--preset P] [--window L] [--rate R] --at T -o OUT.png  (or --from A --to B --step S -o frame_%05d.png)"},
+    {"reconstruct", cmd_reconstruct, "reconstruct FILE|- [--method mahtf|stf|ltf|tfi|tfp] [--preset P] [--window L] [--rate R] [--workers N]\n"
+     "              --at T -o OUT.png|OUT.y4m|- [--gt TRUTH.png]  (or --from A --to B [--step S] -o frame_%05d.png|OUT.y4m|- [--fps N])\n"
+     "              (`spikerecon reconstruct` alone lists every reconstruction flag)"},
     {"flow", cmd_flow, "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"},
     {"demo", cmd_demo, "demo [-o demo.png]: simulate a moving built-in scene, reconstruct it, compare"},
 };
@@ -24,6 +26,7 @@ static void usage(FILE *f) {
     size_t i;
     fprintf(f, "spikerecon %s - spike camera reconstruction\nusage:\n", spkr_version());
     for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++) fprintf(f, "  spikerecon %s\n", commands[i].usage);
+    fprintf(f, "FILE - reads the spike stream from stdin; -o - writes a y4m video to stdout\n");
     fprintf(f, "exit status: 0 success, 1 bad usage, 2 bad input data\n");
 }
 
@@ -33,7 +36,13 @@ int main(int argc, char **argv) {
     if (!strcmp(argv[1], "help") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) { usage(stdout); return CLI_OK; }
     if (!strcmp(argv[1], "--version")) { printf("spikerecon %s\n", spkr_version()); return CLI_OK; }
     for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++)
-        if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc - 2, argv + 2);
+        if (!strcmp(argv[1], commands[i].name)) {
+            int status;
+            cli_catch_signals(); /* a command stopped by a signal removes what it wrote, then dies of it */
+            status = commands[i].run(argc - 2, argv + 2);
+            cli_reraise();
+            return status;
+        }
     fprintf(stderr, "spikerecon: unknown command '%s'\n", argv[1]);
     usage(stderr);
     return CLI_USAGE;

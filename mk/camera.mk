@@ -32,4 +32,12 @@ camera-check: $(BUILD)/camera_capture $(BUILD)/camera_rawgen
 	$(BUILD)/camera_rawgen $(BUILD)/camera_raw.bin 5
 	$(BUILD)/camera_capture --file $(BUILD)/camera_raw.bin 5 $(BUILD)/camera_out.dat
 	@test "$$(wc -c < $(BUILD)/camera_out.dat)" -eq 62500 || { echo "camera_out.dat: want 5 frames of 12500 bytes"; exit 1; }
+	@# live: the framer feeds the reconstructor; 60 polls, every 10th as a frame of a 400x250 gray video
+	$(BUILD)/camera_rawgen $(BUILD)/camera_raw60.bin 60
+	$(BUILD)/camera_capture --file $(BUILD)/camera_raw60.bin 60 - --live $(BUILD)/camera_live.y4m --every 10 --method mahtf --rate 0.6
+	@test "$$(wc -c < $(BUILD)/camera_live.y4m)" -eq $$((40 + 6 * (6 + 100000))) || { echo "camera_live.y4m: want the header and 6 frames"; exit 1; }
+	@head -n 1 $(BUILD)/camera_live.y4m | grep -q '^YUV4MPEG2 W400 H250 F25:1 Ip A1:1 Cmono$$' || { echo "camera_live.y4m: bad header"; exit 1; }
+	@status=0; $(BUILD)/camera_capture --file $(BUILD)/camera_raw60.bin 61 - --live $(BUILD)/camera_short.y4m || status=$$?; \
+	  if [ $$status -ne 2 ] || [ -e $(BUILD)/camera_short.y4m ] || [ -e $(BUILD)/camera_short.y4m.tmp ]; then \
+	    echo "a short capture must fail (status $$status, want 2) and leave no video"; exit 1; fi
 	@echo "camera-check: ok"

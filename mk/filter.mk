@@ -2,7 +2,7 @@
 .PHONY: bench-mahtf golden
 
 # make bench-mahtf DATA=../shared/data [BENCH_ARGS="--methods mahtf,tfp41 --reps 3"]
-$(BUILD)/bench_mahtf: bench/bench_mahtf.c $(HDR) $(BUILD)/stb_impl.o
+$(BUILD)/bench_mahtf: bench/bench_mahtf.c bench/bench_util.h $(HDR) $(BUILD)/stb_impl.o
 	$(CC) $(ALL_CFLAGS) $(STB_INC) bench/bench_mahtf.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
 bench-mahtf: $(BUILD)/bench_mahtf

@@ -4,7 +4,7 @@
 #   make fuzz-smoke            every harness FUZZ_SMOKE_SECONDS, then the corpus replay
 #   make fuzz-replay           the committed corpus through gcc-built replay mains (ASan/UBSan)
 #   make sanitize              the test runner and CLI tests under ASan/UBSan
-#   make valgrind              memcheck of build/spikerecon: info, simulate, reconstruct
+#   make valgrind              memcheck of build/spikerecon: info, simulate, reconstruct (files and stdin)
 
 FUZZ_HARNESSES    = decode push rowtag recon flo framer
 FUZZ_CC          ?= clang
@@ -84,9 +84,11 @@ sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon
 # --- valgrind memcheck of the command-line tool ----------------------------
 # A 16x16 gray gradient as a binary PGM (stb_image reads PNM), simulated for
 # 60 polls, then described and reconstructed (TFI, TFP, multi-cycle TFI with a
-# ground truth, a range, MAHTF one poll and a range); flow between two
-# reconstructions; a noisy moving simulation with ground truth; and four
-# error paths, which must exit 2 without a valgrind error or leak.
+# ground truth, a range, MAHTF one poll and a range; a MAHTF range through
+# stdin with two workers, a y4m video to a file and to stdout, info through
+# stdin); flow between two reconstructions; a noisy moving simulation with
+# ground truth; and six error paths (two through stdin: a truncated stream
+# and a video past the end), which must exit 2 without a valgrind error or leak.
 VG_DIR = $(BUILD)/valgrind
 valgrind: $(BUILD)/spikerecon
 	@mkdir -p $(VG_DIR)
@@ -100,12 +102,20 @@ valgrind: $(BUILD)/spikerecon
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfp --from 0 --to 50 --step 10 -o $(VG_DIR)/f%02d.png
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method mahtf --at 30 -o $(VG_DIR)/mahtf.png
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method mahtf --preset fast --from 20 --to 40 --step 10 -o $(VG_DIR)/m%02d.png
+	@# streaming: a range through stdin (read and discard, then the reconstructor), a y4m video, info through stdin
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct - -W 16 -H 16 --method mahtf --workers 2 --from 25 --to 35 --step 5 -o $(VG_DIR)/p%02d.png < $(VG_DIR)/s.dat
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfi --rate 0.6 --from 0 --to 59 -o $(VG_DIR)/v.y4m
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct - -W 16 -H 16 --method stf --from 50 --to 59 -o - < $(VG_DIR)/s.dat > $(VG_DIR)/v2.y4m
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon info - -W 16 -H 16 < $(VG_DIR)/s.dat
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon flow $(VG_DIR)/tfi.png $(VG_DIR)/tfp.png -o $(VG_DIR)/f.flo --vis $(VG_DIR)/f.png
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/n.dat --frames 20 --photons 5 --dark 0.1 --hot 0.1 --vx 0.3 --rot 2 --gt-at 1,2 --gt-prefix $(VG_DIR)/gt_
 	@# error paths: status 2 from the tool, 99 would be a valgrind error
 	head -c 100 $(VG_DIR)/s.dat > $(VG_DIR)/cut.dat
 	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon info $(VG_DIR)/cut.dat -W 16 -H 16; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon reconstruct - -W 16 -H 16 --method tfp --from 0 --to 2 -o $(VG_DIR)/c%d.png < $(VG_DIR)/cut.dat; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon reconstruct - -W 16 -H 16 --method tfp --from 40 --to 70 -o $(VG_DIR)/e.y4m < $(VG_DIR)/s.dat; test $$? -eq 2
 	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --at 5 -o $(VG_DIR)/no/x.png; test $$? -eq 2
 	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/no/s.dat --gt-at 1,2 --gt-prefix $(VG_DIR)/gt2_; test $$? -eq 2
 	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon simulate $(VG_DIR)/missing.pgm -o $(VG_DIR)/m.dat; test $$? -eq 2
+	test -z "$$(ls $(VG_DIR) | grep -E '^(c[0-9]+\.png|e\.y4m|.*\.tmp)$$')" || { echo "valgrind: a failed run left files behind"; exit 1; }
 	@echo "valgrind: no errors, no leaks"

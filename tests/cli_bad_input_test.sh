@@ -48,6 +48,8 @@ mkdir "$T/dir.dat" "$T/r0"
 echo "not an image" > "$T/bad.png"
 : > "$T/empty.png"
 head -c 16777217 /dev/zero > "$T/huge.dat"
+cp "$S" "$T/s.orig"; cp "$T/img.pgm" "$T/img.orig"
+echo "mine" > "$T/taken.png.tmp"
 
 # --- bad usage (status 1) ---------------------------------------------------
 row U01 1 "usage:" -- "$TOOL"
@@ -84,7 +86,7 @@ row U30 1 "usage: spikerecon reconstruct FILE" -- "$TOOL" reconstruct "$S" -W 16
 row U31 1 "--method: 'magic' is not one of" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method magic --at 1 -o "$T/u.png"
 row U32 1 "--window: '0' is not a whole number in [1, 65535]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --window 0 --at 1 -o "$T/u.png"
 row U33 1 "--tfi-m: '0' is not a whole number in [1, 64]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method tfi --tfi-m 0 --at 1 -o "$T/u.png"
-row U34 1 "--search: '0' is not a whole number in [1, 65535]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method tfi --search 0 --at 1 -o "$T/u.png"
+row U34 1 "--search: '0' is not a whole number in [1, 32767]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --method tfi --search 0 --at 1 -o "$T/u.png"
 row U35 1 "--rate: '0' is not a number in [1e-06, 1]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --rate 0 --at 1 -o "$T/u.png"
 row U36 1 "--at: '-1' is not a whole number" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at -1 -o "$T/u.png"
 row U37 1 "--step: '0' is not a whole number" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 --step 0 -o "$T/u%d.png"
@@ -100,7 +102,15 @@ row U52 1 "--prelim: 'raw' is not a valid choice" -- "$TOOL" reconstruct "$S" -W
 row U53 1 "--ridge: '0' is not a number in [1e-06, 1e+06]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ridge 0
 row U54 1 "--ltf-radius: '9' is not a whole number in [1, 8]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ltf-radius 9
 row U55 1 "--local-window: '2' is not a whole number in [3, 255]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --local-window 2
-absent U29-43 "$T/u.png" "$T/u1.png" "$T/u%s.png"
+row U56 1 "--gt prints to stdout: it cannot be used with -o -" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o - --gt "$T/img.pgm"
+row U57 1 "--workers: '65' is not a whole number in [0, 64]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --workers 65
+row U58 1 "--fps: '0' is not a whole number in [1, 1000000]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.y4m" --fps 0
+row U59 1 "s.dat is the spike file being read; not replaced" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$S"
+row U60 1 "img.pgm is the ground truth; not replaced" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/img.pgm" --gt "$T/img.pgm"
+row U61 1 "img.pgm is the input image; not replaced" -- "$TOOL" simulate "$T/img.pgm" -o "$T/img.pgm"
+row U62 1 "--search: '32768' is not a whole number in [1, 32767]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --search 32768
+cmp -s "$S" "$T/s.orig" && cmp -s "$T/img.pgm" "$T/img.orig" && pass=$((pass+1)) || { fail=$((fail+1)); echo "FAIL U59-61: an input was replaced"; }
+absent U29-62 "$T/u.png" "$T/u1.png" "$T/u%s.png" "$T/u.y4m"
 
 # --- bad data (status 2) ----------------------------------------------------
 row D01 2 "nothing.dat: cannot read: No such file or directory" -- "$TOOL" info "$T/nothing.dat" -W 16 -H 16
@@ -110,7 +120,6 @@ row D04 2 "short.dat: 20 bytes is less than one 32-byte frame" -- "$TOOL" info "
 row D05 2 "cut.dat: size is not a whole number of 32-byte frames (16x16): 3 whole frames and 4 bytes left over" -- "$TOOL" info "$T/cut.dat" -W 16 -H 16
 row D06 2 "short.dat: no frames" -- "$TOOL" info "$T/short.dat" -W 16 -H 16 --keep-whole-frames
 row D07 2 "s.dat: 1600 bytes is less than one 12500-byte frame of 400x250 (wrong -W/-H?)" -- "$TOOL" info "$S"
-row D08 2 "huge.dat: too big" -- "$TOOL" info "$T/huge.dat" -W 8 -H 1
 row D09 2 "poll 50 is beyond the last poll 49" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 50 -o "$T/d.png"
 row D10 2 "poll 60 is beyond the last poll 49" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 40 --to 60 -o "$T/d%d.png"
 row D11 2 "cut.dat: size is not a whole number" -- "$TOOL" reconstruct "$T/cut.dat" -W 16 -H 16 --at 1 -o "$T/d.png"
@@ -119,7 +128,23 @@ row D13 2 "dir.dat: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1
 row D14 2 "nope.png: cannot read image" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/d.png" --gt "$T/nope.png"
 row D15 2 "odd.pgm: ground truth is 3x3, the stream 16x16" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/d.png" --gt "$T/odd.pgm"
 row D16 2 "r1/x.png: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 0 --to 1 -o "$T/r%d/x.png"
-absent D09-16 "$T/d.png" "$T/d40.png" "$T/nodir" "$T/r0/x.png"
+row D31 2 "stdin: no frames" -- "$TOOL" info - -W 16 -H 16 <"$T/empty.dat"
+row D32 2 "stdin: 20 bytes is less than one 32-byte frame" -- "$TOOL" info - -W 16 -H 16 <"$T/short.dat"
+row D33 2 "stdin: size is not a whole number of 32-byte frames (16x16): 3 whole frames and 4 bytes left over" -- "$TOOL" info - -W 16 -H 16 <"$T/cut.dat"
+row D34 2 "stdin: size is not a whole number of 32-byte frames" -- "$TOOL" reconstruct - -W 16 -H 16 --at 1 -o "$T/d.png" <"$T/cut.dat"
+row D35 2 "stdin: poll 60 is beyond the last poll 49" -- "$TOOL" reconstruct - -W 16 -H 16 --method tfp --from 40 --to 60 -o "$T/d%d.png" <"$S"
+row D36 2 "stdin: poll 60 is beyond the last poll 49" -- "$TOOL" reconstruct - -W 16 -H 16 --method tfp --from 40 --to 60 -o "$T/d.y4m" <"$S"
+row D37 2 "nodir/d.y4m: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/nodir/d.y4m"
+row D38 2 "taken.png.tmp exists" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/taken.png"
+[ "$(cat "$T/taken.png.tmp")" = "mine" ] && [ ! -e "$T/taken.png" ] && pass=$((pass+1)) || { fail=$((fail+1)); echo "FAIL D38: taken.png.tmp replaced, or taken.png written"; }
+rm -f "$T/taken.png.tmp"
+if [ -c /dev/full ]; then
+    row D39 2 "stdout: cannot write: No space left on device" -- sh -c "'$TOOL' reconstruct '$S' -W 16 -H 16 --method tfp --from 1 --to 3 -o - >/dev/full"
+else ids="$ids D39"; echo "cli bad inputs: no /dev/full here, D39 not run"; fi
+# formerly D08: more than 2^24 (SPKR_MAX_FRAMES) frames is no longer an error; info streams them
+"$TOOL" info "$T/huge.dat" -W 8 -H 1 >"$T/out" 2>"$T/err" && grep -qF "16777217 frames" "$T/out" && pass=$((pass+1)) ||
+    { fail=$((fail+1)); echo "FAIL: info of huge.dat (2^24 + 1 frames) did not give 16777217 frames"; cat "$T/err"; }
+absent D09-39 "$T/d.png" "$T/d40.png" "$T/d49.png" "$T/d.y4m" "$T/nodir" "$T/r0/x.png"
 row D17 2 "nope.png: cannot read image (Unable to open file)" -- "$TOOL" simulate "$T/nope.png" -o "$T/d.dat"
 row D18 2 "bad.png: cannot read image" -- "$TOOL" simulate "$T/bad.png" -o "$T/d.dat"
 row D19 2 "empty.png: cannot read image" -- "$TOOL" simulate "$T/empty.png" -o "$T/d.dat"
