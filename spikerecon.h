@@ -2538,9 +2538,17 @@ static void spkr__tfi_polls(const spkr__frames *f, int64_t t, int search, int64_
     spkr__clip_polls(f, lo, hi);
 }
 
+/* Stores code c of pixel k into codes of code_bytes (1, 2 or 4) bytes each. */
+static void spkr__put_code(void *codes, int code_bytes, size_t k, uint32_t c) {
+    if (code_bytes == 1) ((uint8_t *)codes)[k] = (uint8_t)c;
+    else if (code_bytes == 2) ((uint16_t *)codes)[k] = (uint16_t)c;
+    else ((uint32_t *)codes)[k] = c;
+}
 /* The codes of the state at poll t for pixels [k0, k1) (spkr__tfi_code_rate
-   turns them into rates); spkr__tfi_prepare_ends(t) first. */
-static void spkr__tfi_codes(const spkr__tfi *s, const spkr__frames *f, int64_t t, size_t k0, size_t k1, uint32_t *codes) {
+   turns them into rates) into codes of code_bytes bytes each, which must be
+   enough for s->codes values; spkr__tfi_prepare_ends(t) first. */
+static void spkr__tfi_codes(const spkr__tfi *s, const spkr__frames *f, int64_t t, size_t k0, size_t k1, void *codes,
+                            int code_bytes) {
     size_t n = s->n, k;
     int R = s->R, S = s->search, stride = 2 * S - 1;
     int32_t lo = spkr__tfi_at(s, t - S);
@@ -2549,17 +2557,17 @@ static void spkr__tfi_codes(const spkr__tfi *s, const spkr__frames *f, int64_t t
         for (k = k0; k < k1; k++) {
             int b = s->before[k] >= lo, a = s->n_after[k];
             int d = s->after[k] - s->before[k];
-            codes[k] = (uint32_t)(a & b ? 1 + d : a | b);
+            spkr__put_code(codes, code_bytes, k, (uint32_t)(a & b ? 1 + d : a | b));
         }
     } else {
         for (k = k0; k < k1; k++) {
             int b = 0, a = s->n_after[k], c, first, last;
             while (b < R && s->before[(size_t)b * n + k] >= lo) b++;
             c = a + b;
-            if (c < 2) { codes[k] = (uint32_t)c; continue; }
+            if (c < 2) { spkr__put_code(codes, code_bytes, k, (uint32_t)c); continue; }
             first = b ? s->before[(size_t)(b - 1) * n + k] : s->after[k];
             last = a ? s->after[(size_t)(a - 1) * n + k] : s->before[k];
-            codes[k] = (uint32_t)(2 + (c - 2) * stride + (last - first - 1));
+            spkr__put_code(codes, code_bytes, k, (uint32_t)(2 + (c - 2) * stride + (last - first - 1)));
         }
     }
     if (cut_before || cut_after) { /* the stream ends: a short side is not a long interval */
@@ -2567,7 +2575,7 @@ static void spkr__tfi_codes(const spkr__tfi *s, const spkr__frames *f, int64_t t
             int b = 0;
             while (b < R && s->before[(size_t)b * n + k] >= lo) b++;
             if ((cut_before && b < R) || (cut_after && s->n_after[k] < R))
-                codes[k] = (uint32_t)s->censor + s->window.counts[k];
+                spkr__put_code(codes, code_bytes, k, (uint32_t)s->censor + s->window.counts[k]);
         }
     }
 }
@@ -2612,8 +2620,8 @@ typedef struct spkr__tfi_task {
     spkr__tfi *s;
     const spkr__frames *f;
     int64_t from, to;
-    int fill, items;
-    uint32_t *codes;
+    int fill, items, code_bytes;
+    void *codes;
 } spkr__tfi_task;
 static void spkr__tfi_task_run(void *ctx, int item, int worker) {
     spkr__tfi_task *c = (spkr__tfi_task *)ctx;
@@ -2624,15 +2632,16 @@ static void spkr__tfi_task_run(void *ctx, int item, int worker) {
     (void)worker;
     if (c->fill) spkr__tfi_fill(s, c->f, c->to, w0, w1);
     else for (q = c->from; q < c->to; q++) spkr__tfi_step(s, c->f, q, w0, w1);
-    spkr__tfi_codes(s, c->f, c->to, 64u * w0, k1, c->codes);
+    spkr__tfi_codes(s, c->f, c->to, 64u * w0, k1, c->codes, c->code_bytes);
 }
-static void spkr__tfi_advance(spkr__tfi *s, const spkr__frames *f, int64_t p, uint32_t *codes, spkr__pool *pool) {
+static void spkr__tfi_advance(spkr__tfi *s, const spkr__frames *f, int64_t p, void *codes, int code_bytes, spkr__pool *pool) {
     spkr__tfi_task task;
     task.s = s;
     task.f = f;
     task.from = s->t;
     task.to = p;
     task.codes = codes;
+    task.code_bytes = code_bytes;
     task.fill = s->t == INT64_MIN || s->t > p || p - s->t > 2 * (int64_t)s->search || s->t < f->first;
     if (task.fill) s->base = p - s->search - 1;
     else spkr__tfi_rebase(s, p);
@@ -2683,7 +2692,7 @@ SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, cons
             spkr__tfi_rebase(&st, t);
         }
         spkr__tfi_prepare_ends(&st, &f, t);
-        spkr__tfi_codes(&st, &f, t, 0, n, codes);
+        spkr__tfi_codes(&st, &f, t, 0, n, codes, 4);
         if (entries) {
             spkr__tfi_table(&st, &f, t, table, entries);
             for (k = 0; k < n; k++) out[k] = table[codes[k]];
@@ -2759,11 +2768,14 @@ struct spkr__flow_ws {
     int w[SPKR__FLOW_MAX_LEVELS], h[SPKR__FLOW_MAX_LEVELS];
     float *pyr[2][3][SPKR__FLOW_MAX_LEVELS];   /* [slot][image, d/dx, d/dy][level] */
     /* working arrays, sized at init for the finest level solved (coarser
-       levels use their first w*h entries): u, v, uc, vc, t0, t1 hold level
-       min(finest, 1) (the last upsampling writes the caller's arrays), the
-       linearised system (u0 .. wy) level finest, ub, vb (the backward flow of
-       the forward-backward check, full size) only when asked for at init */
-    float *u, *v, *uc, *vc, *t0, *t1, *u0, *v0, *nx, *ny, *nt, *a12, *c1, *c2, *d1, *d2, *wx, *wy, *ub, *vb;
+       levels use their first w*h entries): u, v, uc, vc hold level
+       min(finest, 1) (the last upsampling writes the caller's arrays), t0, t1
+       (the warm start's halvings from level 2 on) level 2, the linearised
+       system (u0 .. wx) level finest, ub, vb (the backward flow of the
+       forward-backward check, full size) only when asked for at init */
+    float *u, *v, *uc, *vc, *t0, *t1, *u0, *v0, *nx, *ny, *nt, *a12, *c1, *c2, *d1, *d2, *wx, *ub, *vb;
+    float *own_ref[3][SPKR__FLOW_MAX_LEVELS];  /* slot 0's own buffers while it borrows another's reference */
+    int borrowed;                              /* slot 0 points at another workspace's reference pyramid */
     float *rows;                               /* row ring of the separable filters: 2*32+1 rows */
     void *up_tab;                              /* column tables of spkr__flow_up2: 3 * width */
     int finest_cap, fb_cap;                    /* what the arrays were sized for */
@@ -2817,7 +2829,7 @@ SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width,
     struct spkr__flow_ws *W;
     spkr_flow_desc zero;
     spkr__flow_params p;
-    size_t total = 0, off = 0, n_a, n_b, n0;
+    size_t total = 0, off = 0, n_a, n_b, n_t, n0;
     int l, s, c, k;
     float **work;
     spkr_result r;
@@ -2845,8 +2857,9 @@ SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width,
     n0 = (size_t)width * (size_t)height;
     n_a = (size_t)W->w[p.finest >= 1 ? 1 : 0] * (size_t)W->h[p.finest >= 1 ? 1 : 0];
     n_b = (size_t)W->w[p.finest] * (size_t)W->h[p.finest];
+    n_t = (size_t)W->w[W->nlev > 2 ? 2 : W->nlev - 1] * (size_t)W->h[W->nlev > 2 ? 2 : W->nlev - 1];
     for (l = 0; l < W->nlev; l++) total += (l >= p.finest ? 6u : 2u) * (size_t)W->w[l] * (size_t)W->h[l];
-    total += 6u * n_a + 12u * n_b + (p.fb ? 2u * n0 : 0u) + 65u * (size_t)width + 3u * (size_t)width;
+    total += 4u * n_a + 2u * n_t + 11u * n_b + (p.fb ? 2u * n0 : 0u) + 65u * (size_t)width + 3u * (size_t)width;
     W->block = spkr__alloc(&W->allocator, total * sizeof(float));
     if (!W->block) { spkr__free(&W->allocator, W); return SPKR_ERROR_OUT_OF_MEMORY; }
     for (l = 0; l < W->nlev; l++)
@@ -2857,8 +2870,8 @@ SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width,
                 off += (size_t)W->w[l] * (size_t)W->h[l];
             }
     work = &W->u;
-    for (k = 0; k < 20; k++) { /* the 20 pointers u .. vb in their order */
-        size_t len = k < 6 ? n_a : (k < 18 ? n_b : (p.fb ? n0 : 0u));
+    for (k = 0; k < 19; k++) { /* the 19 pointers u .. vb in their order */
+        size_t len = k < 4 ? n_a : (k < 6 ? n_t : (k < 17 ? n_b : (p.fb ? n0 : 0u)));
         work[k] = len ? (float *)W->block + off : NULL;
         off += len;
     }
@@ -3384,6 +3397,31 @@ static void spkr__flow_confidence(struct spkr__flow_ws *W, const spkr__flow_para
         }
 }
 
+/* Slot 0 back to the workspace's own buffers (before it builds there). */
+static void spkr__flow_own_reference(struct spkr__flow_ws *W) {
+    int c, l;
+    if (!W->borrowed) return;
+    for (c = 0; c < 3; c++) for (l = 0; l < SPKR__FLOW_MAX_LEVELS; l++) W->pyr[0][c][l] = W->own_ref[c][l];
+    W->borrowed = 0;
+    W->ref_ready = 0;
+}
+/* dst solves against the reference pyramid src holds (spkr_flow_set_reference),
+   reading it only: two workspaces of one size share one key frame without
+   building it twice (nor holding it twice). src must keep it while dst uses it. */
+static void spkr__flow_borrow_reference(spkr_flow_workspace *dst, const spkr_flow_workspace *src) {
+    struct spkr__flow_ws *D = dst->impl;
+    const struct spkr__flow_ws *S = src->impl;
+    int c, l;
+    if (!D->borrowed)
+        for (c = 0; c < 3; c++) for (l = 0; l < SPKR__FLOW_MAX_LEVELS; l++) D->own_ref[c][l] = D->pyr[0][c][l];
+    for (c = 0; c < 3; c++) for (l = 0; l < SPKR__FLOW_MAX_LEVELS; l++) D->pyr[0][c][l] = S->pyr[0][c][l];
+    D->borrowed = 1;
+    D->ref_ready = S->ref_ready;
+    D->ref_levels = S->ref_levels;
+    D->ref_finest = S->ref_finest;
+    D->ref_presmooth = S->ref_presmooth;
+}
+
 SPKRDEF spkr_result spkr_flow_set_reference(spkr_flow_workspace *ws, const float *i0, const spkr_flow_desc *desc) {
     spkr__flow_params p;
     spkr_result r;
@@ -3391,6 +3429,7 @@ SPKRDEF spkr_result spkr_flow_set_reference(spkr_flow_workspace *ws, const float
     r = spkr__flow_resolve(ws->impl, desc, &p);
     if (r != SPKR_OK) return r;
     if (p.finest < ws->impl->finest_cap) return SPKR_ERROR_INVALID_ARGUMENT; /* not sized for it */
+    spkr__flow_own_reference(ws->impl);
     spkr__flow_build(ws->impl, 0, i0, &p);
     ws->impl->ref_ready = 1;
     ws->impl->ref_levels = p.levels;
@@ -3411,9 +3450,8 @@ SPKRDEF spkr_result spkr_flow_ws(spkr_flow_workspace *ws, const float *i0, const
     if (!i0 && (!W->ref_ready || W->ref_levels != p.levels || W->ref_finest != p.finest || W->ref_presmooth != p.presmooth))
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (p.finest < W->finest_cap || (p.fb && confidence && !W->fb_cap)) return SPKR_ERROR_INVALID_ARGUMENT; /* not sized for it */
-    if (i0) { spkr__flow_build(W, 0, i0, &p); W->ref_ready = 0; }
+    if (i0) { spkr__flow_own_reference(W); spkr__flow_build(W, 0, i0, &p); W->ref_ready = 0; }
     spkr__flow_build(W, 1, i1, &p);
-    if (i0 == NULL && W->ref_ready) { /* slot 0 still holds the reference */ }
     spkr__flow_solve(W, 0, 1, &p, p.use_initial ? u : NULL, p.use_initial ? v : NULL, u, v);
     if (confidence) {
         if (p.fb) spkr__flow_solve(W, 1, 0, &p, NULL, NULL, W->ub, W->vb);
@@ -3739,7 +3777,6 @@ typedef struct spkr__mahtf {
     float *tables;               /* ring * entries */
     int64_t *slot_poll;          /* poll held by each slot, -1 = none */
     spkr__tfi tfi;               /* the TFI state behind them (prelim TFI) */
-    uint32_t *tfi_codes;         /* n: codes of the poll being made */
     /* coarse frames (TFP of coarse_window polls at the knots k + i T) */
     spkr__window_count coarse[SPKR__MAHTF_MAX_TAPS];
     /* per key */
@@ -3748,11 +3785,11 @@ typedef struct spkr__mahtf {
     float *acc[SPKR__MAHTF_MAX_TAPS];  /* aligned STF frames A_i (sums, then means) */
     float *wsum[SPKR__MAHTF_MAX_TAPS]; /* their STF weight sums */
     float *zeros;                /* n zeros: knot 0 */
-    float *key_gray;             /* n: the key's coarse frame (or STF frame) in gray levels */
+    float *key_gray;             /* n: the key's coarse frame in gray levels (a wsum plane: free until the gather) */
+    float *refine_key;           /* n: the key's STF frame in gray levels (touched only when refining) */
     float *slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES]; /* per flow slot scratch */
     spkr_flow_workspace ws[SPKR__MAHTF_FLOW_SLOTS];
     int flow_slots;
-    int key_ref[SPKR__MAHTF_FLOW_SLOTS]; /* the workspace holds this key's coarse pyramid */
     float stf_w[2 * 64 + 1];     /* Gaussian weights of eq. 17 */
     /* LTF */
     int bw, bh, pairs;
@@ -3792,7 +3829,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
                                     const spkr_allocator *al) {
     spkr__layout l;
     spkr__tfi_layout tl;
-    size_t n = (size_t)width * (size_t)height, at_codes, at_tables, at_polls, at_tfi_codes, at_alpha, at_centres, at_ring,
+    size_t n = (size_t)width * (size_t)height, at_codes, at_tables, at_polls, at_alpha, at_centres, at_ring,
            at_col, at_zeros, at_key, at_fit, at_cx, at_plan, at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES];
     size_t at_coarse[SPKR__MAHTF_MAX_TAPS], at_ku[SPKR__MAHTF_MAX_TAPS], at_kv[SPKR__MAHTF_MAX_TAPS],
            at_kc[SPKR__MAHTF_MAX_TAPS], at_acc[SPKR__MAHTF_MAX_TAPS], at_wsum[SPKR__MAHTF_MAX_TAPS];
@@ -3812,7 +3849,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     m->radius = m->kr * m->T + m->rs;
     m->pool = pool;
     m->stats = stats;
-    m->ring = 2 * m->radius + 2; /* every poll one key reads, and room to spare */
+    m->ring = 2 * m->radius + 1; /* the polls one key reads: consecutive, so each has its own slot */
     R = tfi->cycles < tfi->search ? tfi->cycles : tfi->search;
     m->entries = d->prelim == SPKR_PRELIM_TFI ? 2 + (2 * R - 1) * (2 * tfi->search - 1) + 2 * tfi->search + 1 : 2;
     if (m->entries > 65536) return SPKR_ERROR_INVALID_ARGUMENT; /* codes must fit 16 bits */
@@ -3831,7 +3868,6 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     at_tables = spkr__layout_add(&l, (size_t)m->ring * (size_t)m->entries, sizeof(float));
     at_polls = spkr__layout_add(&l, (size_t)m->ring, sizeof(int64_t));
     spkr__tfi_plan(&l, &tl, R, n);
-    at_tfi_codes = spkr__layout_add(&l, n, sizeof(uint32_t));
     for (i = 0; i < m->taps; i++) {
         at_coarse[i] = spkr__layout_add(&l, n, sizeof(uint16_t));
         at_ku[i] = i == m->kr ? 0 : spkr__layout_add(&l, n, sizeof(float));
@@ -3858,7 +3894,6 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     m->slot_poll = (int64_t *)(base + at_polls);
     for (i = 0; i < m->ring; i++) m->slot_poll[i] = -1;
     spkr__tfi_bind(&m->tfi, base, &tl, tfi->cycles, tfi->search, n);
-    m->tfi_codes = (uint32_t *)(base + at_tfi_codes);
     m->zeros = (float *)(base + at_zeros);
     memset(m->zeros, 0, n * sizeof(float));
     for (i = 0; i < m->taps; i++) {
@@ -3870,7 +3905,8 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
         m->acc[i] = (float *)(base + at_acc[i]);
         m->wsum[i] = (float *)(base + at_wsum[i]);
     }
-    m->key_gray = (float *)(base + at_key);
+    m->key_gray = m->wsum[0];
+    m->refine_key = (float *)(base + at_key);
     for (i = 0; i < m->flow_slots; i++)
         for (j = 0; j < SPKR__MAHTF_SLOT_PLANES; j++) m->slot[i][j] = (float *)(base + at_slot[i][j]);
     m->alpha = (float *)(base + at_alpha);
@@ -3911,10 +3947,9 @@ static void spkr__mahtf_make_prelim(spkr__mahtf *m, const spkr__frames *f, int64
     int slot = (int)(p % m->ring);
     float *table = m->tables + (size_t)slot * (size_t)m->entries;
     if (m->d.prelim == SPKR_PRELIM_TFI) {
-        spkr__tfi_advance(&m->tfi, f, p, m->tfi_codes, m->pool);
+        spkr__tfi_advance(&m->tfi, f, p, (uint8_t *)m->codes + (size_t)slot * n * (m->wide ? 2u : 1u), m->wide ? 2 : 1,
+                          m->pool);
         spkr__tfi_table(&m->tfi, f, p, table, (uint32_t)m->entries);
-        if (m->wide) { uint16_t *c = (uint16_t *)m->codes + (size_t)slot * n; for (k = 0; k < n; k++) c[k] = (uint16_t)m->tfi_codes[k]; }
-        else { uint8_t *c = (uint8_t *)m->codes + (size_t)slot * n; for (k = 0; k < n; k++) c[k] = (uint8_t)m->tfi_codes[k]; }
     } else { /* the spike bits */
         const uint8_t *bits = spkr__frame_at(f, p);
         table[0] = 0.0f;
@@ -3955,9 +3990,9 @@ static void spkr__mahtf_coarse_gray(spkr__mahtf *m, const spkr__frames *f, int64
 /* THE flow call of this section, on flow slot `slot`. i0, i1 in gray levels;
    u, v hold the initial guess and receive the flow; conf (may be NULL)
    receives a confidence in [0,1] (1 everywhere when a provider has none).
-   key_ref nonzero says i0 is the key's coarse frame, the same image in every
-   such call of one key: the built-in flow then builds its pyramid once per
-   slot and reuses it (the same pyramid bit for bit, so the same flows). */
+   key_ref nonzero says i0 is the key's coarse frame: the built-in flow then
+   uses the pyramid spkr__mahtf_coarse_motion built once for every slot (the
+   same pyramid bit for bit, so the same flows). */
 static spkr_result spkr__mahtf_flow(spkr__mahtf *m, int slot, const spkr_flow_desc *fd_in, int64_t p0, int64_t p1,
                                     const float *i0, const float *i1, float *u, float *v, float *conf, int key_ref) {
     spkr_flow_desc fd = *fd_in;
@@ -3966,16 +4001,8 @@ static spkr_result spkr__mahtf_flow(spkr__mahtf *m, int slot, const spkr_flow_de
     if (conf) for (k = 0; k < m->n; k++) conf[k] = 1.0f;
     if (m->d.flow_fn) return m->d.flow_fn(m->d.flow_user, p0, p1, i0, i1, m->width, m->height, u, v, conf);
     fd.use_initial = 1;
-    if (!key_ref) {
-        m->key_ref[slot] = 0; /* this solve overwrites the workspace's reference */
-        return spkr_flow_ws(ws, i0, i1, &fd, u, v, conf);
-    }
-    if (!m->key_ref[slot]) {
-        spkr_result r = spkr_flow_set_reference(ws, i0, &fd);
-        if (r != SPKR_OK) return r;
-        m->key_ref[slot] = 1;
-    }
-    return spkr_flow_ws(ws, NULL, i1, &fd, u, v, conf);
+    if (!key_ref) return spkr_flow_ws(ws, i0, i1, &fd, u, v, conf);
+    return spkr_flow_ws(ws, NULL, i1, &fd, u, v, conf); /* the key's pyramid (spkr__mahtf_coarse_motion set it) */
 }
 
 /* Static-scene shortcut: one flow between the first and the last knot's
@@ -3985,7 +4012,7 @@ static spkr_result spkr__mahtf_flow(spkr__mahtf *m, int slot, const spkr_flow_de
    less than static_threshold px over that span: the trajectories then stay
    within the interpolation blur, and every other flow is skipped. */
 static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, int64_t k, int klo, int khi, int *is_static) {
-    float *a = m->slot[0][0], *b = m->slot[0][1], *u = m->slot[0][2], *v = m->slot[0][3];
+    float *a = m->acc[0], *b = m->acc[1], *u = m->wsum[0], *v = m->wsum[1]; /* free until the gather */
     float lim = m->d.static_threshold;
     size_t z, over = 0, n = m->n;
     spkr_flow_desc fd = m->d.flow;
@@ -4017,7 +4044,7 @@ static void spkr__motion_task_run(void *ctx, int item, int worker) {
     spkr__mahtf *m = c->m;
     int sgn = item == 0 ? -1 : 1, slot = item % m->flow_slots, i, last = sgn < 0 ? -c->klo : c->khi;
     size_t n = m->n, z;
-    float *gray = m->slot[slot][0];
+    float *gray = m->acc[item]; /* free until the gather */
     (void)worker;
     c->r[item] = SPKR_OK;
     for (i = 1; i <= last && c->r[item] == SPKR_OK; i++) {
@@ -4041,8 +4068,14 @@ static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames 
     task.k = k;
     task.klo = klo;
     task.khi = khi;
-    for (i = 0; i < SPKR__MAHTF_FLOW_SLOTS; i++) m->key_ref[i] = 0;
     spkr__mahtf_coarse_gray(m, f, k, 0, m->key_gray); /* each side then moves its own knots' counts */
+    if (!m->d.flow_fn) { /* the key's pyramid, built once and lent to the other slot */
+        spkr_flow_desc fd = m->d.flow;
+        spkr_result r;
+        fd.use_initial = 1;
+        if ((r = spkr_flow_set_reference(&m->ws[0], m->key_gray, &fd)) != SPKR_OK) return r;
+        for (i = 1; i < m->flow_slots; i++) spkr__flow_borrow_reference(&m->ws[i], &m->ws[0]);
+    }
     m->stats->flows += khi - klo;
     spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
     return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
@@ -4383,7 +4416,7 @@ static void spkr__refine_tap(spkr__refine_task *c, int item, int slot) {
         du[z] = 0.0f;
         dv[z] = 0.0f;
     }
-    c->r[item] = spkr__mahtf_flow(m, slot, &m->d.flow, c->k, c->k + (int64_t)i * m->T, m->key_gray, gray, du, dv,
+    c->r[item] = spkr__mahtf_flow(m, slot, &m->d.flow, c->k, c->k + (int64_t)i * m->T, m->refine_key, gray, du, dv,
                                   m->kc[i + m->kr], 0);
     if (c->r[item] != SPKR_OK) return;
     memcpy(ou, u, n * sizeof(float));
@@ -4404,7 +4437,7 @@ static spkr_result spkr__mahtf_refine(spkr__mahtf *m, int64_t k, int ilo, int ih
     int i, count = 0;
     task.m = m;
     task.k = k;
-    for (z = 0; z < m->n; z++) m->key_gray[z] = a0[z] * m->gs;
+    for (z = 0; z < m->n; z++) m->refine_key[z] = a0[z] * m->gs;
     for (i = ilo; i <= ihi; i++) if (i != 0) task.tap[count++] = i;
     task.count = count;
     m->stats->flows += count;
@@ -5093,7 +5126,7 @@ SPKRDEF spkr_result spkr_recon_frame(spkr_recon *r, int64_t poll, float *rate) {
         spkr__window_count_move(&I->tfp, &f, lo, hi);
         spkr__counts_to_rate(I->tfp.counts, I->n, hi - lo, rate);
     } else if (r->desc.method == SPKR_METHOD_TFI) {
-        spkr__tfi_advance(&I->tfi, &f, poll, I->codes, &I->pool);
+        spkr__tfi_advance(&I->tfi, &f, poll, I->codes, 4, &I->pool);
         if (I->entries) {
             spkr__tfi_table(&I->tfi, &f, poll, I->table, I->entries);
             for (k = 0; k < I->n; k++) rate[k] = I->table[I->codes[k]];
