@@ -18,7 +18,7 @@ CLI_SRC = examples/spikerecon.c examples/cli.c examples/cmd_info.c examples/cmd_
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 HDR     = spikerecon.h
 
-.PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode bench bench-smoke
+.PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode bench bench-smoke bench-memory simd-check
 
 all: $(BUILD)/spikerecon $(BUILD)/minimal
 
@@ -64,9 +64,22 @@ $(BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 $(BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
 	$(CC) $(ALL_CFLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
-test: $(BUILD)/test_runner $(BUILD)/spikerecon $(BUILD)/minimal compile-matrix
+test: $(BUILD)/test_runner $(BUILD)/spikerecon $(BUILD)/minimal compile-matrix simd-check
 	$(BUILD)/test_runner
 	sh tests/cli_test.sh $(BUILD)/spikerecon
+
+# The SIMD paths (SSE2 on x86-64) and the scalar code give the same bits.
+simd-check: $(BUILD)/simd_check $(BUILD)/simd_check_scalar
+	$(BUILD)/simd_check > $(BUILD)/simd.txt
+	$(BUILD)/simd_check_scalar > $(BUILD)/scalar.txt
+	@cmp -s $(BUILD)/simd.txt $(BUILD)/scalar.txt || { diff $(BUILD)/simd.txt $(BUILD)/scalar.txt; echo "simd-check: SIMD and scalar results differ"; exit 1; }
+	@echo "simd-check: $$(wc -l < $(BUILD)/simd.txt) reconstructions, SIMD and scalar identical"
+$(BUILD)/simd_check: tests/simd_check.c $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(ALL_CFLAGS) $< -o $@ $(LDLIBS)
+$(BUILD)/simd_check_scalar: tests/simd_check.c $(HDR)
+	@mkdir -p $(BUILD)
+	$(CC) $(ALL_CFLAGS) -DSPKR_NO_SIMD $< -o $@ $(LDLIBS)
 
 test-data: $(BUILD)/test_runner $(BUILD)/spikerecon
 	$(BUILD)/test_runner --data $(DATA)
@@ -111,3 +124,7 @@ bench: $(BUILD)/bench
 
 bench-smoke: $(BUILD)/bench
 	$(BUILD)/bench --smoke $(BENCH_DATA) --csv $(BUILD)/bench-smoke.csv --svg $(BUILD)/bench-smoke.svg --png $(BUILD)/bench-smoke.png
+
+# Peak memory and wall time on 20,000-poll recordings (docs/benchmarks.md); about 5 minutes.
+bench-memory: $(BUILD)/spikerecon
+	sh bench/memory.sh $(BUILD)/spikerecon $(BUILD)/memory

@@ -905,6 +905,13 @@ SPKRDEF double spkr_ssim_alloc(const float *a, const float *b, int width, int he
 #include <assert.h>
 #define SPKR_ASSERT(x) assert(x)
 #endif
+/* Internal invariants on hot paths (a check per frame word or pixel): only
+   with SPKR_DEBUG (the test, sanitizer and fuzz builds define it). */
+#ifdef SPKR_DEBUG
+#define SPKR__HOT_ASSERT(x) SPKR_ASSERT(x)
+#else
+#define SPKR__HOT_ASSERT(x) ((void)0)
+#endif
 #include <stdlib.h>
 #ifndef SPKR_NO_THREADS
 #ifdef _WIN32
@@ -1376,7 +1383,7 @@ static spkr__frames spkr__stream_frames(const spkr_stream *s) {
 }
 static inline const uint8_t *spkr__frame_at(const spkr__frames *f, int64_t poll) {
     int64_t i = poll - f->first + f->start;
-    SPKR_ASSERT(poll >= f->first && poll < f->first + f->count);
+    SPKR__HOT_ASSERT(poll >= f->first && poll < f->first + f->count);
     if (f->slots && i >= f->slots) i -= f->slots;
     return f->bits + (size_t)i * f->frame_bytes;
 }
@@ -2322,6 +2329,7 @@ SPKRDEF spkr_result spkr_tfp(const spkr_stream *s, int t, const spkr_tfp_desc *d
    Positions are int32 offsets from `base`; SPKR__TFI_NONE is "no spike". */
 #define SPKR__TFI_NONE (-(1 << 30))
 #define SPKR__TFI_MAX_SEARCH 32767 /* 2 search - 1 polls fit the counts and codes */
+#define SPKR__TFI_SCAN 64          /* frames ahead whose addresses a step computes once */
 
 typedef struct spkr__tfi {
     int R, search;
@@ -2439,11 +2447,21 @@ static void spkr__tfi_step(spkr__tfi *s, const spkr__frames *f, int64_t t, size_
     int R = s->R, r;
     int64_t q_new = t + s->search, q_last = q_new < f->end ? q_new : f->end - 1;
     const uint8_t *ft = spkr__frame_at(f, t), *fnew = q_new < f->end ? spkr__frame_at(f, q_new) : NULL;
+    const uint8_t *ahead[SPKR__TFI_SCAN]; /* the frames t + 1 .. the scan reads most */
     int32_t at_t = spkr__tfi_at(s, t);
+    int64_t qa;
+    for (qa = t + 1; qa <= q_last && qa - t <= SPKR__TFI_SCAN; qa++) ahead[qa - t - 1] = spkr__frame_at(f, qa);
     for (w = w0; w < w1; w++) {
         uint64_t fired = spkr__frame_word(ft, w, n), was_short = s->short_list[w], looks_on = 0, v;
         size_t k0 = 64u * w;
-        /* fired at t: t moves from the front of `after` to the front of `before` */
+        if (R == 1) { /* fired at t: before = t; after (t) was full, so every such pixel looks on from t + 1 */
+            for (v = fired; v;) {
+                uint64_t low = v & (~v + 1u);
+                s->before[k0 + (size_t)spkr__bit_index(low)] = at_t;
+                v ^= low;
+            }
+            looks_on = fired;
+        } else /* fired at t: t moves from the front of `after` to the front of `before` */
         for (v = fired; v;) {
             uint64_t low = v & (~v + 1u);
             size_t k = k0 + (size_t)spkr__bit_index(low);
@@ -2451,7 +2469,7 @@ static void spkr__tfi_step(spkr__tfi *s, const spkr__frames *f, int64_t t, size_
             v ^= low;
             for (r = R - 1; r > 0; r--) s->before[(size_t)r * n + k] = s->before[(size_t)(r - 1) * n + k];
             s->before[k] = at_t;
-            SPKR_ASSERT(na >= 1 && s->after[k] == at_t);
+            SPKR__HOT_ASSERT(na >= 1 && s->after[k] == at_t);
             for (r = 1; r < na; r++) s->after[(size_t)(r - 1) * n + k] = s->after[(size_t)r * n + k];
             s->n_after[k] = (uint8_t)(na - 1);
             if (na == R) looks_on |= low; /* full: it stopped at its last entry */
@@ -2460,15 +2478,19 @@ static void spkr__tfi_step(spkr__tfi *s, const spkr__frames *f, int64_t t, size_
             int64_t q;
             uint64_t pending = looks_on, seen_new = 0;
             for (q = t + 1; q <= q_last && pending; q++) {
-                uint64_t hit = spkr__frame_word(spkr__frame_at(f, q), w, n) & pending;
+                uint64_t hit = spkr__frame_word(q - t <= SPKR__TFI_SCAN ? ahead[q - t - 1] : spkr__frame_at(f, q), w, n) & pending;
+                int32_t at_q = spkr__tfi_at(s, q);
                 pending ^= hit;
-                for (v = hit; v;) {
+                for (v = hit; v;) { /* found: n_after stays 1 */
                     uint64_t low = v & (~v + 1u);
-                    size_t k = k0 + (size_t)spkr__bit_index(low);
+                    s->after[k0 + (size_t)spkr__bit_index(low)] = at_q;
                     v ^= low;
-                    s->after[k] = spkr__tfi_at(s, q);
-                    s->n_after[k] = 1;
                 }
+            }
+            for (v = pending; v;) { /* none within the search: the list is empty now */
+                uint64_t low = v & (~v + 1u);
+                s->n_after[k0 + (size_t)spkr__bit_index(low)] = 0;
+                v ^= low;
             }
             /* the lists still short: those that found nothing, and the short ones the new frame misses */
             if (fnew) {
@@ -2538,6 +2560,39 @@ static void spkr__tfi_polls(const spkr__frames *f, int64_t t, int search, int64_
     spkr__clip_polls(f, lo, hi);
 }
 
+#if defined(__SSE2__) && !defined(SPKR_NO_SIMD)
+#include <emmintrin.h>
+#define SPKR__SSE2_TFI 1
+/* The codes of m = 1 for pixels k0.. four at a time (the scalar loop's
+   integer arithmetic, lane by lane); returns the first pixel left. */
+static size_t spkr__tfi_codes_r1_sse2(const spkr__tfi *s, int32_t lo, size_t k0, size_t k1, void *codes, int code_bytes) {
+    const __m128i vlo = _mm_set1_epi32(lo - 1), one = _mm_set1_epi32(1), zero = _mm_setzero_si128();
+    size_t k = k0;
+    for (; k + 4 <= k1; k += 4) {
+        __m128i before = _mm_loadu_si128((const __m128i *)(s->before + k)), after = _mm_loadu_si128((const __m128i *)(s->after + k));
+        uint32_t na4;
+        __m128i na, b, a, both, code;
+        memcpy(&na4, s->n_after + k, 4);
+        na = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)na4), zero), zero);
+        b = _mm_cmpgt_epi32(before, vlo);                             /* before >= lo */
+        a = _mm_xor_si128(_mm_cmpeq_epi32(na, zero), _mm_set1_epi32(-1)); /* n_after != 0 */
+        both = _mm_and_si128(a, b);
+        /* both: 1 + d; one side: 1; none: 0 */
+        code = _mm_or_si128(_mm_and_si128(both, _mm_add_epi32(one, _mm_sub_epi32(after, before))),
+                            _mm_andnot_si128(both, _mm_and_si128(_mm_or_si128(a, b), one)));
+        if (code_bytes == 4) _mm_storeu_si128((__m128i *)((uint32_t *)codes + (k - k0)), code);
+        else {
+            int32_t c4[4];
+            int j;
+            _mm_storeu_si128((__m128i *)c4, code);
+            if (code_bytes == 1) for (j = 0; j < 4; j++) ((uint8_t *)codes)[k - k0 + j] = (uint8_t)c4[j];
+            else for (j = 0; j < 4; j++) ((uint16_t *)codes)[k - k0 + j] = (uint16_t)c4[j];
+        }
+    }
+    return k;
+}
+#endif
+
 /* Stores code c of pixel k into codes of code_bytes (1, 2 or 4) bytes each. */
 static void spkr__put_code(void *codes, int code_bytes, size_t k, uint32_t c) {
     if (code_bytes == 1) ((uint8_t *)codes)[k] = (uint8_t)c;
@@ -2545,7 +2600,7 @@ static void spkr__put_code(void *codes, int code_bytes, size_t k, uint32_t c) {
     else ((uint32_t *)codes)[k] = c;
 }
 /* The codes of the state at poll t for pixels [k0, k1) (spkr__tfi_code_rate
-   turns them into rates) into codes of code_bytes bytes each, which must be
+   turns them into rates) into codes[0 .. k1-k0) of code_bytes bytes each,
    enough for s->codes values; spkr__tfi_prepare_ends(t) first. */
 static void spkr__tfi_codes(const spkr__tfi *s, const spkr__frames *f, int64_t t, size_t k0, size_t k1, void *codes,
                             int code_bytes) {
@@ -2553,21 +2608,30 @@ static void spkr__tfi_codes(const spkr__tfi *s, const spkr__frames *f, int64_t t
     int R = s->R, S = s->search, stride = 2 * S - 1;
     int32_t lo = spkr__tfi_at(s, t - S);
     int cut_before = t - S < f->begin, cut_after = t + S > f->end;
-    if (R == 1) {
-        for (k = k0; k < k1; k++) {
-            int b = s->before[k] >= lo, a = s->n_after[k];
-            int d = s->after[k] - s->before[k];
-            spkr__put_code(codes, code_bytes, k, (uint32_t)(a & b ? 1 + d : a | b));
+    if (R == 1) { /* one loop per code width: no branch on it inside */
+#define SPKR__TFI_CODES_R1(T)                                                                                             \
+        for (k = k_simd; k < k1; k++) {                                                                                    \
+            int b = s->before[k] >= lo, a = s->n_after[k];                                                                 \
+            int d = s->after[k] - s->before[k];                                                                            \
+            ((T *)codes)[k - k0] = (T)(a & b ? 1 + d : a | b);                                                             \
         }
+        size_t k_simd = k0;
+#ifdef SPKR__SSE2_TFI
+        k_simd = spkr__tfi_codes_r1_sse2(s, lo, k0, k1, codes, code_bytes);
+#endif
+        if (code_bytes == 1) { SPKR__TFI_CODES_R1(uint8_t) }
+        else if (code_bytes == 2) { SPKR__TFI_CODES_R1(uint16_t) }
+        else { SPKR__TFI_CODES_R1(uint32_t) }
+#undef SPKR__TFI_CODES_R1
     } else {
         for (k = k0; k < k1; k++) {
             int b = 0, a = s->n_after[k], c, first, last;
             while (b < R && s->before[(size_t)b * n + k] >= lo) b++;
             c = a + b;
-            if (c < 2) { spkr__put_code(codes, code_bytes, k, (uint32_t)c); continue; }
+            if (c < 2) { spkr__put_code(codes, code_bytes, k - k0, (uint32_t)c); continue; }
             first = b ? s->before[(size_t)(b - 1) * n + k] : s->after[k];
             last = a ? s->after[(size_t)(a - 1) * n + k] : s->before[k];
-            spkr__put_code(codes, code_bytes, k, (uint32_t)(2 + (c - 2) * stride + (last - first - 1)));
+            spkr__put_code(codes, code_bytes, k - k0, (uint32_t)(2 + (c - 2) * stride + (last - first - 1)));
         }
     }
     if (cut_before || cut_after) { /* the stream ends: a short side is not a long interval */
@@ -2575,7 +2639,7 @@ static void spkr__tfi_codes(const spkr__tfi *s, const spkr__frames *f, int64_t t
             int b = 0;
             while (b < R && s->before[(size_t)b * n + k] >= lo) b++;
             if ((cut_before && b < R) || (cut_after && s->n_after[k] < R))
-                spkr__put_code(codes, code_bytes, k, (uint32_t)s->censor + s->window.counts[k]);
+                spkr__put_code(codes, code_bytes, k - k0, (uint32_t)s->censor + s->window.counts[k]);
         }
     }
 }
@@ -2621,20 +2685,37 @@ typedef struct spkr__tfi_task {
     const spkr__frames *f;
     int64_t from, to;
     int fill, items, code_bytes;
-    void *codes;
+    void *codes;                 /* the codes, or NULL: */
+    float *rate;                 /* the rates: table[code] (table NULL: spkr__tfi_code_rate) */
+    const float *table;
 } spkr__tfi_task;
+#define SPKR__TFI_CHUNK 1024 /* pixels whose codes become rates while they are in cache */
 static void spkr__tfi_task_run(void *ctx, int item, int worker) {
     spkr__tfi_task *c = (spkr__tfi_task *)ctx;
     spkr__tfi *s = c->s;
     size_t w0 = s->words * (size_t)item / (size_t)c->items, w1 = s->words * (size_t)(item + 1) / (size_t)c->items;
-    size_t k1 = 64u * w1 < s->n ? 64u * w1 : s->n;
+    size_t k1 = 64u * w1 < s->n ? 64u * w1 : s->n, k, j;
     int64_t q;
     (void)worker;
     if (c->fill) spkr__tfi_fill(s, c->f, c->to, w0, w1);
     else for (q = c->from; q < c->to; q++) spkr__tfi_step(s, c->f, q, w0, w1);
-    spkr__tfi_codes(s, c->f, c->to, 64u * w0, k1, c->codes, c->code_bytes);
+    if (c->codes) {
+        spkr__tfi_codes(s, c->f, c->to, 64u * w0, k1, (uint8_t *)c->codes + 64u * w0 * (size_t)c->code_bytes, c->code_bytes);
+        return;
+    }
+    for (k = 64u * w0; k < k1; k += SPKR__TFI_CHUNK) {
+        uint32_t chunk[SPKR__TFI_CHUNK];
+        size_t end = k + SPKR__TFI_CHUNK < k1 ? k + SPKR__TFI_CHUNK : k1;
+        int64_t polls = c->table ? 0 : spkr__tfi_window_polls(s, c->f, c->to);
+        spkr__tfi_codes(s, c->f, c->to, k, end, chunk, 4);
+        if (c->table) for (j = k; j < end; j++) c->rate[j] = c->table[chunk[j - k]];
+        else for (j = k; j < end; j++) c->rate[j] = spkr__tfi_code_rate(s, chunk[j - k], polls);
+    }
 }
-static void spkr__tfi_advance(spkr__tfi *s, const spkr__frames *f, int64_t p, void *codes, int code_bytes, spkr__pool *pool) {
+/* codes NULL: the rates of poll p go to rate instead (through table, which
+   the caller filled for poll p; NULL when there are too many codes). */
+static void spkr__tfi_advance(spkr__tfi *s, const spkr__frames *f, int64_t p, void *codes, int code_bytes, float *rate,
+                              const float *table, spkr__pool *pool) {
     spkr__tfi_task task;
     task.s = s;
     task.f = f;
@@ -2642,6 +2723,8 @@ static void spkr__tfi_advance(spkr__tfi *s, const spkr__frames *f, int64_t p, vo
     task.to = p;
     task.codes = codes;
     task.code_bytes = code_bytes;
+    task.rate = rate;
+    task.table = table;
     task.fill = s->t == INT64_MIN || s->t > p || p - s->t > 2 * (int64_t)s->search || s->t < f->first;
     if (task.fill) s->base = p - s->search - 1;
     else spkr__tfi_rebase(s, p);
@@ -3948,7 +4031,7 @@ static void spkr__mahtf_make_prelim(spkr__mahtf *m, const spkr__frames *f, int64
     float *table = m->tables + (size_t)slot * (size_t)m->entries;
     if (m->d.prelim == SPKR_PRELIM_TFI) {
         spkr__tfi_advance(&m->tfi, f, p, (uint8_t *)m->codes + (size_t)slot * n * (m->wide ? 2u : 1u), m->wide ? 2 : 1,
-                          m->pool);
+                          NULL, NULL, m->pool);
         spkr__tfi_table(&m->tfi, f, p, table, (uint32_t)m->entries);
     } else { /* the spike bits */
         const uint8_t *bits = spkr__frame_at(f, p);
@@ -4190,7 +4273,7 @@ typedef struct spkr__gather_task {
         }                                                                                                                  \
     }
 #else
-#define SPKR__GATHER_SIMD(CODE, NT)
+#define SPKR__GATHER_SIMD(CODE, NT) {}
 #endif
 
 /* Rows of one band: every sample of every poll along the trajectory of each
@@ -4261,7 +4344,7 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
             }
 #define SPKR__GATHER_ROW(CODE, BICUBIC, NT)                                                                               \
             x = 0;                                                                                                         \
-            if (!BICUBIC && NT != 0) SPKR__GATHER_SIMD(CODE, NT)                                                           \
+            if (!BICUBIC && NT != 0) { SPKR__GATHER_SIMD(CODE, NT) }                                                       \
             for (; x < w; x++) SPKR__GATHER_PIXEL(CODE, BICUBIC, NT)
 #define SPKR__CODE8(i) c8[i]
 #define SPKR__CODE16(i) c16[i]
@@ -4930,7 +5013,6 @@ struct spkr__recon {
     /* the methods' states */
     spkr__window_count tfp;      /* TFP: counts of the last window */
     spkr__tfi tfi;               /* TFI */
-    uint32_t *codes;             /* n: TFI codes of a poll */
     float *table;                /* TFI rates of the codes (entries) */
     uint32_t entries;            /* 0: too many codes for a table */
     spkr__mahtf mahtf;           /* STF, LTF, MAHTF */
@@ -4972,7 +5054,7 @@ SPKRDEF spkr_result spkr_recon_init(spkr_recon *r, const spkr_recon_desc *desc) 
     struct spkr__recon *I;
     spkr__layout l;
     spkr__tfi_layout tl;
-    size_t at_ring, at_counts = 0, at_codes = 0, at_table = 0, at_rate;
+    size_t at_ring, at_counts = 0, at_table = 0, at_rate;
     unsigned char *base;
     int before, after, R = 1;
     spkr_result res;
@@ -5001,7 +5083,6 @@ SPKRDEF spkr_result spkr_recon_init(spkr_recon *r, const spkr_recon_desc *desc) 
         I->entries = (uint32_t)(2 + (2 * R - 1) * (2 * nr.desc.tfi.search - 1) + 2 * nr.desc.tfi.search + 1);
         if (I->entries > SPKR__TFI_TABLE_MAX) I->entries = 0;
         spkr__tfi_plan(&l, &tl, R, I->n);
-        at_codes = spkr__layout_add(&l, I->n, sizeof(uint32_t));
         at_table = spkr__layout_add(&l, I->entries, sizeof(float));
     }
     at_rate = spkr__layout_add(&l, I->n, sizeof(float));
@@ -5018,7 +5099,6 @@ SPKRDEF spkr_result spkr_recon_init(spkr_recon *r, const spkr_recon_desc *desc) 
     }
     if (nr.desc.method == SPKR_METHOD_TFI) {
         spkr__tfi_bind(&I->tfi, base, &tl, nr.desc.tfi.cycles, nr.desc.tfi.search, I->n);
-        I->codes = (uint32_t *)(base + at_codes);
         I->table = (float *)(base + at_table);
     }
     nr.impl = I;
@@ -5113,7 +5193,6 @@ SPKRDEF spkr_result spkr_recon_frame(spkr_recon *r, int64_t poll, float *rate) {
     struct spkr__recon *I;
     spkr__frames f;
     spkr_result res;
-    size_t k;
     if (!r || !r->impl || !rate) return SPKR_ERROR_INVALID_ARGUMENT;
     if ((res = spkr_recon_ready(r, poll)) != SPKR_OK) return res;
     I = r->impl;
@@ -5126,14 +5205,8 @@ SPKRDEF spkr_result spkr_recon_frame(spkr_recon *r, int64_t poll, float *rate) {
         spkr__window_count_move(&I->tfp, &f, lo, hi);
         spkr__counts_to_rate(I->tfp.counts, I->n, hi - lo, rate);
     } else if (r->desc.method == SPKR_METHOD_TFI) {
-        spkr__tfi_advance(&I->tfi, &f, poll, I->codes, 4, &I->pool);
-        if (I->entries) {
-            spkr__tfi_table(&I->tfi, &f, poll, I->table, I->entries);
-            for (k = 0; k < I->n; k++) rate[k] = I->table[I->codes[k]];
-        } else {
-            int64_t polls = spkr__tfi_window_polls(&I->tfi, &f, poll);
-            for (k = 0; k < I->n; k++) rate[k] = spkr__tfi_code_rate(&I->tfi, I->codes[k], polls);
-        }
+        if (I->entries) spkr__tfi_table(&I->tfi, &f, poll, I->table, I->entries);
+        spkr__tfi_advance(&I->tfi, &f, poll, NULL, 4, rate, I->entries ? I->table : NULL, &I->pool);
     } else { /* the motion-aligned filters */
         /* a nearly empty stream: avoid a gray scale of millions for the flows */
         I->mahtf.gs = 255.0f / (r->white_rate > 1e-3f ? r->white_rate : 1e-3f);
