@@ -61,8 +61,9 @@ $(BUILD)/stb_impl.o: examples/stb_impl.c $(BUILD)/.deps
 $(BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 	$(CC) $(ALL_CFLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
+# SPKR_DEBUG: the tests also check the library's hot-path invariants
 $(BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
-	$(CC) $(ALL_CFLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+	$(CC) $(ALL_CFLAGS) -DSPKR_DEBUG $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
 test: $(BUILD)/test_runner $(BUILD)/spikerecon $(BUILD)/minimal compile-matrix simd-check
 	$(BUILD)/test_runner

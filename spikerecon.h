@@ -4450,31 +4450,18 @@ static int spkr__mahtf_needs_refinement(const spkr__mahtf *m, int ilo, int ihi, 
     return 0;
 }
 
-/* Bilinear sample at (x, y), coordinates clamped to the image. */
-static float spkr__bilinear(const float *img, int w, int h, float x, float y) {
-    int x0, y0, x1, y1;
-    float fx, fy;
-    const float *r0, *r1;
-    x = x < 0.0f ? 0.0f : (x > (float)(w - 1) ? (float)(w - 1) : x);
-    y = y < 0.0f ? 0.0f : (y > (float)(h - 1) ? (float)(h - 1) : y);
-    x0 = (int)x; y0 = (int)y;
-    fx = x - (float)x0; fy = y - (float)y0;
-    x1 = x0 + 1 < w ? x0 + 1 : x0;
-    y1 = y0 + 1 < h ? y0 + 1 : y0;
-    r0 = img + (size_t)y0 * w; r1 = img + (size_t)y1 * w;
-    return (r0[x0] * (1.0f - fx) + r0[x1] * fx) * (1.0f - fy) + (r1[x0] * (1.0f - fx) + r1[x1] * fx) * fy;
-}
-
 /* Composition of flows: U(z) <- d(z) + U(z + d(z)); old holds a copy of U. */
 static void spkr__compose_flow(float *u, float *v, const float *du, const float *dv, const float *old_u, const float *old_v,
                                int w, int h) {
     int x, y;
     size_t z;
     for (y = 0, z = 0; y < h; y++)
-        for (x = 0; x < w; x++, z++) {
-            float px = (float)x + du[z], py = (float)y + dv[z];
-            u[z] = du[z] + spkr__bilinear(old_u, w, h, px, py);
-            v[z] = dv[z] + spkr__bilinear(old_v, w, h, px, py);
+        for (x = 0; x < w; x++, z++) { /* section 5's sampler: clamped to the image */
+            int i00, dx, dy;
+            float ax, ay;
+            spkr__flow_bil_pos((float)x + du[z], (float)y + dv[z], w, h, &i00, &dx, &dy, &ax, &ay);
+            u[z] = du[z] + spkr__flow_bil(old_u, i00, dx, dy, ax, ay);
+            v[z] = dv[z] + spkr__flow_bil(old_v, i00, dx, dy, ax, ay);
         }
 }
 

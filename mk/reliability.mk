@@ -17,7 +17,7 @@ SAN_FLAGS         = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-
 # the fuzz and replay builds also trap float division by zero: the library
 # never divides by zero (tests may, to make a NaN on purpose)
 FUZZ_SAN_FLAGS    = $(SAN_FLAGS) -fsanitize=float-divide-by-zero
-FUZZ_FLAGS        = -g -O1 -fsanitize=fuzzer $(FUZZ_SAN_FLAGS)
+FUZZ_FLAGS        = -g -O1 -DSPKR_DEBUG -fsanitize=fuzzer $(FUZZ_SAN_FLAGS)
 FUZZ_DEPS         = fuzz/fuzz_common.h $(HDR)
 # per harness: recon spends most of its time in loops over spikes, where
 # comparison tracing (CMP-guided mutation, of no use for spike bits) would
@@ -60,7 +60,7 @@ fuzz-smoke:
 # --- replay mains: gcc (any C compiler), no libFuzzer -----------------------
 $(BUILD)/replay_%: fuzz/fuzz_%.c fuzz/replay_main.c $(FUZZ_DEPS)
 	@mkdir -p $(BUILD)
-	$(CC) $(ALL_CFLAGS) $(FUZZ_SAN_FLAGS) fuzz/replay_main.c $< -o $@ $(LDLIBS)
+	$(CC) $(ALL_CFLAGS) -DSPKR_DEBUG $(FUZZ_SAN_FLAGS) fuzz/replay_main.c $< -o $@ $(LDLIBS)
 
 fuzz-replay: $(addprefix $(BUILD)/replay_,$(FUZZ_HARNESSES))
 	@set -e; for h in $(FUZZ_HARNESSES); do \
@@ -70,7 +70,7 @@ fuzz-replay: $(addprefix $(BUILD)/replay_,$(FUZZ_HARNESSES))
 SAN_BUILD = $(BUILD)/san
 $(SAN_BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
 	@mkdir -p $(SAN_BUILD)
-	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+	$(CC) $(ALL_CFLAGS) -DSPKR_DEBUG $(SAN_FLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
 $(SAN_BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 	@mkdir -p $(SAN_BUILD)
