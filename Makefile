@@ -18,7 +18,7 @@ CLI_SRC = examples/spikerecon.c examples/cli.c examples/cmd_info.c examples/cmd_
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 HDR     = spikerecon.h
 
-.PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode bench bench-smoke bench-memory simd-check
+.PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode bench bench-smoke bench-memory simd-check mutants
 
 all: $(BUILD)/spikerecon $(BUILD)/minimal
 
@@ -129,3 +129,7 @@ bench-smoke: $(BUILD)/bench
 # Peak memory and wall time on 20,000-poll recordings (docs/benchmarks.md); about 5 minutes.
 bench-memory: $(BUILD)/spikerecon
 	sh bench/memory.sh $(BUILD)/spikerecon $(BUILD)/memory
+
+# Mutation run: every mutant of tests/mutants.txt alone, then the suite (about 1-2 minutes each).
+mutants:
+	sh tests/mutants.sh tests/mutants.txt $(DATA)

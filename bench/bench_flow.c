@@ -96,6 +96,7 @@ static int make_spike_case(bcase *c, int win, int dt) {
     spkr_image img;
     spkr_sim_desc sd;
     spkr_stream s;
+    spkr_tfp_desc td;
     const double vx = 0.05, vy = -0.025; /* px per poll */
     int t0 = win, ok;
     char name[40];
@@ -110,9 +111,10 @@ static int make_spike_case(bcase *c, int win, int dt) {
     sd.motion.vy = vy;
     sd.seed = 1;
     ok = spkr_simulate(&sd, t0 + dt + win, &s) == SPKR_OK;
-    ok = ok && spkr_tfp(&s, t0, win, rate) == SPKR_OK;
+    td.window = win;
+    ok = ok && spkr_tfp(&s, t0, &td, rate) == SPKR_OK;
     for (i = 0; ok && i < n; i++) c->a[i] = 255.0f * rate[i] / 0.6f;
-    ok = ok && spkr_tfp(&s, t0 + dt, win, rate) == SPKR_OK;
+    ok = ok && spkr_tfp(&s, t0 + dt, &td, rate) == SPKR_OK;
     for (i = 0; ok && i < n; i++) c->b[i] = 255.0f * rate[i] / 0.6f;
     for (i = 0; i < n; i++) { c->gu[i] = (float)(vx * dt); c->gv[i] = (float)(vy * dt); }
     if (ok) spkr_stream_free(&s);
@@ -129,8 +131,11 @@ int main(void) {
     int nc = 0, nm = 0, i, j, ours = 0;
     float *u = (float *)malloc(sizeof(float) * W * H), *v = (float *)malloc(sizeof(float) * W * H);
     spkr_flow_workspace ws;
+    spkr_flow_desc ws_desc;
     result res[12][MAX_CASES];
-    if (!u || !v || spkr_flow_workspace_init(&ws, W, H, NULL) != SPKR_OK) return 1;
+    memset(&ws_desc, 0, sizeof(ws_desc));
+    ws_desc.finest_level = -1; /* sized for the finest level any method below solves (full-res) */
+    if (!u || !v || spkr_flow_workspace_init(&ws, W, H, &ws_desc) != SPKR_OK) return 1;
     for (i = 0; i < 3; i++) {
         if (!make_case(&cases[nc], names[i])) return 1;
         fc_render(&motions[i], W, H, 0, 4.0, 100u + (uint64_t)i, cases[nc].a);

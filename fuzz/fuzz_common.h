@@ -54,7 +54,7 @@ FZ_FN spkr_orientation fz_orientation(unsigned b) { return (spkr_orientation)((i
 
 /* Allocator that counts live blocks and fails the fail_at-th call (0: never). */
 typedef struct fz_alloc_state { long calls, fail_at, live; } fz_alloc_state;
-FZ_FN void *fz_alloc(size_t size, void *user) {
+FZ_FN void *fz_alloc(void *user, size_t size) {
     fz_alloc_state *s = (fz_alloc_state *)user;
     void *p;
     if (++s->calls == s->fail_at) return NULL;
@@ -62,7 +62,7 @@ FZ_FN void *fz_alloc(size_t size, void *user) {
     if (p) s->live++;
     return p;
 }
-FZ_FN void fz_free(void *p, void *user) {
+FZ_FN void fz_free(void *user, void *p) {
     fz_alloc_state *s = (fz_alloc_state *)user;
     if (p) s->live--;
     free(p);
@@ -114,7 +114,8 @@ FZ_FN void fz_reference_frame(const spkr_format *f, const uint8_t *stored, uint8
 /* Decodes data with desc through spkr_decode_memory (with an allocator that
    may fail) and checks everything the header promises: the result, info, the
    frames against the reference decoder, untouched outputs on failure, no
-   leaks, and that encoding the frames gives back the input (tags zeroed). */
+   leaks, and that encoding the frames gives back the input (tags zeroed),
+   as a range and frame by frame (spkr_encode_frame). */
 FZ_FN void fz_check_decode(const uint8_t *data, size_t size, spkr_decode_desc desc, long fail_at,
                             int first_byte, int count_byte) {
     spkr_format f;
@@ -193,6 +194,15 @@ FZ_FN void fz_check_decode(const uint8_t *data, size_t size, spkr_decode_desc de
                 int is_tag = tag > 0 && i % row >= row - tag;
                 FZ_CHECK(enc[i] == (is_tag ? 0 : src[i]));
             }
+        }
+        if (r == SPKR_OK && count > 0) { /* one frame at a time: the same bytes */
+            uint8_t *one = (uint8_t *)malloc(sfb);
+            FZ_CHECK(one != NULL);
+            for (t = first; t < first + count; t++) {
+                FZ_CHECK(spkr_encode_frame(&f, s.bits + (size_t)t * s.frame_bytes, one) == SPKR_OK);
+                FZ_CHECK(!memcmp(one, enc + (size_t)(t - first) * sfb, sfb));
+            }
+            free(one);
         }
         if (enc_size > 0) FZ_CHECK(spkr_encode_memory(&s, &f, first, count, enc, enc_size - 1) == SPKR_ERROR_INVALID_ARGUMENT);
         free(enc);

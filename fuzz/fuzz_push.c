@@ -72,6 +72,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     spkr_stream ref, cb, sentinel;
     spkr_decode_info ref_info, cb_info;
     spkr_decoder dec;
+    spkr_decoder_desc ddesc;
     fz_push_ctx ctx;
     fz_reads reads;
     const uint8_t *sizes, *p;
@@ -98,6 +99,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     fail_after = (int)(fz_byte(&rd) & 63u);
     if (fail_after == 63) fail_after = -1;
     desc.keep_whole_frames = 1;
+    memset(&ddesc, 0, sizeof(ddesc));
+    ddesc.format = desc.format;
 
     r = spkr_decode_memory(rd.p, rd.n, &desc, &ref, &ref_info);
     if (r == SPKR_ERROR_TOO_BIG && spkr_format_frame_bytes(&desc.format, &left) == SPKR_OK) {
@@ -111,12 +114,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if (r != SPKR_OK) { /* a bad format: the push decoder must refuse it too */
         FZ_CHECK(r == SPKR_ERROR_INVALID_ARGUMENT || r == SPKR_ERROR_BAD_DIMENSIONS || r == SPKR_ERROR_TOO_BIG);
         memset(&dec, 0x77, sizeof(dec));
-        FZ_CHECK(spkr_decoder_init(&dec, &desc.format, NULL) == r);
+        FZ_CHECK(spkr_decoder_init(&dec, &ddesc) == r);
         return 0;
     }
 
     /* push decoding in random chunks */
-    FZ_CHECK(spkr_decoder_init(&dec, &desc.format, NULL) == SPKR_OK);
+    FZ_CHECK(spkr_decoder_init(&dec, &ddesc) == SPKR_OK);
     FZ_CHECK(dec.stored_frame_bytes == ref_info.stored_frame_bytes && dec.frame_bytes == ref.frame_bytes);
     memset(&ctx, 0, sizeof(ctx));
     ctx.ref = &ref;

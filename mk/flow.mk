@@ -47,5 +47,5 @@ bench-flow: opencv-deps
 
 # The flow tests alone.
 test-flow: $(BUILD)/test_runner $(BUILD)/spikerecon
-	$(BUILD)/test_runner --only flow
+	$(BUILD)/test_runner --filter flow/
 	sh tests/cli_flow_test.sh $(BUILD)/spikerecon

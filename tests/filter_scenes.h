@@ -63,33 +63,49 @@ static spkr_result fs_make(fs_scene sc, float *tex, spkr_stream *s, float *gt, s
 
 #ifndef FS_NO_EXACT_FLOW /* the golden generator uses the built-in flow only */
 /* Exact flow of a pure translation (the simulator's convention): a flow provider. */
-static spkr_result fs_exact_flow(void *user, int poll0, int poll1, const float *i0, const float *i1, int width, int height,
-                                 float *u, float *v, float *confidence) {
+static spkr_result fs_exact_flow(void *user, int64_t poll0, int64_t poll1, const float *i0, const float *i1, int width,
+                                 int height, float *u, float *v, float *confidence) {
     const spkr_motion *m = (const spkr_motion *)user;
     size_t k, n = (size_t)width * height;
     (void)i0; (void)i1; (void)confidence;
-    for (k = 0; k < n; k++) { u[k] = (float)(m->vx * (poll1 - poll0)); v[k] = (float)(m->vy * (poll1 - poll0)); }
+    for (k = 0; k < n; k++) { u[k] = (float)(m->vx * (double)(poll1 - poll0)); v[k] = (float)(m->vy * (double)(poll1 - poll0)); }
     return SPKR_OK;
 }
 #endif
 
+/* The methods of the goldens, as the reconstructor names them. */
 typedef enum fs_method { FS_TFI, FS_TFP, FS_STF, FS_LTF, FS_MAHTF, FS_METHODS } fs_method;
+static const spkr_method fs_methods[FS_METHODS] = {SPKR_METHOD_TFI, SPKR_METHOD_TFP, SPKR_METHOD_STF, SPKR_METHOD_LTF,
+                                                   SPKR_METHOD_MAHTF};
 static const char *const fs_method_names[FS_METHODS] = {"tfi", "tfp", "stf", "ltf", "mahtf"};
 
-/* Reconstructs poll FS_KEY with a method (built-in flow, default parameters)
-   and converts it to 8-bit gray (white rate 0.6). */
-static spkr_result fs_reconstruct(const spkr_stream *s, fs_method m, float *rate, uint8_t *gray) {
-    spkr_result r;
-    spkr_mahtf_desc d;
+/* The white rate of the scenes (the simulator's default): the gray scale of
+   the goldens and of the filters' motion estimates, given rather than
+   estimated, so that the goldens do not depend on the exposure estimate. */
+#define FS_WHITE 0.6f
+
+/* The reconstructor's desc of a method: its defaults (TFI m 1, search 40;
+   TFP 41 polls; the paper's MAHTF parameters with the built-in flow), the
+   white rate FS_WHITE, the stream's size. */
+static spkr_recon_desc fs_desc(fs_method m) {
+    spkr_recon_desc d;
     memset(&d, 0, sizeof(d));
-    if (m == FS_TFI) r = spkr_tfi(s, FS_KEY, 0, 0, rate);
-    else if (m == FS_TFP) r = spkr_tfp(s, FS_KEY, 41, rate);
-    else {
-        d.method = m == FS_STF ? SPKR_MAHTF_STF_ONLY : m == FS_LTF ? SPKR_MAHTF_LTF_ONLY : SPKR_MAHTF_FULL;
-        r = spkr_mahtf(s, FS_KEY, &d, rate);
-    }
-    if (r == SPKR_OK) spkr_rate_to_gray(rate, (size_t)FS_W * FS_H, 0.6f, gray);
+    d.method = fs_methods[m];
+    d.white_rate = FS_WHITE;
+    return d;
+}
+
+/* Reconstructs poll FS_KEY with a desc (spkr_reconstruct) and converts it to
+   8-bit gray (white rate FS_WHITE); gray may be NULL. */
+static spkr_result fs_reconstruct_desc(const spkr_stream *s, const spkr_recon_desc *d, float *rate, uint8_t *gray) {
+    spkr_result r = spkr_reconstruct(s, FS_KEY, d, rate);
+    if (r == SPKR_OK && gray) spkr_rate_to_gray(rate, (size_t)FS_W * FS_H, FS_WHITE, gray);
     return r;
+}
+/* The same with a method's fs_desc. */
+static spkr_result fs_reconstruct(const spkr_stream *s, fs_method m, float *rate, uint8_t *gray) {
+    spkr_recon_desc d = fs_desc(m);
+    return fs_reconstruct_desc(s, &d, rate, gray);
 }
 
 /* FNV-1a of the pixels: the checksum column of tests/golden/checksums.txt */

@@ -1,7 +1,10 @@
 /* golden_gen.c - writes tests/golden/<scene>_<method>.png and
-   tests/golden/checksums.txt (FNV-1a of the 8-bit pixels). Run only by
-   `make golden`, after a deliberate change of the filters; review the
-   checksum diff with `git diff tests/golden/checksums.txt`. */
+   tests/golden/checksums.txt (FNV-1a of the 8-bit pixels): poll FS_KEY of
+   each scene of tests/filter_scenes.h reconstructed by each method through
+   the reconstructor (spkr_reconstruct, the method's defaults, white rate
+   FS_WHITE = 0.6 given, not estimated). Run only by `make golden`, after a
+   deliberate change of the filters; review the checksum diff with
+   `git diff tests/golden/checksums.txt`. */
 #define SPIKERECON_IMPLEMENTATION
 #define FS_NO_EXACT_FLOW
 #include "filter_scenes.h"

@@ -1,4 +1,4 @@
-/* test_camera.c - section 7: the resynchronising framer on synthetic raw
+/* test_camera.c - section 8: the resynchronising framer on synthetic raw
    camera streams (tagged rows with bytes lost, bytes inserted, garbage), and
    the camera reader over a custom transport. The expected output is built
    here independently of the library: upright source frames, turned into
@@ -7,6 +7,10 @@
 #include "test.h"
 #include <stdlib.h>
 #include <string.h>
+
+/* REQUIRE and REQUIRE_OK that first release what the case holds. */
+#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
+    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
 
 static uint32_t cam_rand(uint32_t *s) { /* xorshift32: fixed seeds, same run every time */
     uint32_t x = *s;
@@ -259,34 +263,48 @@ static void check_case(const raw_case *c, const spkr_framer_desc *desc, const ch
     free(want);
 }
 
-static void framer_clean_and_damaged(void) {
+/* Intact stream: every frame out, nothing dropped. */
+static void framer_clean(void) {
     raw_case c;
     spkr_framer_desc d;
-    int damaged;
     memset(&d, 0, sizeof(d));
-
-    /* intact stream: every frame out, nothing dropped */
     make_case(&c, 48, 20, SPKR_ORIENT_NONE, 12, 0, 0, tag_row_le, 7u);
     d.format = c.fmt;
     CHECK(c.nintact == 12);
     check_case(&c, &d, "clean");
     free_case(&c);
+}
 
-    /* garbage before the first frame only */
+/* Garbage before the first frame only. */
+static void framer_garbage_prefix(void) {
+    raw_case c;
+    spkr_framer_desc d;
+    memset(&d, 0, sizeof(d));
     make_case(&c, 48, 20, SPKR_ORIENT_FLIP_VERTICAL, 6, 0, 333, tag_row_le, 8u);
     d.format = c.fmt;
     check_case(&c, &d, "garbage prefix");
     free_case(&c);
+}
 
-    /* bytes lost and inserted at random places, garbage between frames */
+/* Bytes lost and inserted at random places, garbage between frames. */
+static void framer_damaged(void) {
+    raw_case c;
+    spkr_framer_desc d;
+    int damaged;
+    memset(&d, 0, sizeof(d));
     make_case(&c, 48, 20, SPKR_ORIENT_FLIP_VERTICAL, 90, 3, 17, tag_row_le, 9u);
     d.format = c.fmt;
     damaged = c.nsrc - c.nintact;
     CHECKF(damaged >= 15 && c.nintact >= 30, "case too easy: %d damaged", damaged); /* the case is a real test */
     check_case(&c, &d, "damaged");
     free_case(&c);
+}
 
-    /* the real raw camera layout, 400x250 with 16 tag bits: 13,000 bytes a frame */
+/* The real raw camera layout, 400x250 with 16 tag bits: 13,000 bytes a frame. */
+static void framer_400x250(void) {
+    raw_case c;
+    spkr_framer_desc d;
+    memset(&d, 0, sizeof(d));
     make_case(&c, 400, 250, SPKR_ORIENT_DEFAULT, 9, 2, 100, tag_row_le, 10u);
     CHECK(c.frame == 13000);
     d.format = c.fmt;
@@ -294,29 +312,36 @@ static void framer_clean_and_damaged(void) {
     free_case(&c);
 }
 
-static void framer_tag_options(void) {
+/* Built-in check with mask and shift: (channel << 14) | (line << 4); the same
+   stream read with the plain row-number check never locks. */
+static void framer_mask_shift(void) {
     raw_case c;
     spkr_framer_desc d;
     sink s;
     spkr_capture_stats st;
-    int calls = 0;
-
-    /* built-in check with mask and shift: (channel << 14) | (line << 4) */
     make_case(&c, 64, 24, SPKR_ORIENT_NONE, 40, 3, 5, tag_channel_line, 11u);
     memset(&d, 0, sizeof(d));
     d.format = c.fmt;
     d.tag_mask = 0x3FF0;
     d.tag_shift = 4;
     check_case(&c, &d, "mask/shift");
-    /* the same stream read with the plain row-number check never locks */
     d.tag_mask = 0;
     d.tag_shift = 0;
     run_framer(&c, &d, 0, 0, &s, &st, 1u);
     CHECK(s.count == 0 && st.frames_out == 0 && st.bytes_dropped + (uint64_t)c.frame > c.size);
     free(s.frames);
     free_case(&c);
+}
 
-    /* a caller's validator */
+/* A caller's validator; the big-endian built-in check (wrong base: nothing
+   locks); a validator that accepts every tag cannot see losses, so the
+   output must then differ from the intact frames (the comparison can fail). */
+static void framer_custom_validator(void) {
+    raw_case c;
+    spkr_framer_desc d;
+    sink s;
+    spkr_capture_stats st;
+    int calls = 0;
     make_case(&c, 32, 16, SPKR_ORIENT_FLIP_VERTICAL, 40, 3, 9, tag_custom, 12u);
     memset(&d, 0, sizeof(d));
     d.format = c.fmt;
@@ -324,14 +349,11 @@ static void framer_tag_options(void) {
     d.tag_user = &calls;
     check_case(&c, &d, "custom validator");
     CHECK(calls > 0);
-    /* big-endian built-in check: wrong base, so nothing locks */
     d.tag_fn = NULL;
     d.tag_big_endian = 1;
     run_framer(&c, &d, 0, 0, &s, &st, 1u);
     CHECK(s.count == 0);
     free(s.frames);
-    /* a validator that accepts every tag cannot see losses: the output must
-       then differ from the intact frames (the comparison can fail) */
     d.tag_fn = accept_all;
     run_framer(&c, &d, 0, 0, &s, &st, 1u);
     CHECK(first_mismatch(&c, 0, &s) >= 0);
@@ -379,7 +401,8 @@ static void insert_in_first_row(void) {
     free_case(&c);
 }
 
-static void framer_untagged_and_args(void) {
+/* No tags: the framer is the push decoder (same frames, trailing bytes held). */
+static void framer_untagged(void) {
     spkr_framer_desc d;
     spkr_framer f;
     spkr_stream ref;
@@ -389,9 +412,8 @@ static void framer_untagged_and_args(void) {
     size_t n = 5 * 12500 + 100, i, used;
     uint32_t rng = 77u;
     spkr_capture_stats st;
-
-    /* no tags: the framer is the push decoder (same frames, trailing bytes held) */
     raw = (uint8_t *)malloc(n);
+    REQUIRE(raw != NULL);
     for (i = 0; i < n; i++) raw[i] = (uint8_t)cam_rand(&rng);
     memset(&d, 0, sizeof(d));
     memset(&dd, 0, sizeof(dd));
@@ -410,8 +432,14 @@ static void framer_untagged_and_args(void) {
     spkr_stream_free(&ref);
     free(s.frames);
     free(raw);
+}
 
-    /* bad arguments */
+static void framer_bad_arguments(void) {
+    spkr_framer_desc d;
+    spkr_framer f;
+    sink s;
+    memset(&d, 0, sizeof(d));
+    memset(&s, 0, sizeof(s));
     CHECK(spkr_framer_init(NULL, &d) == SPKR_ERROR_INVALID_ARGUMENT);
     CHECK(spkr_framer_init(&f, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
     d.tag_shift = 32;
@@ -420,7 +448,7 @@ static void framer_untagged_and_args(void) {
     d.format.row_tag_bits = 12; /* tags must be whole bytes */
     CHECK(spkr_framer_init(&f, &d) == SPKR_ERROR_BAD_DIMENSIONS);
     d.format.row_tag_bits = 16;
-    CHECK_OK(spkr_framer_init(&f, &d));
+    REQUIRE_OK(spkr_framer_init(&f, &d));
     CHECK(spkr_framer_push(&f, NULL, 3, sink_frame, &s, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
     CHECK(spkr_framer_push(&f, "abc", 3, NULL, &s, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
     CHECK(spkr_framer_stats(&f, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
@@ -453,7 +481,25 @@ static int source_read(void *user, uint8_t *buf, int size, int timeout_ms) {
     return n + 1;
 }
 
-static void camera_custom_transport(void) {
+/* The camera reader over a custom transport (pieces behind a report id,
+   timeouts now and then): the framer's frames and stats. */
+static void reader_prepare(raw_case *c, spkr_camera_desc *cd, test_source *src) {
+    make_case(c, 48, 20, SPKR_ORIENT_FLIP_VERTICAL, 50, 3, 21, tag_row_le, 13u);
+    memset(cd, 0, sizeof(*cd));
+    memset(src, 0, sizeof(*src));
+    src->p = c->bytes;
+    src->left = c->size;
+    src->rng = 99u;
+    src->max = 300;
+    src->fail_at = -1;
+    cd->framer.format = c->fmt;
+    cd->read_fn = source_read;
+    cd->read_user = src;
+    cd->report_bytes = 64;
+    cd->report_skip_bytes = 1;
+}
+
+static void reader_custom_transport(void) {
     raw_case c;
     spkr_camera cam;
     spkr_camera_desc cd;
@@ -461,23 +507,10 @@ static void camera_custom_transport(void) {
     sink s;
     spkr_capture_stats e, st;
     int got, idle = 0;
-
-    make_case(&c, 48, 20, SPKR_ORIENT_FLIP_VERTICAL, 50, 3, 21, tag_row_le, 13u);
-    memset(&cd, 0, sizeof(cd));
-    memset(&src, 0, sizeof(src));
+    reader_prepare(&c, &cd, &src);
     memset(&s, 0, sizeof(s));
-    src.p = c.bytes;
-    src.left = c.size;
-    src.rng = 99u;
-    src.max = 300;
-    src.fail_at = -1;
     s.frame_bytes = c.upright;
-    cd.framer.format = c.fmt;
-    cd.read_fn = source_read;
-    cd.read_user = &src;
-    cd.report_bytes = 64;
-    cd.report_skip_bytes = 1;
-    CHECK_OK(spkr_camera_open(&cam, &cd));
+    REQUIRE_OK_ELSE(spkr_camera_open(&cam, &cd), free_case(&c));
     CHECK(spkr_camera_error(&cam)[0] == '\0');
     /* three frames at a time, until the source is dry and a read gives nothing */
     while (idle < 20) {
@@ -499,28 +532,38 @@ static void camera_custom_transport(void) {
     spkr_camera_close(&cam);
     spkr_camera_close(&cam); /* twice is harmless */
     free(s.frames);
+    free_case(&c);
+}
 
-    /* a failing transport: SPKR_ERROR_DEVICE and a reason */
-    src.p = c.bytes;
-    src.left = c.size;
+/* A failing transport: SPKR_ERROR_DEVICE and a reason. */
+static void reader_failing_transport(void) {
+    raw_case c;
+    spkr_camera cam;
+    spkr_camera_desc cd;
+    test_source src;
+    sink s;
+    spkr_result r = SPKR_OK;
+    int got = -1, tries;
+    reader_prepare(&c, &cd, &src);
     src.fail_at = 4;
-    src.calls = 0;
     memset(&s, 0, sizeof(s));
     s.frame_bytes = c.upright;
-    CHECK_OK(spkr_camera_open(&cam, &cd));
-    got = -1;
-    {
-        spkr_result r = SPKR_OK;
-        int tries;
-        for (tries = 0; tries < 10 && r == SPKR_OK; tries++) r = spkr_camera_read(&cam, sink_frame, &s, 100, 10, &got);
-        CHECK(r == SPKR_ERROR_DEVICE);
-        CHECK(strstr(spkr_camera_error(&cam), "transport") != NULL);
-    }
+    REQUIRE_OK_ELSE(spkr_camera_open(&cam, &cd), free_case(&c));
+    for (tries = 0; tries < 10 && r == SPKR_OK; tries++) r = spkr_camera_read(&cam, sink_frame, &s, 100, 10, &got);
+    CHECK(r == SPKR_ERROR_DEVICE);
+    CHECK(strstr(spkr_camera_error(&cam), "transport") != NULL);
     spkr_camera_close(&cam);
     free(s.frames);
     free_case(&c);
+}
 
-    /* open errors leave a reason and nothing to close */
+/* Open errors leave a reason and nothing to close. */
+static void reader_open_errors(void) {
+    spkr_camera cam;
+    spkr_camera_desc cd;
+    sink s;
+    int got;
+    memset(&s, 0, sizeof(s));
     memset(&cd, 0, sizeof(cd));
     cd.framer.format.row_tag_bits = 16;
     cd.report_skip_bytes = 5000;
@@ -543,10 +586,17 @@ static void camera_custom_transport(void) {
     CHECK(spkr_camera_error(NULL) != NULL);
 }
 
-void test_camera(void) {
-    framer_clean_and_damaged();
-    framer_tag_options();
-    insert_in_first_row();
-    framer_untagged_and_args();
-    camera_custom_transport();
-}
+const test_case test_camera_cases[] = {
+    {"camera/framer/clean", framer_clean, 0},
+    {"camera/framer/garbage_prefix", framer_garbage_prefix, 0},
+    {"camera/framer/damaged", framer_damaged, 0},
+    {"camera/framer/400x250", framer_400x250, 0},
+    {"camera/framer/mask_shift", framer_mask_shift, 0},
+    {"camera/framer/custom_validator", framer_custom_validator, 0},
+    {"camera/framer/insert_in_first_row", insert_in_first_row, 0},
+    {"camera/framer/untagged", framer_untagged, 0},
+    {"camera/framer/bad_arguments", framer_bad_arguments, 0},
+    {"camera/reader/custom_transport", reader_custom_transport, 0},
+    {"camera/reader/failing_transport", reader_failing_transport, 0},
+    {"camera/reader/open_errors", reader_open_errors, 0},
+    {NULL, NULL, 0}};

@@ -1,13 +1,25 @@
-/* test_filter.c - tests of section 6 (temporal filtering: STF, LTF, MAHTF).
-   Unit part: golden images of small simulated scenes (tests/golden, made by
-   `make golden`), and properties (static, constant, moving, stream ends,
-   cache exactness, shortcuts, cancellation). Data part: quality floors on
-   the shared REDS files. */
+/* test_filter.c - tests of section 6 (temporal filtering: STF, LTF, MAHTF)
+   through the reconstructor of section 7. Unit part: golden images of small
+   simulated scenes (tests/golden, made by `make golden`), and properties
+   (static, constant, moving, stream ends, cache exactness, shortcuts,
+   cancellation, occlusion), and the LTF weight fit itself. Data part:
+   quality floors on the shared REDS files.
+
+   This file has a private copy of the implementation (SPIKERECON_STATIC):
+   the weight fit spkr__ltf_fit is a static function, tested directly. */
+#define SPIKERECON_STATIC
+#define SPIKERECON_IMPLEMENTATION
 #include "test.h"
 #include "filter_scenes.h"
 #include <stdlib.h>
 #include <string.h>
 #include "stb_image.h"
+
+/* REQUIRE and REQUIRE_OK that first release what the case holds. */
+#define REQUIRE_ELSE(cond, cleanup) do { spkr_test_checks++; if (!(cond)) { \
+    spkr_test_fail(__FILE__, __LINE__, #cond, NULL); cleanup; return; } } while (0)
+#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
+    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
 
 #define N_PIX ((size_t)FS_W * FS_H)
 
@@ -45,6 +57,117 @@ static int all_finite_unit(const float *r, size_t n) {
 
 static int cancel_at_2(void *user, int done, int total) { (void)user; (void)total; return done >= 2; }
 
+/* Feeds stream s frame by frame to a reconstructor made from d and
+   reconstructs polls[0..n) (increasing) as soon as each is ready, into
+   rates + i * W*H, with the reconstructor's stats of each in stats[i] (both
+   may be NULL); the stream is finished after its last frame. */
+static spkr_result stream_polls(const spkr_stream *s, const spkr_recon_desc *d, const int *polls, int n, float *rates,
+                                spkr_recon_stats *stats) {
+    static float scratch[N_PIX * 4];
+    spkr_recon r;
+    spkr_recon_desc rd = *d;
+    spkr_result res;
+    size_t np = (size_t)s->width * (size_t)s->height;
+    int t = 0, i = 0;
+    rd.width = s->width;
+    rd.height = s->height;
+    if ((res = spkr_recon_init(&r, &rd)) != SPKR_OK) return res;
+    while (res == SPKR_OK && i < n) {
+        spkr_result ready = spkr_recon_ready(&r, polls[i]);
+        if (ready == SPKR_OK) {
+            res = spkr_recon_frame(&r, polls[i], rates ? rates + (size_t)i * np : scratch);
+            if (stats) stats[i] = r.stats;
+            i++;
+        } else if (ready != SPKR_ERROR_NOT_READY) {
+            res = ready;
+        } else if (t < s->frames) {
+            res = spkr_recon_push(&r, s->bits + (size_t)t++ * s->frame_bytes);
+        } else {
+            res = spkr_recon_finish(&r);
+        }
+    }
+    spkr_recon_free(&r);
+    return res;
+}
+
+/* --- the desc: defaults, presets, names ---------------------------------- */
+
+static spkr_recon_desc sized_desc(void) {
+    spkr_recon_desc d;
+    memset(&d, 0, sizeof(d));
+    d.width = FS_W;
+    d.height = FS_H;
+    return d;
+}
+
+/* Defaults: MAHTF with the paper's parameters; invalid options refused. */
+static void resolve_defaults(void) {
+    spkr_recon_desc d = sized_desc(), rd;
+    REQUIRE_OK(spkr_recon_resolve(&d, &rd));
+    CHECK(rd.method == SPKR_METHOD_MAHTF && rd.preset == SPKR_PRESET_BALANCED);
+    CHECK(rd.mahtf.window == 40 && rd.mahtf.stf_radius == 6 && rd.mahtf.ltf_interval == 8 && rd.mahtf.ltf_radius == 2 &&
+          rd.mahtf.local_window == 25 && rd.mahtf.block == 8 && rd.mahtf.ridge == 10.0f);
+    CHECK(rd.tfi.cycles == 1 && rd.tfi.search == 40 && rd.tfp.window == 41);
+    CHECK(rd.white_rate == 0.0f && rd.workers >= 1 && rd.width == FS_W && rd.height == FS_H);
+    d.method = (spkr_method)42;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d = sized_desc();
+    d.mahtf.ridge = -1.0f;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d = sized_desc();
+    d.mahtf.ltf_radius = 9;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d = sized_desc();
+    d.white_rate = 1.5f;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d = sized_desc();
+    d.width = 0;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_BAD_DIMENSIONS);
+    CHECK(spkr_recon_resolve(NULL, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+}
+
+/* Presets fill only the fields left at zero. */
+static void resolve_presets(void) {
+    spkr_recon_desc d = sized_desc(), rd;
+    d.preset = SPKR_PRESET_FAST;
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+    CHECK(rd.mahtf.window == 24 && rd.mahtf.ltf_radius == 1 && rd.mahtf.flow.iterations == 10);
+    d.preset = SPKR_PRESET_QUALITY;
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+    CHECK(rd.mahtf.window == 64 && rd.mahtf.ltf_radius == 4 && rd.mahtf.interp == SPKR_INTERP_BICUBIC);
+    d.mahtf.window = 32; d.mahtf.interp = SPKR_INTERP_BILINEAR; /* explicit fields win */
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+    CHECK(rd.mahtf.window == 32 && rd.mahtf.interp == SPKR_INTERP_BILINEAR);
+    d.preset = SPKR_PRESET_BALANCED; d.mahtf.window = 0;
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+    CHECK(rd.mahtf.window == 40 && rd.mahtf.ltf_radius == 2);
+    d.preset = (spkr_preset)7;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+}
+
+/* Method and preset names: the goldens' names, and back. */
+static void names(void) {
+    int m;
+    spkr_method pm;
+    spkr_preset pp;
+    for (m = 0; m < FS_METHODS; m++) {
+        const char *name = spkr_method_name(fs_methods[m]);
+        CHECKF(name && !strcmp(name, fs_method_names[m]), "method %d: %s", m, name ? name : "(null)");
+        CHECK(spkr_method_parse(fs_method_names[m], &pm) == SPKR_OK && pm == fs_methods[m]);
+    }
+    CHECK(spkr_method_name(SPKR_METHOD_DEFAULT) && !strcmp(spkr_method_name(SPKR_METHOD_DEFAULT), "mahtf"));
+    CHECK(spkr_method_name(SPKR_METHOD_COUNT) == NULL && spkr_method_name((spkr_method)-1) == NULL);
+    CHECK(spkr_method_parse("MAHTF", &pm) == SPKR_ERROR_INVALID_ARGUMENT && spkr_method_parse(NULL, &pm) != SPKR_OK);
+    CHECK(spkr_preset_parse("fast", &pp) == SPKR_OK && pp == SPKR_PRESET_FAST);
+    CHECK(spkr_preset_parse("quality", &pp) == SPKR_OK && pp == SPKR_PRESET_QUALITY);
+    CHECK(spkr_preset_parse("balanced", &pp) == SPKR_OK && pp == SPKR_PRESET_BALANCED);
+    CHECK(spkr_preset_name(SPKR_PRESET_DEFAULT) && !strcmp(spkr_preset_name(SPKR_PRESET_DEFAULT), "balanced"));
+    CHECK(spkr_preset_name(SPKR_PRESET_FAST) && !strcmp(spkr_preset_name(SPKR_PRESET_FAST), "fast"));
+    CHECK(spkr_preset_name(SPKR_PRESET_COUNT) == NULL && spkr_preset_parse("slow", &pp) == SPKR_ERROR_INVALID_ARGUMENT);
+}
+
+/* --- goldens -------------------------------------------------------------- */
+
 /* The committed PNG is the one listed in the checksum table (both come from `make golden`). */
 static int golden_in_table(const char *scene, const char *method, const uint8_t *pixels) {
     FILE *f = fopen("tests/golden/checksums.txt", "r");
@@ -59,227 +182,582 @@ static int golden_in_table(const char *scene, const char *method, const uint8_t 
     return found;
 }
 
-static void test_goldens(float *tex, float *gt, float *rate) {
-    static uint8_t gray[N_PIX], other[N_PIX];
-    int sc, m;
-    for (sc = 0; sc < FS_SCENES; sc++) {
-        spkr_stream s;
-        spkr_motion mo;
-        if (sc == FS_CONSTANT) continue;
-        CHECK_OK(fs_make((fs_scene)sc, tex, &s, gt, &mo));
-        for (m = 0; m < FS_METHODS; m++) {
-            char path[256];
-            int w = 0, h = 0, c = 0, max_abs = 0;
-            double p = 0.0;
-            uint8_t *golden;
-            snprintf(path, sizeof(path), "tests/golden/%s_%s.png", fs_scene_names[sc], fs_method_names[m]);
-            golden = stbi_load(path, &w, &h, &c, 1);
-            CHECKF(golden != NULL && w == FS_W && h == FS_H, "cannot read %s (run from the repository root)", path);
-            if (!golden) continue;
-            CHECKF(golden_in_table(fs_scene_names[sc], fs_method_names[m], golden),
-                   "%s does not match tests/golden/checksums.txt", path);
-            CHECK_OK(fs_reconstruct(&s, (fs_method)m, rate, gray));
-            CHECKF(golden_match(gray, golden, &max_abs, &p), "%s: max |diff| %d, PSNR %.2f dB vs the golden", path,
-                   max_abs, p);
-            /* the comparison can fail: TFP-41 output against the MAHTF golden of a moving scene */
-            if (sc == FS_MOVING && m == FS_MAHTF) {
-                CHECK_OK(fs_reconstruct(&s, FS_TFP, rate, other));
-                CHECKF(!golden_match(other, golden, &max_abs, &p), "tfp passes as mahtf: %d %.2f", max_abs, p);
-            }
-            stbi_image_free(golden);
-        }
-        spkr_stream_free(&s);
-    }
-}
-
-/* Presets fill only the fields left at zero. */
-static void presets(void) {
-    spkr_mahtf_desc d, rd;
-    memset(&d, 0, sizeof(d));
-    d.preset = SPKR_PRESET_FAST;
-    CHECK_OK(spkr_mahtf_resolve(&d, &rd));
-    CHECK(rd.window == 24 && rd.ltf_radius == 1 && rd.flow.iterations == 10);
-    d.preset = SPKR_PRESET_QUALITY;
-    CHECK_OK(spkr_mahtf_resolve(&d, &rd));
-    CHECK(rd.window == 64 && rd.ltf_radius == 4 && rd.interp == SPKR_INTERP_BICUBIC);
-    d.window = 32; d.interp = SPKR_INTERP_BILINEAR; /* explicit fields win */
-    CHECK_OK(spkr_mahtf_resolve(&d, &rd));
-    CHECK(rd.window == 32 && rd.interp == SPKR_INTERP_BILINEAR);
-    d.preset = SPKR_PRESET_BALANCED; d.window = 0;
-    CHECK_OK(spkr_mahtf_resolve(&d, &rd));
-    CHECK(rd.window == 40 && rd.ltf_radius == 2);
-    d.preset = (spkr_mahtf_preset)7;
-    CHECK(spkr_mahtf_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-}
-
-void test_filter(void) {
-    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX], rate2[N_PIX];
-    spkr_mahtf_desc d, rd;
-    spkr_mahtf_ctx ctx;
+/* Poll FS_KEY of one scene by one method against its golden. The goldens
+   were regenerated when every method moved into the reconstructor: the
+   motion estimates now use the given white rate 0.6 (before: the stream's
+   automatic exposure, 0.29 for the moving scene, 0.52 for the rotating one),
+   and the preliminary TFI frames of polls whose search window reaches a
+   stream end follow the new stream-end rule (static LTF/MAHTF: 5 pixels moved
+   by one level). TFI and TFP goldens are unchanged (their key poll is
+   interior). Tolerances unchanged. */
+static void golden(fs_scene sc, fs_method m) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
+    static uint8_t gray[N_PIX];
     spkr_stream s;
     spkr_motion mo;
-    size_t k;
-    double p_tfp, p_m, p_full;
-
-    presets();
-    /* defaults: the paper's parameters; invalid options refused */
-    memset(&d, 0, sizeof(d));
-    CHECK_OK(spkr_mahtf_resolve(&d, &rd));
-    CHECK(rd.method == SPKR_MAHTF_FULL && rd.window == 40 && rd.stf_radius == 6 && rd.ltf_interval == 8 &&
-          rd.ltf_radius == 2 && rd.local_window == 25 && rd.block == 8 && rd.ridge == 10.0f);
-    d.method = (spkr_mahtf_method)42;
-    CHECK(spkr_mahtf_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-    memset(&d, 0, sizeof(d));
-    d.ridge = -1.0f;
-    CHECK(spkr_mahtf_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-    memset(&d, 0, sizeof(d));
-    d.ltf_radius = 9;
-    CHECK(spkr_mahtf_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-
-    test_goldens(tex, gt, rate);
-
-    /* constant scene: a constant image of the right level (128 -> 0.6*128/255 spikes/poll) */
-    memset(&d, 0, sizeof(d));
-    CHECK_OK(fs_make(FS_CONSTANT, tex, &s, gt, &mo));
-    CHECK_OK(spkr_mahtf(&s, FS_KEY, &d, rate));
-    {
-        float lo = 1.0f, hi = 0.0f, want = 0.6f * 128.0f / 255.0f;
-        double mean = 0.0;
-        for (k = 0; k < N_PIX; k++) { lo = rate[k] < lo ? rate[k] : lo; hi = rate[k] > hi ? rate[k] : hi; mean += rate[k]; }
-        mean /= (double)N_PIX;
-        /* 0.004 spikes/poll = 1.7 gray levels; the spread bound 0.02 = 8.5 gray levels peak to peak */
-        CHECKF(fabs(mean - want) < 0.004, "mean %.4f want %.4f", mean, want);
-        CHECKF(hi - lo < 0.02f, "constant scene spread %.4f..%.4f", lo, hi);
-    }
-    spkr_stream_free(&s);
-
-    /* static textured scene: at least the quality of a long TFP window; the
-       static shortcut fires, and forcing the full path changes little */
-    CHECK_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
-    CHECK_OK(spkr_tfp(&s, FS_KEY, 41, rate));
-    p_tfp = psnr_rate(rate, gt);
-    CHECK_OK(spkr_mahtf_init(&ctx, &s, &d));
-    CHECK_OK(spkr_mahtf_frame(&ctx, FS_KEY, rate));
-    p_m = psnr_rate(rate, gt);
-    CHECKF(p_m >= p_tfp, "static: mahtf %.2f dB < tfp41 %.2f dB", p_m, p_tfp);
-    CHECKF(ctx.stats.is_static == 1 && ctx.stats.flows == 1, "static shortcut: static %d flows %d", ctx.stats.is_static,
-           ctx.stats.flows);
-    CHECK(all_finite_unit(rate, N_PIX));
-    spkr_mahtf_free(&ctx);
-    d.force_full = 1;
-    CHECK_OK(spkr_mahtf_init(&ctx, &s, &d));
-    CHECK_OK(spkr_mahtf_frame(&ctx, FS_KEY, rate2));
-    p_full = psnr_rate(rate2, gt);
-    CHECKF(ctx.stats.is_static == 0 && ctx.stats.flows >= 4, "force_full: static %d flows %d", ctx.stats.is_static,
-           ctx.stats.flows);
-    /* the flow of a static scene is noise: skipping it must not cost quality */
-    CHECKF(p_m >= p_full - 0.2, "static shortcut %.2f dB vs full path %.2f dB", p_m, p_full);
-    spkr_mahtf_free(&ctx);
-    memset(&d, 0, sizeof(d));
-
-    /* stream ends: the window shrinks, results stay finite */
-    CHECK_OK(spkr_mahtf_init(&ctx, &s, &d));
-    CHECK_OK(spkr_mahtf_frame(&ctx, 0, rate));
-    CHECK(ctx.stats.taps == 3 && all_finite_unit(rate, N_PIX));
-    CHECK_OK(spkr_mahtf_frame(&ctx, FS_FRAMES - 1, rate));
-    CHECK(ctx.stats.taps == 3 && all_finite_unit(rate, N_PIX));
-    CHECK(spkr_mahtf_frame(&ctx, FS_FRAMES, rate) == SPKR_ERROR_OUT_OF_RANGE);
-    CHECK(spkr_mahtf_frame(&ctx, -1, rate) == SPKR_ERROR_OUT_OF_RANGE);
-    spkr_mahtf_free(&ctx);
-    /* cancellation through the progress callback */
-    d.progress = cancel_at_2;
-    CHECK(spkr_mahtf(&s, FS_KEY, &d, rate) == SPKR_ERROR_CANCELLED);
-    memset(&d, 0, sizeof(d));
-    spkr_stream_free(&s);
-
-    /* moving scene: exact flows (flow provider) and the built-in flow both beat
-       TFP-41 by a wide margin; the cache of a range gives exactly the one-shot result */
-    CHECK_OK(fs_make(FS_MOVING, tex, &s, gt, &mo));
-    CHECK_OK(spkr_tfp(&s, FS_KEY, 41, rate));
-    p_tfp = psnr_rate(rate, gt);
-    d.flow_fn = fs_exact_flow; d.flow_user = &mo;
-    CHECK_OK(spkr_mahtf(&s, FS_KEY, &d, rate));
-    p_m = psnr_rate(rate, gt);
-    CHECKF(p_m >= p_tfp + 6.0, "moving, exact flow: mahtf %.2f dB vs tfp41 %.2f dB", p_m, p_tfp);
-    memset(&d, 0, sizeof(d));
-    CHECK_OK(spkr_mahtf_init(&ctx, &s, &d));
-    CHECK_OK(spkr_mahtf_frame(&ctx, FS_KEY - 1, rate));
-    CHECK_OK(spkr_mahtf_frame(&ctx, FS_KEY, rate));
-    CHECK(ctx.stats.prelim_cached > ctx.stats.prelim_computed && ctx.stats.is_static == 0);
-    p_m = psnr_rate(rate, gt);
-    CHECKF(p_m >= p_tfp + 4.0, "moving, built-in flow: mahtf %.2f dB vs tfp41 %.2f dB", p_m, p_tfp);
-    spkr_mahtf_free(&ctx);
-    CHECK_OK(spkr_mahtf(&s, FS_KEY, &d, rate2));
-    CHECK(memcmp(rate, rate2, sizeof(rate)) == 0);
-    /* with exact motion, full MAHTF beats both of its ablations (with the
-       built-in flow on this small, fast scene it does not: docs/mahtf.md) */
-    {
-        double p_stf, p_ltf, p_ex;
-        d.flow_fn = fs_exact_flow; d.flow_user = &mo;
-        CHECK_OK(spkr_mahtf(&s, FS_KEY, &d, rate2));
-        p_ex = psnr_rate(rate2, gt);
-        d.method = SPKR_MAHTF_STF_ONLY;
-        CHECK_OK(spkr_mahtf(&s, FS_KEY, &d, rate2));
-        p_stf = psnr_rate(rate2, gt);
-        d.method = SPKR_MAHTF_LTF_ONLY;
-        CHECK_OK(spkr_mahtf(&s, FS_KEY, &d, rate2));
-        p_ltf = psnr_rate(rate2, gt);
-        CHECKF(p_ex > p_stf && p_ex > p_ltf, "exact flow: mahtf %.2f stf %.2f ltf %.2f", p_ex, p_stf, p_ltf);
-    }
-    memset(&d, 0, sizeof(d));
-    spkr_stream_free(&s);
-
-    /* black stream: no spike at all gives 0 everywhere, no NaN from the weight fit */
-    CHECK_OK(spkr_stream_init(&s, FS_W, FS_H, NULL));
-    for (k = 0; k < 60; k++) CHECK_OK(spkr_stream_append(&s, NULL));
-    d.force_full = 1;
-    CHECK_OK(spkr_mahtf(&s, 30, &d, rate));
-    {
-        float mx = 0.0f;
-        for (k = 0; k < N_PIX; k++) mx = rate[k] > mx || rate[k] != rate[k] ? (rate[k] != rate[k] ? 9.0f : rate[k]) : mx;
-        CHECKF(mx == 0.0f, "black stream gives %g", mx);
-    }
+    char path[256];
+    int w = 0, h = 0, c = 0, max_abs = 0;
+    double p = 0.0;
+    uint8_t *gold;
+    snprintf(path, sizeof(path), "tests/golden/%s_%s.png", fs_scene_names[sc], fs_method_names[m]);
+    gold = stbi_load(path, &w, &h, &c, 1);
+    CHECKF(gold != NULL && w == FS_W && h == FS_H, "cannot read %s (run from the repository root)", path);
+    if (!gold) return;
+    CHECKF(golden_in_table(fs_scene_names[sc], fs_method_names[m], gold), "%s does not match tests/golden/checksums.txt", path);
+    REQUIRE_OK_ELSE(fs_make(sc, tex, &s, gt, &mo), stbi_image_free(gold));
+    CHECK_OK(fs_reconstruct(&s, m, rate, gray));
+    CHECKF(golden_match(gray, gold, &max_abs, &p), "%s: max |diff| %d, PSNR %.2f dB vs the golden", path, max_abs, p);
+    stbi_image_free(gold);
     spkr_stream_free(&s);
 }
+static void golden_static_tfi(void) { golden(FS_STATIC, FS_TFI); }
+static void golden_static_tfp(void) { golden(FS_STATIC, FS_TFP); }
+static void golden_static_stf(void) { golden(FS_STATIC, FS_STF); }
+static void golden_static_ltf(void) { golden(FS_STATIC, FS_LTF); }
+static void golden_static_mahtf(void) { golden(FS_STATIC, FS_MAHTF); }
+static void golden_moving_tfi(void) { golden(FS_MOVING, FS_TFI); }
+static void golden_moving_tfp(void) { golden(FS_MOVING, FS_TFP); }
+static void golden_moving_stf(void) { golden(FS_MOVING, FS_STF); }
+static void golden_moving_ltf(void) { golden(FS_MOVING, FS_LTF); }
+static void golden_moving_mahtf(void) { golden(FS_MOVING, FS_MAHTF); }
+static void golden_rotating_tfi(void) { golden(FS_ROTATING, FS_TFI); }
+static void golden_rotating_tfp(void) { golden(FS_ROTATING, FS_TFP); }
+static void golden_rotating_stf(void) { golden(FS_ROTATING, FS_STF); }
+static void golden_rotating_ltf(void) { golden(FS_ROTATING, FS_LTF); }
+static void golden_rotating_mahtf(void) { golden(FS_ROTATING, FS_MAHTF); }
+
+/* The comparison can fail: TFP-41 output against the MAHTF golden of a moving scene. */
+static void golden_can_fail(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
+    static uint8_t other[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    int w = 0, h = 0, c = 0, max_abs = 0;
+    double p = 0.0;
+    uint8_t *gold = stbi_load("tests/golden/moving_mahtf.png", &w, &h, &c, 1);
+    REQUIRE(gold != NULL && w == FS_W && h == FS_H);
+    REQUIRE_OK_ELSE(fs_make(FS_MOVING, tex, &s, gt, &mo), stbi_image_free(gold));
+    CHECK_OK(fs_reconstruct(&s, FS_TFP, rate, other));
+    CHECKF(!golden_match(other, gold, &max_abs, &p), "tfp passes as mahtf: %d %.2f", max_abs, p);
+    stbi_image_free(gold);
+    spkr_stream_free(&s);
+}
+
+/* --- properties of the reconstructions ----------------------------------- */
+
+/* Constant scene: a constant image of the right level (128 -> 0.6*128/255 spikes/poll). */
+static void constant_scene(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    float lo = 1.0f, hi = 0.0f, want = 0.6f * 128.0f / 255.0f;
+    double mean = 0.0;
+    size_t k;
+    REQUIRE_OK(fs_make(FS_CONSTANT, tex, &s, gt, &mo));
+    REQUIRE_OK_ELSE(fs_reconstruct_desc(&s, &d, rate, NULL), spkr_stream_free(&s));
+    for (k = 0; k < N_PIX; k++) { lo = rate[k] < lo ? rate[k] : lo; hi = rate[k] > hi ? rate[k] : hi; mean += rate[k]; }
+    mean /= (double)N_PIX;
+    /* 0.004 spikes/poll = 1.7 gray levels; the spread bound 0.02 = 8.5 gray levels peak to peak */
+    CHECKF(fabs(mean - want) < 0.004, "mean %.4f want %.4f", mean, want);
+    CHECKF(hi - lo < 0.02f, "constant scene spread %.4f..%.4f", lo, hi);
+    spkr_stream_free(&s);
+}
+
+/* Static textured scene: at least the quality of a long TFP window; the
+   static shortcut fires, and forcing the full path changes little. */
+static void static_scene(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX], rate2[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF), dt = fs_desc(FS_TFP);
+    spkr_recon_stats st, st_full;
+    int key = FS_KEY;
+    double p_tfp, p_m, p_full;
+    REQUIRE_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
+    CHECK_OK(fs_reconstruct_desc(&s, &dt, rate, NULL));
+    p_tfp = psnr_rate(rate, gt);
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, rate, &st), spkr_stream_free(&s));
+    p_m = psnr_rate(rate, gt);
+    CHECKF(p_m >= p_tfp, "static: mahtf %.2f dB < tfp41 %.2f dB", p_m, p_tfp);
+    CHECKF(st.is_static == 1 && st.flows == 1, "static shortcut: static %d flows %d", st.is_static, st.flows);
+    CHECK(all_finite_unit(rate, N_PIX));
+    d.mahtf.force_full = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, rate2, &st_full), spkr_stream_free(&s));
+    p_full = psnr_rate(rate2, gt);
+    CHECKF(st_full.is_static == 0 && st_full.flows >= 4, "force_full: static %d flows %d", st_full.is_static, st_full.flows);
+    /* the flow of a static scene is noise: skipping it must not cost quality */
+    CHECKF(p_m >= p_full - 0.2, "static shortcut %.2f dB vs full path %.2f dB", p_m, p_full);
+    spkr_stream_free(&s);
+}
+
+/* Stream ends: the window shrinks (taps whose centre is outside the stream
+   are left out), results stay finite; polls outside the stream are refused. */
+static void stream_ends(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rates[2 * N_PIX];
+    static const int ends[2] = {0, FS_FRAMES - 1};
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st[2];
+    spkr_recon r;
+    int t;
+    REQUIRE_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, ends, 2, rates, st), spkr_stream_free(&s));
+    CHECK(st[0].taps == 3 && all_finite_unit(rates, N_PIX));
+    CHECK(st[1].taps == 3 && all_finite_unit(rates + N_PIX, N_PIX));
+    CHECK(spkr_reconstruct(&s, FS_FRAMES, &d, rates) == SPKR_ERROR_OUT_OF_RANGE);
+    CHECK(spkr_reconstruct(&s, -1, &d, rates) == SPKR_ERROR_OUT_OF_RANGE);
+    /* the same after the whole stream went through a reconstructor */
+    d.width = FS_W;
+    d.height = FS_H;
+    REQUIRE_OK_ELSE(spkr_recon_init(&r, &d), spkr_stream_free(&s));
+    for (t = 0; t < s.frames; t++) CHECK_OK(spkr_recon_push(&r, s.bits + (size_t)t * s.frame_bytes));
+    CHECK(spkr_recon_ready(&r, FS_FRAMES - 1) == SPKR_ERROR_NOT_READY); /* its window may reach further */
+    CHECK_OK(spkr_recon_finish(&r));
+    CHECK_OK(spkr_recon_ready(&r, FS_FRAMES - 1));
+    CHECK(spkr_recon_frame(&r, FS_FRAMES, rates) == SPKR_ERROR_OUT_OF_RANGE);
+    CHECK(spkr_recon_frame(&r, -1, rates) == SPKR_ERROR_OUT_OF_RANGE);
+    CHECK(spkr_recon_push(&r, s.bits) == SPKR_ERROR_INVALID_ARGUMENT); /* finished */
+    spkr_recon_free(&r);
+    spkr_stream_free(&s);
+}
+
+/* Cancellation through the progress callback. */
+static void cancellation(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    REQUIRE_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
+    d.progress = cancel_at_2;
+    CHECK(fs_reconstruct_desc(&s, &d, rate, NULL) == SPKR_ERROR_CANCELLED);
+    spkr_stream_free(&s);
+}
+
+/* Moving scene: exact flows (flow provider) beat TFP-41 by a wide margin. */
+static void moving_exact_flow(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF), dt = fs_desc(FS_TFP);
+    double p_tfp, p_m;
+    REQUIRE_OK(fs_make(FS_MOVING, tex, &s, gt, &mo));
+    CHECK_OK(fs_reconstruct_desc(&s, &dt, rate, NULL));
+    p_tfp = psnr_rate(rate, gt);
+    d.mahtf.flow_fn = fs_exact_flow;
+    d.mahtf.flow_user = &mo;
+    CHECK_OK(fs_reconstruct_desc(&s, &d, rate, NULL));
+    p_m = psnr_rate(rate, gt);
+    CHECKF(p_m >= p_tfp + 6.0, "moving, exact flow: mahtf %.2f dB vs tfp41 %.2f dB", p_m, p_tfp);
+    spkr_stream_free(&s);
+}
+
+/* Moving scene, built-in flow: beats TFP-41; reconstructing the poll after
+   another one reuses the cached preliminary frames and gives exactly the
+   one-shot result. */
+static void moving_builtin_flow(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rates[2 * N_PIX], rate2[N_PIX];
+    static const int polls[2] = {FS_KEY - 1, FS_KEY};
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF), dt = fs_desc(FS_TFP);
+    spkr_recon_stats st[2];
+    double p_tfp, p_m;
+    REQUIRE_OK(fs_make(FS_MOVING, tex, &s, gt, &mo));
+    CHECK_OK(fs_reconstruct_desc(&s, &dt, rate2, NULL));
+    p_tfp = psnr_rate(rate2, gt);
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, polls, 2, rates, st), spkr_stream_free(&s));
+    CHECK(st[1].prelim_cached > st[1].prelim_computed && st[1].is_static == 0);
+    p_m = psnr_rate(rates + N_PIX, gt);
+    CHECKF(p_m >= p_tfp + 4.0, "moving, built-in flow: mahtf %.2f dB vs tfp41 %.2f dB", p_m, p_tfp);
+    CHECK_OK(fs_reconstruct_desc(&s, &d, rate2, NULL));
+    CHECK(memcmp(rates + N_PIX, rate2, sizeof(rate2)) == 0);
+    spkr_stream_free(&s);
+}
+
+/* With exact motion, full MAHTF beats both of its ablations (with the
+   built-in flow on this small, fast scene it does not: docs/mahtf.md). */
+static void moving_ablations(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    double p_stf, p_ltf, p_ex;
+    REQUIRE_OK(fs_make(FS_MOVING, tex, &s, gt, &mo));
+    d.mahtf.flow_fn = fs_exact_flow;
+    d.mahtf.flow_user = &mo;
+    CHECK_OK(fs_reconstruct_desc(&s, &d, rate, NULL));
+    p_ex = psnr_rate(rate, gt);
+    d.method = SPKR_METHOD_STF;
+    CHECK_OK(fs_reconstruct_desc(&s, &d, rate, NULL));
+    p_stf = psnr_rate(rate, gt);
+    d.method = SPKR_METHOD_LTF;
+    CHECK_OK(fs_reconstruct_desc(&s, &d, rate, NULL));
+    p_ltf = psnr_rate(rate, gt);
+    CHECKF(p_ex > p_stf && p_ex > p_ltf, "exact flow: mahtf %.2f stf %.2f ltf %.2f", p_ex, p_stf, p_ltf);
+    spkr_stream_free(&s);
+}
+
+/* Black stream: no spike at all gives 0 everywhere, no NaN from the weight fit. */
+static void black_stream(void) {
+    static float rate[N_PIX];
+    spkr_stream s;
+    spkr_stream_desc sd;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    float mx = 0.0f;
+    size_t k;
+    memset(&sd, 0, sizeof(sd));
+    sd.width = FS_W;
+    sd.height = FS_H;
+    REQUIRE_OK(spkr_stream_init(&s, &sd));
+    for (k = 0; k < 60; k++) CHECK_OK(spkr_stream_append(&s, NULL));
+    d.mahtf.force_full = 1;
+    CHECK_OK(spkr_reconstruct(&s, 30, &d, rate));
+    for (k = 0; k < N_PIX; k++) mx = rate[k] > mx || rate[k] != rate[k] ? (rate[k] != rate[k] ? 9.0f : rate[k]) : mx;
+    CHECKF(mx == 0.0f, "black stream gives %g", mx);
+    spkr_stream_free(&s);
+}
+
+/* --- occlusion ------------------------------------------------------------ */
+
+/* A scene moving at a known velocity (exact motion from a flow provider),
+   where in the frames of one LTF tap only (the STF support of tap +2) a
+   bright square covers a dark patch: the key poll shows the patch, so a
+   filter that averaged that tap in would brighten it. The per-pixel
+   occlusion check must drop the tap there. The weights are made nearly
+   uniform (ridge 1000 noise variances), so that the block weight fit
+   cannot reject the tap for the check, and taps are 20 polls apart (the
+   STF supports, +-6 polls, do not overlap). Measured (mean |error| against
+   the ground truth inside the square's area, gray levels): stream without
+   the square 0.04; with it, occlusion on 1.10, off 24.3; the default ridge,
+   on 0.50. */
+enum { OC_TEX = 160, OC_FRAMES = 200, OC_KEY = 100, OC_T = 20, OC_RS = 6, OC_SIDE = 8 };
+typedef struct occ_result { double in, out; int n_in; } occ_result;
+static spkr_result occ_run(const spkr_stream *s, const spkr_recon_desc *d, const float *gt, const float *gt_square,
+                           occ_result *res) {
+    static float rate[N_PIX];
+    size_t k;
+    int n_out = 0;
+    spkr_result r = spkr_reconstruct(s, OC_KEY, d, rate);
+    memset(res, 0, sizeof(*res));
+    if (r != SPKR_OK) return r;
+    for (k = 0; k < N_PIX; k++) {
+        double e = fabs(255.0 * rate[k] / FS_WHITE - gt[k]);
+        /* the square's area in the key's coordinates: where the two truths differ */
+        if (gt_square[k] != gt[k]) { res->in += e; res->n_in++; }
+        else { res->out += e; n_out++; }
+    }
+    if (res->n_in) res->in /= res->n_in;
+    if (n_out) res->out /= n_out;
+    return SPKR_OK;
+}
+static void occlusion(void) {
+    static float clean[OC_TEX * OC_TEX], square[OC_TEX * OC_TEX], gt[N_PIX], gt_square[N_PIX];
+    spkr_image im;
+    spkr_sim_desc sd;
+    spkr_sim sim;
+    spkr_stream a, b, s;
+    spkr_stream_desc desc;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_motion mo;
+    occ_result r_clean, r_on, r_off, r_default;
+    int x, y, t, cx, cy, b0 = OC_KEY + 2 * OC_T - OC_RS, b1 = OC_KEY + 2 * OC_T + OC_RS, differ = 0;
+    mo.vx = 0.2; mo.vy = -0.1; mo.rotation = 0.0; mo.zoom = 0.0;
+    for (y = 0; y < OC_TEX; y++)
+        for (x = 0; x < OC_TEX; x++)
+            clean[y * OC_TEX + x] = 40.0f + 100.0f * (float)x / OC_TEX + 35.0f * sinf((float)x * 0.45f) * cosf((float)y * 0.23f) +
+                                    20.0f * sinf((float)(x + 2 * y) * 0.9f);
+    /* the sensor centre sees the texture centre moved by v * poll: at the key, (cx, cy) */
+    cx = OC_TEX / 2 - (int)(mo.vx * OC_KEY + (mo.vx > 0 ? 0.5 : -0.5));
+    cy = OC_TEX / 2 - (int)(mo.vy * OC_KEY + (mo.vy > 0 ? 0.5 : -0.5));
+    for (y = cy - 10; y < cy + 10; y++)
+        for (x = cx - 10; x < cx + 10; x++) clean[y * OC_TEX + x] = 15.0f; /* a dark patch */
+    memcpy(square, clean, sizeof(square));
+    for (y = cy - OC_SIDE / 2; y < cy + OC_SIDE / 2; y++)
+        for (x = cx - OC_SIDE / 2; x < cx + OC_SIDE / 2; x++) square[y * OC_TEX + x] = 250.0f;
+    memset(&sd, 0, sizeof(sd));
+    im.width = OC_TEX; im.height = OC_TEX; im.pixels = clean;
+    sd.width = FS_W; sd.height = FS_H; sd.images = &im; sd.image_count = 1; sd.seed = 5; sd.motion = mo;
+    REQUIRE_OK(spkr_simulate(&sd, OC_FRAMES, &a));
+    REQUIRE_OK_ELSE(spkr_sim_init(&sim, &sd), spkr_stream_free(&a));
+    CHECK_OK(spkr_sim_ground_truth(&sim, OC_KEY, gt));
+    spkr_sim_free(&sim);
+    im.pixels = square;
+    REQUIRE_OK_ELSE(spkr_simulate(&sd, OC_FRAMES, &b), spkr_stream_free(&a));
+    REQUIRE_OK_ELSE(spkr_sim_init(&sim, &sd), spkr_stream_free(&a); spkr_stream_free(&b));
+    CHECK_OK(spkr_sim_ground_truth(&sim, OC_KEY, gt_square));
+    spkr_sim_free(&sim);
+    /* the stream: the clean scene, but the square's frames over tap +2's STF support */
+    memset(&desc, 0, sizeof(desc));
+    desc.width = FS_W; desc.height = FS_H;
+    REQUIRE_OK_ELSE(spkr_stream_init(&s, &desc), spkr_stream_free(&a); spkr_stream_free(&b));
+    for (t = 0; t < OC_FRAMES; t++) {
+        const spkr_stream *from = t >= b0 && t <= b1 ? &b : &a;
+        CHECK_OK(spkr_stream_append(&s, from->bits + (size_t)t * a.frame_bytes));
+        differ += memcmp(a.bits + (size_t)t * a.frame_bytes, b.bits + (size_t)t * a.frame_bytes, a.frame_bytes) != 0;
+    }
+    CHECK(differ > 0);
+    d.mahtf.flow_fn = fs_exact_flow;
+    d.mahtf.flow_user = &mo;
+    d.mahtf.ltf_interval = OC_T;
+    d.mahtf.ltf_radius = 2;
+    d.mahtf.stf_radius = OC_RS;
+    d.mahtf.ridge = 1000.0f;
+    CHECK_OK(occ_run(&a, &d, gt, gt_square, &r_clean));
+    CHECK_OK(occ_run(&s, &d, gt, gt_square, &r_on));
+    d.mahtf.occlusion = -1.0f; /* --occlusion off */
+    CHECK_OK(occ_run(&s, &d, gt, gt_square, &r_off));
+    d.mahtf.occlusion = 0.0f;
+    d.mahtf.ridge = 0.0f; /* the default weight fit: the check still keeps the square out */
+    CHECK_OK(occ_run(&s, &d, gt, gt_square, &r_default));
+    CHECKF(r_on.n_in >= 48 && r_on.n_in <= 100, "square area %d pixels", r_on.n_in);
+    CHECKF(r_on.in <= r_clean.in + 3.0, "occlusion on: %.2f gray levels off inside the square, %.2f without the square",
+           r_on.in, r_clean.in);
+    CHECKF(r_off.in >= r_clean.in + 12.0, "occlusion off: %.2f gray levels off inside the square, %.2f without the square",
+           r_off.in, r_clean.in);
+    CHECKF(r_default.in <= r_clean.in + 3.0, "default ridge, occlusion on: %.2f inside the square, %.2f without it",
+           r_default.in, r_clean.in);
+    /* elsewhere the square changes (almost) nothing */
+    CHECKF(fabs(r_on.out - r_clean.out) < 0.5 && fabs(r_off.out - r_clean.out) < 0.5, "outside the square: %.2f, %.2f, %.2f",
+           r_clean.out, r_on.out, r_off.out);
+    spkr_stream_free(&s);
+    spkr_stream_free(&a);
+    spkr_stream_free(&b);
+}
+
+/* --- the LTF weight fit (spkr__ltf_fit, eq. 19) ------------------------- */
+/* mean_rr holds <r_j r_l> (r_j = A_0 - A_j) for j <= l in the order (1,1),
+   (1,2), .., (1,nn), (2,2), ...; s0 is the key's noise variance. The
+   covariance of the tap errors is C_00 = s0, C_0j = 0, C_jl = <r_j r_l> - s0,
+   and alpha = (C + eta I)^-1 1 normalised to sum 1, eta = ridge * s0
+   (+1e-14), negative weights clipped to 0. */
+
+static int fit_sums_to_one(const float *alpha, int nt, double *sum) {
+    int i, nonneg = 1;
+    *sum = 0.0;
+    for (i = 0; i < nt; i++) { *sum += alpha[i]; nonneg &= alpha[i] >= 0.0f; }
+    return nonneg && fabs(*sum - 1.0) < 1e-6;
+}
+
+/* Identical taps: every tap's error independent with the key's variance, so
+   <r_j r_j> = 2 s0 and <r_j r_l> = s0: C = s0 I, uniform weights. */
+static void ltf_fit_identical_taps(void) {
+    double rr[SPKR__MAHTF_MAX_PAIRS], sum;
+    float alpha[SPKR__MAHTF_MAX_TAPS];
+    int nn, j, l, p, i;
+    for (nn = 1; nn <= 16; nn++) {
+        const double s0 = 0.004;
+        int ok;
+        for (j = 1, p = 0; j <= nn; j++)
+            for (l = j; l <= nn; l++) rr[p++] = j == l ? 2.0 * s0 : s0;
+        ok = spkr__ltf_fit(rr, nn, s0, 10.0, alpha);
+        CHECKF(ok == 1, "%d taps: fell back", nn + 1);
+        CHECKF(fit_sums_to_one(alpha, nn + 1, &sum), "%d taps: sum %.9f", nn + 1, sum);
+        for (i = 0; i <= nn; i++)
+            CHECKF(fabs(alpha[i] - 1.0 / (nn + 1)) < 1e-6, "%d taps: alpha[%d] = %.9f, want %.9f", nn + 1, i, alpha[i],
+                   1.0 / (nn + 1));
+    }
+}
+
+/* One tap with a huge residual (a mismatch) gets almost no weight, the others share the rest. */
+static void ltf_fit_outlier_tap(void) {
+    double rr[3], sum;
+    float alpha[3];
+    const double s0 = 0.004;
+    int ridge;
+    for (ridge = 0; ridge < 2; ridge++) {
+        rr[0] = 2.0 * s0; rr[1] = s0; rr[2] = 1e4 * s0; /* (1,1), (1,2), (2,2) */
+        CHECK(spkr__ltf_fit(rr, 2, s0, ridge ? 10.0 : 0.0, alpha) == 1);
+        CHECKF(fit_sums_to_one(alpha, 3, &sum), "sum %.9f", sum);
+        CHECKF(alpha[2] < 1e-3f, "ridge %d: outlier weight %.6f", ridge ? 10 : 0, alpha[2]);
+        CHECKF(fabs(alpha[0] - alpha[1]) < 1e-6 && alpha[0] > 0.499f, "ridge %d: %.6f %.6f", ridge ? 10 : 0, alpha[0], alpha[1]);
+    }
+}
+
+/* Hand-solved cases. */
+static void ltf_fit_known_answers(void) {
+    double rr[3], sum;
+    float alpha[3];
+    /* two taps, C = diag(s0, c): alpha = (c + eta, s0 + eta) / (s0 + c + 2 eta).
+       s0 0.01, <r_1^2> 0.05 (c 0.04), ridge 1 (eta 0.01): 5/7, 2/7 */
+    rr[0] = 0.05;
+    CHECK(spkr__ltf_fit(rr, 1, 0.01, 1.0, alpha) == 1);
+    CHECKF(fabs(alpha[0] - 5.0 / 7.0) < 1e-6 && fabs(alpha[1] - 2.0 / 7.0) < 1e-6, "2 taps: %.9f %.9f", alpha[0], alpha[1]);
+    /* three taps with correlated errors, no ridge: C = [[0.01, 0, 0], [0, 0.02, 0.005], [0, 0.005, 0.04]];
+       C^-1 1 = (100, 0.035, 0.015) / 0.000775 in the last two: alpha = (31, 14, 6) / 51 */
+    rr[0] = 0.03; rr[1] = 0.015; rr[2] = 0.05;
+    CHECK(spkr__ltf_fit(rr, 2, 0.01, 0.0, alpha) == 1);
+    CHECKF(fabs(alpha[0] - 31.0 / 51.0) < 1e-6 && fabs(alpha[1] - 14.0 / 51.0) < 1e-6 && fabs(alpha[2] - 6.0 / 51.0) < 1e-6,
+           "3 taps: %.9f %.9f %.9f", alpha[0], alpha[1], alpha[2]);
+    CHECKF(fit_sums_to_one(alpha, 3, &sum), "sum %.9f", sum);
+    /* a negative solution is clipped to 0 and the rest renormalised: C = [[0.01, 0, 0], [0, 0.02, 0.03],
+       [0, 0.03, 0.1]] gives (100, 700/11, -100/11): alpha = (11, 7, 0) / 18 */
+    rr[0] = 0.03; rr[1] = 0.04; rr[2] = 0.11;
+    CHECK(spkr__ltf_fit(rr, 2, 0.01, 0.0, alpha) == 1);
+    CHECKF(fabs(alpha[0] - 11.0 / 18.0) < 1e-6 && fabs(alpha[1] - 7.0 / 18.0) < 1e-6 && alpha[2] == 0.0f,
+           "clipped: %.9f %.9f %.9f", alpha[0], alpha[1], alpha[2]);
+    CHECKF(fit_sums_to_one(alpha, 3, &sum), "sum %.9f", sum);
+}
+
+/* Random symmetric positive definite tap covariances, 2 to 17 taps: the
+   weights are (C + eta I)^-1 1 solved here by Gauss-Jordan elimination,
+   clipped at 0 and normalised; they sum to 1 and are never negative. */
+static void ltf_fit_random(void) {
+    uint64_t seed = 2024u;
+    int trial, bad_sum = 0, bad_ref = 0, total = 0;
+    for (trial = 0; trial < 400; trial++) {
+        int nn = 1 + trial % 16, nt = nn + 1, i, j, l, p, c;
+        double G[SPKR__MAHTF_MAX_TAPS][SPKR__MAHTF_MAX_TAPS + 2], M[SPKR__MAHTF_MAX_TAPS][SPKR__MAHTF_MAX_TAPS + 1];
+        double rr[SPKR__MAHTF_MAX_PAIRS], s0, ridge = trial % 3 == 0 ? 0.0 : (trial % 3 == 1 ? 1.0 : 10.0), eta, sum;
+        double x[SPKR__MAHTF_MAX_TAPS];
+        float alpha[SPKR__MAHTF_MAX_TAPS];
+        /* tap errors e_j = sum_c B_jc z_c: C_jl = sum_c B_jc B_lc (positive definite) */
+        for (j = 0; j < nn; j++)
+            for (c = 0; c < nn + 2; c++) {
+                seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+                G[j][c] = ((double)(seed >> 11) / 9007199254740992.0 - 0.5) * 0.2;
+            }
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        s0 = 1e-3 + 1e-2 * ((double)(seed >> 11) / 9007199254740992.0);
+        for (j = 0, p = 0; j < nn; j++)
+            for (l = j; l < nn; l++) {
+                double cjl = 0.0;
+                for (c = 0; c < nn + 2; c++) cjl += G[j][c] * G[l][c];
+                rr[p++] = cjl + s0; /* <r_j r_l> = C_jl + s0 */
+            }
+        spkr__ltf_fit(rr, nn, s0, ridge, alpha);
+        total++;
+        bad_sum += !fit_sums_to_one(alpha, nt, &sum);
+        /* the reference: C + eta I, [C | 1], Gauss-Jordan with partial pivoting */
+        eta = ridge * s0 + 1e-14;
+        for (i = 0; i < nt; i++) {
+            for (j = 0; j < nt; j++) M[i][j] = 0.0;
+            M[i][nt] = 1.0;
+        }
+        M[0][0] = s0;
+        for (j = 1, p = 0; j <= nn; j++)
+            for (l = j; l <= nn; l++, p++) M[j][l] = M[l][j] = rr[p] - s0;
+        for (i = 0; i < nt; i++) M[i][i] += eta;
+        for (c = 0; c < nt; c++) {
+            int piv = c;
+            for (i = c + 1; i < nt; i++) if (fabs(M[i][c]) > fabs(M[piv][c])) piv = i;
+            for (j = 0; j <= nt; j++) { double tmp = M[c][j]; M[c][j] = M[piv][j]; M[piv][j] = tmp; }
+            for (i = 0; i < nt; i++) {
+                double f;
+                if (i == c) continue;
+                f = M[i][c] / M[c][c];
+                for (j = c; j <= nt; j++) M[i][j] -= f * M[c][j];
+            }
+        }
+        for (i = 0, sum = 0.0; i < nt; i++) { x[i] = M[i][nt] / M[i][i]; if (!(x[i] > 0.0)) x[i] = 0.0; sum += x[i]; }
+        for (i = 0; i < nt; i++)
+            if (fabs(alpha[i] - x[i] / sum) > 1e-5) {
+                if (bad_ref++ < 3)
+                    fprintf(stderr, "ltf_fit trial %d (%d taps): alpha[%d] %.7f, reference %.7f\n", trial, nt, i, alpha[i], x[i] / sum);
+                break;
+            }
+    }
+    CHECKF(bad_sum == 0, "%d of %d fits do not sum to 1 or have a negative weight", bad_sum, total);
+    CHECKF(bad_ref == 0, "%d of %d fits differ from the reference solve", bad_ref, total);
+}
+
+/* A block with no usable statistics (NaN, or all zero with no noise) falls
+   back to uniform weights and says so. */
+static void ltf_fit_fallback(void) {
+    double rr[3];
+    float alpha[3];
+    double sum;
+    rr[0] = NAN; rr[1] = 0.0; rr[2] = 0.01;
+    CHECK(spkr__ltf_fit(rr, 2, 0.01, 10.0, alpha) == 0);
+    CHECK(alpha[0] == 1.0f / 3.0f && alpha[1] == 1.0f / 3.0f && alpha[2] == 1.0f / 3.0f);
+    rr[0] = rr[1] = rr[2] = 0.0;
+    spkr__ltf_fit(rr, 2, 0.0, 0.0, alpha); /* eta 1e-14 alone */
+    CHECKF(fit_sums_to_one(alpha, 3, &sum), "black block: sum %.9f", sum);
+}
+
+/* --- with --data: quality floors ----------------------------------------- */
 
 /* Quality floors at poll 151 of the 301-poll REDS files (the README's TFP
    figures come from that index: TFP-41 gives 31.53 dB on 200_part1 against the
    README's 31.55, poll 150 gives 31.59). Each floor is at least 1 dB above the
    best TFP window of the README (32.55, 29.81, 26.69 dB) and was raised to
-   0.5 dB under the measured MAHTF figure (docs/mahtf.md); floors only go up. */
-void test_filter_data(void) {
+   0.5 dB under the measured MAHTF figure (docs/mahtf.md); floors only go up.
+   The white rate is the sets' documented 0.6 (measured with it: 37.46, 35.27,
+   30.52 dB; with the reconstructor's own estimate: 37.45, 35.27, 30.52). */
+static void data_floor(int f) {
     static const char *const files[3] = {"200_part1", "200_part3", "203_part2"};
     static const double floors[3] = {36.9, 34.7, 30.0};
-    int f;
-    for (f = 0; f < 3; f++) {
-        char path[1024];
-        spkr_stream s;
-        spkr_decode_desc dd;
-        spkr_mahtf_desc d;
-        int w, h, c;
-        unsigned char *gt8;
-        float *rate, *gray, *gt;
-        uint8_t *g8;
-        size_t n, k;
-        double p;
-        memset(&dd, 0, sizeof(dd));
-        memset(&d, 0, sizeof(d));
-        snprintf(path, sizeof(path), "%s/reds/%s_key_id151.dat", spkr_test_data_dir, files[f]);
-        if (spkr_decode_file(path, &dd, &s, NULL) != SPKR_OK) { CHECKF(0, "cannot read %s", path); continue; }
-        snprintf(path, sizeof(path), "%s/reds/%s_key_id151.png", spkr_test_data_dir, files[f]);
-        gt8 = stbi_load(path, &w, &h, &c, 1);
-        CHECKF(gt8 && w == s.width && h == s.height, "cannot read %s", path);
-        if (!gt8) { spkr_stream_free(&s); continue; }
-        n = (size_t)w * h;
-        rate = (float *)malloc(n * sizeof(float)); gray = (float *)malloc(n * sizeof(float));
-        gt = (float *)malloc(n * sizeof(float)); g8 = (uint8_t *)malloc(n);
-        CHECK_OK(spkr_mahtf(&s, 151, &d, rate));
-        spkr_rate_to_gray(rate, n, 0.6f, g8);
-        for (k = 0; k < n; k++) { gray[k] = g8[k]; gt[k] = gt8[k]; }
-        p = spkr_psnr(gray, gt, n);
-        CHECKF(p >= floors[f], "%s: MAHTF %.2f dB under the floor %.2f dB", files[f], p, floors[f]);
-        free(rate); free(gray); free(gt); free(g8);
-        stbi_image_free(gt8);
-        spkr_stream_free(&s);
-    }
+    char path[1024];
+    spkr_stream s;
+    spkr_decode_desc dd;
+    spkr_recon_desc d;
+    int w, h, c;
+    unsigned char *gt8;
+    float *rate, *gray, *gt;
+    uint8_t *g8;
+    size_t n, k;
+    double p;
+    memset(&dd, 0, sizeof(dd));
+    memset(&d, 0, sizeof(d));
+    d.white_rate = 0.6f;
+    snprintf(path, sizeof(path), "%s/reds/%s_key_id151.dat", spkr_test_data_dir, files[f]);
+    REQUIRE_OK(spkr_decode_file(path, &dd, &s, NULL));
+    snprintf(path, sizeof(path), "%s/reds/%s_key_id151.png", spkr_test_data_dir, files[f]);
+    gt8 = stbi_load(path, &w, &h, &c, 1);
+    REQUIRE_ELSE(gt8 && w == s.width && h == s.height, spkr_stream_free(&s); if (gt8) stbi_image_free(gt8));
+    n = (size_t)w * h;
+    rate = (float *)malloc(n * sizeof(float)); gray = (float *)malloc(n * sizeof(float));
+    gt = (float *)malloc(n * sizeof(float)); g8 = (uint8_t *)malloc(n);
+    REQUIRE_ELSE(rate && gray && gt && g8, free(rate); free(gray); free(gt); free(g8); stbi_image_free(gt8); spkr_stream_free(&s));
+    CHECK_OK(spkr_reconstruct(&s, 151, &d, rate));
+    spkr_rate_to_gray(rate, n, 0.6f, g8);
+    for (k = 0; k < n; k++) { gray[k] = g8[k]; gt[k] = gt8[k]; }
+    p = spkr_psnr(gray, gt, n);
+    CHECKF(p >= floors[f], "%s: MAHTF %.2f dB under the floor %.2f dB", files[f], p, floors[f]);
+    free(rate); free(gray); free(gt); free(g8);
+    stbi_image_free(gt8);
+    spkr_stream_free(&s);
 }
+static void data_200_part1(void) { data_floor(0); }
+static void data_200_part3(void) { data_floor(1); }
+static void data_203_part2(void) { data_floor(2); }
+
+const test_case test_filter_cases[] = {
+    {"filter/resolve/defaults", resolve_defaults, 0},
+    {"filter/resolve/presets", resolve_presets, 0},
+    {"filter/names", names, 0},
+    {"filter/golden/static_tfi", golden_static_tfi, 0},
+    {"filter/golden/static_tfp", golden_static_tfp, 0},
+    {"filter/golden/static_stf", golden_static_stf, 0},
+    {"filter/golden/static_ltf", golden_static_ltf, 0},
+    {"filter/golden/static_mahtf", golden_static_mahtf, 0},
+    {"filter/golden/moving_tfi", golden_moving_tfi, 0},
+    {"filter/golden/moving_tfp", golden_moving_tfp, 0},
+    {"filter/golden/moving_stf", golden_moving_stf, 0},
+    {"filter/golden/moving_ltf", golden_moving_ltf, 0},
+    {"filter/golden/moving_mahtf", golden_moving_mahtf, 0},
+    {"filter/golden/rotating_tfi", golden_rotating_tfi, 0},
+    {"filter/golden/rotating_tfp", golden_rotating_tfp, 0},
+    {"filter/golden/rotating_stf", golden_rotating_stf, 0},
+    {"filter/golden/rotating_ltf", golden_rotating_ltf, 0},
+    {"filter/golden/rotating_mahtf", golden_rotating_mahtf, 0},
+    {"filter/golden/can_fail", golden_can_fail, 0},
+    {"filter/constant_scene", constant_scene, 0},
+    {"filter/static_scene", static_scene, 0},
+    {"filter/stream_ends", stream_ends, 0},
+    {"filter/cancellation", cancellation, 0},
+    {"filter/moving/exact_flow", moving_exact_flow, 0},
+    {"filter/moving/builtin_flow", moving_builtin_flow, 0},
+    {"filter/moving/ablations", moving_ablations, 0},
+    {"filter/black_stream", black_stream, 0},
+    {"filter/occlusion", occlusion, 0},
+    {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
+    {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
+    {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
+    {"filter/ltf_fit/random", ltf_fit_random, 0},
+    {"filter/ltf_fit/fallback", ltf_fit_fallback, 0},
+    {"filter/data/200_part1", data_200_part1, 1},
+    {"filter/data/200_part3", data_200_part3, 1},
+    {"filter/data/203_part2", data_203_part2, 1},
+    {NULL, NULL, 0}};

@@ -7,6 +7,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* REQUIRE and REQUIRE_OK that first release what the case holds. */
+#define REQUIRE_ELSE(cond, cleanup) do { spkr_test_checks++; if (!(cond)) { \
+    spkr_test_fail(__FILE__, __LINE__, #cond, NULL); cleanup; return; } } while (0)
+#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
+    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
+
 typedef struct flow_pair {
     int w, h;
     float *a, *b, *gu, *gv, *u, *v, *c;
@@ -39,72 +45,88 @@ static int in_unit(const float *x, size_t n) {
 /* Accuracy with exact ground truth (160x100, default settings). Bounds are
    about 1.4 times the measured EPE (SPKR_FLOW_VERBOSE=1 prints it) and at
    most a fifth of the EPE of a zero flow for the moving cases. */
-static void test_flow_accuracy(void) {
-    static const struct { const char *name; fc_motion m; double bound[3]; } cases[] = {
-        {"subpixel translation", {1.3, -0.7, 0, 0}, {0.035, 0.055, 0.075}},
-        {"rotation 2 deg", {0, 0, 2.0, 0}, {0.08, 0.12, 0.17}},
-        {"zoom 2%", {0, 0, 0, 0.02}, {0.05, 0.09, 0.13}},
-        {"zero motion", {0, 0, 0, 0}, {0.005, 0.04, 0.065}},
-    };
+typedef struct accuracy_case { const char *name; fc_motion m; double bound[3]; } accuracy_case;
+static const accuracy_case accuracy_cases[] = {
+    {"subpixel translation", {1.3, -0.7, 0, 0}, {0.035, 0.055, 0.075}},
+    {"rotation 2 deg", {0, 0, 2.0, 0}, {0.08, 0.12, 0.17}},
+    {"zoom 2%", {0, 0, 0, 0.02}, {0.05, 0.09, 0.13}},
+    {"zero motion", {0, 0, 0, 0}, {0.005, 0.04, 0.065}},
+};
+static void flow_accuracy(const accuracy_case *ac) {
     static const double sigmas[3] = {0, 4, 8};
     flow_pair p;
     spkr_flow_desc d;
-    size_t c;
     int s;
     memset(&d, 0, sizeof(d));
-    if (!pair_alloc(&p, 160, 100)) { CHECK(0); return; }
-    for (c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
-        fc_truth(&cases[c].m, p.w, p.h, p.gu, p.gv);
-        for (s = 0; s < 3; s++) {
-            double epe, zero_epe;
-            static const float zeros[1] = {0};
-            (void)zeros;
-            fc_render(&cases[c].m, p.w, p.h, 0, sigmas[s], 7u + (uint64_t)s, p.a);
-            fc_render(&cases[c].m, p.w, p.h, 1, sigmas[s], 7u + (uint64_t)s, p.b);
-            CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, NULL));
-            epe = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
-            memset(p.c, 0, sizeof(float) * (size_t)p.w * p.h);
-            zero_epe = fc_epe(p.c, p.c, p.gu, p.gv, p.w, p.h, 10);
-            if (getenv("SPKR_FLOW_VERBOSE")) fprintf(stderr, "  %-22s noise %.0f EPE %.4f (zero flow %.4f)\n", cases[c].name, sigmas[s], epe, zero_epe);
-            CHECKF(epe <= cases[c].bound[s], "%s, noise %.0f: EPE %.4f > %.3f", cases[c].name, sigmas[s], epe,
-                   cases[c].bound[s]);
-            if (zero_epe > 0) CHECKF(epe < 0.2 * zero_epe, "%s: EPE %.4f vs zero flow %.4f", cases[c].name, epe, zero_epe);
-        }
+    REQUIRE_ELSE(pair_alloc(&p, 160, 100), pair_free(&p));
+    fc_truth(&ac->m, p.w, p.h, p.gu, p.gv);
+    for (s = 0; s < 3; s++) {
+        double epe, zero_epe;
+        fc_render(&ac->m, p.w, p.h, 0, sigmas[s], 7u + (uint64_t)s, p.a);
+        fc_render(&ac->m, p.w, p.h, 1, sigmas[s], 7u + (uint64_t)s, p.b);
+        CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, NULL));
+        epe = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
+        memset(p.c, 0, sizeof(float) * (size_t)p.w * p.h);
+        zero_epe = fc_epe(p.c, p.c, p.gu, p.gv, p.w, p.h, 10);
+        if (getenv("SPKR_FLOW_VERBOSE")) fprintf(stderr, "  %-22s noise %.0f EPE %.4f (zero flow %.4f)\n", ac->name, sigmas[s], epe, zero_epe);
+        CHECKF(epe <= ac->bound[s], "%s, noise %.0f: EPE %.4f > %.3f", ac->name, sigmas[s], epe, ac->bound[s]);
+        if (zero_epe > 0) CHECKF(epe < 0.2 * zero_epe, "%s: EPE %.4f vs zero flow %.4f", ac->name, epe, zero_epe);
     }
-    /* full resolution and more warps must also hold the bound */
+    pair_free(&p);
+}
+static void flow_accuracy_translation(void) { flow_accuracy(&accuracy_cases[0]); }
+static void flow_accuracy_rotation(void) { flow_accuracy(&accuracy_cases[1]); }
+static void flow_accuracy_zoom(void) { flow_accuracy(&accuracy_cases[2]); }
+static void flow_accuracy_zero(void) { flow_accuracy(&accuracy_cases[3]); }
+
+/* Full resolution and more warps must also hold the bound. */
+static void flow_accuracy_full_resolution(void) {
+    flow_pair p;
+    spkr_flow_desc d;
+    double epe;
+    memset(&d, 0, sizeof(d));
+    REQUIRE_ELSE(pair_alloc(&p, 160, 100), pair_free(&p));
     d.finest_level = -1;
     d.warps = 2;
-    fc_truth(&cases[0].m, p.w, p.h, p.gu, p.gv);
-    fc_render(&cases[0].m, p.w, p.h, 0, 4, 3, p.a);
-    fc_render(&cases[0].m, p.w, p.h, 1, 4, 3, p.b);
+    fc_truth(&accuracy_cases[0].m, p.w, p.h, p.gu, p.gv);
+    fc_render(&accuracy_cases[0].m, p.w, p.h, 0, 4, 3, p.a);
+    fc_render(&accuracy_cases[0].m, p.w, p.h, 1, 4, 3, p.b);
     CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, NULL));
-    CHECKF(fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10) < 0.06, "full resolution EPE %.4f",
-           fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10));
+    epe = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
+    CHECKF(epe < 0.06, "full resolution EPE %.4f", epe);
     pair_free(&p);
 }
 
-/* Warm start, reference reuse, determinism, confidence. */
-static void test_flow_reuse(void) {
+/* The pair of the workspace cases: (2.5, -1.25) px, noise 4. */
+static int reuse_pair(flow_pair *p) {
     fc_motion m = {2.5, -1.25, 0, 0};
+    if (!pair_alloc(p, 160, 100)) { pair_free(p); return 0; }
+    fc_render(&m, p->w, p->h, 0, 4, 11, p->a);
+    fc_render(&m, p->w, p->h, 1, 4, 11, p->b);
+    fc_truth(&m, p->w, p->h, p->gu, p->gv);
+    return 1;
+}
+
+/* A workspace gives the bits of the one-shot call, the same bits twice (no
+   hidden state), and a confidence in [0, 1] that is 0 where the match
+   leaves the frame. */
+static void flow_workspace_deterministic(void) {
     flow_pair p;
     spkr_flow_desc d;
     spkr_flow_workspace ws;
     size_t n, i;
     float *u2, *v2;
-    double epe_cold, epe_warm, cin = 0, cout = 0;
+    double cin = 0, cout = 0;
     long nin = 0, nout = 0;
     int x, y, same = 1;
     memset(&d, 0, sizeof(d));
-    if (!pair_alloc(&p, 160, 100)) { CHECK(0); return; }
+    REQUIRE(reuse_pair(&p));
     n = (size_t)p.w * p.h;
     u2 = (float *)malloc(n * sizeof(float));
     v2 = (float *)malloc(n * sizeof(float));
-    fc_render(&m, p.w, p.h, 0, 4, 11, p.a);
-    fc_render(&m, p.w, p.h, 1, 4, 11, p.b);
-    fc_truth(&m, p.w, p.h, p.gu, p.gv);
-    CHECK_OK(spkr_flow_workspace_init(&ws, p.w, p.h, NULL));
+    REQUIRE_ELSE(u2 && v2, free(u2); free(v2); pair_free(&p));
+    REQUIRE_OK_ELSE(spkr_flow_workspace_init(&ws, p.w, p.h, NULL), free(u2); free(v2); pair_free(&p));
     CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, p.u, p.v, p.c));
-    epe_cold = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
     CHECK(in_unit(p.c, n));
     /* the pixels whose match leaves the frame (right 3 columns, top 2 rows) get 0 */
     for (y = 0; y < p.h; y++)
@@ -119,37 +141,10 @@ static void test_flow_reuse(void) {
     CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, u2, v2, NULL));
     for (i = 0; i < n; i++) same &= u2[i] == p.u[i] && v2[i] == p.v[i];
     CHECK(same);
-    /* a kept reference gives the same bits as passing i0 again */
-    CHECK_OK(spkr_flow_set_reference(&ws, p.a, &d));
-    CHECK_OK(spkr_flow_ws(&ws, NULL, p.b, &d, u2, v2, NULL));
+    /* the one-shot function: the same bits */
+    CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, u2, v2, NULL));
     for (i = 0, same = 1; i < n; i++) same &= u2[i] == p.u[i] && v2[i] == p.v[i];
     CHECK(same);
-    /* a reference built with other settings is refused */
-    d.presmooth = 1.5f;
-    CHECK(spkr_flow_ws(&ws, NULL, p.b, &d, u2, v2, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
-    d.presmooth = 0;
-    /* warm start from the truth must stay at least as good */
-    d.use_initial = 1;
-    memcpy(u2, p.gu, n * sizeof(float));
-    memcpy(v2, p.gv, n * sizeof(float));
-    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, u2, v2, NULL));
-    epe_warm = fc_epe(u2, v2, p.gu, p.gv, p.w, p.h, 10);
-    /* (the solve is not run to convergence, so warm and cold differ by a few 0.01 px) */
-    CHECKF(epe_warm <= epe_cold + 0.02 && epe_warm < 0.06, "warm %.4f cold %.4f", epe_warm, epe_cold);
-    /* a single full-resolution level, warm started from the truth, stays there */
-    d.levels = 1;
-    d.finest_level = -1;
-    memcpy(u2, p.gu, n * sizeof(float));
-    memcpy(v2, p.gv, n * sizeof(float));
-    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, u2, v2, NULL));
-    epe_warm = fc_epe(u2, v2, p.gu, p.gv, p.w, p.h, 10);
-    CHECKF(epe_warm < 0.08, "single-level warm start %.4f", epe_warm);
-    /* forward-backward confidence: still in [0,1], interior trusted */
-    memset(&d, 0, sizeof(d));
-    d.confidence_fb = 1;
-    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, p.u, p.v, p.c));
-    CHECK(in_unit(p.c, n));
-    CHECKF(p.c[50 * p.w + 80] > 0.5f, "fb confidence %.3f", p.c[50 * p.w + 80]);
     spkr_flow_workspace_free(&ws);
     spkr_flow_workspace_free(&ws); /* twice is harmless */
     free(u2);
@@ -157,8 +152,125 @@ static void test_flow_reuse(void) {
     pair_free(&p);
 }
 
+/* A kept reference gives the same bits as passing i0 again; a reference
+   built with other settings is refused. */
+static void flow_workspace_reference(void) {
+    flow_pair p;
+    spkr_flow_desc d;
+    spkr_flow_workspace ws;
+    size_t n, i;
+    float *u2, *v2;
+    int same = 1;
+    memset(&d, 0, sizeof(d));
+    REQUIRE(reuse_pair(&p));
+    n = (size_t)p.w * p.h;
+    u2 = (float *)malloc(n * sizeof(float));
+    v2 = (float *)malloc(n * sizeof(float));
+    REQUIRE_ELSE(u2 && v2, free(u2); free(v2); pair_free(&p));
+    REQUIRE_OK_ELSE(spkr_flow_workspace_init(&ws, p.w, p.h, &d), free(u2); free(v2); pair_free(&p));
+    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, p.u, p.v, NULL));
+    CHECK_OK(spkr_flow_set_reference(&ws, p.a, &d));
+    CHECK_OK(spkr_flow_ws(&ws, NULL, p.b, &d, u2, v2, NULL));
+    for (i = 0; i < n; i++) same &= u2[i] == p.u[i] && v2[i] == p.v[i];
+    CHECK(same);
+    d.presmooth = 1.5f;
+    CHECK(spkr_flow_ws(&ws, NULL, p.b, &d, u2, v2, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    spkr_flow_workspace_free(&ws);
+    free(u2);
+    free(v2);
+    pair_free(&p);
+}
+
+/* A warm start from the truth stays at least as good as a cold start; a
+   single full-resolution level warm started from the truth stays there. */
+static void flow_workspace_warm_start(void) {
+    flow_pair p;
+    spkr_flow_desc d, init;
+    spkr_flow_workspace ws;
+    size_t n;
+    float *u2, *v2;
+    double epe_cold, epe_warm;
+    memset(&d, 0, sizeof(d));
+    memset(&init, 0, sizeof(init));
+    init.finest_level = -1; /* the single-level solve below is at full resolution */
+    REQUIRE(reuse_pair(&p));
+    n = (size_t)p.w * p.h;
+    u2 = (float *)malloc(n * sizeof(float));
+    v2 = (float *)malloc(n * sizeof(float));
+    REQUIRE_ELSE(u2 && v2, free(u2); free(v2); pair_free(&p));
+    REQUIRE_OK_ELSE(spkr_flow_workspace_init(&ws, p.w, p.h, &init), free(u2); free(v2); pair_free(&p));
+    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, p.u, p.v, NULL));
+    epe_cold = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
+    d.use_initial = 1;
+    memcpy(u2, p.gu, n * sizeof(float));
+    memcpy(v2, p.gv, n * sizeof(float));
+    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, u2, v2, NULL));
+    epe_warm = fc_epe(u2, v2, p.gu, p.gv, p.w, p.h, 10);
+    /* (the solve is not run to convergence, so warm and cold differ by a few 0.01 px) */
+    CHECKF(epe_warm <= epe_cold + 0.02 && epe_warm < 0.06, "warm %.4f cold %.4f", epe_warm, epe_cold);
+    d.levels = 1;
+    d.finest_level = -1;
+    memcpy(u2, p.gu, n * sizeof(float));
+    memcpy(v2, p.gv, n * sizeof(float));
+    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, u2, v2, NULL));
+    epe_warm = fc_epe(u2, v2, p.gu, p.gv, p.w, p.h, 10);
+    CHECKF(epe_warm < 0.08, "single-level warm start %.4f", epe_warm);
+    spkr_flow_workspace_free(&ws);
+    free(u2);
+    free(v2);
+    pair_free(&p);
+}
+
+/* Forward-backward confidence: still in [0,1], interior trusted. */
+static void flow_workspace_fb_confidence(void) {
+    flow_pair p;
+    spkr_flow_desc d;
+    spkr_flow_workspace ws;
+    memset(&d, 0, sizeof(d));
+    d.confidence_fb = 1;
+    REQUIRE(reuse_pair(&p));
+    REQUIRE_OK_ELSE(spkr_flow_workspace_init(&ws, p.w, p.h, &d), pair_free(&p));
+    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, p.u, p.v, p.c));
+    CHECK(in_unit(p.c, (size_t)p.w * p.h));
+    CHECKF(p.c[50 * p.w + 80] > 0.5f, "fb confidence %.3f", p.c[50 * p.w + 80]);
+    spkr_flow_workspace_free(&ws);
+    pair_free(&p);
+}
+
+/* The workspace is sized at init for what its desc asks: a later call that
+   needs a finer level or the forward-backward check is refused, outputs
+   untouched; coarser levels and no check are fine. */
+static void flow_workspace_limits(void) {
+    flow_pair p;
+    spkr_flow_desc d;
+    spkr_flow_workspace ws;
+    memset(&d, 0, sizeof(d));
+    REQUIRE(reuse_pair(&p));
+    REQUIRE_OK_ELSE(spkr_flow_workspace_init(&ws, p.w, p.h, NULL), pair_free(&p));
+    p.u[0] = 7.0f;
+    d.finest_level = -1; /* 160x100 defaults to half resolution */
+    CHECK(spkr_flow_ws(&ws, p.a, p.b, &d, p.u, p.v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK(spkr_flow_set_reference(&ws, p.a, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.finest_level = 0;
+    d.confidence_fb = 1;
+    CHECK(spkr_flow_ws(&ws, p.a, p.b, &d, p.u, p.v, p.c) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK(p.u[0] == 7.0f);
+    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, p.u, p.v, NULL)); /* no confidence asked: no backward solve */
+    d.confidence_fb = 0;
+    d.finest_level = 2; /* coarser than the init's */
+    CHECK_OK(spkr_flow_ws(&ws, p.a, p.b, &d, p.u, p.v, p.c));
+    CHECK(in_unit(p.c, (size_t)p.w * p.h));
+    spkr_flow_workspace_free(&ws);
+    /* bad init arguments */
+    d.finest_level = -2;
+    CHECK(spkr_flow_workspace_init(&ws, p.w, p.h, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK(spkr_flow_workspace_init(&ws, 0, p.h, NULL) == SPKR_ERROR_BAD_DIMENSIONS);
+    CHECK(spkr_flow_workspace_init(NULL, p.w, p.h, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    pair_free(&p);
+}
+
 /* Finite output for every finite input. */
-static void test_flow_stability(void) {
+static void flow_stability_hostile(void) {
     static const int sizes[][2] = {{1, 1}, {2, 7}, {7, 2}, {1, 30}, {33, 1}, {3, 3}, {64, 48}};
     flow_pair p;
     spkr_flow_desc d;
@@ -166,7 +278,7 @@ static void test_flow_stability(void) {
     int kind;
     uint64_t seed = 99;
     for (k = 0; k < sizeof(sizes) / sizeof(sizes[0]); k++) {
-        if (!pair_alloc(&p, sizes[k][0], sizes[k][1])) { CHECK(0); return; }
+        REQUIRE_ELSE(pair_alloc(&p, sizes[k][0], sizes[k][1]), pair_free(&p));
         n = (size_t)p.w * p.h;
         for (kind = 0; kind < 7; kind++) {
             int ok;
@@ -190,32 +302,39 @@ static void test_flow_stability(void) {
         }
         pair_free(&p);
     }
-    /* motion far beyond the pyramid's reach: finite, no failure */
-    if (pair_alloc(&p, 96, 64)) {
-        fc_motion m = {40, -25, 0, 0};
-        memset(&d, 0, sizeof(d));
-        n = (size_t)p.w * p.h;
-        fc_render(&m, p.w, p.h, 0, 4, 5, p.a);
-        fc_render(&m, p.w, p.h, 1, 4, 5, p.b);
-        d.levels = 2;
-        CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, p.c));
-        CHECK(all_finite(p.u, n) && all_finite(p.v, n) && in_unit(p.c, n));
-        pair_free(&p);
-    }
-    /* invalid arguments, outputs untouched */
-    {
-        float a[4] = {0, 1, 2, 3}, u[4] = {7, 7, 7, 7}, v[4];
-        memset(&d, 0, sizeof(d));
-        CHECK(spkr_flow(NULL, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
-        CHECK(spkr_flow(a, a, 0, 2, &d, u, v, NULL) == SPKR_ERROR_BAD_DIMENSIONS);
-        CHECK(spkr_flow(a, a, 2, 2, NULL, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
-        d.warps = -1;
-        CHECK(spkr_flow(a, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
-        d.warps = 0;
-        d.smoothness = -1;
-        CHECK(spkr_flow(a, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
-        CHECK(u[0] == 7 && u[3] == 7);
-    }
+}
+
+/* Motion far beyond the pyramid's reach: finite, no failure. */
+static void flow_stability_beyond_pyramid(void) {
+    flow_pair p;
+    spkr_flow_desc d;
+    fc_motion m = {40, -25, 0, 0};
+    size_t n;
+    REQUIRE_ELSE(pair_alloc(&p, 96, 64), pair_free(&p));
+    memset(&d, 0, sizeof(d));
+    n = (size_t)p.w * p.h;
+    fc_render(&m, p.w, p.h, 0, 4, 5, p.a);
+    fc_render(&m, p.w, p.h, 1, 4, 5, p.b);
+    d.levels = 2;
+    CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, p.c));
+    CHECK(all_finite(p.u, n) && all_finite(p.v, n) && in_unit(p.c, n));
+    pair_free(&p);
+}
+
+/* Invalid arguments, outputs untouched. */
+static void flow_invalid_arguments(void) {
+    float a[4] = {0, 1, 2, 3}, u[4] = {7, 7, 7, 7}, v[4];
+    spkr_flow_desc d;
+    memset(&d, 0, sizeof(d));
+    CHECK(spkr_flow(NULL, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK(spkr_flow(a, a, 0, 2, &d, u, v, NULL) == SPKR_ERROR_BAD_DIMENSIONS);
+    CHECK(spkr_flow(a, a, 2, 2, NULL, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.warps = -1;
+    CHECK(spkr_flow(a, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.warps = 0;
+    d.smoothness = -1;
+    CHECK(spkr_flow(a, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK(u[0] == 7 && u[3] == 7);
 }
 
 static void test_flow_warp(void) {
@@ -317,7 +436,7 @@ static void test_flow_spikes(void) {
     spkr_image img;
     size_t i, n;
     int k;
-    if (!pair_alloc(&p, 160, 100)) { CHECK(0); return; }
+    REQUIRE_ELSE(pair_alloc(&p, 160, 100), pair_free(&p));
     n = (size_t)p.w * p.h;
     fc_render(&still, p.w, p.h, 0, 0, 0, p.gu); /* the scene */
     img.width = p.w; img.height = p.h; img.pixels = p.gu;
@@ -328,12 +447,14 @@ static void test_flow_spikes(void) {
     sd.motion.vy = -0.025;
     sd.seed = 3;
     memset(&d, 0, sizeof(d));
-    CHECK_OK(spkr_simulate(&sd, 32 + 40 + 32, &s));
+    REQUIRE_OK_ELSE(spkr_simulate(&sd, 32 + 40 + 32, &s), pair_free(&p));
     for (k = 0; k < 2; k++) {
         double epe;
-        CHECK_OK(spkr_tfp(&s, 32, windows[k], p.c));
+        spkr_tfp_desc td;
+        td.window = windows[k];
+        CHECK_OK(spkr_tfp(&s, 32, &td, p.c));
         for (i = 0; i < n; i++) p.a[i] = 255.0f * p.c[i] / 0.6f;
-        CHECK_OK(spkr_tfp(&s, 32 + 40, windows[k], p.c));
+        CHECK_OK(spkr_tfp(&s, 32 + 40, &td, p.c));
         for (i = 0; i < n; i++) p.b[i] = 255.0f * p.c[i] / 0.6f;
         CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, NULL));
         for (i = 0; i < n; i++) { p.gu[i] = 2.0f; p.gv[i] = -1.0f; }
@@ -346,12 +467,22 @@ static void test_flow_spikes(void) {
     pair_free(&p);
 }
 
-void test_flow(void) {
-    test_flow_spikes();
-    test_flow_warp();
-    test_flow_flo();
-    test_flow_colours();
-    test_flow_stability();
-    test_flow_reuse();
-    test_flow_accuracy();
-}
+const test_case test_flow_cases[] = {
+    {"flow/accuracy/translation", flow_accuracy_translation, 0},
+    {"flow/accuracy/rotation", flow_accuracy_rotation, 0},
+    {"flow/accuracy/zoom", flow_accuracy_zoom, 0},
+    {"flow/accuracy/zero", flow_accuracy_zero, 0},
+    {"flow/accuracy/full_resolution", flow_accuracy_full_resolution, 0},
+    {"flow/workspace/deterministic", flow_workspace_deterministic, 0},
+    {"flow/workspace/reference", flow_workspace_reference, 0},
+    {"flow/workspace/warm_start", flow_workspace_warm_start, 0},
+    {"flow/workspace/fb_confidence", flow_workspace_fb_confidence, 0},
+    {"flow/workspace/limits", flow_workspace_limits, 0},
+    {"flow/stability/hostile_images", flow_stability_hostile, 0},
+    {"flow/stability/beyond_pyramid", flow_stability_beyond_pyramid, 0},
+    {"flow/invalid_arguments", flow_invalid_arguments, 0},
+    {"flow/warp", test_flow_warp, 0},
+    {"flow/flo", test_flow_flo, 0},
+    {"flow/colours", test_flow_colours, 0},
+    {"flow/spikes", test_flow_spikes, 0},
+    {NULL, NULL, 0}};

@@ -4,6 +4,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* REQUIRE and REQUIRE_OK that first release what the case holds. */
+#define REQUIRE_ELSE(cond, cleanup) do { spkr_test_checks++; if (!(cond)) { \
+    spkr_test_fail(__FILE__, __LINE__, #cond, NULL); cleanup; return; } } while (0)
+#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
+    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
+
 static uint64_t fnv1a(const uint8_t *p, size_t n) {
     uint64_t h = 1469598103934665603ull;
     size_t i;
@@ -22,8 +28,8 @@ static double mean_rate(const spkr_stream *s) {
     return (double)total / ((double)s->frames * s->width * s->height);
 }
 
-/* Mean firing rate is rate * I / 255 (plus dark current), with and without photon noise. */
-static void statistics(void) {
+/* Mean firing rate is rate * I / 255, with and without photon noise. */
+static void statistics_mean_rate(void) {
     static const float grays[] = {10.0f, 100.0f, 200.0f, 255.0f};
     float img[16 * 16];
     spkr_image im = {16, 16, img};
@@ -36,44 +42,65 @@ static void statistics(void) {
         memset(&d, 0, sizeof(d));
         d.images = &im; d.image_count = 1; d.rate = 0.6f; d.seed = 5;
         want = 0.6 * grays[g] / 255.0;
-        CHECK_OK(spkr_simulate(&d, 2000, &s));
+        REQUIRE_OK(spkr_simulate(&d, 2000, &s));
         got = mean_rate(&s);
         /* noise-free: each pixel's count is within one spike of polls * rate */
         CHECKF(fabs(got - want) < 1.0 / 2000 + 1e-6, "gray %g: mean rate %g, want %g", grays[g], got, want);
         spkr_stream_free(&s);
         d.photons = 20.0f; /* Poisson photon noise: same mean, within 3 standard errors and then some */
-        CHECK_OK(spkr_simulate(&d, 2000, &s));
+        REQUIRE_OK(spkr_simulate(&d, 2000, &s));
         got = mean_rate(&s);
         CHECKF(fabs(got - want) < 0.01 * want + 0.002, "gray %g with photon noise: mean rate %g, want %g", grays[g], got, want);
         spkr_stream_free(&s);
     }
-    /* dark current adds its rate; a black scene then fires at exactly that rate */
+}
+
+/* Dark current adds its rate; a black scene then fires at exactly that rate. */
+static void statistics_dark_current(void) {
+    float img[16 * 16];
+    spkr_image im = {16, 16, img};
+    spkr_sim_desc d;
+    spkr_stream s;
     fill(img, 256, 0.0f);
     memset(&d, 0, sizeof(d));
     d.images = &im; d.image_count = 1; d.dark = 0.01f;
-    CHECK_OK(spkr_simulate(&d, 2000, &s));
+    REQUIRE_OK(spkr_simulate(&d, 2000, &s));
     CHECKF(fabs(mean_rate(&s) - 0.01) < 0.001, "dark rate %g", mean_rate(&s));
     spkr_stream_free(&s);
-    /* hot pixels fire at every poll; about hot_fraction of them */
-    d.dark = 0.0f; d.hot_fraction = 0.1f;
-    CHECK_OK(spkr_simulate(&d, 50, &s));
-    {
-        int x, y, hot = 0;
-        for (y = 0; y < 16; y++)
-            for (x = 0; x < 16; x++) {
-                int t, c = 0;
-                for (t = 0; t < 50; t++) c += spkr_spike(&s, x, y, t);
-                CHECK(c == 0 || c == 50);
-                hot += c == 50;
-            }
-        CHECKF(hot >= 12 && hot <= 42, "%d hot pixels of 256 at 10%%", hot);
-    }
+}
+
+/* Hot pixels fire at every poll; about hot_fraction of them. */
+static void statistics_hot_pixels(void) {
+    float img[16 * 16];
+    spkr_image im = {16, 16, img};
+    spkr_sim_desc d;
+    spkr_stream s;
+    int x, y, hot = 0;
+    fill(img, 256, 0.0f);
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.hot_fraction = 0.1f;
+    REQUIRE_OK(spkr_simulate(&d, 50, &s));
+    for (y = 0; y < 16; y++)
+        for (x = 0; x < 16; x++) {
+            int t, c = 0;
+            for (t = 0; t < 50; t++) c += spkr_spike(&s, x, y, t);
+            CHECK(c == 0 || c == 50);
+            hot += c == 50;
+        }
+    CHECKF(hot >= 12 && hot <= 42, "%d hot pixels of 256 at 10%%", hot);
     spkr_stream_free(&s);
-    /* the fixed-pattern spreads change single pixels but not the mean much */
+}
+
+/* The fixed-pattern spreads change single pixels but not the mean much. */
+static void statistics_fixed_pattern(void) {
+    float img[16 * 16];
+    spkr_image im = {16, 16, img};
+    spkr_sim_desc d;
+    spkr_stream s;
     fill(img, 256, 128.0f);
     memset(&d, 0, sizeof(d));
     d.images = &im; d.image_count = 1; d.gain_spread = 0.05f; d.threshold_spread = 0.05f;
-    CHECK_OK(spkr_simulate(&d, 1000, &s));
+    REQUIRE_OK(spkr_simulate(&d, 1000, &s));
     CHECKF(fabs(mean_rate(&s) - 0.6 * 128 / 255) < 0.02, "mean with spreads %g", mean_rate(&s));
     spkr_stream_free(&s);
 }
@@ -88,8 +115,8 @@ static void determinism(void) {
     d.images = &im; d.image_count = 1; d.seed = 42; d.photons = 8.0f; d.dark = 0.002f;
     d.gain_spread = 0.02f; d.threshold_spread = 0.03f; d.hot_fraction = 0.01f;
     d.motion.vx = 0.3; d.motion.rotation = 0.001; d.motion.zoom = 0.0005;
-    CHECK_OK(spkr_simulate(&d, 64, &a));
-    CHECK_OK(spkr_simulate(&d, 64, &b));
+    REQUIRE_OK(spkr_simulate(&d, 64, &a));
+    REQUIRE_OK_ELSE(spkr_simulate(&d, 64, &b), spkr_stream_free(&a));
     CHECK(memcmp(a.bits, b.bits, (size_t)64 * a.frame_bytes) == 0);
     /* The stream of this seed on every platform: a checksum recorded once
        (x86-64 gcc); it changes only when the simulator's model changes. */
@@ -97,26 +124,48 @@ static void determinism(void) {
            (unsigned long long)fnv1a(a.bits, (size_t)64 * a.frame_bytes));
     spkr_stream_free(&b);
     d.seed = 43;
-    CHECK_OK(spkr_simulate(&d, 64, &b));
+    REQUIRE_OK_ELSE(spkr_simulate(&d, 64, &b), spkr_stream_free(&a));
     CHECK(memcmp(a.bits, b.bits, (size_t)64 * a.frame_bytes) != 0);
     spkr_stream_free(&a);
     spkr_stream_free(&b);
 }
 
-/* Ground truth follows the motion convention: content moves by (vx, vy) per poll. */
-static void motion_and_ground_truth(void) {
-    enum { W = 48, H = 32 };
-    float img[W * H], g0[W * H], g3[W * H], g5[W * H];
-    float black[W * H], white[W * H];
+/* The sensor stepped poll by poll gives the frames spkr_simulate gives. */
+static void step_matches_simulate(void) {
+    enum { W = 24, H = 10, N = 30 };
+    float img[W * H];
     spkr_image im = {W, H, img};
-    spkr_image seq[2] = {{W, H, black}, {W, H, white}};
+    spkr_sim_desc d;
+    spkr_sim sim;
+    spkr_stream s;
+    uint8_t frame[(W * H + 7) / 8];
+    int t, same = 1;
+    spkr_sim_test_scene(W, H, img);
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.seed = 17; d.photons = 6.0f; d.motion.vx = 0.4;
+    REQUIRE_OK(spkr_simulate(&d, N, &s));
+    REQUIRE_OK_ELSE(spkr_sim_init(&sim, &d), spkr_stream_free(&s));
+    for (t = 0; t < N; t++) {
+        CHECK_OK(spkr_sim_step(&sim, frame));
+        same &= memcmp(frame, s.bits + (size_t)t * s.frame_bytes, sizeof(frame)) == 0;
+    }
+    CHECK(same && sim.poll == N);
+    spkr_sim_free(&sim);
+    spkr_stream_free(&s);
+}
+
+/* Ground truth follows the motion convention: content moves by (vx, vy) per poll. */
+static void ground_truth_translation(void) {
+    enum { W = 48, H = 32 };
+    float img[W * H], g0[W * H], g3[W * H];
+    spkr_image im = {W, H, img};
     spkr_sim_desc d;
     spkr_sim sim;
     int x, y, ok = 1;
     spkr_sim_test_scene(W, H, img);
     memset(&d, 0, sizeof(d));
     d.images = &im; d.image_count = 1; d.motion.vx = 1.0; d.motion.vy = -2.0;
-    CHECK_OK(spkr_sim_init(&sim, &d));
+    REQUIRE_OK(spkr_sim_init(&sim, &d));
     CHECK_OK(spkr_sim_ground_truth(&sim, 0, g0));
     CHECK(memcmp(g0, img, sizeof(img)) == 0); /* poll 0 is the image itself */
     CHECK_OK(spkr_sim_ground_truth(&sim, 3, g3));
@@ -124,37 +173,58 @@ static void motion_and_ground_truth(void) {
         for (x = 8; x < W - 8; x++) ok &= g3[y * W + x] == img[(y + 6) * W + (x - 3)];
     CHECK(ok);
     spkr_sim_free(&sim);
-    /* a half-pixel move is the average of the neighbours (bilinear sampling) */
-    d.motion.vx = 0.5; d.motion.vy = 0.0;
-    CHECK_OK(spkr_sim_init(&sim, &d));
-    CHECK_OK(spkr_sim_ground_truth(&sim, 1, g3));
-    ok = 1;
+}
+
+/* A half-pixel move is the average of the neighbours (bilinear sampling). */
+static void ground_truth_half_pixel(void) {
+    enum { W = 48, H = 32 };
+    float img[W * H], g1[W * H];
+    spkr_image im = {W, H, img};
+    spkr_sim_desc d;
+    spkr_sim sim;
+    int x, y, ok = 1;
+    spkr_sim_test_scene(W, H, img);
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.motion.vx = 0.5;
+    REQUIRE_OK(spkr_sim_init(&sim, &d));
+    CHECK_OK(spkr_sim_ground_truth(&sim, 1, g1));
     for (y = 1; y < H - 1; y++)
-        for (x = 1; x < W - 1; x++) ok &= fabsf(g3[y * W + x] - 0.5f * (img[y * W + x - 1] + img[y * W + x])) < 1e-3f;
+        for (x = 1; x < W - 1; x++) ok &= fabsf(g1[y * W + x] - 0.5f * (img[y * W + x - 1] + img[y * W + x])) < 1e-3f;
     CHECK(ok);
     spkr_sim_free(&sim);
-    /* a quarter turn about the centre maps columns to rows */
-    d.motion.vx = 0.0; d.motion.rotation = 3.14159265358979323846 / 2;
-    {
-        float sq[32 * 32], r1[32 * 32];
-        spkr_image ims = {32, 32, sq};
-        spkr_sim_test_scene(32, 32, sq);
-        d.images = &ims;
-        CHECK_OK(spkr_sim_init(&sim, &d));
-        CHECK_OK(spkr_sim_ground_truth(&sim, 1, r1));
-        ok = 1;
-        /* screen y points down: a counter-clockwise turn sends (x, y) to (y, 31 - x) about the centre */
-        for (y = 0; y < 32; y++)
-            for (x = 0; x < 32; x++) ok &= fabsf(r1[(31 - x) * 32 + y] - sq[y * 32 + x]) < 1e-2f;
-        CHECK(ok);
-        spkr_sim_free(&sim);
-    }
-    /* an image sequence is interpolated linearly in time */
+}
+
+/* A quarter turn about the centre maps columns to rows. */
+static void ground_truth_quarter_turn(void) {
+    float sq[32 * 32], r1[32 * 32];
+    spkr_image ims = {32, 32, sq};
+    spkr_sim_desc d;
+    spkr_sim sim;
+    int x, y, ok = 1;
+    spkr_sim_test_scene(32, 32, sq);
+    memset(&d, 0, sizeof(d));
+    d.images = &ims; d.image_count = 1; d.motion.rotation = 3.14159265358979323846 / 2;
+    REQUIRE_OK(spkr_sim_init(&sim, &d));
+    CHECK_OK(spkr_sim_ground_truth(&sim, 1, r1));
+    /* screen y points down: a counter-clockwise turn sends (x, y) to (y, 31 - x) about the centre */
+    for (y = 0; y < 32; y++)
+        for (x = 0; x < 32; x++) ok &= fabsf(r1[(31 - x) * 32 + y] - sq[y * 32 + x]) < 1e-2f;
+    CHECK(ok);
+    spkr_sim_free(&sim);
+}
+
+/* An image sequence is interpolated linearly in time. */
+static void ground_truth_sequence(void) {
+    enum { W = 48, H = 32 };
+    float black[W * H], white[W * H], g5[W * H];
+    spkr_image seq[2] = {{W, H, black}, {W, H, white}};
+    spkr_sim_desc d;
+    spkr_sim sim;
     fill(black, W * H, 0.0f);
     fill(white, W * H, 200.0f);
     memset(&d, 0, sizeof(d));
     d.images = seq; d.image_count = 2; d.polls_per_image = 10;
-    CHECK_OK(spkr_sim_init(&sim, &d));
+    REQUIRE_OK(spkr_sim_init(&sim, &d));
     CHECK_OK(spkr_sim_ground_truth(&sim, 5, g5));
     CHECK(fabsf(g5[100] - 100.0f) < 1e-3f);
     CHECK_OK(spkr_sim_ground_truth(&sim, 50, g5)); /* after the last image: the last image */
@@ -181,7 +251,7 @@ static void path(void) {
     memset(&d, 0, sizeof(d));
     d.images = &im; d.image_count = 1; d.path = step_path;
     d.motion.vx = 100.0; /* ignored: the path wins */
-    CHECK_OK(spkr_sim_init(&sim, &d));
+    REQUIRE_OK(spkr_sim_init(&sim, &d));
     CHECK_OK(spkr_sim_ground_truth(&sim, 2, g2));
     CHECK_OK(spkr_sim_ground_truth(&sim, 9, g9));
     for (y = 0; y < H; y++)
@@ -213,10 +283,17 @@ static void bad_desc(void) {
     CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_BAD_DIMENSIONS);
 }
 
-void test_sim(void) {
-    statistics();
-    determinism();
-    motion_and_ground_truth();
-    path();
-    bad_desc();
-}
+const test_case test_sim_cases[] = {
+    {"sim/statistics/mean_rate", statistics_mean_rate, 0},
+    {"sim/statistics/dark_current", statistics_dark_current, 0},
+    {"sim/statistics/hot_pixels", statistics_hot_pixels, 0},
+    {"sim/statistics/fixed_pattern", statistics_fixed_pattern, 0},
+    {"sim/determinism", determinism, 0},
+    {"sim/step_matches_simulate", step_matches_simulate, 0},
+    {"sim/ground_truth/translation", ground_truth_translation, 0},
+    {"sim/ground_truth/half_pixel", ground_truth_half_pixel, 0},
+    {"sim/ground_truth/quarter_turn", ground_truth_quarter_turn, 0},
+    {"sim/ground_truth/sequence", ground_truth_sequence, 0},
+    {"sim/path", path, 0},
+    {"sim/bad_desc", bad_desc, 0},
+    {NULL, NULL, 0}};

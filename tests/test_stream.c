@@ -3,13 +3,28 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* REQUIRE and REQUIRE_OK that first release what the case holds. */
+#define REQUIRE_ELSE(cond, cleanup) do { spkr_test_checks++; if (!(cond)) { \
+    spkr_test_fail(__FILE__, __LINE__, #cond, NULL); cleanup; return; } } while (0)
+#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
+    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
+
+/* An empty stream of w x h pixels (malloc/free). */
+static spkr_result stream_new(spkr_stream *s, int w, int h) {
+    spkr_stream_desc d;
+    memset(&d, 0, sizeof(d));
+    d.width = w;
+    d.height = h;
+    return spkr_stream_init(s, &d);
+}
+
 /* An asymmetric stream: every bit differs by pixel and frame, so a flip, a
-   transpose or a frame swap cannot pass a comparison. */
-static void make_pattern(spkr_stream *s, int w, int h, int frames, uint32_t salt) {
+   transpose or a frame swap cannot pass a comparison. 1 when it was made. */
+static int make_pattern(spkr_stream *s, int w, int h, int frames, uint32_t salt) {
     int t, x, y;
-    CHECK_OK(spkr_stream_init(s, w, h, NULL));
+    if (stream_new(s, w, h) != SPKR_OK) return 0;
     for (t = 0; t < frames; t++) {
-        CHECK_OK(spkr_stream_append(s, NULL));
+        if (spkr_stream_append(s, NULL) != SPKR_OK) { spkr_stream_free(s); return 0; }
         for (y = 0; y < h; y++)
             for (x = 0; x < w; x++) {
                 uint32_t v = (uint32_t)(x * 2654435761u) ^ (uint32_t)(y * 40503u) ^ (uint32_t)(t * 97u) ^ salt;
@@ -20,6 +35,7 @@ static void make_pattern(spkr_stream *s, int w, int h, int frames, uint32_t salt
                 }
             }
     }
+    return 1;
 }
 
 static int streams_equal(const spkr_stream *a, const spkr_stream *b) {
@@ -47,19 +63,30 @@ static int collect_frame(void *user, const uint8_t *frame, int64_t index) {
     return c->stop_after > 0 && c->s->frames >= c->stop_after;
 }
 
+static spkr_result decoder_new(spkr_decoder *d, const spkr_format *f) {
+    spkr_decoder_desc dd;
+    memset(&dd, 0, sizeof(dd));
+    dd.format = *f;
+    return spkr_decoder_init(d, &dd);
+}
+
+/* Encode, then decode from memory, through a read callback and through the
+   push decoder in chunks of every size: the stream comes back, in every
+   orientation. */
 static void round_trips(int w, int h, int tags) {
     static const spkr_orientation orients[] = {SPKR_ORIENT_FLIP_VERTICAL, SPKR_ORIENT_NONE, SPKR_ORIENT_ROTATE_180};
     static const size_t chunks[] = {1, 7, 13, 4096};
     spkr_stream src;
     int o, frames = 5;
-    make_pattern(&src, w, h, frames, (uint32_t)(w * 31 + h));
+    REQUIRE(make_pattern(&src, w, h, frames, (uint32_t)(w * 31 + h)));
     for (o = 0; o < 3; o++) {
         spkr_format f;
         spkr_decode_desc dd;
         spkr_decode_info info;
         spkr_stream back, back2;
         size_t size, c, stored;
-        uint8_t *buf;
+        uint8_t *buf, *one;
+        int t, frames_ok = 1;
         memset(&f, 0, sizeof(f));
         f.width = w; f.height = h; f.orientation = orients[o]; f.row_tag_bits = tags;
         CHECK_OK(spkr_format_frame_bytes(&f, &stored));
@@ -67,7 +94,14 @@ static void round_trips(int w, int h, int tags) {
         CHECK_OK(spkr_encoded_size(&src, &f, 0, -1, &size));
         CHECK(size == stored * frames);
         buf = (uint8_t *)malloc(size);
+        one = (uint8_t *)malloc(stored);
+        REQUIRE_ELSE(buf && one, free(buf); free(one); spkr_stream_free(&src));
         CHECK_OK(spkr_encode_memory(&src, &f, 0, -1, buf, size));
+        /* one frame at a time: the same bytes */
+        for (t = 0; t < frames; t++)
+            frames_ok &= spkr_encode_frame(&f, src.bits + (size_t)t * src.frame_bytes, one) == SPKR_OK &&
+                         memcmp(one, buf + (size_t)t * stored, stored) == 0;
+        CHECKF(frames_ok, "spkr_encode_frame differs from spkr_encode_memory, %dx%d tags %d orientation %d", w, h, tags, o);
         memset(&dd, 0, sizeof(dd));
         dd.format = f;
         CHECK_OK(spkr_decode_memory(buf, size, &dd, &back, &info));
@@ -84,8 +118,8 @@ static void round_trips(int w, int h, int tags) {
             CHECKF(streams_equal(&src, &back), "callback round trip, chunk %zu", chunks[c]);
             spkr_stream_free(&back);
             /* push decoding in chunks of every size, including ones that split rows and frames */
-            CHECK_OK(spkr_decoder_init(&dec, &f, NULL));
-            CHECK_OK(spkr_stream_init(&back2, w, h, NULL));
+            CHECK_OK(decoder_new(&dec, &f));
+            CHECK_OK(stream_new(&back2, w, h));
             col.s = &back2; col.stop_after = 0;
             {
                 int pushes_ok = 1;
@@ -103,12 +137,28 @@ static void round_trips(int w, int h, int tags) {
             spkr_stream_free(&back2);
         }
         free(buf);
+        free(one);
     }
     spkr_stream_free(&src);
 }
+static void round_trip_16x8(void) { round_trips(16, 8, 0); }
+static void round_trip_400x250(void) { round_trips(400, 250, 0); }
+static void round_trip_400x250_tags(void) { round_trips(400, 250, 16); }
+static void round_trip_12x2(void) { round_trips(12, 2, 0); } /* rows that are not whole bytes */
+static void round_trip_1x8(void) { round_trips(1, 8, 0); }
+static void round_trip_8x1(void) { round_trips(8, 1, 0); }
+static void round_trip_16x3_tags(void) { round_trips(16, 3, 8); }
+
+static void result_strings(void) {
+    int r;
+    for (r = 0; r <= SPKR_RESULT_COUNT; r++) CHECK(spkr_result_string((spkr_result)r) != NULL);
+    CHECK(strcmp(spkr_result_string((spkr_result)-1), "unknown result") == 0);
+    CHECK(strcmp(spkr_result_string(SPKR_ERROR_NOT_READY), spkr_result_string(SPKR_ERROR_OUT_OF_RANGE)) != 0);
+    CHECK(strcmp(spkr_version(), SPKR_VERSION_STRING) == 0);
+}
 
 /* Where one stored bit lands in the upright image, per orientation. */
-static void orientation_semantics(void) {
+static void orientation_one_bit(void) {
     static const struct { spkr_orientation o; int x, y; } want[] = {
         {SPKR_ORIENT_FLIP_VERTICAL, 1, 3}, {SPKR_ORIENT_NONE, 1, 0}, {SPKR_ORIENT_ROTATE_180, 6, 3}, {SPKR_ORIENT_DEFAULT, 1, 3}};
     size_t i;
@@ -120,10 +170,83 @@ static void orientation_semantics(void) {
         memset(&dd, 0, sizeof(dd));
         dd.format.width = 8; dd.format.height = 4; dd.format.orientation = want[i].o;
         CHECK_OK(spkr_decode_memory(stored, 4, &dd, &s, NULL));
+        if (s.frames != 1) continue;
         for (y = 0; y < 4; y++)
             for (x = 0; x < 8; x++) on += spkr_spike(&s, x, y, 0);
         CHECKF(on == 1 && spkr_spike(&s, want[i].x, want[i].y, 0), "orientation %d", (int)want[i].o);
         spkr_stream_free(&s);
+    }
+}
+
+/* Rows that are not whole bytes (width % 8 != 0, width*height % 8 == 0): the
+   stored frames are built here bit by bit from the documented layout (stored
+   pixel k is bit k%8 of byte k/8; vertical flip: stored row r is upright row
+   h-1-r; rotate 180: stored pixel k is upright pixel w*h-1-k; none: upright),
+   from an asymmetric upright pattern, and decoding must give that pattern
+   back (and writing must give the stored bytes back). */
+static void orientation_unaligned_rows(void) {
+    static const int sizes[][2] = {{12, 2}, {20, 6}, {4, 2}, {6, 4}};
+    static const spkr_orientation orients[] = {SPKR_ORIENT_FLIP_VERTICAL, SPKR_ORIENT_NONE, SPKR_ORIENT_ROTATE_180,
+                                               SPKR_ORIENT_DEFAULT};
+    enum { FRAMES = 3 };
+    size_t si, oi;
+    for (si = 0; si < sizeof(sizes) / sizeof(sizes[0]); si++) {
+        int w = sizes[si][0], h = sizes[si][1], t, x, y;
+        size_t fb = (size_t)w * h / 8;
+        uint8_t up[FRAMES][20 * 6], stored[FRAMES * 15], back[FRAMES * 15];
+        uint32_t seed = 0x9E3779B9u + (uint32_t)si;
+        int flip_differs = 0;
+        /* the upright pattern: pseudo-random, plus pixel (0, 0) on and (0, h-1), (w-1, h-1) off
+           in every frame, so that no flip or rotation of it is itself */
+        for (t = 0; t < FRAMES; t++)
+            for (y = 0; y < h; y++)
+                for (x = 0; x < w; x++) {
+                    seed = seed * 1664525u + 1013904223u;
+                    up[t][y * w + x] = (uint8_t)((seed >> 27) & 1u);
+                    if (x == 0 && y == 0) up[t][0] = 1;
+                    if ((x == w - 1 || x == 0) && y == h - 1) up[t][y * w + x] = 0;
+                }
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++) flip_differs |= up[0][y * w + x] != up[0][(h - 1 - y) * w + x];
+        CHECK(flip_differs); /* the pattern can tell a flip */
+        for (oi = 0; oi < sizeof(orients) / sizeof(orients[0]); oi++) {
+            spkr_orientation o = orients[oi];
+            spkr_decode_desc dd;
+            spkr_stream s;
+            int bad = 0;
+            memset(stored, 0, sizeof(stored));
+            for (t = 0; t < FRAMES; t++) {
+                int sk;
+                for (sk = 0; sk < w * h; sk++) { /* stored pixel sk shows upright pixel (ux, uy) */
+                    int sx = sk % w, sy = sk / w, ux, uy;
+                    if (o == SPKR_ORIENT_NONE) { ux = sx; uy = sy; }
+                    else if (o == SPKR_ORIENT_ROTATE_180) { ux = (w * h - 1 - sk) % w; uy = (w * h - 1 - sk) / w; }
+                    else { ux = sx; uy = h - 1 - sy; } /* vertical flip (and the default) */
+                    if (up[t][uy * w + ux]) stored[(size_t)t * fb + (size_t)sk / 8] |= (uint8_t)(1u << (sk % 8));
+                }
+            }
+            memset(&dd, 0, sizeof(dd));
+            dd.format.width = w; dd.format.height = h; dd.format.orientation = o;
+            CHECK_OK(spkr_decode_memory(stored, fb * FRAMES, &dd, &s, NULL));
+            if (s.frames != FRAMES || s.width != w || s.height != h) {
+                CHECKF(0, "%dx%d orientation %d: %d frames of %dx%d", w, h, (int)o, s.frames, s.width, s.height);
+                continue;
+            }
+            for (t = 0; t < FRAMES; t++)
+                for (y = 0; y < h; y++)
+                    for (x = 0; x < w; x++) {
+                        /* the upright layout too, read here without spkr_spike: bit k%8 of byte k/8, k = y*w + x */
+                        int k = y * w + x, got = (s.bits[(size_t)t * s.frame_bytes + (size_t)k / 8] >> (k % 8)) & 1;
+                        if (got != up[t][k] || got != spkr_spike(&s, x, y, t)) bad++;
+                    }
+            CHECKF(bad == 0, "%dx%d orientation %d: %d upright pixels wrong", w, h, (int)o, bad);
+            /* and writing puts every bit back where it was stored */
+            CHECK_OK(spkr_encode_memory(&s, &dd.format, 0, -1, back, fb * FRAMES));
+            CHECKF(memcmp(back, stored, fb * FRAMES) == 0, "%dx%d orientation %d: encoding differs", w, h, (int)o);
+            CHECK_OK(spkr_encode_frame(&dd.format, s.bits + s.frame_bytes, back));
+            CHECK(memcmp(back, stored + fb, fb) == 0);
+            spkr_stream_free(&s);
+        }
     }
 }
 
@@ -135,7 +258,7 @@ static void row_tags(void) {
     uint8_t back[6];
     memset(&dd, 0, sizeof(dd));
     dd.format.width = 8; dd.format.height = 2; dd.format.orientation = SPKR_ORIENT_NONE; dd.format.row_tag_bits = 16;
-    CHECK_OK(spkr_decode_memory(stored, 6, &dd, &s, NULL));
+    REQUIRE_OK(spkr_decode_memory(stored, 6, &dd, &s, NULL));
     CHECK(s.frames == 1 && s.bits[0] == 0x81 && s.bits[1] == 0x01);
     CHECK_OK(spkr_encode_memory(&s, &dd.format, 0, -1, back, sizeof(back)));
     CHECK(back[0] == 0x81 && back[1] == 0 && back[2] == 0 && back[3] == 0x01 && back[4] == 0 && back[5] == 0);
@@ -147,55 +270,70 @@ static void row_tags(void) {
 }
 
 typedef struct counting_alloc { int live, fail_after, calls; } counting_alloc;
-static void *count_alloc(size_t size, void *user) {
+static void *count_alloc(void *user, size_t size) {
     counting_alloc *c = (counting_alloc *)user;
     if (c->fail_after >= 0 && c->calls++ >= c->fail_after) return NULL;
     c->live++;
     return malloc(size);
 }
-static void count_free(void *p, void *user) { ((counting_alloc *)user)->live--; free(p); }
+static void count_free(void *user, void *p) { ((counting_alloc *)user)->live--; free(p); }
 
-static void bad_input(void) {
-    uint8_t buf[12500 * 2 + 7];
+/* Two default (400x250) frames and 7 bytes more. */
+static uint8_t two_frames[12500 * 2 + 7];
+static void fill_two_frames(void) { memset(two_frames, 0x5A, sizeof(two_frames)); }
+
+static void default_format(void) {
+    spkr_format f;
+    size_t sz = 0;
+    memset(&f, 0, sizeof(f));
+    CHECK_OK(spkr_format_frame_bytes(&f, &sz)); /* the default format: 400x250, 12500-byte frames */
+    CHECK(sz == 12500);
+}
+
+/* A size that is not a whole number of frames: an error that says what is left
+   over, and outputs untouched. */
+static void decode_truncated(void) {
     spkr_decode_desc dd;
     spkr_decode_info info;
     spkr_stream s;
-    spkr_format f;
-    chunk_reader rd;
-    counting_alloc ca;
-    size_t sz;
-    int fail;
-    memset(buf, 0x5A, sizeof(buf));
+    fill_two_frames();
     memset(&dd, 0, sizeof(dd));
     memset(&s, 0, sizeof(s));
-    /* the default format: 400x250, 12500-byte frames */
-    CHECK_OK(spkr_format_frame_bytes(&dd.format, &sz));
-    CHECK(sz == 12500);
-    /* a size that is not a whole number of frames: error, with what is left over */
     memset(&info, 0, sizeof(info));
-    CHECK(spkr_decode_memory(buf, sizeof(buf), &dd, &s, &info) == SPKR_ERROR_TRUNCATED);
+    CHECK(spkr_decode_memory(two_frames, sizeof(two_frames), &dd, &s, &info) == SPKR_ERROR_TRUNCATED);
     CHECK(info.frames == 2 && info.trailing_bytes == 7 && info.stored_frame_bytes == 12500);
     CHECK(s.bits == NULL); /* outputs untouched on failure */
-    /* ... and the whole frames on request */
+    /* truncated inside the first frame */
+    CHECK(spkr_decode_memory(two_frames, 100, &dd, &s, &info) == SPKR_ERROR_TRUNCATED);
+    CHECK(info.frames == 0 && info.trailing_bytes == 100);
+}
+
+/* ... the whole frames on request; max_frames stops early, and what follows
+   is not "left over"; empty input is zero frames, not an error. */
+static void decode_whole_frames(void) {
+    spkr_decode_desc dd;
+    spkr_decode_info info;
+    spkr_stream s;
+    fill_two_frames();
+    memset(&dd, 0, sizeof(dd));
     dd.keep_whole_frames = 1;
-    CHECK_OK(spkr_decode_memory(buf, sizeof(buf), &dd, &s, &info));
+    REQUIRE_OK(spkr_decode_memory(two_frames, sizeof(two_frames), &dd, &s, &info));
     CHECK(s.frames == 2 && info.trailing_bytes == 7);
     spkr_stream_free(&s);
-    /* max_frames stops early, and what follows is not "left over" */
     dd.keep_whole_frames = 0;
     dd.max_frames = 1;
-    CHECK_OK(spkr_decode_memory(buf, sizeof(buf), &dd, &s, &info));
+    REQUIRE_OK(spkr_decode_memory(two_frames, sizeof(two_frames), &dd, &s, &info));
     CHECK(s.frames == 1 && info.trailing_bytes == 0);
     spkr_stream_free(&s);
     dd.max_frames = 0;
-    /* truncated inside the first frame */
-    CHECK(spkr_decode_memory(buf, 100, &dd, &s, &info) == SPKR_ERROR_TRUNCATED);
-    CHECK(info.frames == 0 && info.trailing_bytes == 100);
-    /* empty input is zero frames, not an error */
-    CHECK_OK(spkr_decode_memory(buf, 0, &dd, &s, &info));
+    REQUIRE_OK(spkr_decode_memory(two_frames, 0, &dd, &s, &info));
     CHECK(s.frames == 0);
     spkr_stream_free(&s);
-    /* sizes */
+}
+
+static void format_sizes(void) {
+    spkr_format f;
+    size_t sz;
     memset(&f, 0, sizeof(f));
     f.width = 5; f.height = 5; /* 25 bits */
     CHECK(spkr_format_frame_bytes(&f, &sz) == SPKR_ERROR_BAD_DIMENSIONS);
@@ -210,30 +348,83 @@ static void bad_input(void) {
     f.width = 1; f.height = 8; f.orientation = SPKR_ORIENT_NONE; /* 1x8 and 8x1 are valid */
     CHECK_OK(spkr_format_frame_bytes(&f, &sz));
     CHECK(sz == 1);
-    /* frame count that would not fit: a huge claimed size is refused before allocating */
+}
+
+/* A frame count that would not fit: a huge claimed size is refused before allocating. */
+static void decode_too_many_frames(void) {
+    spkr_decode_desc dd;
+    spkr_decode_info info;
+    spkr_stream s;
+    fill_two_frames();
+    memset(&dd, 0, sizeof(dd));
     dd.format.width = 8; dd.format.height = 1;
-    CHECK(spkr_decode_memory(buf, (size_t)SPKR_MAX_FRAMES + 1, &dd, &s, &info) == SPKR_ERROR_TOO_BIG);
-    dd.format.width = 0; dd.format.height = 0;
-    /* null arguments */
+    CHECK(spkr_decode_memory(two_frames, (size_t)SPKR_MAX_FRAMES + 1, &dd, &s, &info) == SPKR_ERROR_TOO_BIG);
+}
+
+static void null_arguments(void) {
+    spkr_decode_desc dd;
+    spkr_decode_info info;
+    spkr_stream s;
+    spkr_decoder dec;
+    spkr_stream_desc sd;
+    fill_two_frames();
+    memset(&dd, 0, sizeof(dd));
     CHECK(spkr_decode_memory(NULL, 10, &dd, &s, &info) == SPKR_ERROR_INVALID_ARGUMENT);
-    CHECK(spkr_decode_memory(buf, 10, NULL, &s, &info) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK(spkr_decode_memory(two_frames, 10, NULL, &s, &info) == SPKR_ERROR_INVALID_ARGUMENT);
     CHECK(spkr_decode_callback(NULL, NULL, &dd, &s, &info) == SPKR_ERROR_INVALID_ARGUMENT);
-    /* a read error mid-stream */
-    rd.p = buf; rd.left = sizeof(buf); rd.chunk = 5000; rd.fail_at = 3; rd.calls = 0;
+    CHECK(spkr_decoder_init(&dec, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK(spkr_stream_init(&s, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    memset(&sd, 0, sizeof(sd));
+    CHECK(spkr_stream_init(&s, &sd) == SPKR_ERROR_BAD_DIMENSIONS); /* zero size */
+    CHECK(spkr_encode_frame(NULL, two_frames, two_frames + 100) == SPKR_ERROR_INVALID_ARGUMENT);
+}
+
+/* A read error mid-stream. */
+static void decode_read_error(void) {
+    spkr_decode_desc dd;
+    spkr_decode_info info;
+    spkr_stream s;
+    chunk_reader rd;
+    fill_two_frames();
+    memset(&dd, 0, sizeof(dd));
+    rd.p = two_frames; rd.left = sizeof(two_frames); rd.chunk = 5000; rd.fail_at = 3; rd.calls = 0;
     CHECK(spkr_decode_callback(read_chunks, &rd, &dd, &s, &info) == SPKR_ERROR_IO);
-    /* allocation failures at every step leave nothing allocated */
+}
+
+/* Allocation failures at every step leave nothing allocated. */
+static void decode_allocation_failures(void) {
+    spkr_decode_desc dd;
+    spkr_decode_info info;
+    spkr_stream s;
+    counting_alloc ca;
+    int fail;
+    fill_two_frames();
+    memset(&dd, 0, sizeof(dd));
     for (fail = 0; fail < 6; fail++) {
         spkr_result r;
         ca.live = 0; ca.fail_after = fail; ca.calls = 0;
         dd.allocator.alloc_fn = count_alloc; dd.allocator.free_fn = count_free; dd.allocator.user = &ca;
         dd.keep_whole_frames = 1;
-        r = spkr_decode_memory(buf, sizeof(buf), &dd, &s, &info);
+        r = spkr_decode_memory(two_frames, sizeof(two_frames), &dd, &s, &info);
         if (r == SPKR_OK) spkr_stream_free(&s);
         else CHECK(r == SPKR_ERROR_OUT_OF_MEMORY);
         CHECKF(ca.live == 0, "allocation %d failing: %d blocks leaked", fail, ca.live);
     }
-    /* writing: the size query and a too small buffer */
-    make_pattern(&s, 16, 2, 3, 7);
+    /* the stream keeps its allocator: every block goes back through it */
+    ca.live = 0; ca.fail_after = -1; ca.calls = 0;
+    REQUIRE_OK(spkr_decode_memory(two_frames, sizeof(two_frames), &dd, &s, &info));
+    CHECK(ca.live > 0);
+    spkr_stream_free(&s);
+    CHECK(ca.live == 0);
+}
+
+/* Writing: the size query and a too small buffer. */
+static void encode_size_and_capacity(void) {
+    spkr_stream s;
+    spkr_format f;
+    size_t sz;
+    uint8_t buf[64];
+    REQUIRE(make_pattern(&s, 16, 2, 3, 7));
     memset(&f, 0, sizeof(f));
     CHECK_OK(spkr_encoded_size(&s, &f, 1, 1, &sz));
     CHECK(sz == 4);
@@ -252,13 +443,13 @@ static void push_stop(void) {
     collect col;
     uint8_t buf[64];
     size_t used, size;
-    make_pattern(&src, 8, 2, 4, 3);
+    REQUIRE(make_pattern(&src, 8, 2, 4, 3));
     memset(&f, 0, sizeof(f));
     f.width = 8; f.height = 2;
     CHECK_OK(spkr_encoded_size(&src, &f, 0, -1, &size));
     CHECK_OK(spkr_encode_memory(&src, &f, 0, -1, buf, sizeof(buf)));
-    CHECK_OK(spkr_decoder_init(&dec, &f, NULL));
-    CHECK_OK(spkr_stream_init(&got, 8, 2, NULL));
+    CHECK_OK(decoder_new(&dec, &f));
+    CHECK_OK(stream_new(&got, 8, 2));
     col.s = &got; col.stop_after = 2;
     CHECK_OK(spkr_decoder_push(&dec, buf, size, collect_frame, &col, &used));
     CHECK(got.frames == 2 && used == 4);
@@ -274,7 +465,7 @@ static void counting(void) {
     spkr_stream s;
     uint16_t counts[12 * 2];
     int k, t, ok = 1;
-    make_pattern(&s, 12, 2, 9, 11);
+    REQUIRE(make_pattern(&s, 12, 2, 9, 11));
     CHECK_OK(spkr_stream_count(&s, -3, 7, counts)); /* clipped to [0, 7) */
     for (k = 0; k < 24; k++) {
         int c = 0;
@@ -285,21 +476,27 @@ static void counting(void) {
     spkr_stream_free(&s);
 }
 
-void test_stream(void) {
-    int r;
-    for (r = 0; r <= SPKR_RESULT_COUNT; r++) CHECK(spkr_result_string((spkr_result)r) != NULL);
-    CHECK(strcmp(spkr_result_string((spkr_result)-1), "unknown result") == 0);
-    CHECK(strcmp(spkr_version(), SPKR_VERSION_STRING) == 0);
-    round_trips(16, 8, 0);
-    round_trips(400, 250, 0);
-    round_trips(400, 250, 16);
-    round_trips(12, 2, 0); /* rows that are not whole bytes */
-    round_trips(1, 8, 0);
-    round_trips(8, 1, 0);
-    round_trips(16, 3, 8);
-    orientation_semantics();
-    row_tags();
-    bad_input();
-    push_stop();
-    counting();
-}
+const test_case test_stream_cases[] = {
+    {"stream/result_strings", result_strings, 0},
+    {"stream/round_trip/16x8", round_trip_16x8, 0},
+    {"stream/round_trip/400x250", round_trip_400x250, 0},
+    {"stream/round_trip/400x250_tags16", round_trip_400x250_tags, 0},
+    {"stream/round_trip/12x2", round_trip_12x2, 0},
+    {"stream/round_trip/1x8", round_trip_1x8, 0},
+    {"stream/round_trip/8x1", round_trip_8x1, 0},
+    {"stream/round_trip/16x3_tags8", round_trip_16x3_tags, 0},
+    {"stream/orientation/one_bit", orientation_one_bit, 0},
+    {"stream/orientation/unaligned_rows", orientation_unaligned_rows, 0},
+    {"stream/row_tags", row_tags, 0},
+    {"stream/format/default", default_format, 0},
+    {"stream/format/sizes", format_sizes, 0},
+    {"stream/decode/truncated", decode_truncated, 0},
+    {"stream/decode/whole_frames", decode_whole_frames, 0},
+    {"stream/decode/too_many_frames", decode_too_many_frames, 0},
+    {"stream/decode/null_arguments", null_arguments, 0},
+    {"stream/decode/read_error", decode_read_error, 0},
+    {"stream/decode/allocation_failures", decode_allocation_failures, 0},
+    {"stream/encode/size_and_capacity", encode_size_and_capacity, 0},
+    {"stream/push/stop", push_stop, 0},
+    {"stream/count", counting, 0},
+    {NULL, NULL, 0}};
