@@ -20,15 +20,32 @@ trap 'rm -rf "$WORK"' EXIT
 [ -f "$LIST" ] || { echo "mutants.sh: $LIST not found" >&2; exit 1; }
 case "$DATA" in /*) ;; *) DATA="$ROOT/$DATA";; esac
 
+# the suite on a copy of the tree; exit 0 passes, 1 fails, 3 does not build, 124 timed out
+suite() {
+    (cd "$WORK/tree" && mkdir -p build && timeout "$TIMEOUT" sh -c '
+        make --no-print-directory build/test_runner build/spikerecon build/minimal >/dev/null 2>&1 || exit 3
+        make --no-print-directory test >/dev/null 2>&1 || exit 1
+        if [ -d "$0/reds" ]; then make --no-print-directory test-data DATA="$0" >/dev/null 2>&1 || exit 1; fi
+        exit 0' "$DATA")
+}
+copy_tree() {
+    rm -rf "$WORK/tree"
+    mkdir -p "$WORK/tree"
+    (cd "$ROOT" && tar cf - --exclude=./build --exclude=./.git .) | (cd "$WORK/tree" && tar xf -)
+}
+
+# the unmutated tree first: a suite that fails without a mutant would "catch" them all
+copy_tree
+if ! suite; then echo "mutants.sh: the suite fails on the unmutated tree: fix that first" >&2; exit 1; fi
+echo "baseline: the suite passes on the unmutated tree"
+
 caught=0; survived=0; broken=0; survivors=""
 while IFS= read -r line; do
     case "$line" in ''|'#'*) continue;; esac
     id=$(printf '%s' "$line" | cut -d'|' -f1)
     file=$(printf '%s' "$line" | cut -d'|' -f2)
     what=$(printf '%s' "$line" | cut -d'|' -f5-)
-    rm -rf "$WORK/tree"
-    mkdir -p "$WORK/tree"
-    (cd "$ROOT" && tar cf - --exclude=./build --exclude=./.git .) | (cd "$WORK/tree" && tar xf -)
+    copy_tree
     # apply: the 3rd field must occur exactly once in the file
     if ! awk -v spec="$line" -v out="$WORK/tree/$file.new" '
         BEGIN { n = split(spec, f, "|"); old = f[3]; new = f[4]; hits = 0 }
@@ -42,11 +59,7 @@ while IFS= read -r line; do
     fi
     mv "$WORK/tree/$file.new" "$WORK/tree/$file"
     start=$(date +%s)
-    (cd "$WORK/tree" && timeout "$TIMEOUT" sh -c '
-        make --no-print-directory build/test_runner build/spikerecon build/minimal >/dev/null 2>&1 || exit 3
-        make --no-print-directory test >/dev/null 2>&1 || exit 1
-        if [ -d "$0/reds" ]; then make --no-print-directory test-data DATA="$0" >/dev/null 2>&1 || exit 1; fi
-        exit 0' "$DATA")
+    suite
     status=$?
     secs=$(( $(date +%s) - start ))
     if [ "$status" -eq 0 ]; then
