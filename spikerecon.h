@@ -4931,25 +4931,34 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
 static const char *const spkr__method_names[SPKR_METHOD_COUNT] = {NULL, "tfi", "tfp", "stf", "ltf", "mahtf"};
 static const char *const spkr__preset_names[SPKR_PRESET_COUNT] = {NULL, "fast", "balanced", "quality"};
 
+/* Names of enum values 1..count-1 (0 = default, named as `fallback`). */
+static const char *spkr__enum_name(const char *const *names, int count, int v, int fallback) {
+    if (v == 0) v = fallback;
+    return v > 0 && v < count ? names[v] : NULL;
+}
+static spkr_result spkr__enum_parse(const char *const *names, int count, const char *name, int *out) {
+    int i;
+    for (i = 1; name && i < count; i++)
+        if (!strcmp(name, names[i])) { *out = i; return SPKR_OK; }
+    return SPKR_ERROR_INVALID_ARGUMENT;
+}
 SPKRDEF const char *spkr_method_name(spkr_method m) {
-    if (m == SPKR_METHOD_DEFAULT) m = SPKR_METHOD_MAHTF;
-    return m > SPKR_METHOD_DEFAULT && m < SPKR_METHOD_COUNT ? spkr__method_names[m] : NULL;
+    return spkr__enum_name(spkr__method_names, SPKR_METHOD_COUNT, (int)m, SPKR_METHOD_MAHTF);
 }
 SPKRDEF spkr_result spkr_method_parse(const char *name, spkr_method *out) {
-    int i;
-    for (i = 1; name && out && i < SPKR_METHOD_COUNT; i++)
-        if (!strcmp(name, spkr__method_names[i])) { *out = (spkr_method)i; return SPKR_OK; }
-    return SPKR_ERROR_INVALID_ARGUMENT;
+    int v;
+    if (!out || spkr__enum_parse(spkr__method_names, SPKR_METHOD_COUNT, name, &v) != SPKR_OK) return SPKR_ERROR_INVALID_ARGUMENT;
+    *out = (spkr_method)v;
+    return SPKR_OK;
 }
 SPKRDEF const char *spkr_preset_name(spkr_preset p) {
-    if (p == SPKR_PRESET_DEFAULT) p = SPKR_PRESET_BALANCED;
-    return p > SPKR_PRESET_DEFAULT && p < SPKR_PRESET_COUNT ? spkr__preset_names[p] : NULL;
+    return spkr__enum_name(spkr__preset_names, SPKR_PRESET_COUNT, (int)p, SPKR_PRESET_BALANCED);
 }
 SPKRDEF spkr_result spkr_preset_parse(const char *name, spkr_preset *out) {
-    int i;
-    for (i = 1; name && out && i < SPKR_PRESET_COUNT; i++)
-        if (!strcmp(name, spkr__preset_names[i])) { *out = (spkr_preset)i; return SPKR_OK; }
-    return SPKR_ERROR_INVALID_ARGUMENT;
+    int v;
+    if (!out || spkr__enum_parse(spkr__preset_names, SPKR_PRESET_COUNT, name, &v) != SPKR_OK) return SPKR_ERROR_INVALID_ARGUMENT;
+    *out = (spkr_preset)v;
+    return SPKR_OK;
 }
 
 static int spkr__is_filter(spkr_method m) { return m == SPKR_METHOD_STF || m == SPKR_METHOD_LTF || m == SPKR_METHOD_MAHTF; }

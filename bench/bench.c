@@ -139,8 +139,29 @@ static int load_reds(const char *dir, const char *name, int count, bench_scene *
 typedef struct bench_result {
     double ms_median[2], ms_min[2], ms_max[2]; /* [0]: 1 worker, [1]: 2 workers */
     double psnr, ssim;
+    int history, latency;   /* the reconstructor's window: polls before and after a poll */
+    double peak_mb;         /* its allocations' high-water mark over the run, MB */
     int ok;
 } bench_result;
+
+/* A counting allocator: the reconstructor's high-water mark. */
+typedef struct alloc_count { size_t current, peak; } alloc_count;
+static void *count_alloc(void *user, size_t size) {
+    alloc_count *c = (alloc_count *)user;
+    size_t *p = (size_t *)malloc(size + 2 * sizeof(size_t)); /* two words keep the payload aligned */
+    if (!p) return NULL;
+    p[0] = size;
+    c->current += size;
+    if (c->current > c->peak) c->peak = c->current;
+    return p + 2;
+}
+static void count_free(void *user, void *ptr) {
+    alloc_count *c = (alloc_count *)user;
+    size_t *p = (size_t *)ptr;
+    if (!p) return;
+    c->current -= p[-2];
+    free(p - 2);
+}
 
 /* Reconstructs the scene's polls first .. first+frames-1 as a sequence with
    a fresh reconstructor (frames pushed from first - history, as the tool
@@ -164,6 +185,12 @@ static bench_result run_one(const bench_method *m, const bench_scene *sc, int re
             spkr_recon rc;
             double t0 = bench_now(), elapsed = 0;
             int t, start;
+            alloc_count counted = {0, 0};
+            if (rep == 0 && w == 0) { /* the first run also counts the reconstructor's memory */
+                d.allocator.alloc_fn = count_alloc;
+                d.allocator.free_fn = count_free;
+                d.allocator.user = &counted;
+            }
             d.width = sc->stream.width;
             d.height = sc->stream.height;
             d.white_rate = sc->white;
@@ -196,7 +223,9 @@ static bench_result run_one(const bench_method *m, const bench_scene *sc, int re
                     k++;
                 }
             }
+            if (rep == 0 && w == 0) { r.history = rc.history; r.latency = rc.latency; }
             spkr_recon_free(&rc);
+            if (rep == 0 && w == 0) r.peak_mb = counted.peak / 1e6;
             elapsed += bench_now() - t0;
             times[rep] = elapsed * 1e3 / sc->frames;
             if (rep == repeats - 1) {
@@ -501,11 +530,14 @@ int main(int argc, char **argv) {
     }
     printf("(ms 1w / 2w: median over scenes of each scene's median ms per frame with 1 / 2 workers, x = the speed-up;\n"
            " * = on the Pareto front of mean PSNR against ms with 2 workers)\n");
-    printf("\nagainst the camera (40,000 polls/s): output frames per second with 2 workers\n");
+    printf("\nagainst the camera (40,000 polls/s) with 2 workers, and the reconstructor's window and memory at %dx%d\n"
+           "(history / latency: polls before / after a poll that it reads; peak: its allocations' high-water mark)\n",
+           scenes[0].stream.width, scenes[0].stream.height);
     for (i = 0; i < nm; i++)
         if (mean_ms[1][i] > 0.0)
-            printf("  %-14s %9.1f frames/s = 1/%.0f of the poll rate\n", methods[i].name, 1000.0 / mean_ms[1][i],
-                   40000.0 / (1000.0 / mean_ms[1][i]));
+            printf("  %-14s %9.1f frames/s = 1/%-6.0f of the poll rate  history %3d  latency %3d  peak %5.1f MB\n",
+                   methods[i].name, 1000.0 / mean_ms[1][i], 40000.0 / (1000.0 / mean_ms[1][i]), res[i][0].history,
+                   res[i][0].latency, res[i][0].peak_mb);
     csv = fopen(csv_path, "w");
     if (csv) {
         fprintf(csv, "method,family,scene,ms_median,ms_min,ms_max,ms_median_2w,ms_min_2w,ms_max_2w,psnr,ssim\n");

@@ -42,5 +42,18 @@ void spkr_test_fail(const char *file, int line, const char *expr, const char *fm
 #define REQUIREF(cond, ...) do { spkr_test_checks++; if (!(cond)) { spkr_test_fail(__FILE__, __LINE__, #cond, __VA_ARGS__); return; } } while (0)
 #define REQUIRE_OK(expr) do { spkr_result check_r_ = (expr); \
     REQUIREF(check_r_ == SPKR_OK, "%s", spkr_result_string(check_r_)); } while (0)
+/* REQUIRE and REQUIRE_OK that first release what the case holds. */
+#define REQUIRE_ELSE(cond, cleanup) do { spkr_test_checks++; if (!(cond)) { \
+    spkr_test_fail(__FILE__, __LINE__, #cond, NULL); cleanup; return; } } while (0)
+#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
+    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
+
+/* An empty stream of w x h pixels (the default allocator). */
+static inline spkr_result stream_new(spkr_stream *s, int w, int h) {
+    spkr_stream_desc d = {0};
+    d.width = w;
+    d.height = h;
+    return spkr_stream_init(s, &d);
+}
 
 #endif

@@ -8,10 +8,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* REQUIRE and REQUIRE_OK that first release what the case holds. */
-#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
-    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
-
 static uint32_t cam_rand(uint32_t *s) { /* xorshift32: fixed seeds, same run every time */
     uint32_t x = *s;
     x ^= x << 13; x ^= x >> 17; x ^= x << 5;

@@ -15,12 +15,6 @@
 #include <string.h>
 #include "stb_image.h"
 
-/* REQUIRE and REQUIRE_OK that first release what the case holds. */
-#define REQUIRE_ELSE(cond, cleanup) do { spkr_test_checks++; if (!(cond)) { \
-    spkr_test_fail(__FILE__, __LINE__, #cond, NULL); cleanup; return; } } while (0)
-#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
-    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
-
 #define N_PIX ((size_t)FS_W * FS_H)
 
 /* Golden tolerance: the float pipeline is deterministic (-ffp-contract=off),

@@ -7,19 +7,6 @@
 #include <string.h>
 #include <stb_image.h>
 
-/* REQUIRE and REQUIRE_OK that first release what the case holds. */
-#define REQUIRE_ELSE(cond, cleanup) do { spkr_test_checks++; if (!(cond)) { \
-    spkr_test_fail(__FILE__, __LINE__, #cond, NULL); cleanup; return; } } while (0)
-#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
-    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
-
-static spkr_result stream_new(spkr_stream *s, int w, int h) {
-    spkr_stream_desc d;
-    memset(&d, 0, sizeof(d));
-    d.width = w;
-    d.height = h;
-    return spkr_stream_init(s, &d);
-}
 static spkr_tfi_desc tfi_desc(int m, int search) {
     spkr_tfi_desc d;
     d.cycles = m;

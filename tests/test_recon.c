@@ -579,17 +579,30 @@ static void recon_cancel(void) {
     enum { W = 24, H = 16 };
     spkr_stream s;
     spkr_recon_desc d = recon_desc(SPKR_METHOD_MAHTF, W, H, 2);
-    float a[W * H], b[W * H];
-    int cancel = 1;
+    spkr_recon r;
+    float a[W * H], b[W * H], c[W * H];
+    int cancel = 1, t;
     REQUIRE_OK(recon_scene(&s, W, H, 80, 0.3, 0.2, 6));
+    CHECK_OK(spkr_reconstruct(&s, 40, &d, a)); /* without a callback */
     d.progress = cancel_at_stage_2;
     d.progress_user = &cancel;
-    CHECK(spkr_reconstruct(&s, 40, &d, a) == SPKR_ERROR_CANCELLED);
+    CHECK(spkr_reconstruct(&s, 40, &d, b) == SPKR_ERROR_CANCELLED);
+    /* one reconstructor: poll 39 done, poll 40 cancelled halfway, then asked again */
     cancel = 0;
-    CHECK_OK(spkr_reconstruct(&s, 40, &d, a));
-    d.progress = NULL;
-    CHECK_OK(spkr_reconstruct(&s, 40, &d, b));
-    CHECK(memcmp(a, b, sizeof(a)) == 0); /* watching the stages changes nothing */
+    REQUIRE_OK(spkr_recon_init(&r, &d));
+    for (t = 0; t < s.frames; t++) CHECK_OK(spkr_recon_push(&r, s.bits + (size_t)t * s.frame_bytes));
+    CHECK_OK(spkr_recon_finish(&r));
+    CHECK_OK(spkr_recon_frame(&r, 39, c));
+    cancel = 1;
+    CHECK(spkr_recon_frame(&r, 40, b) == SPKR_ERROR_CANCELLED);
+    CHECK(r.want == 40); /* a cancelled poll is still wanted */
+    cancel = 0;
+    CHECK_OK(spkr_recon_frame(&r, 40, b));
+    CHECK(memcmp(a, b, sizeof(a)) == 0); /* the cancelled call left no trace, watching changes nothing */
+    CHECK_OK(spkr_recon_frame(&r, 41, b));
+    CHECK_OK(spkr_reconstruct(&s, 41, &d, c));
+    CHECK(memcmp(b, c, sizeof(b)) == 0);
+    spkr_recon_free(&r);
     spkr_stream_free(&s);
 }
 

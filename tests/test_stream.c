@@ -3,21 +3,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* REQUIRE and REQUIRE_OK that first release what the case holds. */
-#define REQUIRE_ELSE(cond, cleanup) do { spkr_test_checks++; if (!(cond)) { \
-    spkr_test_fail(__FILE__, __LINE__, #cond, NULL); cleanup; return; } } while (0)
-#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
-    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
-
-/* An empty stream of w x h pixels (malloc/free). */
-static spkr_result stream_new(spkr_stream *s, int w, int h) {
-    spkr_stream_desc d;
-    memset(&d, 0, sizeof(d));
-    d.width = w;
-    d.height = h;
-    return spkr_stream_init(s, &d);
-}
-
 /* An asymmetric stream: every bit differs by pixel and frame, so a flip, a
    transpose or a frame swap cannot pass a comparison. 1 when it was made. */
 static int make_pattern(spkr_stream *s, int w, int h, int frames, uint32_t salt) {

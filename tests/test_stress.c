@@ -11,19 +11,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* REQUIRE and REQUIRE_OK that first release what the case holds. */
-#define REQUIRE_ELSE(cond, cleanup) do { spkr_test_checks++; if (!(cond)) { \
-    spkr_test_fail(__FILE__, __LINE__, #cond, NULL); cleanup; return; } } while (0)
-#define REQUIRE_OK_ELSE(expr, cleanup) do { spkr_result req_r_ = (expr); spkr_test_checks++; if (req_r_ != SPKR_OK) { \
-    spkr_test_fail(__FILE__, __LINE__, #expr, "%s", spkr_result_string(req_r_)); cleanup; return; } } while (0)
-
-static spkr_result stream_new(spkr_stream *s, int w, int h) {
-    spkr_stream_desc d;
-    memset(&d, 0, sizeof(d));
-    d.width = w;
-    d.height = h;
-    return spkr_stream_init(s, &d);
-}
 static spkr_result tfi(const spkr_stream *s, int t, int m, int search, float *rate) {
     spkr_tfi_desc d;
     d.cycles = m;
@@ -77,7 +64,6 @@ static int gray_errors(const float *rate, const uint8_t *gray, size_t n, float w
     }
     return bad;
 }
-
 
 /* A stream of w x h pixels and `frames` polls; fill(x, y, t) gives each bit. */
 typedef int (*stress_fill_fn)(int x, int y, int t, void *user);
