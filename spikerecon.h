@@ -43,6 +43,9 @@
        SPKR_MAX_PIXELS            largest accepted width*height (default 1<<26)
        SPKR_MAX_FRAMES            largest frame count of a stream in memory (default 1<<24)
        SPKR_ASSERT(x)             internal assertion (default: assert.h)
+       SPKR_DEBUG                 also check the invariants of the hot loops (a check
+                                  per pixel or frame word: for tests and fuzzing)
+       SPKR_NO_SIMD               scalar code only (the SSE2 paths give the same bits)
        SPIKERECON_WITH_HIDAPI     (implementation file) camera capture from HID
                                   devices through hidapi: include path
                                   /usr/include/hidapi, link -lhidapi-hidraw or
@@ -486,8 +489,9 @@ SPKRDEF spkr_result spkr_flow(const float *i0, const float *i1, int width, int h
 /* Reusable workspace for repeated calls at one size: no allocation per call,
    and the pyramid of a fixed reference image can be kept. desc gives the
    allocator and the options the workspace will be used with (the finest level
-   solved sizes its buffers; a later call that solves finer levels is refused
-   with SPKR_ERROR_INVALID_ARGUMENT); NULL = defaults. */
+   solved sizes its buffers; a later call that solves finer levels, or asks
+   for confidence_fb when the init desc did not, is refused with
+   SPKR_ERROR_INVALID_ARGUMENT); NULL = defaults. */
 struct spkr__flow_ws;
 typedef struct spkr_flow_workspace {
     int width, height;
@@ -626,8 +630,9 @@ typedef struct spkr_mahtf_desc {
    latency + 1 + 16 frames pushed, so its memory does not grow with the
    stream; `want`, the next poll the caller will ask for, says which frames
    must not be dropped yet. Output is the same bit for bit whatever the
-   chunking of the input, the order of the requests and the number of
-   workers. */
+   chunking of the input and the number of workers, and (with white_rate
+   given) whatever the order of the requests: an estimated white level comes
+   from the first poll reconstructed. */
 
 typedef enum spkr_method {
     SPKR_METHOD_DEFAULT = 0, /* = SPKR_METHOD_MAHTF */
@@ -1750,7 +1755,8 @@ SPKRDEF spkr_result spkr_encode_memory(const spkr_stream *s, const spkr_format *
     spkr__mem_writer w;
     spkr_result r = spkr_encoded_size(s, format, first, count, &need);
     if (r != SPKR_OK) return r;
-    if (!buf || capacity < need) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (!buf) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (capacity < need) return SPKR_ERROR_INVALID_ARGUMENT; /* the writer checks again, as a second guard */
     w.p = (uint8_t *)buf;
     w.left = capacity;
     return spkr_encode_callback(s, format, first, count, spkr__write_memory, &w);
@@ -3887,14 +3893,17 @@ typedef struct spkr__mahtf {
 } spkr__mahtf;
 
 /* The filters of a method read: the polls each side of a key (STF supports
-   around the knots, TFI search around those, the coarse windows). */
+   around the taps, TFI search around those, the coarse windows around the
+   knots). The STF method gathers the key tap only, along knots -1..1 (see
+   spkr__mahtf_taps). */
 static void spkr__mahtf_reach(const spkr_mahtf_desc *d, spkr_method method, const spkr_tfi_desc *tfi, int *before,
                               int *after) {
-    int rs = method == SPKR_METHOD_LTF ? 0 : d->stf_radius, kr = d->ltf_radius, T = d->ltf_interval;
-    int radius = kr * T + rs, search = tfi->search, cw = d->coarse_window;
+    int rs = method == SPKR_METHOD_LTF ? 0 : d->stf_radius, T = d->ltf_interval;
+    int taps = method == SPKR_METHOD_STF ? 0 : d->ltf_radius, knots = method == SPKR_METHOD_STF ? 1 : d->ltf_radius;
+    int radius = taps * T + rs, search = tfi->search, cw = d->coarse_window;
     int prelim_before = radius + (d->prelim == SPKR_PRELIM_TFI ? search : 0);
     int prelim_after = radius + (d->prelim == SPKR_PRELIM_TFI ? search - 1 : 0);
-    int coarse_before = kr * T + cw / 2, coarse_after = kr * T + (cw - cw / 2 - 1);
+    int coarse_before = knots * T + cw / 2, coarse_after = knots * T + (cw - cw / 2 - 1);
     *before = prelim_before > coarse_before ? prelim_before : coarse_before;
     *after = prelim_after > coarse_after ? prelim_after : coarse_after;
 }
@@ -4088,19 +4097,63 @@ static spkr_result spkr__mahtf_flow(spkr__mahtf *m, int slot, const spkr_flow_de
     return spkr_flow_ws(ws, NULL, i1, &fd, u, v, conf); /* the key's pyramid (spkr__mahtf_coarse_motion set it) */
 }
 
+/* Residuals of the static test: |a(z) - b(z + flow)| in gray levels, b
+   sampled bilinearly (section 5's sampler). */
+static float spkr__static_residual(const float *a, const float *b, const float *u, const float *v, int w, int h, size_t z) {
+    int i00, dx, dy, x = (int)(z % (size_t)w), y = (int)(z / (size_t)w);
+    float ax, ay;
+    spkr__flow_bil_pos((float)x + u[z], (float)y + v[z], w, h, &i00, &dx, &dy, &ax, &ay);
+    return fabsf(a[z] - spkr__flow_bil(b, i00, dx, dy, ax, ay));
+}
+
+/* Pixels the flow between the first and the last coarse frame does not
+   explain: residuals above max(6 sigma, 2 q), with sigma = 1.4826 times the
+   median residual (robust: in a scene that is mostly static, most residuals
+   are noise) and q = one spike of the shorter coarse window in gray levels
+   (the counts' quantisation: two frames of a static pixel can differ by one
+   spike, and a median of 0 then says nothing). */
+static size_t spkr__static_unexplained(const float *a, const float *b, const float *u, const float *v, int w, int h,
+                                       float q) {
+    enum { BINS = 1024 };           /* histogram of residuals in steps of q/64, up to 16 q */
+    size_t hist[BINS], z, n = (size_t)w * (size_t)h, seen = 0, over = 0;
+    float step = q / 64.0f, thr, median = 0.0f;
+    int i;
+    memset(hist, 0, sizeof(hist));
+    for (z = 0; z < n; z++) {
+        float r = spkr__static_residual(a, b, u, v, w, h, z) / step;
+        hist[r < (float)(BINS - 1) ? (int)r : BINS - 1]++; /* NaN: the last bin */
+    }
+    for (i = 0; i < BINS; i++) {
+        seen += hist[i];
+        if (2 * seen >= n) { median = ((float)i + 0.5f) * step; break; }
+    }
+    thr = 6.0f * 1.4826f * median;
+    if (thr < 2.0f * q) thr = 2.0f * q;
+    for (z = 0; z < n; z++)
+        if (!(spkr__static_residual(a, b, u, v, w, h, z) <= thr)) over++;
+    return over;
+}
+
 /* Static-scene shortcut: one flow between the first and the last knot's
    coarse frames, solved at 1/4 resolution only (finest level 2: 1/16 of the
    pixels; less reduction for images under 192 px), gives the largest
    displacement over the whole window. Static when 98% of the pixels move
-   less than static_threshold px over that span: the trajectories then stay
-   within the interpolation blur, and every other flow is skipped. */
+   less than static_threshold px over that span (the trajectories then stay
+   within the interpolation blur) and 98% of them are explained by that flow
+   (a small moving object can vanish from a coarse flow, never from the
+   residual); every other flow is then skipped. */
 static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, int64_t k, int klo, int khi, int *is_static) {
     float *a = m->acc[0], *b = m->acc[1], *u = m->wsum[0], *v = m->wsum[1]; /* free until the gather */
     float lim = m->d.static_threshold;
     size_t z, over = 0, n = m->n;
     spkr_flow_desc fd = m->d.flow;
     spkr_result r;
-    int lv = 2, side = m->width < m->height ? m->width : m->height;
+    int64_t lo, hi, shorter = m->d.coarse_window;
+    int lv = 2, side = m->width < m->height ? m->width : m->height, i;
+    for (i = 0; i < 2; i++) { /* the shorter of the two coarse windows (clipped at the stream's ends) */
+        spkr__tfp_polls(f, k + (int64_t)(i ? khi : klo) * m->T, m->d.coarse_window, &lo, &hi);
+        if (hi - lo < shorter) shorter = hi - lo;
+    }
     while (lv > 0 && (side >> lv) < 48) lv--; /* coarsest level that keeps >= 48 px on the smaller side */
     if (fd.finest_level >= 0 && fd.finest_level < lv) fd.finest_level = lv;
     spkr__mahtf_coarse_gray(m, f, k, klo, a);
@@ -4114,7 +4167,8 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
         float m2 = u[z] * u[z] + v[z] * v[z];
         if (!(m2 <= lim * lim)) over++; /* NaN counts as moving */
     }
-    *is_static = over <= n / 50;
+    *is_static = over <= n / 50 &&
+                 spkr__static_unexplained(a, b, u, v, m->width, m->height, m->gs / (float)(shorter > 0 ? shorter : 1)) <= n / 50;
     return SPKR_OK;
 }
 

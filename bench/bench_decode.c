@@ -632,7 +632,7 @@ static int light_inference(void) {
     printf("\nlight inference at 400x250 in a sequence of %d polls (the reconstructor), median of %d runs:\n", SEQ_POLLS, REPEATS);
     printf("%-34s %8s %10s %10s %12s\n", "method", "workers", "ms/frame", "frames/s", "x 40000/s");
     for (c = 0; c < sizeof(rows) / sizeof(rows[0]); c++)
-        for (w = 1; w <= 2; w++) {
+        for (w = 1; w <= (rows[c].method == SPKR_METHOD_TFP ? 1 : 2); w++) { /* TFP has no work to share */
             double times[REPEATS];
             bench_stats tm;
             for (i = 0; i < REPEATS; i++) times[i] = sequence_ms(&src, rows[c].method, rows[c].window, rows[c].cycles, w, rate);

@@ -15,7 +15,8 @@
      --strict          also drop the first frame after lost bytes (see docs/camera.md)
      --live OUT.y4m    reconstruct while capturing: every --every N-th poll (default 100)
                        as a frame of a gray YUV4MPEG2 video (ffmpeg, mpv and VLC play it)
-     --method M        tfi, tfp, stf, ltf or mahtf (default tfp: keeps up with a camera)
+     --method M        tfi, tfp, stf, ltf or mahtf (default tfp, the cheapest: bench-decode
+                       measures its cost per poll)
      --rate R          spikes per poll of white (default: estimated from the first frames)
    The stream is raw 400x250 with 16 tag bits per row (52-byte rows), tags
    holding the row number (the library's default check). Frames go from the
@@ -92,6 +93,7 @@ static void reconstruct_ready(capture *c) {
         c->y4m_frames++;
         c->next += c->every;
     }
+    c->r.want = c->next; /* the frames between are not wanted: the reconstructor may drop them */
 }
 
 /* Each frame from the framer: to the .dat file and into the reconstructor. */
@@ -107,7 +109,9 @@ static int on_frame(void *user, const uint8_t *frame, int64_t index) {
         }
     }
     if (c->live) {
-        if (spkr_recon_push_fn(&c->r, frame, index)) { c->err = SPKR_ERROR_INVALID_ARGUMENT; c->what = "reconstruct"; return 1; }
+        /* never refused: poll `want` is reconstructed as soon as it is ready, so the
+           reconstructor's window always holds the frames it needs */
+        if ((c->err = spkr_recon_push(&c->r, frame)) != SPKR_OK) { c->what = "reconstruct"; return 1; }
         reconstruct_ready(c);
     }
     c->frames++;
@@ -221,6 +225,7 @@ int main(int argc, char **argv) {
             goto done;
         }
         cap.live = 1;
+        cap.r.want = 0; /* the first poll of the video */
     }
     if (!output_open(&cap.dat, dat) || !output_open(&cap.y4m, live)) {
         fprintf(stderr, "camera_capture: cannot write %s\n", cap.dat.name && !cap.dat.f ? cap.dat.tmp : cap.y4m.tmp);

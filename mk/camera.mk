@@ -37,6 +37,11 @@ camera-check: $(BUILD)/camera_capture $(BUILD)/camera_rawgen
 	$(BUILD)/camera_capture --file $(BUILD)/camera_raw60.bin 60 - --live $(BUILD)/camera_live.y4m --every 10 --method mahtf --rate 0.6
 	@test "$$(wc -c < $(BUILD)/camera_live.y4m)" -eq $$((40 + 6 * (6 + 100000))) || { echo "camera_live.y4m: want the header and 6 frames"; exit 1; }
 	@head -n 1 $(BUILD)/camera_live.y4m | grep -q '^YUV4MPEG2 W400 H250 F25:1 Ip A1:1 Cmono$$' || { echo "camera_live.y4m: bad header"; exit 1; }
+	$(BUILD)/camera_rawgen $(BUILD)/camera_raw300.bin 300
+	$(BUILD)/camera_capture --file $(BUILD)/camera_raw300.bin 300 $(BUILD)/camera_300.dat --live $(BUILD)/camera_every100.y4m --rate 0.6
+	@test "$$(wc -c < $(BUILD)/camera_every100.y4m)" -eq $$((40 + 3 * (6 + 100000))) || { echo "camera_every100.y4m: want the header and polls 0, 100, 200"; exit 1; }
+	@test "$$(wc -c < $(BUILD)/camera_300.dat)" -eq 3750000 || { echo "camera_300.dat: want all 300 frames"; exit 1; }
+	@rm -f $(BUILD)/camera_300.dat $(BUILD)/camera_every100.y4m
 	@status=0; $(BUILD)/camera_capture --file $(BUILD)/camera_raw60.bin 61 - --live $(BUILD)/camera_short.y4m || status=$$?; \
 	  if [ $$status -ne 2 ] || [ -e $(BUILD)/camera_short.y4m ] || [ -e $(BUILD)/camera_short.y4m.tmp ]; then \
 	    echo "a short capture must fail (status $$status, want 2) and leave no video"; exit 1; fi

@@ -21,7 +21,7 @@ FUZZ_FLAGS        = -g -O1 -DSPKR_DEBUG -fsanitize=fuzzer $(FUZZ_SAN_FLAGS)
 FUZZ_DEPS         = fuzz/fuzz_common.h $(HDR)
 # per harness: recon spends most of its time in loops over spikes, where
 # comparison tracing (CMP-guided mutation, of no use for spike bits) would
-# take 60% of the time; its inputs are at most 524 bytes.
+# take 60% of the time; its inputs are at most 530 bytes.
 FUZZ_EXTRA_recon  = -fno-sanitize-coverage=trace-cmp
 FUZZ_LEN_recon    = 600
 SAN_ENV           = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

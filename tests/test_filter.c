@@ -393,6 +393,123 @@ static void moving_ablations(void) {
     spkr_stream_free(&s);
 }
 
+/* A static textured background with a square of `side` px moving (speed,
+   speed / 2) px per poll across it, bright or (textured) another part of the
+   texture moving with it: one image per poll (the simulator shows image i at
+   poll i). gt gets the key's image. */
+#define SO_FRAMES FS_FRAMES
+static spkr_result object_scene(int side, double speed, int textured, spkr_stream *s, float *gt, uint8_t *in_object) {
+    static float tex[FS_TEX * FS_TEX];
+    spkr_image *ims = (spkr_image *)malloc(sizeof(spkr_image) * SO_FRAMES);
+    float *px = (float *)malloc(sizeof(float) * N_PIX * SO_FRAMES);
+    spkr_sim_desc d;
+    spkr_result r;
+    int t, x, y;
+    if (!ims || !px) { free(ims); free(px); return SPKR_ERROR_OUT_OF_MEMORY; }
+    fs_texture(tex);
+    for (t = 0; t < SO_FRAMES; t++) {
+        float *im = px + (size_t)t * N_PIX;
+        double ox = 18.0 - 0.5 * side + speed * (t - FS_KEY), oy = 24.0 - 0.5 * side + 0.5 * speed * (t - FS_KEY);
+        for (y = 0; y < FS_H; y++)
+            for (x = 0; x < FS_W; x++) {
+                /* anti-aliased square: coverage of the pixel by [ox, ox+side) x [oy, oy+side) */
+                double cx = fmin(x + 1.0, ox + side) - fmax((double)x, ox), cy = fmin(y + 1.0, oy + side) - fmax((double)y, oy);
+                double cover = (cx > 0 ? cx : 0) * (cy > 0 ? cy : 0);
+                double obj = 245.0;
+                if (textured) { /* the texture 60 px away, carried along (bilinear at the object's offset) */
+                    double tx = x - ox + 60.0, ty = y - oy + 60.0, fx = tx - floor(tx), fy = ty - floor(ty);
+                    const float *t0 = tex + (int)floor(ty) * FS_TEX + (int)floor(tx);
+                    obj = (1 - fy) * ((1 - fx) * t0[0] + fx * t0[1]) + fy * ((1 - fx) * t0[FS_TEX] + fx * t0[FS_TEX + 1]);
+                }
+                im[y * FS_W + x] = (float)((1.0 - cover) * tex[(y + 40) * FS_TEX + x + 40] + cover * obj);
+                if (t == FS_KEY) in_object[y * FS_W + x] = cover > 0.0;
+            }
+        ims[t].width = FS_W; ims[t].height = FS_H; ims[t].pixels = im;
+    }
+    memcpy(gt, px + (size_t)FS_KEY * N_PIX, sizeof(float) * N_PIX);
+    memset(&d, 0, sizeof(d));
+    d.images = ims; d.image_count = SO_FRAMES; d.polls_per_image = 1; d.seed = 21;
+    r = spkr_simulate(&d, SO_FRAMES, s);
+    free(ims);
+    free(px);
+    return r;
+}
+static double object_error(const float *rate, const float *gt, const uint8_t *in_object) {
+    double e = 0.0;
+    size_t k, n = 0;
+    for (k = 0; k < N_PIX; k++)
+        if (in_object[k]) { e += fabs(255.0 * rate[k] / FS_WHITE - gt[k]); n++; }
+    return n ? e / n : 0.0;
+}
+
+/* A moving object on a static background is not a static scene: the
+   shortcut must not fire, and the object comes out as well as with the static
+   shortcut off. A small fast object (9% of the pixels): the coarse flow
+   between the first and last knots smooths it away, its residual does not.
+   A larger slow textured one (about 25%; its residual is within the noise
+   of the coarse frames): the flow sees it move. Refinement is off in
+   every run (its small-motion test is the subject of its own work). */
+static void shortcut_moving_object(int side, double speed, int textured, size_t min_pixels, size_t max_pixels) {
+    static float gt[N_PIX], rate[N_PIX], rate_full[N_PIX];
+    static uint8_t in_object[N_PIX];
+    spkr_stream s;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st, st_full;
+    int key = FS_KEY;
+    size_t n_in = 0, k;
+    double e, e_full;
+    REQUIRE_OK(object_scene(side, speed, textured, &s, gt, in_object));
+    d.mahtf.no_refine = 1;
+    for (k = 0; k < N_PIX; k++) n_in += in_object[k];
+    CHECKF(n_in >= min_pixels && n_in <= max_pixels, "object of %zu pixels", n_in);
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, rate, &st), spkr_stream_free(&s));
+    d.mahtf.force_full = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, rate_full, &st_full), spkr_stream_free(&s));
+    e = object_error(rate, gt, in_object);
+    e_full = object_error(rate_full, gt, in_object);
+    CHECKF(st.is_static == 0, "a moving object on %zu of %zu pixels taken for a static scene", n_in, N_PIX);
+    CHECKF(e <= e_full + 1.0, "object: %.2f gray levels off with the shortcuts, %.2f without", e, e_full);
+    spkr_stream_free(&s);
+}
+static void shortcut_small_fast_object(void) { shortcut_moving_object(16, 0.6, 0, N_PIX / 14, N_PIX / 8); }
+static void shortcut_large_slow_object(void) { shortcut_moving_object(28, 0.15, 0, N_PIX / 5, N_PIX / 3); }
+
+/* A smooth scene (soft blobs, no edge) moving slowly as a whole, (0.1, 0.05)
+   px per poll, 3.6 px over the window: its coarse frames differ by less
+   than their noise, so only the flow can see the motion; the shortcut must
+   not fire, and the result is as good as with it off. */
+static void shortcut_smooth_slow_motion(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX], rate_full[N_PIX];
+    spkr_sim_desc sd;
+    spkr_image im;
+    spkr_sim sim;
+    spkr_stream s;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st, st_full;
+    int key = FS_KEY, x, y;
+    double p, p_full;
+    for (y = 0; y < FS_TEX; y++)
+        for (x = 0; x < FS_TEX; x++)
+            tex[y * FS_TEX + x] = (float)(120.0 + 60.0 * sin(x * 0.11) * cos(y * 0.09) + 30.0 * sin((x + y) * 0.05));
+    memset(&sd, 0, sizeof(sd));
+    im.width = FS_TEX; im.height = FS_TEX; im.pixels = tex;
+    sd.width = FS_W; sd.height = FS_H; sd.images = &im; sd.image_count = 1; sd.seed = 9;
+    sd.motion.vx = 0.1; sd.motion.vy = 0.05;
+    REQUIRE_OK(spkr_simulate(&sd, FS_FRAMES, &s));
+    REQUIRE_OK_ELSE(spkr_sim_init(&sim, &sd), spkr_stream_free(&s));
+    CHECK_OK(spkr_sim_ground_truth(&sim, FS_KEY, gt));
+    spkr_sim_free(&sim);
+    d.mahtf.no_refine = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, rate, &st), spkr_stream_free(&s));
+    d.mahtf.force_full = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, rate_full, &st_full), spkr_stream_free(&s));
+    p = psnr_rate(rate, gt);
+    p_full = psnr_rate(rate_full, gt);
+    CHECKF(st.is_static == 0, "a smooth scene moving 3.6 px over the window taken for a static one");
+    CHECKF(p >= p_full - 0.2, "smooth slow motion: %.2f dB with the shortcuts, %.2f without", p, p_full);
+    spkr_stream_free(&s);
+}
+
 /* Black stream: no spike at all gives 0 everywhere, no NaN from the weight fit. */
 static void black_stream(void) {
     static float rate[N_PIX];
@@ -718,6 +835,9 @@ static void data_200_part3(void) { data_floor(1); }
 static void data_203_part2(void) { data_floor(2); }
 
 const test_case test_filter_cases[] = {
+    {"filter/shortcut/small_fast_object", shortcut_small_fast_object, 0},
+    {"filter/shortcut/large_slow_object", shortcut_large_slow_object, 0},
+    {"filter/shortcut/smooth_slow_motion", shortcut_smooth_slow_motion, 0},
     {"filter/resolve/defaults", resolve_defaults, 0},
     {"filter/resolve/presets", resolve_presets, 0},
     {"filter/names", names, 0},

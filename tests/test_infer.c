@@ -225,8 +225,9 @@ static void census_summary(void) {
     for (t = 0; t < F; t++) {
         REQUIRE_OK_ELSE(spkr_stream_append(&s, NULL), spkr_stream_free(&s));
         for (k = 0; k < N; k++) {
-            /* pixel 0 hot (every poll), pixels 1, 2 dead, the others every (k % 7 + 2)-th poll */
-            int on = k == 0 ? 1 : (k < 3 ? 0 : t % (k % 7 + 2) == 0);
+            /* pixel 0 hot (every poll), pixels 1, 2 dead, pixel 3 at 2 polls of 3 (66%: not hot),
+               pixel 4 at every poll but the first (98%: hot), the others every (k % 7 + 2)-th poll */
+            int on = k == 0 ? 1 : (k < 3 ? 0 : (k == 3 ? t % 3 != 0 : (k == 4 ? t > 0 : t % (k % 7 + 2) == 0)));
             if (on) s.bits[(size_t)t * s.frame_bytes + (size_t)k / 8] |= (uint8_t)(1u << (k % 8));
             total += (uint64_t)on;
         }
@@ -240,10 +241,12 @@ static void census_summary(void) {
     CHECK_OK(spkr_census_summary_of(&c, &sum));
     CHECK(sum.frames == F && c.frames == F);
     CHECKF(fabs(sum.mean_rate - (double)total / ((double)N * F)) < 1e-12, "mean rate %g", sum.mean_rate);
-    CHECK(sum.hot_pixels == 1 && sum.dead_pixels == 2);
+    CHECKF(sum.hot_pixels == 2 && sum.dead_pixels == 2, "hot %lld dead %lld", (long long)sum.hot_pixels,
+           (long long)sum.dead_pixels);
     CHECKF(sum.white_rate == spkr_auto_white_rate(&s), "census %g, auto %g", sum.white_rate, spkr_auto_white_rate(&s));
-    /* the fastest non-hot pixels fire every 2nd poll: the 99.5th percentile is the bin of 0.5 */
-    CHECKF(sum.white_rate > 0.5f && sum.white_rate <= 0.5f + 1.0f / 1024.0f + 1e-6f, "white %g", sum.white_rate);
+    /* the fastest pixel that is not hot fires at 33 of 50 polls: the 99.5th percentile is its bin */
+    CHECKF(sum.white_rate > 0.66f - 1.0f / 1024.0f && sum.white_rate <= 0.66f + 1.0f / 1024.0f + 1e-6f, "white %g",
+           sum.white_rate);
     CHECK(spkr_census_summary_of(&c, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
     {
         spkr_census c2;
