@@ -3878,6 +3878,9 @@ typedef struct spkr__mahtf {
     float *refine_key;           /* n: the key's STF frame in gray levels (touched only when refining) */
     float *slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES]; /* per flow slot scratch */
     spkr_flow_workspace ws[SPKR__MAHTF_FLOW_SLOTS];
+    int static_f, static_w, static_h; /* the static test's reduction (1, 2 or 4) and image size */
+    float *static_plane[4];           /* its two reduced coarse frames and flow (u, v) */
+    spkr_flow_workspace ws_static;    /* its flows, at the reduced size (unused with static_f 1) */
     int flow_slots;
     float stf_w[2 * 64 + 1];     /* Gaussian weights of eq. 17 */
     /* LTF */
@@ -3911,6 +3914,7 @@ static void spkr__mahtf_reach(const spkr_mahtf_desc *d, spkr_method method, cons
 static void spkr__mahtf_free(spkr__mahtf *m, const spkr_allocator *al) {
     int i;
     for (i = 0; i < SPKR__MAHTF_FLOW_SLOTS; i++) spkr_flow_workspace_free(&m->ws[i]);
+    spkr_flow_workspace_free(&m->ws_static);
     spkr__free(al, m->raw);
     memset(m, 0, sizeof(*m));
 }
@@ -3922,7 +3926,8 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     spkr__layout l;
     spkr__tfi_layout tl;
     size_t n = (size_t)width * (size_t)height, at_codes, at_tables, at_polls, at_alpha, at_centres, at_ring,
-           at_col, at_zeros, at_key, at_fit, at_cx, at_plan, at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES];
+           at_col, at_zeros, at_key, at_fit, at_cx, at_plan, at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES],
+           at_static[4];
     size_t at_coarse[SPKR__MAHTF_MAX_TAPS], at_ku[SPKR__MAHTF_MAX_TAPS], at_kv[SPKR__MAHTF_MAX_TAPS],
            at_kc[SPKR__MAHTF_MAX_TAPS], at_acc[SPKR__MAHTF_MAX_TAPS], at_wsum[SPKR__MAHTF_MAX_TAPS];
     unsigned char *base;
@@ -3952,6 +3957,12 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     m->flow_slots = workers < SPKR__MAHTF_FLOW_SLOTS ? workers : SPKR__MAHTF_FLOW_SLOTS;
     lr = d->local_window / 2;
     m->box_ring_floats = (size_t)(2 * (lr > 1 ? lr : 1) + 3) * (size_t)width; /* a ring of 2r+2 rows (r <= lr, r = 1) and a row */
+    /* the static test works at 1/4 resolution (1/16 of the pixels), less for images
+       under 192 px, so that the smaller side keeps >= 48 px */
+    m->static_f = 4;
+    while (m->static_f > 1 && (width < height ? width : height) / m->static_f < 48) m->static_f /= 2;
+    m->static_w = width / m->static_f;
+    m->static_h = height / m->static_f;
     for (i = -(m->rs); i <= m->rs; i++) /* eq. 17 */
         m->stf_w[i + m->rs] = m->rs == 0 ? 1.0f : expf(-(float)(i * i) / (2.0f * d->stf_sigma * d->stf_sigma));
     /* the layout */
@@ -3979,6 +3990,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     at_centres = spkr__layout_add(&l, (size_t)(m->pairs + 1) * (size_t)m->bw * (size_t)m->bh, sizeof(float));
     at_ring = spkr__layout_add(&l, (size_t)workers * m->box_ring_floats, sizeof(float));
     at_col = spkr__layout_add(&l, (size_t)workers * (size_t)width, sizeof(double));
+    for (i = 0; i < 4; i++) at_static[i] = spkr__layout_add(&l, (size_t)m->static_w * (size_t)m->static_h, sizeof(float));
     base = spkr__layout_alloc(&l, al, &m->raw);
     if (!base) return l.overflow ? SPKR_ERROR_TOO_BIG : SPKR_ERROR_OUT_OF_MEMORY;
     m->codes = base + at_codes;
@@ -4009,6 +4021,16 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     m->at_centres = (float *)(base + at_centres);
     m->box_ring = (float *)(base + at_ring);
     m->box_col = (double *)(base + at_col);
+    for (i = 0; i < 4; i++) m->static_plane[i] = (float *)(base + at_static[i]);
+    if (!d->flow_fn && m->static_f > 1) {
+        spkr_flow_desc fd = d->flow;
+        fd.allocator = *al;
+        fd.finest_level = -1; /* the reduced images at full resolution */
+        if ((r = spkr_flow_workspace_init(&m->ws_static, m->static_w, m->static_h, &fd)) != SPKR_OK) {
+            spkr__mahtf_free(m, al);
+            return r;
+        }
+    }
     if (!d->flow_fn) {
         for (i = 0; i < m->flow_slots; i++) {
             spkr_flow_desc fd = d->flow;
@@ -4134,41 +4156,88 @@ static size_t spkr__static_unexplained(const float *a, const float *b, const flo
     return over;
 }
 
+/* f x f box means of a w x h image into (w/f) x (h/f) (the last w % f columns
+   and h % f rows are left out): an anti-aliased reduction. */
+static void spkr__box_reduce(const float *in, int w, int h, int f, float *out) {
+    int ow = w / f, oh = h / f, x, y, i, j;
+    float inv = 1.0f / (float)(f * f);
+    (void)h;
+    for (y = 0; y < oh; y++)
+        for (x = 0; x < ow; x++) {
+            float sum = 0.0f;
+            for (j = 0; j < f; j++)
+                for (i = 0; i < f; i++) sum += in[(size_t)(y * f + j) * w + (size_t)(x * f + i)];
+            out[(size_t)y * ow + x] = sum * inv;
+        }
+}
+
+/* One of the static test's two coarse frames, and its reduction. */
+typedef struct spkr__static_frames_task {
+    spkr__mahtf *m; const spkr__frames *f; int64_t k; int knot[2]; float *out[2];
+} spkr__static_frames_task;
+static void spkr__static_frames_run(void *ctx, int item, int worker) {
+    spkr__static_frames_task *c = (spkr__static_frames_task *)ctx;
+    spkr__mahtf *m = c->m;
+    (void)worker;
+    spkr__mahtf_coarse_gray(m, c->f, c->k, c->knot[item], c->out[item]);
+    if (m->static_f > 1 && !m->d.flow_fn) spkr__box_reduce(c->out[item], m->width, m->height, m->static_f, m->static_plane[item]);
+}
+
 /* Static-scene shortcut: one flow between the first and the last knot's
-   coarse frames, solved at 1/4 resolution only (finest level 2: 1/16 of the
-   pixels; less reduction for images under 192 px), gives the largest
-   displacement over the whole window. Static when 98% of the pixels move
-   less than static_threshold px over that span (the trajectories then stay
-   within the interpolation blur) and 98% of them are explained by that flow
-   (a small moving object can vanish from a coarse flow, never from the
-   residual); every other flow is then skipped. */
+   coarse frames gives the largest displacement over the whole window. The
+   frames are first reduced to 1/4 resolution (box means: 1/16 of the pixels;
+   less reduction for images under 192 px), where the flow is cheap and their
+   noise is 4 times lower. Static when 98% of the pixels move less than
+   static_threshold px over that span (the trajectories then stay within the
+   interpolation blur) and 98% of them are explained by that flow (a small
+   moving object can vanish from a coarse flow, never from the residual);
+   every other flow is then skipped. A flow provider gets the full frames. */
 static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, int64_t k, int klo, int khi, int *is_static) {
     float *a = m->acc[0], *b = m->acc[1], *u = m->wsum[0], *v = m->wsum[1]; /* free until the gather */
-    float lim = m->d.static_threshold;
-    size_t z, over = 0, n = m->n;
+    int fr = m->d.flow_fn ? 1 : m->static_f, w = m->width, h = m->height, i;
+    float lim = m->d.static_threshold / (float)fr; /* px at the size the flow is solved */
+    size_t z, over = 0, n;
     spkr_flow_desc fd = m->d.flow;
     spkr_result r;
-    int64_t lo, hi, shorter = m->d.coarse_window;
-    int lv = 2, side = m->width < m->height ? m->width : m->height, i;
+    int64_t lo, hi, shorter = m->d.coarse_window, p0 = k + (int64_t)klo * m->T, p1 = k + (int64_t)khi * m->T;
+    float q;
     for (i = 0; i < 2; i++) { /* the shorter of the two coarse windows (clipped at the stream's ends) */
-        spkr__tfp_polls(f, k + (int64_t)(i ? khi : klo) * m->T, m->d.coarse_window, &lo, &hi);
+        spkr__tfp_polls(f, i ? p1 : p0, m->d.coarse_window, &lo, &hi);
         if (hi - lo < shorter) shorter = hi - lo;
     }
-    while (lv > 0 && (side >> lv) < 48) lv--; /* coarsest level that keeps >= 48 px on the smaller side */
-    if (fd.finest_level >= 0 && fd.finest_level < lv) fd.finest_level = lv;
-    spkr__mahtf_coarse_gray(m, f, k, klo, a);
-    spkr__mahtf_coarse_gray(m, f, k, khi, b);
-    memset(u, 0, n * sizeof(float));
-    memset(v, 0, n * sizeof(float));
+    /* one spike of the shorter window in gray levels; a mean of fr^2 pixels quantises fr times finer */
+    q = m->gs / (float)(shorter > 0 ? shorter : 1) / (float)fr;
+    {   /* the two coarse frames (and their reductions) at once */
+        spkr__static_frames_task task;
+        task.m = m; task.f = f; task.k = k; task.knot[0] = klo; task.knot[1] = khi; task.out[0] = a; task.out[1] = b;
+        spkr__pool_run(m->pool, 2, spkr__static_frames_run, &task);
+    }
     m->stats->flows++;
-    r = spkr__mahtf_flow(m, 0, &fd, k + (int64_t)klo * m->T, k + (int64_t)khi * m->T, a, b, u, v, NULL, 0);
+    if (fr > 1) {
+        a = m->static_plane[0];
+        b = m->static_plane[1];
+        u = m->static_plane[2];
+        v = m->static_plane[3];
+        w = m->static_w;
+        h = m->static_h;
+        fd.finest_level = -1;
+        n = (size_t)w * (size_t)h;
+        memset(u, 0, n * sizeof(float));
+        memset(v, 0, n * sizeof(float));
+        fd.use_initial = 1;
+        r = spkr_flow_ws(&m->ws_static, a, b, &fd, u, v, NULL);
+    } else {
+        n = m->n;
+        memset(u, 0, n * sizeof(float));
+        memset(v, 0, n * sizeof(float));
+        r = spkr__mahtf_flow(m, 0, &fd, p0, p1, a, b, u, v, NULL, 0);
+    }
     if (r != SPKR_OK) return r;
     for (z = 0; z < n; z++) {
         float m2 = u[z] * u[z] + v[z] * v[z];
         if (!(m2 <= lim * lim)) over++; /* NaN counts as moving */
     }
-    *is_static = over <= n / 50 &&
-                 spkr__static_unexplained(a, b, u, v, m->width, m->height, m->gs / (float)(shorter > 0 ? shorter : 1)) <= n / 50;
+    *is_static = over <= n / 50 && spkr__static_unexplained(a, b, u, v, w, h, q) <= n / 50;
     return SPKR_OK;
 }
 
@@ -4488,17 +4557,46 @@ static float spkr__stf_noise(float a, float q) {
 
 /* Small-motion test: every tap already matches the key within 1.2 times the
    residual noise bound (2 var: key and tap noise): nothing to refine. */
+#define SPKR__REFINE_BANDS 8 /* fixed, so the sums do not depend on the number of workers */
+typedef struct spkr__refine_test {
+    const spkr__mahtf *m;
+    int ilo, ihi;
+    float q;
+    double vs[SPKR__REFINE_BANDS], e[SPKR__REFINE_BANDS][SPKR__MAHTF_MAX_TAPS]; /* per band */
+} spkr__refine_test;
+static void spkr__refine_test_band(void *ctx, int item, int worker) {
+    spkr__refine_test *c = (spkr__refine_test *)ctx;
+    const float *a0 = c->m->acc[c->m->kr];
+    int y0, y1, i;
+    size_t z, z0, z1;
+    (void)worker;
+    spkr__band(item, SPKR__REFINE_BANDS, c->m->height, &y0, &y1);
+    z0 = (size_t)y0 * c->m->width;
+    z1 = (size_t)y1 * c->m->width;
+    c->vs[item] = 0.0;
+    for (z = z0; z < z1; z++) c->vs[item] += 2.0 * (double)spkr__stf_noise(a0[z], c->q);
+    for (i = c->ilo; i <= c->ihi; i++) {
+        const float *ai = c->m->acc[i + c->m->kr];
+        double e = 0.0;
+        if (i != 0)
+            for (z = z0; z < z1; z++) e += ((double)a0[z] - ai[z]) * ((double)a0[z] - ai[z]);
+        c->e[item][i + c->m->kr] = e;
+    }
+}
 static int spkr__mahtf_needs_refinement(const spkr__mahtf *m, int ilo, int ihi, float q) {
-    const float *a0 = m->acc[m->kr];
+    spkr__refine_test t;
     double vs = 0.0;
-    size_t z, n = m->n;
-    int i;
-    for (z = 0; z < n; z++) vs += 2.0 * (double)spkr__stf_noise(a0[z], q);
+    int i, b;
+    t.m = m;
+    t.ilo = ilo;
+    t.ihi = ihi;
+    t.q = q;
+    spkr__pool_run(m->pool, SPKR__REFINE_BANDS, spkr__refine_test_band, &t);
+    for (b = 0; b < SPKR__REFINE_BANDS; b++) vs += t.vs[b];
     for (i = ilo; i <= ihi; i++) {
-        const float *ai = m->acc[i + m->kr];
         double e = 0.0;
         if (i == 0) continue;
-        for (z = 0; z < n; z++) e += ((double)a0[z] - ai[z]) * ((double)a0[z] - ai[z]);
+        for (b = 0; b < SPKR__REFINE_BANDS; b++) e += t.e[b][i + m->kr];
         if (e > 1.2 * vs) return 1;
     }
     return 0;
@@ -4933,18 +5031,18 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     float q;
     spkr_result r;
     m->stats->taps = tp.ihi - tp.ilo + 1;
-    for (i = tp.klo; i <= tp.khi; i++) {
-        if (i == 0) continue;
-        memset(m->ku[i + m->kr], 0, n * sizeof(float));
-        memset(m->kv[i + m->kr], 0, n * sizeof(float));
-        for (z = 0; z < n; z++) m->kc[i + m->kr][z] = 1.0f;
-    }
     if ((r = spkr__mahtf_stage(m, rd, 1)) != SPKR_OK) return r;
     /* 1-2: coarse frames and motion from the key to every knot */
     if (moving && !m->d.force_full) {
         int st = 0;
         if ((r = spkr__mahtf_is_static(m, f, k, tp.klo, tp.khi, &st)) != SPKR_OK) return r;
         if (st) { moving = 0; m->stats->is_static = 1; }
+    }
+    for (i = tp.klo; i <= tp.khi; i++) { /* no motion, full confidence; when moving, the flows' start at knots -1, 1 */
+        if (i == 0 || (moving && (i < -1 || i > 1))) continue;
+        memset(m->ku[i + m->kr], 0, n * sizeof(float));
+        memset(m->kv[i + m->kr], 0, n * sizeof(float));
+        if (!moving) for (z = 0; z < n; z++) m->kc[i + m->kr][z] = 1.0f;
     }
     if (moving && (r = spkr__mahtf_coarse_motion(m, f, k, tp.klo, tp.khi)) != SPKR_OK) return r;
     if ((r = spkr__mahtf_stage(m, rd, 2)) != SPKR_OK) return r;

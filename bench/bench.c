@@ -441,7 +441,7 @@ static void describe_machine(char *out, size_t size) {
 /* --- main ---------------------------------------------------------------- */
 int main(int argc, char **argv) {
     const char *data = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg", *png_path = NULL;
-    int smoke = 0, repeats = 3, a, nm = 0, ns = 0, i, j, done = 0, seq = 30, w;
+    int smoke = 0, repeats = 2, a, nm = 0, ns = 0, i, j, done = 0, seq = 30, w;
     float ridge = 0.0f; /* --ridge: the LTF ridge of every MAHTF row (0 = the library default) */
     static bench_method methods[MAX_METHODS];
     static bench_scene scenes[MAX_SCENES];
@@ -469,7 +469,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[a], "--ridge") && a + 1 < argc) ridge = (float)atof(argv[++a]);
         else { fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X]\n"); return 1; }
     }
-    if (repeats < 1 || repeats > 16) repeats = 3;
+    if (repeats < 1 || repeats > 16) repeats = 2;
     describe_machine(machine, sizeof(machine));
     printf("machine: %s\n", machine);
     if (smoke) repeats = 1;

@@ -474,6 +474,59 @@ static void shortcut_moving_object(int side, double speed, int textured, size_t 
 static void shortcut_small_fast_object(void) { shortcut_moving_object(16, 0.6, 0, N_PIX / 14, N_PIX / 8); }
 static void shortcut_large_slow_object(void) { shortcut_moving_object(28, 0.15, 0, N_PIX / 5, N_PIX / 3); }
 
+/* At the sensor's size the static test works on frames reduced 4x (its own
+   code path): a static textured scene is static, the same scene with a 40 px
+   bright square crossing it (2.6% of the pixels, 1.2 px per poll) is not. */
+#define FULL_W 400
+#define FULL_H 250
+static spkr_result full_size_scene(int with_object, spkr_stream *s) {
+    enum { FRAMES = 90 };
+    spkr_image *ims = (spkr_image *)malloc(sizeof(spkr_image) * FRAMES);
+    float *px = (float *)malloc(sizeof(float) * FULL_W * FULL_H * (with_object ? FRAMES : 1));
+    spkr_sim_desc d;
+    spkr_result r;
+    int t, x, y, nt = with_object ? FRAMES : 1;
+    if (!ims || !px) { free(ims); free(px); return SPKR_ERROR_OUT_OF_MEMORY; }
+    for (t = 0; t < nt; t++) {
+        float *im = px + (size_t)t * FULL_W * FULL_H;
+        double ox = 150.0 + 1.2 * (t - FRAMES / 2), oy = 100.0 + 0.6 * (t - FRAMES / 2);
+        for (y = 0; y < FULL_H; y++)
+            for (x = 0; x < FULL_W; x++) {
+                double g = 40.0 + 100.0 * x / FULL_W + 35.0 * sin(x * 0.45) * cos(y * 0.23) + 20.0 * sin((x + 2 * y) * 0.9);
+                if (with_object && x >= ox && x < ox + 40 && y >= oy && y < oy + 40) g = 245.0;
+                im[(size_t)y * FULL_W + x] = (float)g;
+            }
+        ims[t].width = FULL_W; ims[t].height = FULL_H; ims[t].pixels = im;
+    }
+    memset(&d, 0, sizeof(d));
+    d.images = ims; d.image_count = nt; d.polls_per_image = 1; d.seed = 23;
+    r = spkr_simulate(&d, FRAMES, s);
+    free(ims);
+    free(px);
+    return r;
+}
+static void shortcut_full_size(void) {
+    static float rate[FULL_W * FULL_H];
+    spkr_stream s;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon r;
+    int pass, t;
+    d.width = FULL_W;
+    d.height = FULL_H;
+    d.mahtf.no_refine = 1;
+    for (pass = 0; pass < 2; pass++) {
+        REQUIRE_OK(full_size_scene(pass, &s));
+        REQUIRE_OK_ELSE(spkr_recon_init(&r, &d), spkr_stream_free(&s));
+        for (t = 0; t < s.frames; t++) CHECK_OK(spkr_recon_push(&r, s.bits + (size_t)t * s.frame_bytes));
+        CHECK_OK(spkr_recon_finish(&r));
+        CHECK_OK(spkr_recon_frame(&r, 45, rate));
+        CHECKF(r.stats.is_static == !pass, "%s scene: static %d", pass ? "a moving object on a static" : "a static",
+               r.stats.is_static);
+        spkr_recon_free(&r);
+        spkr_stream_free(&s);
+    }
+}
+
 /* A smooth scene (soft blobs, no edge) moving slowly as a whole, (0.1, 0.05)
    px per poll, 3.6 px over the window: its coarse frames differ by less
    than their noise, so only the flow can see the motion; the shortcut must
@@ -838,6 +891,7 @@ const test_case test_filter_cases[] = {
     {"filter/shortcut/small_fast_object", shortcut_small_fast_object, 0},
     {"filter/shortcut/large_slow_object", shortcut_large_slow_object, 0},
     {"filter/shortcut/smooth_slow_motion", shortcut_smooth_slow_motion, 0},
+    {"filter/shortcut/full_size", shortcut_full_size, 0},
     {"filter/resolve/defaults", resolve_defaults, 0},
     {"filter/resolve/presets", resolve_presets, 0},
     {"filter/names", names, 0},
