@@ -9,7 +9,7 @@
    implementation. Every other file includes it without the define.
 
    QUICK START: one reconstructor for every method, fed frames in order
-       spkr_recon_desc rd = {0};                  // zero = MAHTF, the paper's parameters
+       spkr_recon_desc rd = SPKR_ZERO_INIT;       // zero = MAHTF, the paper's parameters
        spkr_recon r;
        rd.width = 400; rd.height = 250;
        rd.white_rate = 0.6f;                      // spikes per poll of white (0 = estimate it)
@@ -120,6 +120,20 @@ extern "C" {
 /* ======================================================================== */
 /* 1. Common: results, allocator, limits                                    */
 /* ======================================================================== */
+
+/* Every *_desc starts all zero: a zero field means its default (see each
+   field; sizes have none). SPKR_ZERO_INIT zero-initialises a desc (or any
+   struct of the library) the same way in C and C++, warning-free under
+   -Wall -Wextra:
+       spkr_recon_desc rd = SPKR_ZERO_INIT;
+   It is {0} in C, and {} in C++, where {0} warns (-Wmissing-field-initializers)
+   and is an error for a struct whose first member is an enum. `= {0}` and
+   memset(&desc, 0, sizeof desc) remain valid in C. */
+#ifdef __cplusplus
+#define SPKR_ZERO_INIT {}
+#else
+#define SPKR_ZERO_INIT {0}
+#endif
 
 typedef enum spkr_result {
     SPKR_OK = 0,
