@@ -10,12 +10,11 @@
 #include "../spikerecon.h"
 #include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 
 int main(int argc, char **argv) {
-    spkr_decoder_desc dd;
+    spkr_decoder_desc dd = SPKR_ZERO_INIT; /* zero means the defaults: 400x250, vertical flip */
     spkr_decoder dec;
-    spkr_recon_desc rd;
+    spkr_recon_desc rd = SPKR_ZERO_INIT;
     spkr_recon rec;
     spkr_result r = SPKR_OK;
     static unsigned char chunk[12500]; /* any chunk size works: here one stored 400x250 frame */
@@ -27,13 +26,11 @@ int main(int argc, char **argv) {
     int ok;
     if (argc < 4 || argc > 5) { fprintf(stderr, "usage: minimal FILE.dat POLL OUT.pgm [tfp|tfi|stf|ltf|mahtf]\n"); return 1; }
     poll = strtol(argv[2], &end, 10);
-    memset(&rd, 0, sizeof(rd));
     rd.method = SPKR_METHOD_TFP; /* fast; MAHTF (the library's default) is the best */
     if (end == argv[2] || *end || poll < 0 || (argc == 5 && spkr_method_parse(argv[4], &rd.method) != SPKR_OK)) {
         fprintf(stderr, "usage: minimal FILE.dat POLL OUT.pgm [tfp|tfi|stf|ltf|mahtf]\n");
         return 1;
     }
-    memset(&dd, 0, sizeof(dd)); /* zero means the defaults: 400x250, vertical flip */
     rd.width = 400;
     rd.height = 250;
     rd.white_rate = 0.6f;
