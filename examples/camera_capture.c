@@ -26,10 +26,12 @@
    Exit status: 0 all frames captured, 1 usage, 2 no device / capture failed.
 
    Build (Debian: apt-get install libhidapi-dev):
-     cc -DSPIKERECON_WITH_HIDAPI -I/usr/include/hidapi examples/camera_capture.c -lhidapi-hidraw -lm -pthread
+     cc -DSPIKERECON_WITH_HIDAPI -I/usr/include/hidapi examples/camera_capture.c examples/camera_io.c \
+        -lhidapi-hidraw -lm -pthread
    Without SPIKERECON_WITH_HIDAPI only --file works. */
 #define SPIKERECON_IMPLEMENTATION
 #include "../spikerecon.h"
+#include "camera_io.h" /* the replay transport and the statistics line, shared with `spikerecon camera` */
 #ifdef SPIKERECON_WITH_HIDAPI
 #include <hidapi.h> /* hid_init / hid_exit: the application's, not the library's */
 #endif
@@ -118,14 +120,6 @@ static int on_frame(void *user, const uint8_t *frame, int64_t index) {
     return c->err != SPKR_OK || c->frames >= c->want;
 }
 
-static int file_read(void *user, uint8_t *buf, int size, int timeout_ms) {
-    FILE *f = (FILE *)user;
-    size_t got = fread(buf, 1, (size_t)size, f);
-    (void)timeout_ms;
-    if (got == 0 && ferror(f)) return -1;
-    return (int)got; /* 0 at the end: the reader returns */
-}
-
 static int usage(void) {
     fprintf(stderr, "usage: camera_capture VID:PID FRAMES OUT.dat [--path P] [--serial S] [--report-skip N] [--no-tags] [--strict]\n"
                     "                      [--live OUT.y4m [--every N] [--method M] [--rate R]]\n"
@@ -134,22 +128,21 @@ static int usage(void) {
 }
 
 int main(int argc, char **argv) {
-    spkr_camera_desc cd;
+    spkr_camera_desc cd = SPKR_ZERO_INIT;
     spkr_camera cam;
     spkr_capture_stats st;
-    spkr_recon_desc rd;
+    spkr_recon_desc rd = SPKR_ZERO_INIT;
     capture cap;
     spkr_result r = SPKR_OK;
-    FILE *raw = NULL;
+    camera_replay raw;
+    char text[256];
     const char *file = NULL, *live = NULL, *dat;
     unsigned vid = 0, pid = 0;
-    int frames, a, idle = 0, status = 0, opened = 0, ok;
+    int frames, a, idle = 0, status = 0, opened = 0, ok, have_raw = 0;
     double rate = 0.0;
 
     if (argc < 4) return usage();
-    memset(&cd, 0, sizeof(cd));
     memset(&cap, 0, sizeof(cap));
-    memset(&rd, 0, sizeof(rd));
     rd.method = SPKR_METHOD_TFP;
     cap.every = 100;
     cd.framer.format.row_tag_bits = 16; /* raw 400x250 camera rows: 50 data bytes + 2 tag bytes */
@@ -185,10 +178,10 @@ int main(int argc, char **argv) {
     cd.vendor_id = (unsigned short)vid;
     cd.product_id = (unsigned short)pid;
     if (file) {
-        raw = fopen(file, "rb");
-        if (!raw) { fprintf(stderr, "camera_capture: cannot open %s\n", file); return 2; }
-        cd.read_fn = file_read;
-        cd.read_user = raw;
+        if (camera_replay_open(&raw, file) != 0) { fprintf(stderr, "camera_capture: cannot open %s\n", file); return 2; }
+        have_raw = 1;
+        cd.read_fn = camera_replay_read; /* 0 at the end of the file: the reader returns */
+        cd.read_user = &raw;
     }
 
 #ifdef SPIKERECON_WITH_HIDAPI
@@ -244,9 +237,8 @@ int main(int argc, char **argv) {
         reconstruct_ready(&cap);
     }
     spkr_camera_stats(&cam, &st);
-    printf("frames %lld, bytes %llu, dropped bytes %llu, resyncs %lld, frames lost (estimate) %lld\n",
-           (long long)st.frames_out, (unsigned long long)st.bytes_in, (unsigned long long)st.bytes_dropped,
-           (long long)st.resyncs, (long long)st.frames_dropped);
+    camera_stats_text(text, sizeof(text), &st);
+    printf("%s\n", text);
     if (r != SPKR_OK) {
         fprintf(stderr, "camera_capture: %s (%s)\n", spkr_camera_error(&cam), spkr_result_string(r));
         status = 2;
@@ -273,6 +265,6 @@ done:
 #ifdef SPIKERECON_WITH_HIDAPI
     if (!file) hid_exit();
 #endif
-    if (raw) fclose(raw);
+    if (have_raw) camera_replay_close(&raw);
     return status;
 }

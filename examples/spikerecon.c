@@ -9,6 +9,7 @@ int cmd_simulate(int argc, char **argv);
 int cmd_reconstruct(int argc, char **argv);
 int cmd_flow(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
+int cmd_camera(int argc, char **argv);
 
 typedef struct command { const char *name; int (*run)(int argc, char **argv); const char *usage; } command;
 
@@ -20,6 +21,9 @@ static const command commands[] = {
      "              (`spikerecon reconstruct` alone lists every reconstruction flag)"},
     {"flow", cmd_flow, "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"},
     {"demo", cmd_demo, "demo [-o demo.png]: simulate a moving built-in scene, reconstruct it, compare"},
+#ifdef SPKR_CLI_CAMERA /* a build with hidapi (see the Makefile) */
+    {"camera", cmd_camera, "camera --list | --vid HEX --pid HEX [--serial S] [--record OUT.dat] [--seconds S] [--preview PREVIEW.png]"},
+#endif
 };
 
 static void usage(FILE *f) {

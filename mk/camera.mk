@@ -4,16 +4,16 @@
 #                       run of it without a device (must fail cleanly, status 2)
 #                       and on a raw capture file (--file)
 #   make camera-capture build/camera_capture only
-HIDAPI_CFLAGS ?= -I/usr/include/hidapi
-HIDAPI_LIBS   ?= -lhidapi-hidraw
+# HIDAPI_CFLAGS, HIDAPI_LIBS: in the Makefile (the tool's camera command uses them too)
 
 .PHONY: camera-check camera-capture
 
-$(BUILD)/camera_capture: examples/camera_capture.c $(HDR)
+$(BUILD)/camera_capture: examples/camera_capture.c examples/camera_io.c examples/camera_io.h $(HDR)
 	@mkdir -p $(BUILD)
-	$(CC) $(WARN) -Werror -DSPIKERECON_WITH_HIDAPI $(HIDAPI_CFLAGS) $< -o $@ $(HIDAPI_LIBS) $(LDLIBS)
+	$(CC) $(WARN) -Werror -DSPIKERECON_WITH_HIDAPI $(HIDAPI_CFLAGS) examples/camera_capture.c examples/camera_io.c \
+	  -o $@ $(HIDAPI_LIBS) $(LDLIBS)
 
-camera-capture: $(BUILD)/camera_capture
+camera-capture: $(BUILD)/camera_capture ## build build/camera_capture only
 
 # A raw tagged capture (400x250, 16 tag bits = row number) with garbage in front,
 # written by tests/camera_rawgen.c (no device needed).
@@ -21,7 +21,7 @@ $(BUILD)/camera_rawgen: tests/camera_rawgen.c
 	@mkdir -p $(BUILD)
 	$(CC) $(WARN) -Werror $< -o $@
 
-camera-check: $(BUILD)/camera_capture $(BUILD)/camera_rawgen
+camera-check: $(BUILD)/camera_capture $(BUILD)/camera_rawgen ## the header with hidapi (C99, C++), camera_capture on a replayed capture
 	$(CC) $(WARN) -Werror -DSPIKERECON_WITH_HIDAPI $(HIDAPI_CFLAGS) -c tests/compile_check.c -o $(BUILD)/cc_hid.o
 	$(CC) $(WARN) -Werror -DSPIKERECON_WITH_HIDAPI -DSPIKERECON_STATIC -DSPKR_NO_STDIO $(HIDAPI_CFLAGS) \
 	  -c tests/compile_check.c -o $(BUILD)/cc_hid_static.o

@@ -13,7 +13,7 @@ OPENCV_LIBS = $$(pkg-config --libs opencv4 2>/dev/null || echo -lopencv_video -l
 
 # OpenCV (C++) for the comparison columns: installs libopencv-video-dev when
 # missing and root, otherwise says how; the benchmark runs without it.
-opencv-deps:
+opencv-deps: ## install OpenCV for bench-flow's comparison columns when root
 	@if ! ($(OPENCV_FOUND)); then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	    echo "OpenCV not found: installing libopencv-video-dev"; \
@@ -40,12 +40,12 @@ $(BUILD)/bench_flow: bench/bench_flow.c tests/flow_cases.h bench/bench_util.h $(
 	  $(CC) $(ALL_CFLAGS) bench/bench_flow.c -o $@ $(LDLIBS); \
 	fi
 
-bench-flow: opencv-deps
+bench-flow: opencv-deps ## flow timing and end-point errors (with OpenCV side by side)
 	@rm -f $(BUILD)/bench_flow
 	@$(MAKE) --no-print-directory $(BUILD)/bench_flow
 	$(BUILD)/bench_flow
 
 # The flow tests alone.
-test-flow: $(BUILD)/test_runner $(BUILD)/spikerecon
+test-flow: $(BUILD)/test_runner $(BUILD)/spikerecon ## the flow tests alone
 	$(BUILD)/test_runner --filter flow/
 	sh tests/cli_flow_test.sh $(BUILD)/spikerecon

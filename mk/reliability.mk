@@ -36,12 +36,12 @@ $(BUILD)/fuzz/fuzz_%: fuzz/fuzz_%.c $(FUZZ_DEPS)
 	@mkdir -p $(BUILD)/fuzz
 	$(FUZZ_CC) $(WARN) -ffp-contract=off $(FUZZ_FLAGS) $(FUZZ_EXTRA_$*) $< -o $@ $(LDLIBS)
 
-fuzz-build: $(addprefix $(BUILD)/fuzz/fuzz_,$(FUZZ_HARNESSES))
+fuzz-build: $(addprefix $(BUILD)/fuzz/fuzz_,$(FUZZ_HARNESSES)) ## build the libFuzzer harnesses (clang)
 
 # One process at a time (niced); new inputs go to build/fuzz/corpus-<harness>, the
 # committed seeds in fuzz/corpus/<harness> are only read. Findings are written
 # as build/fuzz/<harness>-crash-*; copy them to fuzz/corpus/<harness>/ once fixed.
-fuzz: fuzz-build
+fuzz: fuzz-build ## every harness FUZZ_SECONDS (60) with ASan and UBSan
 	@set -e; for h in $(FUZZ_HARNESSES); do \
 	  mkdir -p $(BUILD)/fuzz/corpus-$$h; \
 	  echo "fuzz: $$h for $(FUZZ_SECONDS) s"; \
@@ -53,7 +53,7 @@ fuzz: fuzz-build
 	    echo "fuzz: $$h found a problem, see $(BUILD)/fuzz/$$h.log"; exit 1; fi; \
 	done
 
-fuzz-smoke:
+fuzz-smoke: ## every harness FUZZ_SMOKE_SECONDS (20), then fuzz-replay
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=$(FUZZ_SMOKE_SECONDS)
 	@$(MAKE) --no-print-directory fuzz-replay
 
@@ -62,7 +62,7 @@ $(BUILD)/replay_%: fuzz/fuzz_%.c fuzz/replay_main.c $(FUZZ_DEPS)
 	@mkdir -p $(BUILD)
 	$(CC) $(ALL_CFLAGS) -DSPKR_DEBUG $(FUZZ_SAN_FLAGS) fuzz/replay_main.c $< -o $@ $(LDLIBS)
 
-fuzz-replay: $(addprefix $(BUILD)/replay_,$(FUZZ_HARNESSES))
+fuzz-replay: $(addprefix $(BUILD)/replay_,$(FUZZ_HARNESSES)) ## the committed corpus through gcc-built replays (ASan, UBSan)
 	@set -e; for h in $(FUZZ_HARNESSES); do \
 	  printf '%-8s ' $$h; $(SAN_ENV) $(BUILD)/replay_$$h fuzz/corpus/$$h; done
 
@@ -72,11 +72,11 @@ $(SAN_BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
 	@mkdir -p $(SAN_BUILD)
 	$(CC) $(ALL_CFLAGS) -DSPKR_DEBUG $(SAN_FLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
-$(SAN_BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
+$(SAN_BUILD)/spikerecon: $(CLI_SRC) $(CLI_HDRS) $(HDR) $(BUILD)/stb_impl.o
 	@mkdir -p $(SAN_BUILD)
-	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+	$(CC) $(ALL_CFLAGS) $(CLI_CAMERA_FLAGS) $(SAN_FLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(CLI_CAMERA_LIBS) $(LDLIBS)
 
-sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon
+sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon ## the test suite and CLI tests under ASan and UBSan
 	$(SAN_ENV) $(SAN_BUILD)/test_runner
 	@# cli_test.sh also runs the parts' tests/cli_*_test.sh (cli_bad_input_test.sh among them)
 	$(SAN_ENV) sh tests/cli_test.sh $(SAN_BUILD)/spikerecon
@@ -90,7 +90,7 @@ sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon
 # ground truth; and six error paths (two through stdin: a truncated stream
 # and a video past the end), which must exit 2 without a valgrind error or leak.
 VG_DIR = $(BUILD)/valgrind
-valgrind: $(BUILD)/spikerecon
+valgrind: $(BUILD)/spikerecon ## memcheck of the tool's commands and error paths
 	@mkdir -p $(VG_DIR)
 	@rm -f $(VG_DIR)/*
 	@{ printf 'P5\n16 16\n255\n'; i=0; while [ $$i -lt 256 ]; do printf "\\$$(printf '%03o' $$i)"; i=$$((i+1)); done; } > $(VG_DIR)/scene.pgm

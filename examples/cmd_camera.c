@@ -1,0 +1,422 @@
+/* cmd_camera.c - `spikerecon camera`: list HID devices, or record a spike
+   camera's frames to a .dat file while a live preview image is refreshed
+   every N ms. Only in a build with hidapi (make CAMERA=1, the default when
+   hidapi is installed).
+
+   Two threads. The recorder (the calling thread) reads the camera through
+   the library's reader and framer, writes every frame as it arrives and
+   offers it to a bounded queue; it never waits for the preview: a frame the
+   queue has no room for is dropped from the preview only, and counted. The
+   preview thread feeds the frames it gets to a streaming reconstructor (a
+   gap left by dropped frames restarts it at the next frame) and every
+   --preview-ms writes the newest poll it can reconstruct, atomically (a
+   viewer never sees half an image). A signal (Ctrl-C) stops the recording
+   at the next frame; the file then holds every frame received. */
+#define _POSIX_C_SOURCE 200809L
+#define _FILE_OFFSET_BITS 64
+#include "cli.h"
+#include "camera_io.h"
+#include <hidapi.h>
+#include <errno.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* --- the bounded queue from the recorder to the preview -------------------- */
+
+typedef struct frame_queue {
+    pthread_mutex_t lock;
+    pthread_cond_t changed;
+    uint8_t *frames;            /* capacity slots of frame_bytes (upright packed frames) */
+    int64_t *polls;             /* the poll of each slot */
+    size_t frame_bytes;
+    int capacity, head, count;
+    int closed;                 /* the recording ended: no more frames */
+    int64_t offered, dropped;   /* frames offered, and those dropped for lack of room */
+} frame_queue;
+
+static int queue_init(frame_queue *q, int capacity, size_t frame_bytes) {
+    memset(q, 0, sizeof(*q));
+    q->frames = (uint8_t *)malloc((size_t)capacity * frame_bytes);
+    q->polls = (int64_t *)malloc((size_t)capacity * sizeof(int64_t));
+    if (!q->frames || !q->polls || pthread_mutex_init(&q->lock, NULL) != 0) {
+        free(q->frames);
+        free(q->polls);
+        return -1;
+    }
+    if (pthread_cond_init(&q->changed, NULL) != 0) {
+        pthread_mutex_destroy(&q->lock);
+        free(q->frames);
+        free(q->polls);
+        return -1;
+    }
+    q->capacity = capacity;
+    q->frame_bytes = frame_bytes;
+    return 0;
+}
+
+static void queue_free(frame_queue *q) {
+    pthread_cond_destroy(&q->changed);
+    pthread_mutex_destroy(&q->lock);
+    free(q->frames);
+    free(q->polls);
+}
+
+/* The recorder's side: copies the frame in, or counts it dropped when full.
+   Never waits longer than the copy of one frame under the lock. */
+static void queue_offer(frame_queue *q, const uint8_t *frame, int64_t poll) {
+    pthread_mutex_lock(&q->lock);
+    q->offered++;
+    if (q->count == q->capacity) q->dropped++;
+    else {
+        int slot = (q->head + q->count) % q->capacity;
+        memcpy(q->frames + (size_t)slot * q->frame_bytes, frame, q->frame_bytes);
+        q->polls[slot] = poll;
+        q->count++;
+        pthread_cond_signal(&q->changed);
+    }
+    pthread_mutex_unlock(&q->lock);
+}
+
+static void queue_close(frame_queue *q) {
+    pthread_mutex_lock(&q->lock);
+    q->closed = 1;
+    pthread_cond_broadcast(&q->changed);
+    pthread_mutex_unlock(&q->lock);
+}
+
+/* The preview's side: waits for a frame (with hold, until the queue is
+   closed), copies it out. Returns 0 when closed and empty. */
+static int queue_take(frame_queue *q, uint8_t *frame, int64_t *poll, int hold) {
+    int got = 0;
+    pthread_mutex_lock(&q->lock);
+    while (!q->closed && (q->count == 0 || hold)) pthread_cond_wait(&q->changed, &q->lock);
+    if (q->count > 0) {
+        memcpy(frame, q->frames + (size_t)q->head * q->frame_bytes, q->frame_bytes);
+        *poll = q->polls[q->head];
+        q->head = (q->head + 1) % q->capacity;
+        q->count--;
+        got = 1;
+    }
+    pthread_mutex_unlock(&q->lock);
+    return got;
+}
+
+/* --- the preview thread -------------------------------------------------- */
+
+typedef struct preview {
+    frame_queue queue;
+    const char *path;           /* PREVIEW.png */
+    int interval_ms;
+    int hold;                   /* --stall-preview: start only once the recording ended */
+    spkr_recon_desc desc;       /* white_rate fixed once estimated, so restarts do not flicker */
+    int width, height;
+    int64_t images;             /* preview images written */
+    int64_t restarts;           /* reconstructor restarts after a gap */
+    int64_t last_poll;          /* poll of the last image written, -1 when none */
+    int write_errno;            /* first failed write of the image, 0 if none */
+    spkr_result error;          /* the reconstructor's failure, SPKR_OK if none */
+} preview;
+
+/* Writes poll `poll` of the reconstructor as the preview image. */
+static void preview_write(preview *p, spkr_recon *r, int64_t poll, uint8_t *gray) {
+    spkr_result e = spkr_recon_frame_gray(r, poll, gray);
+    if (e != SPKR_OK) { p->error = e; return; }
+    if (cli_write_png_atomic(p->path, gray, p->width, p->height, 1) != 0) {
+        if (!p->write_errno) p->write_errno = errno ? errno : EIO;
+        return;
+    }
+    p->images++;
+    p->last_poll = poll;
+}
+
+static void *preview_main(void *arg) {
+    preview *p = (preview *)arg;
+    size_t n = (size_t)p->width * (size_t)p->height;
+    uint8_t *frame = (uint8_t *)malloc(p->queue.frame_bytes), *gray = (uint8_t *)malloc(n);
+    spkr_recon r;
+    int have = 0;
+    int64_t poll, expect = -1, target = -1;
+    double last = cli_seconds();
+    if (!frame || !gray) p->error = SPKR_ERROR_OUT_OF_MEMORY;
+    while (p->error == SPKR_OK && queue_take(&p->queue, frame, &poll, p->hold)) {
+        if (!have || poll != expect) { /* the first frame, or a gap left by dropped frames */
+            if (have) { spkr_recon_free(&r); p->restarts++; }
+            have = 0;
+            if ((p->error = spkr_recon_init(&r, &p->desc)) != SPKR_OK) break;
+            have = 1;
+            if ((p->error = spkr_recon_start_at(&r, poll)) != SPKR_OK) break;
+            target = -1;
+        }
+        if ((p->error = spkr_recon_push(&r, frame)) != SPKR_OK) break;
+        expect = poll + 1;
+        if (target < 0 && (cli_seconds() - last) * 1000.0 >= p->interval_ms) target = poll; /* the newest frame */
+        if (target >= 0) {
+            spkr_result ready = spkr_recon_ready(&r, target);
+            if (ready == SPKR_ERROR_OUT_OF_RANGE) target = -1; /* too close to a restart: the next frame's turn */
+            else if (ready == SPKR_OK) {
+                preview_write(p, &r, target, gray);
+                if (p->desc.white_rate == 0.0f) p->desc.white_rate = r.white_rate;
+                last = cli_seconds();
+                target = -1;
+            }
+        }
+    }
+    /* the recording ended: its last frame becomes ready, and is the last image */
+    if (have && p->error == SPKR_OK && (p->error = spkr_recon_finish(&r)) == SPKR_OK && r.next_poll > 0 &&
+        spkr_recon_ready(&r, r.next_poll - 1) == SPKR_OK)
+        preview_write(p, &r, r.next_poll - 1, gray);
+    if (have) spkr_recon_free(&r);
+    free(frame);
+    free(gray);
+    return NULL;
+}
+
+/* --- the recorder ------------------------------------------------------- */
+
+typedef struct recorder {
+    cli_out out;                /* OUT.dat, or f == NULL without --record */
+    const char *out_path;
+    spkr_format out_format;     /* the PKU layout reading undoes */
+    uint8_t *stored;            /* one stored frame */
+    size_t stored_bytes;
+    preview *pv;                /* NULL without --preview */
+    int64_t frames, max_frames; /* max_frames 0: no limit */
+    int failed;                 /* a write failed: stop */
+} recorder;
+
+static int record_frame(void *user, const uint8_t *frame, int64_t index) {
+    recorder *rc = (recorder *)user;
+    (void)index;
+    if (rc->out.f) {
+        if (spkr_encode_frame(&rc->out_format, frame, rc->stored) != SPKR_OK ||
+            cli_out_write(&rc->out, rc->stored, rc->stored_bytes) != 0) {
+            rc->failed = 1;
+            return 1;
+        }
+    }
+    if (rc->pv) queue_offer(&rc->pv->queue, frame, rc->frames);
+    rc->frames++;
+    return cli_interrupted() || (rc->max_frames > 0 && rc->frames >= rc->max_frames);
+}
+
+static int list_devices(void) {
+    struct hid_device_info *all, *d;
+    int n = 0;
+    if (hid_init() != 0) return cli_data_error("camera: hid_init failed");
+    all = hid_enumerate(0, 0);
+    for (d = all; d; d = d->next, n++)
+        printf("%04x:%04x  serial %ls  %ls %ls  %s\n", d->vendor_id, d->product_id,
+               d->serial_number ? d->serial_number : L"-", d->manufacturer_string ? d->manufacturer_string : L"",
+               d->product_string ? d->product_string : L"", d->path ? d->path : "");
+    hid_free_enumeration(all);
+    hid_exit();
+    if (n == 0) printf("no HID devices found (plugged in? readable by this user? see docs/camera.md)\n");
+    return fflush(stdout) == 0 && !ferror(stdout) ? CLI_OK : cli_data_error("stdout: cannot write");
+}
+
+static int usage(void) {
+    cli_usage_error("usage: spikerecon camera --list\n"
+                    "       spikerecon camera --vid HEX --pid HEX [--serial S] | --path P | --replay RAW\n"
+                    "           [--record OUT.dat] [--seconds S] [--frames N]\n"
+                    "           [--preview PREVIEW.png [--preview-ms 500] [--queue 256] [reconstruction flags]]\n"
+                    "           [-W 400 -H 250 --flip vertical|none|rot180 --row-tags 16] [--report-skip N] [--strict]\n"
+                    "  (at least one of --record and --preview; the preview reconstructs with --method tfp by default)");
+    return CLI_USAGE;
+}
+
+int cmd_camera(int argc, char **argv) {
+    cli_stream_options so;
+    spkr_camera_desc cd = SPKR_ZERO_INIT;
+    spkr_camera cam;
+    spkr_capture_stats st;
+    spkr_recon_desc rd;
+    recorder rc;
+    preview pv;
+    camera_replay replay;
+    pthread_t thread;
+    const char *replay_path = NULL, *preview_path = NULL;
+    int i, status = CLI_OK, list = 0, vid = -1, pid = -1, skip = 0, preview_ms = 500, queue = 256, hold = 0;
+    int have_replay = 0, have_hid = 0, have_cam = 0, have_queue = 0, have_thread = 0, max_frames = 0;
+    double seconds = 0.0, t0, last_progress;
+    spkr_result r = SPKR_OK;
+    char text[256];
+
+    cli_stream_options_default(&so);
+    so.format.row_tag_bits = 16; /* raw 400x250 camera rows: 50 data bytes + 2 tag bytes */
+    cli_recon_desc_default(&rd);
+    rd.method = SPKR_METHOD_TFP; /* the cheapest preview; any method works */
+    memset(&rc, 0, sizeof(rc));
+    memset(&pv, 0, sizeof(pv));
+    for (i = 0; i < argc; i++) {
+        const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
+        int ok = 1, takes = 1;
+        if (cli_parse_stream_option(argc, argv, &i, &so, &status)) { if (status) return status; continue; }
+        if (cli_parse_recon_option(argc, argv, &i, &rd, &status)) { if (status) return status; continue; }
+        if (!strcmp(a, "--list")) { list = 1; takes = 0; }
+        else if (!strcmp(a, "--strict")) { cd.framer.strict = 1; takes = 0; }
+        else if (!strcmp(a, "--stall-preview")) { hold = 1; takes = 0; }
+        else if (!val) return cli_usage_error("camera: %s needs a value (or is unknown)", a);
+        else if (!strcmp(a, "--vid") || !strcmp(a, "--pid")) {
+            char *end;
+            long v = strtol(val, &end, 16);
+            if (end == val || *end || v < 0 || v > 0xFFFF) return cli_usage_error("%s: '%s' is not a hex USB id (e.g. 1d6b)", a, val);
+            if (a[2] == 'v') vid = (int)v;
+            else pid = (int)v;
+        } else if (!strcmp(a, "--serial")) cd.serial = val;
+        else if (!strcmp(a, "--path")) cd.path = val;
+        else if (!strcmp(a, "--replay")) replay_path = val;
+        else if (!strcmp(a, "--record")) rc.out_path = val;
+        else if (!strcmp(a, "--preview")) preview_path = val;
+        else if (!strcmp(a, "--seconds")) ok = cli_parse_double(a, val, 0.001, 1e7, &seconds);
+        else if (!strcmp(a, "--frames")) ok = cli_parse_int(a, val, 1, 2147483647L, &max_frames);
+        else if (!strcmp(a, "--preview-ms")) ok = cli_parse_int(a, val, 0, 3600000, &preview_ms);
+        else if (!strcmp(a, "--queue")) ok = cli_parse_int(a, val, 1, 65536, &queue);
+        else if (!strcmp(a, "--report-skip")) ok = cli_parse_int(a, val, 0, 1023, &skip);
+        else return cli_usage_error("camera: unknown option '%s'", a);
+        if (!ok) return CLI_USAGE;
+        i += takes;
+    }
+    if (list) return list_devices();
+    if (so.keep_whole_frames) return cli_usage_error("camera: --keep-whole-frames is for files; a capture keeps whole frames");
+    if ((replay_path != NULL) + (cd.path != NULL) + (vid >= 0 || pid >= 0) != 1 || (vid >= 0) != (pid >= 0)) return usage();
+    if (!rc.out_path && !preview_path) return usage();
+    if (rc.out_path && preview_path && (!strcmp(rc.out_path, preview_path) || cli_same_file(rc.out_path, preview_path)))
+        return cli_usage_error("camera: --record and --preview name the same file");
+    if (replay_path && ((rc.out_path && cli_same_file(rc.out_path, replay_path)) ||
+                        (preview_path && cli_same_file(preview_path, replay_path))))
+        return cli_usage_error("camera: %s is the capture being replayed; not replaced", replay_path);
+    cd.framer.format = so.format;
+    cd.vendor_id = (unsigned short)(vid < 0 ? 0 : vid);
+    cd.product_id = (unsigned short)(pid < 0 ? 0 : pid);
+    cd.report_skip_bytes = skip;
+    rc.max_frames = max_frames;
+
+    /* the source first: a missing device leaves nothing behind */
+    if (replay_path) {
+        if (camera_replay_open(&replay, replay_path) != 0)
+            return cli_data_error("%s: cannot read: %s", replay_path, strerror(errno));
+        have_replay = 1;
+        cd.read_fn = camera_replay_read;
+        cd.read_user = &replay;
+    } else {
+        if (hid_init() != 0) return cli_data_error("camera: hid_init failed");
+        have_hid = 1;
+    }
+    if ((r = spkr_camera_open(&cam, &cd)) != SPKR_OK) {
+        if (r == SPKR_ERROR_DEVICE)
+            status = cli_data_error("camera: no camera: %s (plugged in? readable by this user? `spikerecon camera --list` "
+                                    "shows the devices)", spkr_camera_error(&cam));
+        else status = cli_usage_error("camera: %s (%s)", spkr_camera_error(&cam), spkr_result_string(r));
+        goto done;
+    }
+    have_cam = 1;
+    rc.out_format.width = cam.framer.dec.format.width;
+    rc.out_format.height = cam.framer.dec.format.height;
+    rc.out_format.orientation = cam.framer.dec.format.orientation; /* what reading OUT.dat undoes */
+    if (spkr_format_frame_bytes(&rc.out_format, &rc.stored_bytes) != SPKR_OK ||
+        !(rc.stored = (uint8_t *)malloc(rc.stored_bytes))) {
+        status = cli_data_error("camera: out of memory");
+        goto done;
+    }
+    if (preview_path) {
+        pv.path = preview_path;
+        pv.interval_ms = preview_ms;
+        pv.hold = hold;
+        pv.width = rc.out_format.width;
+        pv.height = rc.out_format.height;
+        pv.last_poll = -1;
+        pv.desc = rd;
+        pv.desc.width = pv.width;
+        pv.desc.height = pv.height;
+        if (queue_init(&pv.queue, queue, cam.framer.dec.frame_bytes) != 0) {
+            status = cli_data_error("camera: out of memory (--queue %d)", queue);
+            goto done;
+        }
+        have_queue = 1;
+        { /* refused here rather than in the thread: options that do not fit together */
+            spkr_recon probe;
+            if ((r = spkr_recon_init(&probe, &pv.desc)) != SPKR_OK) { status = cli_recon_error("camera: preview", r); goto done; }
+            spkr_recon_free(&probe);
+        }
+        rc.pv = &pv;
+        { /* the preview is written through PREVIEW.png.tmp: say now, not at the end, if that cannot work */
+            cli_out o;
+            if (cli_out_open(&o, preview_path) != 0) { status = cli_write_error(preview_path, errno); goto done; }
+            cli_out_abort(&o);
+        }
+    }
+    if (rc.out_path && cli_out_open(&rc.out, rc.out_path) != 0) {
+        status = cli_write_error(rc.out_path, errno);
+        goto done;
+    }
+    if (rc.pv) {
+        sigset_t block, old;
+        int e;
+        sigemptyset(&block); /* signals go to the recorder, whose read they end */
+        sigaddset(&block, SIGINT);
+        sigaddset(&block, SIGTERM);
+        sigaddset(&block, SIGHUP);
+        pthread_sigmask(SIG_BLOCK, &block, &old);
+        e = pthread_create(&thread, NULL, preview_main, &pv);
+        pthread_sigmask(SIG_SETMASK, &old, NULL);
+        if (e != 0) { status = cli_data_error("camera: cannot start the preview thread: %s", strerror(e)); goto done; }
+        have_thread = 1;
+    }
+
+    /* record until --seconds, --frames, a signal, the end of a replay, or a failure */
+    t0 = last_progress = cli_seconds();
+    while (!cli_interrupted() && !rc.failed && (seconds <= 0.0 || cli_seconds() - t0 < seconds) &&
+           (max_frames == 0 || rc.frames < max_frames) && !(have_replay && replay.ended)) {
+        int got = 0;
+        if ((r = spkr_camera_read(&cam, record_frame, &rc, 64, 100, &got)) != SPKR_OK) break;
+        if (got > 0 && rc.out.f && !rc.failed && fflush(rc.out.f) != 0) { /* on disk as it comes: a crash loses little */
+            rc.out.err = errno ? errno : EIO;
+            rc.failed = 1;
+        }
+        if (cli_seconds() - last_progress >= 1.0) {
+            double dt = cli_seconds() - t0;
+            last_progress = cli_seconds();
+            cli_progress("camera: %lld frames, %.0f s, %.0f frames/s", (long long)rc.frames, dt, rc.frames / dt);
+        }
+    }
+    cli_progress_end();
+    if (have_thread) { queue_close(&pv.queue); pthread_join(thread, NULL); have_thread = 0; }
+    spkr_camera_stats(&cam, &st);
+    camera_stats_text(text, sizeof(text), &st);
+    if (rc.failed) status = cli_write_error(rc.out_path, rc.out.err ? rc.out.err : EIO);
+    else if (r != SPKR_OK && rc.frames == 0) status = cli_data_error("camera: %s (%s)", spkr_camera_error(&cam), spkr_result_string(r));
+    else if (rc.frames == 0) status = cli_data_error("camera: no frame arrived (%s)", text);
+    else {
+        if (r != SPKR_OK) /* a device that fails mid-way: the frames so far are whole and kept */
+            status = cli_data_error("camera: the camera failed after %lld frames: %s (%s); the frames received are kept",
+                                    (long long)rc.frames, spkr_camera_error(&cam), spkr_result_string(r));
+        printf("camera: %lld frames in %.2f s; %s\n", (long long)rc.frames, cli_seconds() - t0, text);
+        if (rc.out.f) {
+            if (cli_out_commit(&rc.out) != 0) status = cli_write_error(rc.out_path, errno);
+            else printf("camera: recorded %lld frames to %s\n", (long long)rc.frames, rc.out_path);
+        }
+        if (rc.pv) {
+            printf("camera: preview: %lld images (last: poll %lld) to %s; %lld of %lld frames dropped from the preview "
+                   "(its queue holds %d), %lld restarts\n",
+                   (long long)pv.images, (long long)pv.last_poll, pv.path, (long long)pv.queue.dropped,
+                   (long long)pv.queue.offered, queue, (long long)pv.restarts);
+            if (pv.error != SPKR_OK) status = cli_data_error("camera: preview: %s", spkr_result_string(pv.error));
+            else if (pv.write_errno) status = cli_write_error(pv.path, pv.write_errno);
+        }
+        if (cli_interrupted()) cli_note("camera: interrupted after %lld frames; %s holds every frame received",
+                                        (long long)rc.frames, rc.out_path ? rc.out_path : "nothing");
+    }
+done:
+    if (have_thread) { queue_close(&pv.queue); pthread_join(thread, NULL); }
+    if (rc.out.f) cli_out_abort(&rc.out); /* not committed: nothing is left behind */
+    if (have_queue) queue_free(&pv.queue);
+    free(rc.stored);
+    if (have_cam) spkr_camera_close(&cam);
+    if (have_hid) hid_exit();
+    if (have_replay) camera_replay_close(&replay);
+    if (fflush(stdout) != 0 && status == CLI_OK) status = cli_data_error("stdout: cannot write");
+    return status;
+}
