@@ -103,6 +103,7 @@ test: $(BUILD)/test_runner $(BUILD)/spikerecon $(BUILD)/minimal compile-matrix s
 	$(BUILD)/test_runner
 	sh tests/cli_test.sh $(BUILD)/spikerecon
 	sh tests/doc_code_test.sh
+	sh tests/api_doc_test.sh
 	sh tests/install_test.sh
 
 # The SIMD paths (SSE2 on x86-64) and the scalar code give the same bits.
