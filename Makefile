@@ -42,7 +42,7 @@ INSTALLED     = $(INCLUDEDIR)/spikerecon.h $(BINDIR)/spikerecon $(PKGCONFIGDIR)/
                 $(MANDIR)/man1/spikerecon.1
 
 .PHONY: all test test-data demo deps clean help help-check compile-matrix bench-decode bench bench-smoke bench-memory \
-        simd-check mutants install uninstall
+        simd-check mutants install uninstall figures
 
 # Every target a user runs has a description after `##` on its rule line;
 # `make help` prints them (from every makefile read), and help-check (part of
@@ -122,6 +122,7 @@ $(BUILD)/simd_check_scalar: tests/simd_check.c $(HDR)
 test-data: $(BUILD)/test_runner $(BUILD)/spikerecon ## check the shared data files too (DATA=../shared/data)
 	$(BUILD)/test_runner --data $(DATA)
 	sh tests/cli_data_test.sh $(BUILD)/spikerecon $(DATA)
+	sh tests/doc_figures_test.sh $(BUILD)/spikerecon $(DATA)
 
 # The header must compile as C99, as C++, static, and without stdio.
 compile-matrix: $(BUILD)/.matrix ## the header as C99, C++, static and without stdio (-Werror)
@@ -184,3 +185,11 @@ install: $(BUILD)/spikerecon ## install header, spikerecon.pc, tool, man page (P
 
 uninstall: ## remove what make install put (same PREFIX, DESTDIR)
 	rm -f $(addprefix $(DESTDIR),$(INSTALLED))
+
+# The pictures of docs/ (README, docs/reconstructor.md): the methods side by
+# side on a REDS file with its ground truth and on the real capture.
+$(BUILD)/montage: tools/montage.c $(BUILD)/stb_impl.o
+	$(CC) $(ALL_CFLAGS) $(STB_INC) $< $(BUILD)/stb_impl.o -o $@ -lm
+
+figures: $(BUILD)/spikerecon $(BUILD)/montage ## the methods side by side on REDS and real data, into docs/ (DATA)
+	sh tools/figures.sh $(BUILD)/spikerecon $(BUILD)/montage $(DATA) docs
