@@ -8,8 +8,9 @@
 # starts once the recording ended, so exactly FRAMES - QUEUE are dropped and
 # the last image is the reconstruction of poll QUEUE-1 of those frames);
 # Ctrl-C (SIGINT) ends a recording from a FIFO with a valid file of every
-# frame received; a missing device is status 2 with a clear message and no
-# file. No timing thresholds: waits end on a condition (or fail after 30 s).
+# frame received; --seconds ends a recording from a FIFO that stays open; a
+# missing device is status 2 with a clear message and no file. No timing
+# thresholds: waits end on a condition (or fail after 30 s).
 TOOL=${1:-build/spikerecon}
 CC=${CC:-cc}
 T=$(mktemp -d)
@@ -98,6 +99,18 @@ head -c $((30 * 8000)) "$T/s.dat" >"$T/s30.dat"
 check "Ctrl-C: the recording holds the 30 frames received" same "$T/int.dat" "$T/s30.dat"
 check "Ctrl-C: no temporary left" test ! -e "$T/int.dat.tmp" -a ! -e "$T/int.png.tmp"
 check "Ctrl-C: said so" grep -q "interrupted after 30 frames; $T/int.dat holds every frame received" "$T/int_err"
+# --seconds: a FIFO that stays open ends the recording by itself, with a
+# valid file of the frames that came (the first ones of what was sent)
+exec 3<>"$T/fifo"  # read-write: the FIFO never sees its writer leave
+head -c $((40 * 8000)) "$T/s.dat" >&3 &
+PID=$!
+expect 0 "recorded" -- timeout 60 "$TOOL" camera --replay "$T/fifo" -W 400 -H 160 --row-tags 0 --record "$T/sec.dat" --seconds 0.5
+kill "$PID" 2>/dev/null; PID=
+exec 3>&-
+n=$(($(size "$T/sec.dat") / 8000))
+head -c $((n * 8000)) "$T/s.dat" >"$T/sec_want.dat"
+check "--seconds: whole frames ($n), the first ones sent" test "$n" -ge 1 -a "$(size "$T/sec.dat")" -eq $((n * 8000))
+check "--seconds: the frames are those sent" same "$T/sec.dat" "$T/sec_want.dat"
 check "no temporary files left" test -z "$(find "$T" -name '*.tmp')"
 
 echo "cli_camera_test: $pass passed, $fail failed"
