@@ -107,6 +107,10 @@ valgrind: $(BUILD)/spikerecon ## memcheck of the tool's commands and error paths
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --method tfi --rate 0.6 --from 0 --to 59 -o $(VG_DIR)/v.y4m
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon reconstruct - -W 16 -H 16 --method stf --from 50 --to 59 -o - < $(VG_DIR)/s.dat > $(VG_DIR)/v2.y4m
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon info - -W 16 -H 16 < $(VG_DIR)/s.dat
+	@# the camera command (hidapi builds): a replay recorded while a MAHTF preview thread drops frames
+	if [ "$(CAMERA)" = 1 ]; then $(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon camera --replay $(VG_DIR)/s.dat -W 16 -H 16 \
+	  --row-tags 0 --record $(VG_DIR)/cam.dat --preview $(VG_DIR)/cam.png --preview-ms 0 --queue 4 --method mahtf --rate 0.6 && \
+	  cmp $(VG_DIR)/s.dat $(VG_DIR)/cam.dat; fi
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon flow $(VG_DIR)/tfi.png $(VG_DIR)/tfp.png -o $(VG_DIR)/f.flo --vis $(VG_DIR)/f.png
 	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/n.dat --frames 20 --photons 5 --dark 0.1 --hot 0.1 --vx 0.3 --rot 2 --gt-at 1,2 --gt-prefix $(VG_DIR)/gt_
 	@# error paths: status 2 from the tool, 99 would be a valgrind error
