@@ -26,36 +26,37 @@ quality|MAHTF quality|--preset quality"
 : >"$T/figures.txt"
 log() { printf '%s\n' "$*" >>"$T/figures.txt"; }
 
-log "# make figures: $(basename "$REDS").dat, poll 151, white 0.6 (PSNR dB / SSIM against the ground truth)"
-set -- "$REDS.png" "ground truth (poll 151)"
-while IFS='|' read -r name label flags; do
-    # shellcheck disable=SC2086
-    cmd="$TOOL reconstruct $REDS.dat $flags --rate 0.6 --at 151 -o $T/reds_$name.png --gt $REDS.png"
-    # shellcheck disable=SC2086
-    line=$($cmd 2>/dev/null) || { echo "figures: failed: $cmd"; exit 2; }
-    q=$(printf '%s\n' "$line" | sed -n 's/.*PSNR \([0-9.]*\) dB, SSIM \([0-9.]*\).*/\1 dB \/ \2/p')
-    [ -n "$q" ] || { echo "figures: no PSNR from: $cmd"; exit 2; }
-    log "$label: $q    ($(printf '%s' "$cmd" | sed -e "s|$T/|OUT/|" -e "s/  */ /g"))"
-    set -- "$@" "$T/reds_$name.png" "$label  $q"
-done <<EOM
+# sheet OUT.png [TILE LABEL] -- ARGS...: every method of $METHODS, as
+# `$TOOL reconstruct ARGS FLAGS -o TILE.png` (with --gt among ARGS its PSNR /
+# SSIM go into the label), side by side after the optional first tile
+sheet() {
+    out=$1; shift
+    : >"$T/tiles"
+    while [ "$1" != -- ]; do printf '%s\n%s\n' "$1" "$2" >>"$T/tiles"; shift 2; done
+    shift
+    while IFS='|' read -r name label flags; do
+        cmd="$TOOL reconstruct $* $flags -o $T/tile_$name.png"
+        # shellcheck disable=SC2086
+        line=$($cmd 2>/dev/null) || { echo "figures: failed: $cmd"; exit 2; }
+        q=$(printf '%s\n' "$line" | sed -n 's/.*PSNR \([0-9.]*\) dB, SSIM \([0-9.]*\).*/\1 dB \/ \2/p')
+        case " $* " in *" --gt "*) [ -n "$q" ] || { echo "figures: no PSNR from: $cmd"; exit 2; } ;; esac
+        log "$label${q:+: $q}    ($(printf '%s' "$cmd" | sed -e "s|$T/|OUT/|" -e "s/  */ /g"))"
+        printf '%s\n%s\n' "$T/tile_$name.png" "$label${q:+  $q}" >>"$T/tiles"
+    done <<EOM
 $METHODS
 EOM
-"$MONTAGE" "$T/methods_reds.png" 4 "$@" || exit 2
+    set --
+    while IFS= read -r tile && IFS= read -r label; do set -- "$@" "$tile" "$label"; done <"$T/tiles"
+    "$MONTAGE" "$out" 4 "$@" || exit 2
+}
+
+log "# make figures: $(basename "$REDS").dat, poll 151, white 0.6 (PSNR dB / SSIM against the ground truth)"
+sheet "$T/methods_reds.png" "$REDS.png" "ground truth (poll 151)" -- "$REDS.dat" --rate 0.6 --at 151 --gt "$REDS.png"
 
 white=$("$TOOL" info "$REAL" -W 248 | sed -n 's/^auto white *\([0-9.]*\) .*/\1/p')
 [ -n "$white" ] || { echo "figures: no white rate from spikerecon info $REAL"; exit 2; }
 log "# $(basename "$REAL"), -W 248, poll 100, white $white (spikerecon info's estimate for the file)"
-set --
-while IFS='|' read -r name label flags; do
-    cmd="$TOOL reconstruct $REAL -W 248 $flags --rate $white --at 100 -o $T/real_$name.png"
-    # shellcheck disable=SC2086
-    $cmd >/dev/null 2>&1 || { echo "figures: failed: $cmd"; exit 2; }
-    log "$label    ($(printf '%s' "$cmd" | sed -e "s|$T/|OUT/|" -e "s/  */ /g"))"
-    set -- "$@" "$T/real_$name.png" "$label"
-done <<EOM
-$METHODS
-EOM
-"$MONTAGE" "$T/methods_real.png" 4 "$@" || exit 2
+sheet "$T/methods_real.png" -- "$REAL" -W 248 --rate "$white" --at 100
 
 # all made: into place (a failure above leaves the previous pictures)
 for f in methods_reds.png methods_real.png figures.txt; do
