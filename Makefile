@@ -21,9 +21,15 @@ VERSION := $(shell sed -n 's/^\#define SPKR_VERSION_STRING "\(.*\)"$$/\1/p' $(HD
 
 # The tool's `camera` command needs hidapi (Debian libhidapi-dev): built in
 # when hidapi is found, or with CAMERA=1; CAMERA=0 builds the tool without it.
-HIDAPI_CFLAGS ?= $(shell pkg-config --cflags hidapi-hidraw 2>/dev/null || echo -I/usr/include/hidapi)
-HIDAPI_LIBS   ?= $(shell pkg-config --libs hidapi-hidraw 2>/dev/null || echo -lhidapi-hidraw)
-CAMERA  ?= $(shell { pkg-config --exists hidapi-hidraw 2>/dev/null || [ -f /usr/include/hidapi/hidapi.h ]; } && echo 1 || echo 0)
+ifndef HIDAPI_CFLAGS
+HIDAPI_CFLAGS := $(shell pkg-config --cflags hidapi-hidraw 2>/dev/null || echo -I/usr/include/hidapi)
+endif
+ifndef HIDAPI_LIBS
+HIDAPI_LIBS := $(shell pkg-config --libs hidapi-hidraw 2>/dev/null || echo -lhidapi-hidraw)
+endif
+ifndef CAMERA
+CAMERA := $(shell { pkg-config --exists hidapi-hidraw 2>/dev/null || [ -f /usr/include/hidapi/hidapi.h ]; } && echo 1 || echo 0)
+endif
 ifeq ($(CAMERA),1)
 CLI_SRC += examples/cmd_camera.c examples/camera_io.c
 CLI_CAMERA_FLAGS = -DSPIKERECON_WITH_HIDAPI -DSPKR_CLI_CAMERA $(HIDAPI_CFLAGS)
@@ -92,7 +98,13 @@ $(BUILD)/.deps:
 $(BUILD)/stb_impl.o: examples/stb_impl.c $(BUILD)/.deps
 	$(CC) $(OPT) $(STB_INC) -c $< -o $@
 
-$(BUILD)/spikerecon: $(CLI_SRC) $(CLI_HDRS) $(HDR) $(BUILD)/stb_impl.o
+# a stamp per CAMERA value: changing CAMERA rebuilds the tool
+$(BUILD)/.camera-$(CAMERA):
+	@mkdir -p $(BUILD)
+	@rm -f $(BUILD)/.camera-*
+	@touch $@
+
+$(BUILD)/spikerecon: $(CLI_SRC) $(CLI_HDRS) $(HDR) $(BUILD)/stb_impl.o $(BUILD)/.camera-$(CAMERA)
 	$(CC) $(ALL_CFLAGS) $(CLI_CAMERA_FLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(CLI_CAMERA_LIBS) $(LDLIBS)
 
 # SPKR_DEBUG: the tests also check the library's hot-path invariants

@@ -72,7 +72,7 @@ $(SAN_BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
 	@mkdir -p $(SAN_BUILD)
 	$(CC) $(ALL_CFLAGS) -DSPKR_DEBUG $(SAN_FLAGS) $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
-$(SAN_BUILD)/spikerecon: $(CLI_SRC) $(CLI_HDRS) $(HDR) $(BUILD)/stb_impl.o
+$(SAN_BUILD)/spikerecon: $(CLI_SRC) $(CLI_HDRS) $(HDR) $(BUILD)/stb_impl.o $(BUILD)/.camera-$(CAMERA)
 	@mkdir -p $(SAN_BUILD)
 	$(CC) $(ALL_CFLAGS) $(CLI_CAMERA_FLAGS) $(SAN_FLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(CLI_CAMERA_LIBS) $(LDLIBS)
 
