@@ -13,7 +13,7 @@ STB_INC = -isystem $(STB_DIR)
 DATA    ?= ../shared/data
 BUILD   := build
 
-CLI_SRC = examples/spikerecon.c examples/cli.c examples/cmd_info.c examples/cmd_simulate.c \
+CLI_SRC = examples/spikerecon.c examples/cli.c examples/cli_image.c examples/cmd_info.c examples/cmd_simulate.c \
           examples/cmd_reconstruct.c examples/cmd_flow.c examples/cmd_demo.c
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 HDR     = spikerecon.h
@@ -65,9 +65,21 @@ $(BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 $(BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
 	$(CC) $(ALL_CFLAGS) -DSPKR_DEBUG $(STB_INC) $(TEST_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
-test: $(BUILD)/test_runner $(BUILD)/spikerecon $(BUILD)/minimal compile-matrix simd-check
+test: $(BUILD)/test_runner $(BUILD)/spikerecon $(BUILD)/minimal $(BUILD)/spikerecon_hooked $(BUILD)/cli_image_check \
+      compile-matrix simd-check
 	$(BUILD)/test_runner
+	$(BUILD)/cli_image_check
 	sh tests/cli_test.sh $(BUILD)/spikerecon
+	sh tests/write_fail_test.sh $(BUILD)/spikerecon_hooked
+
+# The tool's image files, case by case (tests/cli_image_check.c).
+$(BUILD)/cli_image_check: tests/cli_image_check.c examples/cli_image.c examples/cli.h $(HDR) $(BUILD)/stb_impl.o
+	$(CC) $(ALL_CFLAGS) $(STB_INC) tests/cli_image_check.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+# The tool with tests/write_hook.c: its output module's system calls fail on
+# request (SPKR_TEST_IO), for tests/write_fail_test.sh.
+$(BUILD)/spikerecon_hooked: $(CLI_SRC) examples/cli.h tests/write_hook.c $(HDR) $(BUILD)/stb_impl.o
+	$(CC) $(ALL_CFLAGS) $(STB_INC) $(CLI_SRC) tests/write_hook.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
 # The SIMD paths (SSE2 on x86-64) and the scalar code give the same bits.
 simd-check: $(BUILD)/simd_check $(BUILD)/simd_check_scalar

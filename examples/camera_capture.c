@@ -20,42 +20,27 @@
    The stream is raw 400x250 with 16 tag bits per row (52-byte rows), tags
    holding the row number (the library's default check). Frames go from the
    framer straight into the reconstructor (spkr_recon_push_fn); memory does
-   not grow with FRAMES. Both outputs are written to NAME.tmp and renamed at
-   the end; a failed capture leaves neither behind.
-   Exit status: 0 all frames captured, 1 usage, 2 no device / capture failed.
+   not grow with FRAMES. Both outputs go through the tool's checked output
+   files (examples/cli.c): a temporary beside each, every write checked,
+   renamed only when the whole capture succeeded; a failed or interrupted
+   capture (SIGINT, SIGTERM) leaves neither behind and earlier files as they
+   were. "-" for OUT.dat writes no .dat.
+   Exit status: 0 all frames captured, 1 usage, 2 no device / capture failed /
+   a write failed.
 
-   Build (Debian: apt-get install libhidapi-dev):
-     cc -DSPIKERECON_WITH_HIDAPI -I/usr/include/hidapi examples/camera_capture.c -lhidapi-hidraw -lm -pthread
+   Build (Debian: apt-get install libhidapi-dev libstb-dev):
+     cc -DSPIKERECON_WITH_HIDAPI -I/usr/include/hidapi -isystem /usr/include/stb examples/camera_capture.c \
+        examples/cli.c examples/cli_image.c build/stb_impl.o -lhidapi-hidraw -lm -pthread
    Without SPIKERECON_WITH_HIDAPI only --file works. */
 #define SPIKERECON_IMPLEMENTATION
-#include "../spikerecon.h"
+#include "cli.h"
 #ifdef SPIKERECON_WITH_HIDAPI
 #include <hidapi.h> /* hid_init / hid_exit: the application's, not the library's */
 #endif
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-/* An output written to NAME.tmp, renamed over NAME only when all went well. */
-typedef struct output { const char *name; char tmp[4096]; FILE *f; } output;
-
-static int output_open(output *o, const char *name) {
-    o->name = name;
-    o->f = NULL;
-    if (!name) return 1;
-    if (snprintf(o->tmp, sizeof(o->tmp), "%s.tmp", name) >= (int)sizeof(o->tmp)) return 0;
-    o->f = fopen(o->tmp, "wb");
-    return o->f != NULL;
-}
-/* Closes; renames when ok, else removes. Returns whether the file is in place. */
-static int output_close(output *o, int ok) {
-    if (!o->f) return !o->name;
-    if (fclose(o->f) != 0) ok = 0;
-    o->f = NULL;
-    if (ok && rename(o->tmp, o->name) == 0) return 1;
-    remove(o->tmp);
-    return 0;
-}
 
 typedef struct capture {
     spkr_recon r;
@@ -65,10 +50,12 @@ typedef struct capture {
     uint8_t *gray, *stored;
     size_t stored_bytes;
     spkr_format out_format;
-    output dat, y4m;
+    cli_out dat, y4m;
+    int has_dat;
     int frames, want, y4m_frames, header_done;
     spkr_result err;
-    const char *what;        /* what failed */
+    const char *what;        /* what failed (a write failure is reported by cli_out) */
+    int status;              /* CLI_DATA once a write failed */
 } capture;
 
 /* Reconstructs every wanted poll that is ready and appends it to the video. */
@@ -77,20 +64,19 @@ static void reconstruct_ready(capture *c) {
         size_t n = (size_t)c->r.width * c->r.height;
         if ((c->err = spkr_recon_frame_gray(&c->r, c->next, c->gray)) != SPKR_OK) { c->what = "reconstruct"; return; }
         if (!c->header_done) {
-            if (fprintf(c->y4m.f, "YUV4MPEG2 W%d H%d F25:1 Ip A1:1 Cmono\n", c->r.width, c->r.height) < 0) {
-                c->err = SPKR_ERROR_IO;
-                c->what = "write the video";
-                return;
-            }
+            char head[96];
+            int len = snprintf(head, sizeof(head), "YUV4MPEG2 W%d H%d F25:1 Ip A1:1 Cmono\n", c->r.width, c->r.height);
+            if ((c->status = cli_out_write(&c->y4m, head, (size_t)len)) != CLI_OK) { c->err = SPKR_ERROR_IO; return; }
             c->header_done = 1;
         }
-        if (fputs("FRAME\n", c->y4m.f) < 0 || fwrite(c->gray, 1, n, c->y4m.f) != n) {
+        if ((c->status = cli_out_write(&c->y4m, "FRAME\n", 6)) != CLI_OK ||
+            (c->status = cli_out_write(&c->y4m, c->gray, n)) != CLI_OK) {
             c->err = SPKR_ERROR_IO;
-            c->what = "write the video";
             return;
         }
         c->y4m_frames++;
         c->next += c->every;
+        c->r.want = c->next; /* the polls between are not wanted: the reconstructor may drop their frames */
     }
 }
 
@@ -98,13 +84,10 @@ static void reconstruct_ready(capture *c) {
 static int on_frame(void *user, const uint8_t *frame, int64_t index) {
     capture *c = (capture *)user;
     (void)index;
-    if (c->dat.f) {
-        if ((c->err = spkr_encode_frame(&c->out_format, frame, c->stored)) != SPKR_OK ||
-            fwrite(c->stored, 1, c->stored_bytes, c->dat.f) != c->stored_bytes) {
-            if (c->err == SPKR_OK) c->err = SPKR_ERROR_IO;
-            c->what = "write the frames";
-            return 1;
-        }
+    if (cli_interrupted()) { c->err = SPKR_ERROR_CANCELLED; c->what = "capture (interrupted)"; return 1; }
+    if (c->has_dat) {
+        if ((c->err = spkr_encode_frame(&c->out_format, frame, c->stored)) != SPKR_OK) { c->what = "encode a frame"; return 1; }
+        if ((c->status = cli_out_write(&c->dat, c->stored, c->stored_bytes)) != CLI_OK) { c->err = SPKR_ERROR_IO; return 1; }
     }
     if (c->live) {
         if (spkr_recon_push_fn(&c->r, frame, index)) { c->err = SPKR_ERROR_INVALID_ARGUMENT; c->what = "reconstruct"; return 1; }
@@ -123,10 +106,10 @@ static int file_read(void *user, uint8_t *buf, int size, int timeout_ms) {
 }
 
 static int usage(void) {
-    fprintf(stderr, "usage: camera_capture VID:PID FRAMES OUT.dat [--path P] [--serial S] [--report-skip N] [--no-tags] [--strict]\n"
-                    "                      [--live OUT.y4m [--every N] [--method M] [--rate R]]\n"
-                    "       camera_capture --file RAW.bin FRAMES OUT.dat [same options]   (OUT.dat may be -)\n");
-    return 1;
+    return cli_usage_error("usage: camera_capture VID:PID FRAMES OUT.dat [--path P] [--serial S] [--report-skip N] [--no-tags] [--strict]\n"
+                           "                      [--live OUT.y4m [--every N] [--method M] [--rate R]]\n"
+                           "       camera_capture --file RAW.bin FRAMES OUT.dat [same options]   (OUT.dat may be -)\n"
+                           "  FRAMES and --every 1..2147483647, --report-skip 0..64, --rate 0..1 (0: estimated)");
 }
 
 int main(int argc, char **argv) {
@@ -134,17 +117,18 @@ int main(int argc, char **argv) {
     spkr_camera cam;
     spkr_capture_stats st;
     spkr_recon_desc rd;
-    capture cap;
+    static capture cap;
+    static cli_files files;
     spkr_result r = SPKR_OK;
     FILE *raw = NULL;
     const char *file = NULL, *live = NULL, *dat;
     unsigned vid = 0, pid = 0;
-    int frames, a, idle = 0, status = 0, opened = 0, ok;
+    int frames = 0, a, idle = 0, status = CLI_OK, opened = 0, used = 0;
     double rate = 0.0;
 
+    cli_program = "camera_capture";
     if (argc < 4) return usage();
     memset(&cd, 0, sizeof(cd));
-    memset(&cap, 0, sizeof(cap));
     memset(&rd, 0, sizeof(rd));
     rd.method = SPKR_METHOD_TFP;
     cap.every = 100;
@@ -154,49 +138,55 @@ int main(int argc, char **argv) {
         file = argv[2];
         argv++;
         argc--;
-    } else if (sscanf(argv[1], "%x:%x", &vid, &pid) != 2 || vid > 0xFFFF || pid > 0xFFFF) {
-        fprintf(stderr, "camera_capture: '%s' is not VID:PID (hex, e.g. 1d6b:0104)\n", argv[1]);
-        return 1;
-    }
-    frames = atoi(argv[2]);
-    if (frames <= 0) { fprintf(stderr, "camera_capture: FRAMES must be > 0\n"); return 1; }
+    } else if (sscanf(argv[1], "%x:%x%n", &vid, &pid, &used) != 2 || argv[1][used] || vid > 0xFFFF || pid > 0xFFFF)
+        return cli_usage_error("'%s' is not VID:PID (hex, e.g. 1d6b:0104)", argv[1]);
+    if (!cli_parse_int("FRAMES", argv[2], 1, CLI_MAX_POLL, &frames)) return CLI_USAGE;
     dat = strcmp(argv[3], "-") ? argv[3] : NULL;
     for (a = 4; a < argc; a++) {
-        if (!strcmp(argv[a], "--path") && a + 1 < argc) cd.path = argv[++a];
-        else if (!strcmp(argv[a], "--serial") && a + 1 < argc) cd.serial = argv[++a];
-        else if (!strcmp(argv[a], "--report-skip") && a + 1 < argc) cd.report_skip_bytes = atoi(argv[++a]);
-        else if (!strcmp(argv[a], "--no-tags")) cd.framer.format.row_tag_bits = 0;
-        else if (!strcmp(argv[a], "--strict")) cd.framer.strict = 1;
-        else if (!strcmp(argv[a], "--live") && a + 1 < argc) live = argv[++a];
-        else if (!strcmp(argv[a], "--every") && a + 1 < argc) cap.every = atoi(argv[++a]);
-        else if (!strcmp(argv[a], "--rate") && a + 1 < argc) rate = atof(argv[++a]);
-        else if (!strcmp(argv[a], "--method") && a + 1 < argc) {
-            if (spkr_method_parse(argv[++a], &rd.method) != SPKR_OK) {
-                fprintf(stderr, "camera_capture: --method: '%s' is not one of tfi, tfp, stf, ltf, mahtf\n", argv[a]);
-                return 1;
-            }
+        const char *o = argv[a], *val = a + 1 < argc ? argv[a + 1] : NULL;
+        int ok = 1, takes = 1;
+        if (!strcmp(o, "--no-tags")) { cd.framer.format.row_tag_bits = 0; takes = 0; }
+        else if (!strcmp(o, "--strict")) { cd.framer.strict = 1; takes = 0; }
+        else if (!val) return usage();
+        else if (!strcmp(o, "--path")) cd.path = val;
+        else if (!strcmp(o, "--serial")) cd.serial = val;
+        else if (!strcmp(o, "--live")) live = val;
+        else if (!strcmp(o, "--report-skip")) ok = cli_parse_int(o, val, 0, 64, &cd.report_skip_bytes);
+        else if (!strcmp(o, "--every")) ok = cli_parse_int(o, val, 1, CLI_MAX_POLL, &cap.every);
+        else if (!strcmp(o, "--rate")) ok = cli_parse_double(o, val, 0.0, 1.0, &rate);
+        else if (!strcmp(o, "--method")) {
+            if (spkr_method_parse(val, &rd.method) != SPKR_OK)
+                return cli_usage_error("--method: '%s' is not one of tfi, tfp, stf, ltf, mahtf", val);
         } else return usage();
+        if (!ok) return CLI_USAGE;
+        a += takes;
     }
-    if (cap.every < 1 || !(rate >= 0.0 && rate <= 1.0)) return usage();
+    if (live && !strcmp(live, "-")) return cli_usage_error("--live: give a file (stdout carries the statistics)");
+    /* nothing read is replaced, and the two outputs are two files */
+    cli_files_init(&files);
+    cli_files_input(&files, "the raw capture being read", file);
+    if (dat) cli_files_output(&files, "OUT.dat", dat, -1, 0, 1);
+    if (live) cli_files_output(&files, "--live", live, -1, 0, 1);
+    if ((status = cli_files_check(&files)) != CLI_OK) return status;
     cd.vendor_id = (unsigned short)vid;
     cd.product_id = (unsigned short)pid;
     if (file) {
         raw = fopen(file, "rb");
-        if (!raw) { fprintf(stderr, "camera_capture: cannot open %s\n", file); return 2; }
+        if (!raw) return cli_data_error("%s: cannot read: %s", file, strerror(errno));
         cd.read_fn = file_read;
         cd.read_user = raw;
     }
+    cli_catch_signals(); /* a stopped capture removes its temporaries, then dies of the signal */
 
 #ifdef SPIKERECON_WITH_HIDAPI
     if (!file && hid_init() != 0) { /* the application owns hid_init / hid_exit */
-        fprintf(stderr, "camera_capture: hid_init failed\n");
-        return 2;
+        if (raw) fclose(raw);
+        return cli_data_error("hid_init failed");
     }
 #endif
     r = spkr_camera_open(&cam, &cd);
     if (r != SPKR_OK) {
-        fprintf(stderr, "camera_capture: %s (%s)\n", spkr_camera_error(&cam), spkr_result_string(r));
-        status = 2;
+        status = cli_data_error("%s (%s)", spkr_camera_error(&cam), spkr_result_string(r));
         goto done;
     }
     opened = 1;
@@ -206,8 +196,7 @@ int main(int argc, char **argv) {
     cap.out_format.orientation = cam.framer.dec.format.orientation; /* what reading OUT.dat undoes */
     if (spkr_format_frame_bytes(&cap.out_format, &cap.stored_bytes) != SPKR_OK ||
         !(cap.stored = (uint8_t *)malloc(cap.stored_bytes))) {
-        fprintf(stderr, "camera_capture: out of memory\n");
-        status = 2;
+        status = cli_data_error("out of memory");
         goto done;
     }
     if (live) {
@@ -216,19 +205,17 @@ int main(int argc, char **argv) {
         rd.white_rate = (float)rate;
         if ((r = spkr_recon_init(&cap.r, &rd)) != SPKR_OK ||
             !(cap.gray = (uint8_t *)malloc((size_t)rd.width * rd.height))) {
-            fprintf(stderr, "camera_capture: cannot reconstruct: %s\n", spkr_result_string(r == SPKR_OK ? SPKR_ERROR_OUT_OF_MEMORY : r));
-            status = 2;
+            status = cli_data_error("cannot reconstruct: %s", spkr_result_string(r == SPKR_OK ? SPKR_ERROR_OUT_OF_MEMORY : r));
             goto done;
         }
         cap.live = 1;
     }
-    if (!output_open(&cap.dat, dat) || !output_open(&cap.y4m, live)) {
-        fprintf(stderr, "camera_capture: cannot write %s\n", cap.dat.name && !cap.dat.f ? cap.dat.tmp : cap.y4m.tmp);
-        status = 2;
+    cap.has_dat = dat != NULL;
+    if ((dat && (status = cli_out_open(&cap.dat, dat, -1)) != CLI_OK) ||
+        (live && (status = cli_out_open(&cap.y4m, live, -1)) != CLI_OK))
         goto done;
-    }
     /* read until enough frames, a device error, or 3 s (a file: its end) without data */
-    while (cap.frames < frames && cap.err == SPKR_OK && idle < (file ? 1 : 3)) {
+    while (cap.frames < frames && cap.err == SPKR_OK && idle < (file ? 1 : 3) && !cli_interrupted()) {
         int got = 0;
         r = spkr_camera_read(&cam, on_frame, &cap, frames - cap.frames, 1000, &got);
         if (r != SPKR_OK) break;
@@ -242,25 +229,22 @@ int main(int argc, char **argv) {
     printf("frames %lld, bytes %llu, dropped bytes %llu, resyncs %lld, frames lost (estimate) %lld\n",
            (long long)st.frames_out, (unsigned long long)st.bytes_in, (unsigned long long)st.bytes_dropped,
            (long long)st.resyncs, (long long)st.frames_dropped);
-    if (r != SPKR_OK) {
-        fprintf(stderr, "camera_capture: %s (%s)\n", spkr_camera_error(&cam), spkr_result_string(r));
-        status = 2;
-    } else if (cap.err != SPKR_OK) {
-        fprintf(stderr, "camera_capture: cannot %s: %s\n", cap.what ? cap.what : "capture", spkr_result_string(cap.err));
-        status = 2;
-    } else if (cap.frames < frames) {
-        fprintf(stderr, "camera_capture: only %d of %d frames arrived\n", cap.frames, frames);
-        status = 2;
-    }
-done:
-    ok = status == 0;
-    if (!output_close(&cap.dat, ok) && dat && ok) { fprintf(stderr, "camera_capture: cannot write %s\n", dat); status = 2; ok = 0; }
-    if (!output_close(&cap.y4m, ok) && live && ok) { fprintf(stderr, "camera_capture: cannot write %s\n", live); status = 2; }
-    if (status == 0) {
+    if (cap.status != CLI_OK) status = cap.status; /* a write failed: cli_out said so */
+    else if (r != SPKR_OK) status = cli_data_error("%s (%s)", spkr_camera_error(&cam), spkr_result_string(r));
+    else if (cap.err != SPKR_OK)
+        status = cli_data_error("cannot %s: %s", cap.what ? cap.what : "capture", spkr_result_string(cap.err));
+    else if (cli_interrupted()) status = cli_data_error("interrupted");
+    else if (cap.frames < frames) status = cli_data_error("only %d of %d frames arrived", cap.frames, frames);
+    if (status == CLI_OK && dat) status = cli_out_close(&cap.dat);
+    if (status == CLI_OK && live) status = cli_out_close(&cap.y4m);
+    status = cli_finish(status); /* both files in place, or neither */
+    if (status == CLI_OK) {
         if (dat) printf("wrote %d frames to %s\n", cap.frames, dat);
         if (live) printf("reconstructed %d frames (%s, every %d polls, white %.4f) to %s\n", cap.y4m_frames,
                          spkr_method_name(rd.method), cap.every, cap.r.white_rate, live);
     }
+done:
+    status = cli_finish(status);
     if (cap.live) spkr_recon_free(&cap.r);
     free(cap.gray);
     free(cap.stored);
@@ -269,5 +253,6 @@ done:
     if (!file) hid_exit();
 #endif
     if (raw) fclose(raw);
+    cli_reraise();
     return status;
 }

@@ -1,15 +1,33 @@
-/* cli.h - what the subcommands of the `spikerecon` tool share: exit codes,
-   messages and progress, option parsing, image files, output files written
-   through a temporary, and the streaming reader of spike files. */
+/* cli.h - what the programs of examples/ share (the `spikerecon` tool and
+   camera_capture): exit codes, messages and progress, signals, option
+   parsing with bounds, the checked output files, image files, and the
+   streaming reader of spike files.
+
+   cli.c holds everything but the image codecs, which are in cli_image.c
+   (PNG through stb_image / stb_image_write, PGM and PPM read by our own
+   code); neither holds the spikerecon implementation (spikerecon.c and
+   camera_capture.c define SPIKERECON_IMPLEMENTATION). POSIX is needed. */
 #ifndef SPKR_CLI_H
 #define SPKR_CLI_H
 #include "../spikerecon.h"
+#include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 
 /* Exit status: 0 success, 1 bad usage, 2 bad input data (or a failed write). */
 enum { CLI_OK = 0, CLI_USAGE = 1, CLI_DATA = 2 };
 
-/* Print "spikerecon: <message>" on stderr and return the status to exit with.
+/* --- bounds of what a user or a file controls (docs/bad-inputs.md) --------- */
+#define CLI_MAX_POLL 2147483647L          /* --at, --from, --to, --step, --frames, --max-frames */
+#define CLI_DEFAULT_MAX_FRAMES 16777216L  /* --max-frames when not given: frames of a stream read at most */
+#define CLI_MAX_RANGE_FILES 1000000L      /* PNG files of one reconstruct range */
+#define CLI_MAX_PATTERN_WIDTH 99          /* %0Nd in an output pattern: N of at most two digits */
+#define CLI_PATH_MAX 4096                 /* bytes of a path, with its terminating NUL */
+
+/* The first word of every message ("spikerecon"; camera_capture sets its own). */
+extern const char *cli_program;
+
+/* Print "<program>: <message>" on stderr and return the status to exit with.
    A message always starts a line of its own, also after a progress line. */
 int cli_usage_error(const char *fmt, ...);
 int cli_data_error(const char *fmt, ...);
@@ -22,63 +40,148 @@ void cli_progress_end(void);
 /* Seconds on a monotonic clock (for rates in progress lines). */
 double cli_seconds(void);
 
-/* SIGINT, SIGTERM, SIGHUP: the commands that write files stop at the next
-   frame, remove what they wrote, and main() then dies of the signal. */
+/* SIGINT, SIGTERM, SIGHUP: the command stops at the next frame or chunk it
+   reads, removes its temporaries, and main() then dies of the signal. A
+   second signal kills at once (the default action). */
 void cli_catch_signals(void);
 int cli_interrupted(void);      /* the signal caught, 0 when none */
 void cli_reraise(void);         /* dies of the caught signal, if any */
 
-/* Option values; each returns 0 and reports a usage error when `text` is not
-   a number in [lo, hi]. */
+/* --- option values ---------------------------------------------------------- */
+/* Each returns 1, or 0 after a usage error when `text` is missing or not a
+   whole number (decimal digits, an optional leading '-') in [lo, hi]. */
 int cli_parse_int(const char *flag, const char *text, long lo, long hi, int *out);
+int cli_parse_int64(const char *flag, const char *text, int64_t lo, int64_t hi, int64_t *out);
+int cli_parse_u64(const char *flag, const char *text, uint64_t *out); /* [0, 2^64 - 1] */
+/* A finite number in [lo, hi]. */
 int cli_parse_double(const char *flag, const char *text, double lo, double hi, double *out);
-/* A list like "10,20,30" into out (at most cap values); returns the count or -1. */
-int cli_parse_int_list(const char *flag, const char *text, int *out, int cap);
-/* Parses a --flip value. */
+/* A list like "10,20,30" of whole numbers in [0, hi], none twice, into out
+   (at most cap values); returns the count or -1 after a usage error. */
+int cli_parse_int_list(const char *flag, const char *text, int *out, int cap, long hi);
 int cli_parse_flip(const char *text, spkr_orientation *out);
 
-/* Loads an image file as gray levels 0..255 (RGB is converted to luma,
-   Rec. 601). Returns NULL with a message in err on failure. free() it. */
-float *cli_load_gray(const char *path, int *width, int *height, char *err, size_t err_size);
-
-/* An output file written as path.tmp (created exclusively: an existing
-   path.tmp is never overwritten) and renamed over path by cli_out_commit, so
-   a failed or interrupted write leaves nothing behind. Writes are checked;
-   the first failure sticks. Functions return 0, or -1 with errno set. */
-typedef struct cli_out {
-    FILE *f;
-    const char *path;
-    char tmp[4200];
-    int err;                    /* errno of the first failed write, 0 if none */
-} cli_out;
-int cli_out_open(cli_out *o, const char *path);
-int cli_out_write(cli_out *o, const void *data, size_t size);
-int cli_out_commit(cli_out *o); /* flush, close, rename; on failure the temporary is removed */
-void cli_out_abort(cli_out *o); /* close and remove the temporary */
-/* "PATH: cannot write: REASON" for a failed cli_out_* call (errno). */
-int cli_write_error(const char *path, int err);
-
-/* Writes an 8-bit PNG (1 or 3 channels) through cli_out. Returns 0, or -1
-   with errno set. */
-int cli_write_png_atomic(const char *path, const unsigned char *pixels, int width, int height, int channels);
-/* Expands one integer into a printf-style pattern with a single %d-like
-   conversion (frame_%05d.png); a pattern without one is used as it is. */
-int cli_format_path(char *out, size_t out_size, const char *pattern, int value);
-/* Nonzero when both paths name the same existing file (so an output would
-   replace an input the user gave). */
-int cli_same_file(const char *a, const char *b);
+/* --- output names ------------------------------------------------------------ */
+/* A pattern has exactly one conversion %d, %Nd or %0Nd (N of at most two
+   digits) and may have %% for a literal %; anything else with a % in it is
+   not a pattern (and is a plain name where one file is written). */
+int cli_pattern_valid(const char *pattern);
+/* The name of file `index` of a pattern (index >= 0, the pattern valid), or
+   the plain name itself (index < 0). 0, or -1 when it does not fit in size. */
+int cli_name(char *out, size_t size, const char *pattern, int64_t index);
 /* Nonzero when path ends with suffix, ignoring ASCII case. */
 int cli_has_suffix(const char *path, const char *suffix);
 
-/* Stream-format flags shared by the subcommands that read spike files:
-   -W, -H, --flip, --row-tags, --keep-whole-frames. If argv[*i] is one of them,
-   consumes it (and its value), sets *status on a bad value and returns 1. */
+/* The files a command reads and writes, checked before any work: an output
+   that is one of the inputs (the same file: the same path, a hard link or a
+   symbolic link to it), or two outputs that are the same file, are refused
+   with a usage error, and so is a name longer than CLI_PATH_MAX - 1. Outputs
+   are plain names (first < 0, count 1) or `count` numbered names of a pattern
+   (first, first + step, ...). At most CLI_MAX_RANGE_FILES + 300 names. */
+#define CLI_FILES_MAX 300
+typedef struct cli_files {
+    int inputs, outputs;
+    struct { const char *what, *path; } in[4];
+    struct { const char *flag, *pattern; int64_t first, step, count; } out[CLI_FILES_MAX];
+} cli_files;
+void cli_files_init(cli_files *f);
+void cli_files_input(cli_files *f, const char *what, const char *path); /* "-" (stdin) is skipped */
+void cli_files_output(cli_files *f, const char *flag, const char *pattern, int64_t first, int64_t step, int64_t count);
+int cli_files_check(const cli_files *f);
+
+/* --- checked output files ------------------------------------------------------
+   Every file a program writes goes through a cli_out. A regular file (new,
+   or replacing one) is written to a new temporary in the same directory,
+   `.spikerecon-<16 hex digits>.tmp`, created exclusively (never over an
+   existing file, never through a link); every write, the flush, fsync and
+   close are checked, and the temporaries of a run are renamed over their
+   names only by cli_finish when the whole command succeeded. On a failure
+   the temporaries are removed and every earlier file stays as it was.
+   `-` is stdout; a FIFO or a character device (/dev/null, a terminal, also
+   through a symbolic link such as /dev/stdout) is written in place, as it
+   is: never replaced. A symbolic link to a regular file writes that file
+   (atomically, in its own directory; the link stays); a link to nothing, a
+   directory, a block device or a socket is refused.
+   Each function prints "NAME: cannot write: REASON" at the first failure
+   and returns CLI_DATA; later calls on a failed output do nothing. */
+typedef struct cli_out {
+    char name[CLI_PATH_MAX];    /* as the user names it ("stdout" for -) */
+    int fd;                     /* -1 when closed */
+    int direct;                 /* written in place: stdout, a FIFO, a device */
+    int failed;
+    long entry;                 /* index in the run's list of outputs */
+    size_t used;                /* bytes in buf */
+    unsigned char buf[1 << 16];
+} cli_out;
+/* Opens output `index` of a pattern, or the plain name (index < 0; "-" is stdout). */
+int cli_out_open(cli_out *o, const char *pattern, int64_t index);
+int cli_out_write(cli_out *o, const void *data, size_t size);
+int cli_out_close(cli_out *o);  /* flush, fsync and close: the output is complete */
+/* The end of a command (main() calls it too): with status CLI_OK, every
+   output must be complete and stdout flushes cleanly, then the temporaries
+   are renamed over their names (in the order they were opened; should one
+   rename fail, the outputs renamed before it stay); otherwise every
+   temporary is removed. Returns the status (CLI_DATA after a failure). */
+int cli_finish(int status);
+
+/* The system calls of the output module, and the names of its temporaries
+   (random, never 0); a test build replaces them (tests/write_hook.c) to make
+   writes, fsync, close or rename fail, or to know the temporaries' names. */
+typedef struct cli_syscalls {
+    long (*write)(int fd, const void *data, size_t size);
+    int (*fsync)(int fd);
+    int (*close)(int fd);
+    int (*rename)(const char *from, const char *to);
+    uint64_t (*temp_id)(void);
+} cli_syscalls;
+extern cli_syscalls cli_sys;
+
+/* --- images (cli_image.c for the codecs) ---------------------------------------
+   Accepted: PNG (every colour type and bit depth, interlaced or not) and
+   binary PGM (P5) and PPM (P6) of maxval 1..65535. Every other format is
+   refused by name, before any decoding, and so is a declared size beyond
+   SPKR_MAX_DIMENSION per side or SPKR_MAX_PIXELS pixels. The file is read
+   with a bound: a PGM/PPM up to its header and pixels (more is ignored), a
+   PNG up to 2 x its raw pixel data + 16 MiB (more is refused). Truncated
+   files of either format are refused. */
+#define CLI_IMAGE_HEAD 4096     /* a PGM/PPM header must fit in the first 4096 bytes */
+typedef struct cli_image_info {
+    const char *format;         /* "PNG", "PGM", "PPM" */
+    int width, height;
+    size_t need;                /* PGM/PPM: header + pixels; PNG: 0 */
+    size_t max_bytes;           /* the largest file accepted */
+} cli_image_info;
+/* From the first bytes of a file (CLI_IMAGE_HEAD of them, or all when it is
+   shorter): its format and declared size, within the limits. 0, or -1 with
+   the reason in err. */
+int cli_image_probe(const unsigned char *head, size_t n, cli_image_info *info, char *err, size_t err_size);
+/* A whole image file in memory as gray levels in [0, 255] (RGB to Rec. 601
+   luma, alpha ignored); *used gets the bytes the image takes (any after
+   them are ignored). NULL with the reason in err; free() the result. */
+float *cli_image_decode(const unsigned char *data, size_t size, int *width, int *height, size_t *used, char *err,
+                        size_t err_size);
+/* An 8-bit PNG of 1 or 3 channels, encoded in memory (free() it); NULL when
+   out of memory. */
+unsigned char *cli_image_png(const unsigned char *pixels, int width, int height, int channels, size_t *size);
+
+/* Loads an image file (as above) as gray levels; NULL with "PATH: cannot read
+   image: REASON" in err. free() it. */
+float *cli_load_gray(const char *path, int *width, int *height, char *err, size_t err_size);
+/* Writes an 8-bit PNG (1 or 3 channels) to an open output and closes it. */
+int cli_write_png(cli_out *o, const unsigned char *pixels, int width, int height, int channels);
+
+/* --- spike streams -------------------------------------------------------------
+   Stream-format flags shared by the subcommands that read spike files:
+   -W, -H, --flip, --row-tags, --keep-whole-frames, --max-frames. If argv[*i]
+   is one of them, consumes it (and its value), sets *status on a bad value
+   and returns 1. */
 typedef struct cli_stream_options {
     spkr_format format;
     int keep_whole_frames;
+    int64_t max_frames;         /* frames read at most (CLI_DEFAULT_MAX_FRAMES) */
 } cli_stream_options;
 void cli_stream_options_default(cli_stream_options *o);
 int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status);
+extern const char cli_stream_flags_help[];
 
 /* A spike file read frame by frame in constant memory: a regular file (its
    size checked when opened, seeks to the first frame wanted) or any other
@@ -104,9 +207,12 @@ int cli_input_open(cli_input *in, const char *path, const cli_stream_options *o)
    into on_frame, read in chunks of at most one stored frame, until on_frame
    asks to stop or the data ends (in->ended). At the end of the data the size
    is checked: "no frames", "less than one frame", "not a whole number of
-   frames" (unless --keep-whole-frames) are data errors. Returns CLI_OK or the
-   status of the message printed (read errors, interruption). */
+   frames" (unless --keep-whole-frames) are data errors; so is a stream that
+   goes on past --max-frames frames (it is not read further). Returns CLI_OK or
+   the status of the message printed (read errors, interruption). */
 int cli_input_stream(cli_input *in, int64_t first, spkr_frame_fn on_frame, void *user);
+/* The data error of a stream longer than --max-frames. */
+int cli_input_too_long(const cli_input *in);
 void cli_input_close(cli_input *in);
 
 /* Reconstruction flags shared by `reconstruct` and `demo`: they fill an
@@ -116,8 +222,9 @@ void cli_recon_desc_default(spkr_recon_desc *d);
 int cli_parse_recon_option(int argc, char **argv, int *i, spkr_recon_desc *d, int *status);
 /* The reconstruction flags, for usage messages. */
 extern const char cli_recon_flags_help[];
-/* A recon desc refused by spkr_recon_init: a usage error for options that do
-   not fit together, else a data error naming `what`. */
+/* A recon desc refused by spkr_recon_init / spkr_recon_start_at: a usage
+   error for values beyond the library's bounds or that do not fit together,
+   else a data error naming `what`. */
 int cli_recon_error(const char *what, spkr_result r);
 
 #endif

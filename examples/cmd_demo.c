@@ -4,7 +4,6 @@
    rebuilds the middle poll. Ground truth and results go side by side into one
    PNG, with PSNR and SSIM of each printed. */
 #include "cli.h"
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -34,10 +33,12 @@ int cmd_demo(int argc, char **argv) {
     double psnr[DEMO_METHODS], ssim[DEMO_METHODS];
     spkr_result r = SPKR_OK;
     int i, m, status = CLI_OK, x, y, t, inited = 0, have_sim = 0;
+    static cli_out o;
     for (i = 0; i < argc; i++) {
         if (!strcmp(argv[i], "-o") && i + 1 < argc) out = argv[++i];
         else return cli_usage_error("usage: spikerecon demo [-o demo.png]");
     }
+    if ((status = cli_out_open(&o, out, -1)) != CLI_OK) return status; /* before the work: a bad directory fails now */
     scene = (float *)malloc((size_t)sw * sh * sizeof(float));
     gt = (float *)malloc(n * sizeof(float));
     rec = (float *)malloc(n * sizeof(float));
@@ -107,8 +108,8 @@ int cmd_demo(int argc, char **argv) {
     for (m = 0; m < DEMO_METHODS && status == CLI_OK; m++)
         if (!made[m]) status = cli_data_error("demo: %s: poll %d was never ready", methods[m].label, key);
         else printf("  %-16s PSNR %6.2f dB  SSIM %.4f\n", methods[m].label, psnr[m], ssim[m]);
-    if (status == CLI_OK && cli_write_png_atomic(out, sheet, DEMO_W * (DEMO_METHODS + 1), DEMO_H, 1) != 0)
-        status = cli_write_error(out, errno);
+    if (status == CLI_OK) status = cli_write_png(&o, sheet, DEMO_W * (DEMO_METHODS + 1), DEMO_H, 1);
+    if (status == CLI_OK) status = cli_finish(status); /* in place before it is announced */
     if (status == CLI_OK) printf("demo: wrote %s (left to right: ground truth, then the methods above)\n", out);
 done:
     for (m = 0; m < inited; m++) spkr_recon_free(&rc[m]);

@@ -6,14 +6,19 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define FLOW_USAGE "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"
+
 int cmd_flow(int argc, char **argv) {
     const char *in[2] = {NULL, NULL}, *out = NULL, *vis = NULL;
     float *a = NULL, *b = NULL, *u = NULL, *v = NULL;
-    uint8_t *rgb = NULL;
+    uint8_t *rgb = NULL, *flo = NULL;
     int wa = 0, ha = 0, wb = 0, hb = 0, i, nin = 0, status = CLI_OK;
     char err[512];
+    size_t flo_size = 0;
     spkr_flow_desc d;
     spkr_result r;
+    static cli_files files;
+    static cli_out fo, vo;
     memset(&d, 0, sizeof(d));
     for (i = 0; i < argc; i++) {
         if (!strcmp(argv[i], "-o") || !strcmp(argv[i], "--vis")) {
@@ -21,13 +26,20 @@ int cmd_flow(int argc, char **argv) {
             if (argv[i][1] == 'o') out = argv[++i];
             else vis = argv[++i];
         } else if (argv[i][0] == '-' && argv[i][1]) {
-            return cli_usage_error("flow: unknown option '%s' (usage: flow A.png B.png -o FLOW.flo [--vis FLOW.png])", argv[i]);
+            return cli_usage_error("flow: unknown option '%s' (usage: " FLOW_USAGE ")", argv[i]);
         } else {
             if (nin >= 2) return cli_usage_error("flow: more than two input images ('%s')", argv[i]);
             in[nin++] = argv[i];
         }
     }
-    if (nin != 2 || !out) return cli_usage_error("flow: usage: flow A.png B.png -o FLOW.flo [--vis FLOW.png]");
+    if (nin != 2 || !out) return cli_usage_error("flow: usage: " FLOW_USAGE);
+    /* nothing the user gave is replaced, and the two outputs are two files */
+    cli_files_init(&files);
+    cli_files_input(&files, "the first input image", in[0]);
+    cli_files_input(&files, "the second input image", in[1]);
+    cli_files_output(&files, "-o", out, -1, 0, 1);
+    if (vis) cli_files_output(&files, "--vis", vis, -1, 0, 1);
+    if ((status = cli_files_check(&files)) != CLI_OK) return status;
     a = cli_load_gray(in[0], &wa, &ha, err, sizeof(err));
     if (!a) return cli_data_error("%s", err);
     b = cli_load_gray(in[1], &wb, &hb, err, sizeof(err));
@@ -36,22 +48,29 @@ int cmd_flow(int argc, char **argv) {
         status = cli_data_error("%s is %dx%d but %s is %dx%d: the images must have the same size", in[0], wa, ha, in[1], wb, hb);
         goto done;
     }
+    /* both outputs before the work: a bad directory fails now */
+    if ((status = cli_out_open(&fo, out, -1)) != CLI_OK || (vis && (status = cli_out_open(&vo, vis, -1)) != CLI_OK)) goto done;
     u = (float *)malloc(sizeof(float) * (size_t)wa * (size_t)ha);
     v = (float *)malloc(sizeof(float) * (size_t)wa * (size_t)ha);
     if (!u || !v) { status = cli_data_error("%s: out of memory for a %dx%d flow", in[0], wa, ha); goto done; }
     r = spkr_flow(a, b, wa, ha, &d, u, v, NULL);
     if (r != SPKR_OK) { status = cli_data_error("%s, %s: flow failed: %s", in[0], in[1], spkr_result_string(r)); goto done; }
-    r = spkr_flo_save_file(out, u, v, wa, ha); /* via out.tmp, renamed: no half-written file */
-    if (r != SPKR_OK) { status = cli_data_error("%s: cannot write: %s", out, spkr_result_string(r)); goto done; }
+    /* the .flo encoded in memory, then written through the checked output */
+    if ((r = spkr_flo_size(wa, ha, &flo_size)) != SPKR_OK || !(flo = (uint8_t *)malloc(flo_size)) ||
+        (r = spkr_flo_encode(u, v, wa, ha, flo, flo_size)) != SPKR_OK) {
+        status = cli_data_error("%s: cannot encode the flow: %s", out, spkr_result_string(flo ? r : SPKR_ERROR_OUT_OF_MEMORY));
+        goto done;
+    }
+    if ((status = cli_out_write(&fo, flo, flo_size)) != CLI_OK || (status = cli_out_close(&fo)) != CLI_OK) goto done;
     if (vis) {
         rgb = (uint8_t *)malloc((size_t)3 * (size_t)wa * (size_t)ha);
-        if (!rgb || spkr_flow_to_rgb(u, v, wa, ha, 0, rgb) != SPKR_OK || cli_write_png_atomic(vis, rgb, wa, ha, 3) != 0) {
-            status = cli_data_error("%s: cannot write the flow picture", vis);
-            remove(out); /* a failed command leaves no output behind: not the .flo either */
+        if (!rgb || (r = spkr_flow_to_rgb(u, v, wa, ha, 0, rgb)) != SPKR_OK) {
+            status = cli_data_error("%s: cannot draw the flow picture: %s", vis, spkr_result_string(rgb ? r : SPKR_ERROR_OUT_OF_MEMORY));
             goto done;
         }
+        status = cli_write_png(&vo, rgb, wa, ha, 3);
     }
 done:
-    free(a); free(b); free(u); free(v); free(rgb);
-    return status;
+    free(a); free(b); free(u); free(v); free(rgb); free(flo);
+    return status; /* main() keeps both outputs, or neither (cli_finish) */
 }

@@ -1,6 +1,6 @@
 /* cmd_info.c - `spikerecon info FILE`: what a spike file holds. The file (or
    stdin, `-`) is read frame by frame into a census of per-pixel spike counts:
-   constant memory whatever its length. */
+   constant memory whatever its length, and at most --max-frames frames. */
 #define _POSIX_C_SOURCE 200809L
 #define _FILE_OFFSET_BITS 64
 #include "cli.h"
@@ -30,10 +30,17 @@ int cmd_info(int argc, char **argv) {
         if (path) return cli_usage_error("info: one FILE only ('%s' and '%s')", path, argv[i]);
         path = argv[i];
     }
-    if (!path)
-        return cli_usage_error("usage: spikerecon info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] "
-                               "[--keep-whole-frames]");
+    if (!path) {
+        cli_usage_error("usage: spikerecon info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] "
+                        "[--keep-whole-frames] [--max-frames N]");
+        fputs(cli_stream_flags_help, stderr);
+        return CLI_USAGE;
+    }
     if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;
+    if (in.regular && in.frames > so.max_frames) { /* known from its size: refused before reading */
+        cli_input_close(&in);
+        return cli_input_too_long(&in);
+    }
     memset(&sd, 0, sizeof(sd));
     sd.width = so.format.width;
     sd.height = so.format.height;
@@ -52,8 +59,7 @@ int cmd_info(int argc, char **argv) {
         printf("mean rate     %.4f spikes per poll\n", sum.mean_rate);
         printf("auto white    %.4f spikes per poll (99.5th percentile of pixel rates)\n", sum.white_rate);
         printf("hot pixels    %lld (fire at more than 95%% of polls)\n", (long long)sum.hot_pixels);
-        printf("dead pixels   %lld (no spike at all)\n", (long long)sum.dead_pixels);
-        if (fflush(stdout) != 0 || ferror(stdout)) status = cli_data_error("stdout: cannot write");
+        printf("dead pixels   %lld (no spike at all)\n", (long long)sum.dead_pixels); /* flushed and checked by cli_finish */
     }
     spkr_census_free(&census);
     cli_input_close(&in);

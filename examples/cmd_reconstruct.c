@@ -19,17 +19,17 @@
 typedef struct job {
     spkr_recon r;
     const cli_input *in;
-    const char *out;            /* PNG path or pattern, NAME.y4m, or "-" */
+    const char *out;            /* PNG name or pattern, NAME.y4m, or "-" */
+    int64_t out_index;          /* one PNG: the poll when out is a pattern, else -1 (a plain name) */
     int range;                  /* --from/--to (else --at) */
-    int y4m, to_stdout;
-    cli_out video;              /* -o NAME.y4m */
+    int y4m;                    /* one video: NAME.y4m or stdout */
+    cli_out file;               /* the video, or the PNG being written */
     const char *gt_path;
     float *gt, *recf;           /* ground truth, and the result as floats for PSNR / SSIM */
     uint8_t *gray;
     int64_t from, to, step, next;
-    int64_t written;            /* PNGs of the range written (polls from, from + step, ...) */
     int auto_rate;
-    int done, total;
+    int64_t done, total;
     double t0;
     int status;
 } job;
@@ -43,28 +43,13 @@ static void report_quality(job *j, int64_t t) {
 
 static int write_frame(job *j, int64_t t) {
     size_t n = (size_t)j->r.width * (size_t)j->r.height;
-    if (j->to_stdout) {
-        if (fwrite("FRAME\n", 1, 6, stdout) != 6 || fwrite(j->gray, 1, n, stdout) != n)
-            return cli_data_error("stdout: cannot write: %s", strerror(errno ? errno : EIO));
-        return CLI_OK;
-    }
+    int status;
     if (j->y4m) {
-        if (cli_out_write(&j->video, "FRAME\n", 6) != 0 || cli_out_write(&j->video, j->gray, n) != 0)
-            return cli_write_error(j->out, j->video.err);
-        return CLI_OK;
+        if ((status = cli_out_write(&j->file, "FRAME\n", 6)) != CLI_OK) return status;
+        return cli_out_write(&j->file, j->gray, n);
     }
-    {
-        char file[4096];
-        if (cli_format_path(file, sizeof(file), j->out, (int)t) != 0) return cli_usage_error("-o: bad pattern '%s'", j->out);
-        /* never replace what the user gave us to read */
-        if (cli_same_file(file, j->in->is_stdin ? NULL : j->in->name))
-            return cli_usage_error("-o: %s is the spike file being read; not replaced", file);
-        if (j->gt_path && cli_same_file(file, j->gt_path))
-            return cli_usage_error("-o: %s is the ground truth; not replaced", file);
-        if (cli_write_png_atomic(file, j->gray, j->r.width, j->r.height, 1) != 0) return cli_write_error(file, errno);
-        if (j->range) j->written++;
-    }
-    return CLI_OK;
+    if (j->range && (status = cli_out_open(&j->file, j->out, t)) != CLI_OK) return status; /* one opened before the work */
+    return cli_write_png(&j->file, j->gray, j->r.width, j->r.height, 1);
 }
 
 /* Makes every wanted poll whose frames are all in. Returns nonzero when the
@@ -92,8 +77,8 @@ static int make_ready(job *j) {
         j->done++;
         if (j->total > 1) {
             double dt = cli_seconds() - j->t0;
-            cli_progress("reconstruct: %d / %d frames (%s, %.1f frames/s)", j->done, j->total,
-                         spkr_method_name(j->r.desc.method), dt > 0 ? j->done / dt : 0.0);
+            cli_progress("reconstruct: %lld / %lld frames (%s, %.1f frames/s)", (long long)j->done, (long long)j->total,
+                         spkr_method_name(j->r.desc.method), dt > 0 ? (double)j->done / dt : 0.0);
         }
         j->next += j->step;
     }
@@ -123,11 +108,15 @@ static int cancel_on_signal(void *user, int done, int total) {
 
 static int usage(void) {
     cli_usage_error("usage: spikerecon reconstruct FILE|- [-W 400 -H 250 --flip vertical|none|rot180 --row-tags BITS "
-                    "--keep-whole-frames]\n"
+                    "--keep-whole-frames --max-frames N]\n"
                     "         --at T -o OUT.png|OUT.y4m|- [--gt TRUTH.png]\n"
                     "       | --from A --to B [--step S] -o frame_%%05d.png|OUT.y4m|- [--fps N]");
+    fputs(cli_stream_flags_help, stderr);
     fputs(cli_recon_flags_help, stderr);
-    fputs("  --fps N           frame rate written in a .y4m header (25)\n", stderr);
+    fputs("  --at, --from, --to 0..2147483647 (below --max-frames), --step 1..2147483647\n"
+          "  -o frame_%05d.png  a range of at most 1000000 PNG files: one %d, %Nd or %0Nd (N: two digits at most),\n"
+          "                     %% for a literal %; one frame takes a pattern too, or any plain name\n"
+          "  --fps N           frame rate written in a .y4m header, 1..1000000 (25)\n", stderr);
     return CLI_USAGE;
 }
 
@@ -135,7 +124,8 @@ int cmd_reconstruct(int argc, char **argv) {
     cli_stream_options so;
     spkr_recon_desc rd;
     cli_input in;
-    job j;
+    static job j;
+    static cli_files files;
     const char *path = NULL;
     int i, status = CLI_OK, at = -1, from = -1, to = -1, step = 1, fps = 25, have_recon = 0;
     int64_t first;
@@ -154,10 +144,10 @@ int cmd_reconstruct(int argc, char **argv) {
         if ((!strcmp(a, "-o") || !strcmp(a, "--gt")) && !val) return cli_usage_error("%s needs a value", a);
         if (!strcmp(a, "-o")) j.out = val;
         else if (!strcmp(a, "--gt")) j.gt_path = val;
-        else if (!strcmp(a, "--at")) ok = cli_parse_int(a, val, 0, 2147483647L, &at);
-        else if (!strcmp(a, "--from")) ok = cli_parse_int(a, val, 0, 2147483647L, &from);
-        else if (!strcmp(a, "--to")) ok = cli_parse_int(a, val, 0, 2147483647L, &to);
-        else if (!strcmp(a, "--step")) ok = cli_parse_int(a, val, 1, 2147483647L, &step);
+        else if (!strcmp(a, "--at")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &at);
+        else if (!strcmp(a, "--from")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &from);
+        else if (!strcmp(a, "--to")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &to);
+        else if (!strcmp(a, "--step")) ok = cli_parse_int(a, val, 1, CLI_MAX_POLL, &step);
         else if (!strcmp(a, "--fps")) ok = cli_parse_int(a, val, 1, 1000000, &fps);
         else if (a[0] == '-' && a[1]) return cli_usage_error("reconstruct: unknown option '%s'", a);
         else {
@@ -172,27 +162,31 @@ int cmd_reconstruct(int argc, char **argv) {
     j.range = at < 0;
     if (at >= 0) from = to = at;
     if (from > to) return cli_usage_error("reconstruct: --from %d is after --to %d", from, to);
-    j.to_stdout = !strcmp(j.out, "-");
-    j.y4m = j.to_stdout || cli_has_suffix(j.out, ".y4m");
-    if (j.range && !j.y4m) {
-        char probe[4096];
-        if (cli_format_path(probe, sizeof(probe), j.out, from) != 0 || !strchr(j.out, '%'))
-            return cli_usage_error("-o: a range needs a pattern with one %%d, like frame_%%05d.png ('%s')", j.out);
-    }
+    if (to >= so.max_frames)
+        return cli_usage_error("reconstruct: poll %d is not below --max-frames %lld (the frames of a stream read at most)", to,
+                               (long long)so.max_frames);
+    j.y4m = !strcmp(j.out, "-") || cli_has_suffix(j.out, ".y4m");
+    j.total = (to - from) / step + 1;
+    if (j.range && !j.y4m && !cli_pattern_valid(j.out))
+        return cli_usage_error("-o: a range needs a pattern with one %%d, like frame_%%05d.png ('%s')", j.out);
+    if (j.range && !j.y4m && j.total > CLI_MAX_RANGE_FILES)
+        return cli_usage_error("-o: a range writes at most %ld PNG files; --from %d --to %d --step %d makes %lld (write a .y4m "
+                               "video, or a larger --step)", CLI_MAX_RANGE_FILES, from, to, step, (long long)j.total);
     if (j.gt_path && j.range) return cli_usage_error("--gt compares one frame: use it with --at");
-    if (j.gt_path && j.to_stdout) return cli_usage_error("--gt prints to stdout: it cannot be used with -o - (the video goes there)");
-    if (!j.to_stdout && (j.y4m || !j.range)) { /* one output file: never one the user gave us to read */
-        char file[4096];
-        if (j.y4m) snprintf(file, sizeof(file), "%s", j.out);
-        else if (cli_format_path(file, sizeof(file), j.out, from) != 0) return cli_usage_error("-o: bad pattern '%s'", j.out);
-        if (cli_same_file(file, path)) return cli_usage_error("-o: %s is the spike file being read; not replaced", file);
-        if (j.gt_path && cli_same_file(file, j.gt_path)) return cli_usage_error("-o: %s is the ground truth; not replaced", file);
-    }
+    if (j.gt_path && !strcmp(j.out, "-"))
+        return cli_usage_error("--gt prints to stdout: it cannot be used with -o - (the video goes there)");
+    j.out_index = !j.y4m && cli_pattern_valid(j.out) ? from : -1; /* one PNG: a pattern is expanded, any other name kept */
+    /* nothing the user gave is replaced: checked for every name before any work */
+    cli_files_init(&files);
+    cli_files_input(&files, "the spike file being read", path);
+    cli_files_input(&files, "the ground truth", j.gt_path);
+    if (j.range && !j.y4m) cli_files_output(&files, "-o", j.out, from, step, j.total);
+    else cli_files_output(&files, "-o", j.out, j.out_index, 0, 1);
+    if ((status = cli_files_check(&files)) != CLI_OK) return status;
     j.from = from;
     j.to = to;
     j.step = step;
     j.next = from;
-    j.total = (to - from) / step + 1;
     j.auto_rate = rd.white_rate == 0.0f;
 
     /* the input: for a regular file, its size and the polls wanted are checked before any output */
@@ -225,15 +219,14 @@ int cmd_reconstruct(int argc, char **argv) {
     first = from - j.r.history > 0 ? from - j.r.history : 0; /* the first frame poll `from` reads */
     if ((rr = spkr_recon_start_at(&j.r, first)) != SPKR_OK) { status = cli_recon_error("reconstruct", rr); goto done; }
 
+    /* the outputs that are known already are opened before the work: a bad directory fails now */
+    if (j.y4m || !j.range) {
+        if ((status = cli_out_open(&j.file, j.out, j.out_index)) != CLI_OK) goto done;
+    }
     if (j.y4m) {
         char head[128];
         int len = snprintf(head, sizeof(head), "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 Cmono\n", so.format.width, so.format.height, fps);
-        if (j.to_stdout) {
-            if (fwrite(head, 1, (size_t)len, stdout) != (size_t)len) { status = cli_data_error("stdout: cannot write: %s", strerror(errno)); goto done; }
-        } else if (cli_out_open(&j.video, j.out) != 0 || cli_out_write(&j.video, head, (size_t)len) != 0) {
-            status = cli_write_error(j.out, j.video.f ? j.video.err : errno);
-            goto done;
-        }
+        if ((status = cli_out_write(&j.file, head, (size_t)len)) != CLI_OK) goto done;
     }
 
     j.t0 = cli_seconds();
@@ -246,24 +239,14 @@ int cmd_reconstruct(int argc, char **argv) {
         if (status == CLI_OK && j.next <= j.to) /* cannot happen: finish makes every poll of the stream ready */
             status = cli_data_error("%s: poll %lld could not be reconstructed", in.name, (long long)j.next);
     }
-    if (status == CLI_OK && j.to_stdout && (fflush(stdout) != 0 || ferror(stdout)))
-        status = cli_data_error("stdout: cannot write: %s", strerror(errno ? errno : EIO));
-    if (status == CLI_OK && j.y4m && !j.to_stdout && cli_out_commit(&j.video) != 0) status = cli_write_error(j.out, errno);
+    if (status == CLI_OK && j.y4m) status = cli_out_close(&j.file);
 
 done:
     cli_progress_end();
-    if (status != CLI_OK) { /* leave nothing behind: the video's temporary, the frames of the range */
-        int64_t u;
-        if (j.y4m && !j.to_stdout) cli_out_abort(&j.video);
-        for (u = 0; u < j.written; u++) {
-            char file[4096];
-            if (cli_format_path(file, sizeof(file), j.out, (int)(j.from + u * j.step)) == 0) remove(file);
-        }
-    }
     if (have_recon) spkr_recon_free(&j.r);
     cli_input_close(&in);
     free(j.gt);
     free(j.recf);
     free(j.gray);
-    return status;
+    return status; /* main() keeps the outputs, or removes them all (cli_finish) */
 }

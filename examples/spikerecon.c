@@ -1,5 +1,8 @@
 /* spikerecon.c - the `spikerecon` command-line tool: one subcommand a job.
-   Run `spikerecon help` for the list; each subcommand lives in cmd_<name>.c. */
+   Run `spikerecon help` for the list; each subcommand lives in cmd_<name>.c,
+   what they share in cli.c and cli_image.c. This file also holds the one
+   copy of the spikerecon implementation the tool links. */
+#define SPIKERECON_IMPLEMENTATION
 #include "cli.h"
 #include <stdio.h>
 #include <string.h>
@@ -13,7 +16,8 @@ int cmd_demo(int argc, char **argv);
 typedef struct command { const char *name; int (*run)(int argc, char **argv); const char *usage; } command;
 
 static const command commands[] = {
-    {"info", cmd_info, "info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] [--keep-whole-frames]"},
+    {"info", cmd_info, "info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] [--keep-whole-frames]\n"
+     "              [--max-frames N]"},
     {"simulate", cmd_simulate, "simulate IMAGE -o OUT.dat [--frames N --vx --vy --rot --zoom --rate --photons --dark --seed --gt-at LIST --gt-prefix P]"},
     {"reconstruct", cmd_reconstruct, "reconstruct FILE|- [--method mahtf|stf|ltf|tfi|tfp] [--preset P] [--window L] [--rate R] [--workers N]\n"
      "              --at T -o OUT.png|OUT.y4m|- [--gt TRUTH.png]  (or --from A --to B [--step S] -o frame_%05d.png|OUT.y4m|- [--fps N])\n"
@@ -27,19 +31,30 @@ static void usage(FILE *f) {
     fprintf(f, "spikerecon %s - spike camera reconstruction\nusage:\n", spkr_version());
     for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++) fprintf(f, "  spikerecon %s\n", commands[i].usage);
     fprintf(f, "FILE - reads the spike stream from stdin; -o - writes a y4m video to stdout\n");
-    fprintf(f, "exit status: 0 success, 1 bad usage, 2 bad input data\n");
+    fprintf(f, "limits, checked before any work:\n"
+               "  -W, -H 1..16384 with W*H at most 67108864; --row-tags 0..4096; a stream is read for at most\n"
+               "    --max-frames frames (1..2147483647, default 16777216)\n"
+               "  --at, --from, --to 0..2147483647, --step 1..2147483647; a range writes at most 1000000 PNG files;\n"
+               "    a pattern has one %%d, %%Nd or %%0Nd (N: two digits at most), %%%% for a literal %%\n"
+               "  simulate: --frames 1..2147483647, --gt-at at most 256 polls below --frames, none twice,\n"
+               "    --seed 0..18446744073709551615\n"
+               "  images: PNG, binary PGM (P5) and PPM (P6) only, at most 16384 per side and 67108864 pixels;\n"
+               "    a PNG file at most twice its raw pixel data + 16 MiB\n"
+               "outputs: written to a temporary beside the file and renamed when the command succeeded; a FIFO or\n"
+               "  a device (/dev/null, /dev/stdout) is written in place, never replaced\n");
+    fprintf(f, "exit status: 0 success, 1 bad usage, 2 bad input data or a failed write\n");
 }
 
 int main(int argc, char **argv) {
     size_t i;
     if (argc < 2) { usage(stderr); return CLI_USAGE; }
-    if (!strcmp(argv[1], "help") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) { usage(stdout); return CLI_OK; }
-    if (!strcmp(argv[1], "--version")) { printf("spikerecon %s\n", spkr_version()); return CLI_OK; }
+    if (!strcmp(argv[1], "help") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) { usage(stdout); return cli_finish(CLI_OK); }
+    if (!strcmp(argv[1], "--version")) { printf("spikerecon %s\n", spkr_version()); return cli_finish(CLI_OK); }
     for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++)
         if (!strcmp(argv[1], commands[i].name)) {
             int status;
             cli_catch_signals(); /* a command stopped by a signal removes what it wrote, then dies of it */
-            status = commands[i].run(argc - 2, argv + 2);
+            status = cli_finish(commands[i].run(argc - 2, argv + 2)); /* its outputs, kept or removed */
             cli_reraise();
             return status;
         }

@@ -13,8 +13,9 @@ for h in "$@"; do
   mkdir -p build/fuzz/corpus-$h
   log=build/fuzz/long-$h-$(date +%H%M%S).log
   len=4096; [ "$h" = recon ] && len=600 # recon inputs are at most 524 bytes
+  dict=fuzz/spkr.dict; [ -f "fuzz/$h.dict" ] && dict=fuzz/$h.dict # a harness's own dictionary (image)
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  nice -n 10 build/fuzz/fuzz_$h -runs="$runs" -max_len=$len -dict=fuzz/spkr.dict \
+  nice -n 10 build/fuzz/fuzz_$h -runs="$runs" -max_len=$len -dict=$dict \
     -artifact_prefix=build/fuzz/$h- -print_final_stats=1 build/fuzz/corpus-$h fuzz/corpus/$h >"$log" 2>&1
   rc=$?
   execs=$(grep 'stat::number_of_executed_units' "$log" | tail -1 | awk '{print $2}')

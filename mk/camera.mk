@@ -2,16 +2,19 @@
 #   make camera-check   the header with SPIKERECON_WITH_HIDAPI as C99 and C++ (-Werror),
 #                       examples/camera_capture linked with -lhidapi-hidraw, and a
 #                       run of it without a device (must fail cleanly, status 2)
-#                       and on a raw capture file (--file)
+#                       and on a raw capture file (--file); its outputs under a file size
+#                       limit (tests/camera_write_test.sh)
 #   make camera-capture build/camera_capture only
 HIDAPI_CFLAGS ?= -I/usr/include/hidapi
 HIDAPI_LIBS   ?= -lhidapi-hidraw
 
 .PHONY: camera-check camera-capture
 
-$(BUILD)/camera_capture: examples/camera_capture.c $(HDR)
+# it writes through the tool's checked output files (examples/cli.c)
+$(BUILD)/camera_capture: examples/camera_capture.c examples/cli.c examples/cli_image.c examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 	@mkdir -p $(BUILD)
-	$(CC) $(WARN) -Werror -DSPIKERECON_WITH_HIDAPI $(HIDAPI_CFLAGS) $< -o $@ $(HIDAPI_LIBS) $(LDLIBS)
+	$(CC) $(WARN) -Werror -DSPIKERECON_WITH_HIDAPI $(HIDAPI_CFLAGS) $(STB_INC) $< examples/cli.c examples/cli_image.c \
+	  $(BUILD)/stb_impl.o -o $@ $(HIDAPI_LIBS) $(LDLIBS)
 
 camera-capture: $(BUILD)/camera_capture
 
@@ -40,4 +43,5 @@ camera-check: $(BUILD)/camera_capture $(BUILD)/camera_rawgen
 	@status=0; $(BUILD)/camera_capture --file $(BUILD)/camera_raw60.bin 61 - --live $(BUILD)/camera_short.y4m || status=$$?; \
 	  if [ $$status -ne 2 ] || [ -e $(BUILD)/camera_short.y4m ] || [ -e $(BUILD)/camera_short.y4m.tmp ]; then \
 	    echo "a short capture must fail (status $$status, want 2) and leave no video"; exit 1; fi
+	sh tests/camera_write_test.sh $(BUILD)
 	@echo "camera-check: ok"

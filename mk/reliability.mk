@@ -6,7 +6,7 @@
 #   make sanitize              the test runner and CLI tests under ASan/UBSan
 #   make valgrind              memcheck of build/spikerecon: info, simulate, reconstruct (files and stdin)
 
-FUZZ_HARNESSES    = decode push rowtag recon flo framer
+FUZZ_HARNESSES    = decode push rowtag recon flo framer image
 FUZZ_CC          ?= clang
 FUZZ_SECONDS     ?= 60
 FUZZ_SMOKE_SECONDS ?= 20
@@ -24,6 +24,9 @@ FUZZ_DEPS         = fuzz/fuzz_common.h $(HDR)
 # take 60% of the time; its inputs are at most 524 bytes.
 FUZZ_EXTRA_recon  = -fno-sanitize-coverage=trace-cmp
 FUZZ_LEN_recon    = 600
+# image: the tool's image code with stb_image (PNG only, as the tool builds it)
+FUZZ_EXTRA_image  = $(STB_INC)
+REPLAY_EXTRA_image = $(STB_INC)
 SAN_ENV           = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 VALGRIND         ?= valgrind
 VALGRIND_FLAGS    = --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q
@@ -36,6 +39,8 @@ $(BUILD)/fuzz/fuzz_%: fuzz/fuzz_%.c $(FUZZ_DEPS)
 	@mkdir -p $(BUILD)/fuzz
 	$(FUZZ_CC) $(WARN) -ffp-contract=off $(FUZZ_FLAGS) $(FUZZ_EXTRA_$*) $< -o $@ $(LDLIBS)
 
+$(BUILD)/fuzz/fuzz_image $(BUILD)/replay_image: examples/cli_image.c examples/cli.h examples/stb_impl.c $(BUILD)/.deps
+
 fuzz-build: $(addprefix $(BUILD)/fuzz/fuzz_,$(FUZZ_HARNESSES))
 
 # One process at a time (niced); new inputs go to build/fuzz/corpus-<harness>, the
@@ -46,8 +51,9 @@ fuzz: fuzz-build
 	  mkdir -p $(BUILD)/fuzz/corpus-$$h; \
 	  echo "fuzz: $$h for $(FUZZ_SECONDS) s"; \
 	  len=$(FUZZ_MAX_LEN); [ $$h = recon ] && len=$(FUZZ_LEN_recon); \
+	  dict=fuzz/spkr.dict; [ -f fuzz/$$h.dict ] && dict=fuzz/$$h.dict; \
 	  $(SAN_ENV) $(FUZZ_NICE) $(BUILD)/fuzz/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -max_len=$$len \
-	    -dict=fuzz/spkr.dict -artifact_prefix=$(BUILD)/fuzz/$$h- -print_final_stats=1 $(FUZZ_ARGS) \
+	    -dict=$$dict -artifact_prefix=$(BUILD)/fuzz/$$h- -print_final_stats=1 $(FUZZ_ARGS) \
 	    $(BUILD)/fuzz/corpus-$$h fuzz/corpus/$$h 2>&1 | tee $(BUILD)/fuzz/$$h.log | grep -E '^(#[0-9]+.*DONE|stat::number_of_executed_units|==[0-9]+==ERROR|SUMMARY)' || true; \
 	  if grep -qE '^==[0-9]+==ERROR|check failed|runtime error|deadly signal|Test unit written' $(BUILD)/fuzz/$$h.log; then \
 	    echo "fuzz: $$h found a problem, see $(BUILD)/fuzz/$$h.log"; exit 1; fi; \
@@ -60,7 +66,7 @@ fuzz-smoke:
 # --- replay mains: gcc (any C compiler), no libFuzzer -----------------------
 $(BUILD)/replay_%: fuzz/fuzz_%.c fuzz/replay_main.c $(FUZZ_DEPS)
 	@mkdir -p $(BUILD)
-	$(CC) $(ALL_CFLAGS) -DSPKR_DEBUG $(FUZZ_SAN_FLAGS) fuzz/replay_main.c $< -o $@ $(LDLIBS)
+	$(CC) $(ALL_CFLAGS) -DSPKR_DEBUG $(FUZZ_SAN_FLAGS) $(REPLAY_EXTRA_$*) fuzz/replay_main.c $< -o $@ $(LDLIBS)
 
 fuzz-replay: $(addprefix $(BUILD)/replay_,$(FUZZ_HARNESSES))
 	@set -e; for h in $(FUZZ_HARNESSES); do \
@@ -82,13 +88,14 @@ sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon
 	$(SAN_ENV) sh tests/cli_test.sh $(SAN_BUILD)/spikerecon
 
 # --- valgrind memcheck of the command-line tool ----------------------------
-# A 16x16 gray gradient as a binary PGM (stb_image reads PNM), simulated for
+# A 16x16 gray gradient as a binary PGM (the tool's own reader), simulated for
 # 60 polls, then described and reconstructed (TFI, TFP, multi-cycle TFI with a
 # ground truth, a range, MAHTF one poll and a range; a MAHTF range through
 # stdin with two workers, a y4m video to a file and to stdout, info through
 # stdin); flow between two reconstructions; a noisy moving simulation with
-# ground truth; and six error paths (two through stdin: a truncated stream
-# and a video past the end), which must exit 2 without a valgrind error or leak.
+# ground truth; and error paths (two through stdin: a truncated stream and a
+# video past the end; truncated images; a stream past --max-frames; an output
+# over an input), which must exit 2 (1) without a valgrind error or leak.
 VG_DIR = $(BUILD)/valgrind
 valgrind: $(BUILD)/spikerecon
 	@mkdir -p $(VG_DIR)
@@ -117,5 +124,15 @@ valgrind: $(BUILD)/spikerecon
 	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon reconstruct $(VG_DIR)/s.dat -W 16 -H 16 --at 5 -o $(VG_DIR)/no/x.png; test $$? -eq 2
 	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon simulate $(VG_DIR)/scene.pgm -o $(VG_DIR)/no/s.dat --gt-at 1,2 --gt-prefix $(VG_DIR)/gt2_; test $$? -eq 2
 	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon simulate $(VG_DIR)/missing.pgm -o $(VG_DIR)/m.dat; test $$? -eq 2
-	test -z "$$(ls $(VG_DIR) | grep -E '^(c[0-9]+\.png|e\.y4m|.*\.tmp)$$')" || { echo "valgrind: a failed run left files behind"; exit 1; }
+	@# hostile images (issue 11): a truncated PGM and PNG, refused without reading past them; a PPM read
+	head -c 200 $(VG_DIR)/scene.pgm > $(VG_DIR)/cut.pgm
+	head -c 60 $(VG_DIR)/tfi.png > $(VG_DIR)/cut.png
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon simulate $(VG_DIR)/cut.pgm -o $(VG_DIR)/t.dat; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon flow $(VG_DIR)/tfi.png $(VG_DIR)/cut.png -o $(VG_DIR)/t.flo; test $$? -eq 2
+	{ printf 'P6\n16 16\n255\n'; head -c 768 $(VG_DIR)/s.dat; } > $(VG_DIR)/rgb.ppm
+	$(VALGRIND) $(VALGRIND_FLAGS) $(BUILD)/spikerecon simulate $(VG_DIR)/rgb.ppm -o $(VG_DIR)/rgb.dat --frames 5 --gt-at 2 --gt-prefix $(VG_DIR)/rgb_
+	@# a stream past --max-frames; an output that is an input (refused before any work)
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon info /dev/zero -W 8 -H 1 --max-frames 1000; test $$? -eq 2
+	$(VALGRIND) $(VALGRIND_FLAGS_ERR) $(BUILD)/spikerecon flow $(VG_DIR)/tfi.png $(VG_DIR)/tfp.png -o $(VG_DIR)/tfi.png; test $$? -eq 1
+	test -z "$$(ls -A $(VG_DIR) | grep -E '^(c[0-9]+\.png|e\.y4m|t\.dat|t\.flo|.*\.tmp)$$')" || { echo "valgrind: a failed run left files behind"; exit 1; }
 	@echo "valgrind: no errors, no leaks"

@@ -39,6 +39,6 @@ if [ "$tag" != "202021.25" ] || [ "$size" != "48 32" ] || [ "$bytes" -ne $((12 +
     echo "FAIL cli flow: bad .flo (tag '$tag', size '$size', $bytes bytes, mean u '$meanu')"; fail=1
 fi
 [ -s "$dir/x.png" ] || { echo "FAIL cli flow: no --vis picture"; fail=1; }
-ls "$dir" | grep -q '\.tmp$' && { echo "FAIL cli flow: temporary file left behind"; fail=1; }
+ls -A "$dir" | grep -q '\.tmp$' && { echo "FAIL cli flow: temporary file left behind"; fail=1; }
 [ $fail = 0 ] && echo "cli flow: all checks passed"
 exit $fail

@@ -30,7 +30,7 @@ check "demo png exists" test -s "$T/demo.png"
 expect 0 "wrote" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 160 --frames 60 --vx 0.5 --seed 3 -o "$T/s.dat" --gt-at 10,30 --gt-prefix "$T/gt_"
 check "simulate: 60 frames of 400x160" test "$(size "$T/s.dat")" -eq $((60 * 400 * 160 / 8))
 check "simulate: ground truth written" test -s "$T/gt_30.png"
-check "simulate: no temporary files" test -z "$(ls "$T" | grep '\.tmp$')"
+check "simulate: no temporary files" test -z "$(ls -A "$T" | grep '\.tmp$')"
 expect 0 "60 frames" -- "$TOOL" info "$T/s.dat" -W 400 -H 160
 expect 0 "hot pixels" -- "$TOOL" info "$T/s.dat" -W 400 -H 160
 "$TOOL" info "$T/s.dat" -W 400 -H 160 | sed 1d >"$T/info_file"
@@ -145,11 +145,11 @@ check "y4m: one frame, --fps in the header" test "$(head -n 1 "$T/one.y4m")" = "
     "$(size "$T/one.y4m")" -eq $((HDR + 6 + 400 * 160))
 # a failing video leaves no file, and an earlier file of that name untouched
 expect 2 "beyond the last poll 59" -- sh -c "cat '$T/s.dat' | '$TOOL' reconstruct - -W 400 -H 160 --method tfp --from 40 --to 70 -o '$T/bad.y4m'"
-check "y4m: a failed run through stdin leaves no file" test ! -e "$T/bad.y4m" -a ! -e "$T/bad.y4m.tmp"
+check "y4m: a failed run through stdin leaves no file" test ! -e "$T/bad.y4m" -a -z "$(ls -A "$T" | grep '\.tmp$')"
 echo "an older video" >"$T/old.y4m"
 expect 2 "beyond the last poll 59" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 40 --to 70 -o "$T/old.y4m"
 expect 2 "beyond the last poll 59" -- sh -c "cat '$T/s.dat' | '$TOOL' reconstruct - -W 400 -H 160 --method tfp --from 40 --to 70 -o '$T/old.y4m'"
-check "y4m: a failed run leaves the older file as it was" test "$(cat "$T/old.y4m")" = "an older video" -a ! -e "$T/old.y4m.tmp"
+check "y4m: a failed run leaves the older file as it was" test "$(cat "$T/old.y4m")" = "an older video" -a -z "$(ls -A "$T" | grep '\.tmp$')"
 expect 1 "cannot be used with -o -" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 30 -o - --gt "$T/gt_30.png"
 check "y4m: nothing on stdout after a refused -o -" test ! -s "$T/out"
 
@@ -160,7 +160,7 @@ if [ -x "$MINIMAL" ]; then
     expect 0 "poll 25 written" -- "$MINIMAL" "$T/pku.dat" 25 "$T/m.pgm"
     check "minimal: a 400x250 PGM" test "$(size "$T/m.pgm")" -eq $((100000 + 15))
     expect 2 "out of range" -- "$MINIMAL" "$T/pku.dat" 50 "$T/m2.pgm"
-    check "minimal: no PGM after a failure" test ! -e "$T/m2.pgm" -a ! -e "$T/m2.pgm.tmp"
+    check "minimal: no PGM after a failure" test ! -e "$T/m2.pgm" -a -z "$(ls -A "$T" | grep '\.tmp$')"
     expect 0 "poll 25 written" -- "$MINIMAL" "$T/pku.dat" 25 "$T/m3.pgm" mahtf
     expect 1 "usage: minimal FILE.dat POLL OUT.pgm" -- "$MINIMAL" "$T/pku.dat"
     expect 1 "usage: minimal FILE.dat POLL OUT.pgm" -- "$MINIMAL" "$T/pku.dat" 25 "$T/m4.pgm" magic
@@ -195,8 +195,8 @@ expect 1 "is the input image" -- "$TOOL" simulate "$T/demo.png" -o "$T/demo.png"
 check "inputs untouched" same "$T/s.dat" "$T/keep.dat"
 check "demo.png untouched" test "$(size "$T/demo.png")" -gt 10000
 echo "mine" >"$T/mine.png.tmp"
-expect 2 "mine.png.tmp exists" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 5 -o "$T/mine.png"
-check "a file of the user's named like a temporary is kept" test "$(cat "$T/mine.png.tmp")" = "mine" -a ! -e "$T/mine.png"
+expect 0 "" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 5 -o "$T/mine.png"
+check "a file of the user's named NAME.tmp is left alone" test "$(cat "$T/mine.png.tmp")" = "mine" -a -s "$T/mine.png"
 rm -f "$T/mine.png.tmp"
 
 # bad data: exit 2, naming the file
@@ -221,7 +221,7 @@ expect 2 "cannot read image" -- "$TOOL" simulate "$T/s.dat" -o "$T/y.dat"
 expect 2 "cannot write" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 5 -o "$T/no/such/dir/z.png"
 expect 2 "cannot write" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 5 -o "$T/no/such/dir/z.y4m"
 expect 2 "cannot write" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 160 --frames 5 -o "$T/no/such/dir/y.dat"
-expect 2 "cannot write ground truth" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 160 --frames 5 -o "$T/y.dat" --gt-at 1 --gt-prefix "$T/no/dir/g"
+expect 2 "g1.png: cannot write: No such file or directory" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 160 --frames 5 -o "$T/y.dat" --gt-at 1 --gt-prefix "$T/no/dir/g"
 expect 2 "ground truth is" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 5 -o "$T/z.png" --gt "$T/demo.png"
 check "no output after data errors" test ! -e "$T/z.png" -a ! -e "$T/y.dat"
 check "no temporary files left" test -z "$(find "$T" -name '*.tmp')"
