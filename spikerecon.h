@@ -131,6 +131,7 @@ typedef enum spkr_result {
     SPKR_ERROR_OUT_OF_RANGE,     /* a poll outside the stream, or whose frames are gone */
     SPKR_ERROR_CANCELLED,        /* a progress callback asked to stop */
     SPKR_ERROR_NOT_READY,        /* a poll whose frames have not all arrived yet */
+    SPKR_ERROR_FILE_EXISTS,      /* an output file already exists (it is left alone) */
     SPKR_RESULT_COUNT
 } spkr_result;
 
@@ -272,9 +273,11 @@ SPKRDEF void spkr_decoder_free(spkr_decoder *d);
 /* Writing: the exact inverse of decoding with the same format. */
 /* One upright packed frame (ceil(W*H/8) bytes) into `stored`
    (spkr_format_frame_bytes bytes); no zero fields in format other than
-   orientation 0 (= vertical flip) and row_tag_bits 0 are filled in here. */
+   orientation 0 (= vertical flip) and row_tag_bits 0 are filled in here:
+   width and height 0 are the PKU 400x250 as everywhere. */
 SPKRDEF spkr_result spkr_encode_frame(const spkr_format *format, const uint8_t *upright, void *stored);
-/* Frames [first, first+count) of s; count < 0 means to the end. */
+/* Frames [first, first+count) of s (count < 0 or past the end: to the end);
+   format must not be NULL, and its width and height 0 mean the stream's. */
 typedef size_t (*spkr_write_fn)(void *user, const void *data, size_t size); /* returns bytes written */
 SPKRDEF spkr_result spkr_encoded_size(const spkr_stream *s, const spkr_format *format, int first, int count, size_t *size);
 /* Writes into buf of capacity bytes (use spkr_encoded_size first). */
@@ -286,8 +289,9 @@ SPKRDEF spkr_result spkr_encode_callback(const spkr_stream *s, const spkr_format
 #ifndef SPKR_NO_STDIO
 SPKRDEF spkr_result spkr_decode_file(const char *path, const spkr_decode_desc *desc, spkr_stream *out,
                                      spkr_decode_info *info);
-/* Writes to path.tmp and renames it over path, so a failed write leaves no
-   half-written file; SPKR_ERROR_IO if path.tmp already exists (it is left alone). */
+/* Creates the file path (SPKR_ERROR_FILE_EXISTS if anything exists there: a
+   file, a link, a device; it is left alone). On a failed write the partial
+   file is removed and SPKR_ERROR_IO returned. */
 SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, const spkr_format *format,
                                      int first, int count);
 #endif
@@ -296,7 +300,9 @@ SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, con
 /* 3. Simulator: integrate-and-fire sensor over a moving scene               */
 /* ======================================================================== */
 
-/* A gray image, gray levels 0..255, row-major, upright. */
+/* A gray image, gray levels 0..255, row-major, upright. Every pixel must be
+   finite (spkr_sim_init refuses others); the light seen is clamped to 0..255
+   (a pixel made NaN after init is black, never undefined behaviour). */
 typedef struct spkr_image {
     int width, height;
     const float *pixels;
@@ -403,7 +409,8 @@ SPKRDEF void spkr_census_free(spkr_census *c);
    once, from the frames of the first poll it reconstructs, so brightness does
    not flicker; this function does it over a whole stream in memory. */
 SPKRDEF float spkr_auto_white_rate(const spkr_stream *s);
-/* gray = 255 * rate / white_rate, rounded and clamped to 0..255. */
+/* gray = 255 * rate / white_rate, rounded and clamped to 0..255; a NaN rate
+   gives 0, a white_rate that is not above 1e-6 (or NaN) counts as 1. */
 SPKRDEF void spkr_rate_to_gray(const float *rate, size_t n, float white_rate, uint8_t *gray);
 
 /* TFP: spikes per poll averaged over the window of `window` polls centred on
@@ -454,8 +461,9 @@ SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, cons
 
    Flow convention: I1(x + u(x,y), y + v(x,y)) ~= I0(x, y). Images are gray
    levels 0..255, row-major, width*height floats; u, v and confidence are
-   width*height floats. Results are finite for every finite input, and the
-   solver is single-threaded and deterministic (same input, same bits). */
+   width*height floats. Results are finite for every finite input; images (or
+   a warm start) holding NaN or Inf are refused (SPKR_ERROR_INVALID_ARGUMENT).
+   The solver is single-threaded and deterministic (same input, same bits). */
 typedef struct spkr_flow_desc {
     int levels;          /* pyramid levels; 0 = auto (halve while the smaller side stays >= 16 px, at most 6) */
     int warps;           /* warps (relinearisations) per level; 0 = default 1 */
@@ -507,7 +515,8 @@ SPKRDEF spkr_result spkr_flow_ws(spkr_flow_workspace *ws, const float *i0, const
 /* dst(x,y) = src(x + u(x,y), y + v(x,y)), bilinear interpolation of the four
    neighbouring pixels; positions outside [0, w-1] x [0, h-1] are clamped to
    the border (so dst is always finite for finite src) and marked 0 in valid
-   (1 inside) when valid is not NULL. Non-finite u, v count as outside. */
+   (1 inside) when valid is not NULL. Non-finite u, v count as outside; a
+   non-finite src value reaches only the pixels that sample it. */
 SPKRDEF spkr_result spkr_warp_bilinear(const float *src, int width, int height, const float *u, const float *v,
                                        float *dst, uint8_t *valid);
 
@@ -522,8 +531,8 @@ SPKRDEF spkr_result spkr_flo_info(const void *data, size_t size, int *width, int
 /* Decodes into u, v of pixel_capacity floats each (>= width*height). */
 SPKRDEF spkr_result spkr_flo_decode(const void *data, size_t size, float *u, float *v, size_t pixel_capacity);
 #ifndef SPKR_NO_STDIO
-/* Writes path.tmp and renames it over path (no half-written file on failure);
-   SPKR_ERROR_IO if path.tmp already exists (it is left alone). */
+/* Creates the file path, as spkr_encode_file: never over anything that
+   exists (SPKR_ERROR_FILE_EXISTS), no partial file left on failure. */
 SPKRDEF spkr_result spkr_flo_save_file(const char *path, const float *u, const float *v, int width, int height);
 /* Allocates *u and *v with allocator (NULL = malloc); free them with it. */
 SPKRDEF spkr_result spkr_flo_load_file(const char *path, const spkr_allocator *allocator, float **u, float **v,
@@ -589,15 +598,23 @@ typedef spkr_result (*spkr_flow_provider_fn)(void *user, int64_t poll0, int64_t 
 
 /* Parameters of the motion-aligned filters; all fields zero = the paper's
    defaults (or the preset's, see spkr_recon_desc.preset). */
+/* Largest values a spkr_mahtf_desc may ask for (SPKR_ERROR_INVALID_ARGUMENT
+   beyond): the reach ltf_interval * ltf_radius + stf_radius is in polls each
+   side of the key poll. At 400x250 the largest reach costs about 105 MB and
+   1.5 s of one core per frame. */
+#define SPKR_MAHTF_MAX_STF_RADIUS 32
+#define SPKR_MAHTF_MAX_LTF_INTERVAL 64
+#define SPKR_MAHTF_MAX_LTF_RADIUS 8
+#define SPKR_MAHTF_MAX_REACH 256
 typedef struct spkr_mahtf_desc {
     int window;          /* temporal window in polls; 0 = 40. Sets ltf_radius when that is 0:
                             r_l = (window/2) / ltf_interval, clamped to 1..8 */
-    int stf_radius;      /* r_s, polls; 0 = 6 (the LTF method uses 0 regardless) */
+    int stf_radius;      /* r_s, polls; 0 = 6 (the LTF method uses 0 regardless); at most 32 */
     float stf_sigma;     /* Gaussian sigma of eq. 17, polls; 0 = stf_radius / 2 */
-    int ltf_interval;    /* T, polls between LTF taps; 0 = 8 */
+    int ltf_interval;    /* T, polls between LTF taps; 0 = 8; at most 64 */
     int ltf_radius;      /* r_l, taps each side; 0 = from window; at most 8 */
-    int local_window;    /* side of the square fitting window Omega, pixels; 0 = 25 (odd) */
-    int block;           /* weights are fitted every `block` pixels and blended; 0 = 8 */
+    int local_window;    /* side of the square fitting window Omega, pixels; 0 = 25 (odd); at most 255 */
+    int block;           /* weights are fitted every `block` pixels and blended; 0 = 8; at most 256 */
     float ridge;         /* eta of eq. 19 relative to the estimated noise variance; 0 = 10 */
     float occlusion;     /* a tap whose local residual exceeds this many noise deviations is
                             dropped at that pixel; 0 = 3; negative = no occlusion check */
@@ -873,7 +890,8 @@ SPKRDEF void spkr_camera_close(spkr_camera *cam);
 /* ======================================================================== */
 
 /* PSNR in dB of a against b (gray levels 0..255, n values); identical images
-   give 100 dB (the cap keeps the figure finite). */
+   give 100 dB (the cap keeps the figure finite). Both figures are NaN when an
+   input value is NaN or infinite (a reconstruction never is). */
 SPKRDEF double spkr_psnr(const float *a, const float *b, size_t n);
 SPKRDEF double spkr_psnr_u8(const uint8_t *a, const uint8_t *b, size_t n);
 /* SSIM as Wang et al. 2004: 11x11 Gaussian window (sigma 1.5), K1 0.01,
@@ -900,6 +918,9 @@ SPKRDEF double spkr_ssim_alloc(const float *a, const float *b, int width, int he
 #include <math.h>
 #ifndef SPKR_NO_STDIO
 #include <stdio.h>
+#if defined(__unix__) || defined(__APPLE__)
+#include <sys/stat.h> /* stat(): the file helpers never write over anything that exists */
+#endif
 #endif
 #ifndef SPKR_ASSERT
 #include <assert.h>
@@ -943,6 +964,7 @@ SPKRDEF const char *spkr_result_string(spkr_result r) {
     case SPKR_ERROR_UNSUPPORTED: return "unsupported";
     case SPKR_ERROR_OUT_OF_RANGE: return "poll out of range (outside the stream, or its frames are gone)";
     case SPKR_ERROR_CANCELLED: return "cancelled";
+    case SPKR_ERROR_FILE_EXISTS: return "the output file already exists (it is left alone)";
     case SPKR_ERROR_NOT_READY: return "not ready (the frames this poll needs have not all arrived)";
     default: return "unknown result";
     }
@@ -961,6 +983,13 @@ static void spkr__free(const spkr_allocator *a, void *p) {
     else free(p);
 }
 /* a*b into *out; 0 when it would overflow size_t. */
+/* Every value finite? (inputs where NaN or Inf would spread through all the work) */
+static int spkr__all_finite(const float *a, size_t n) {
+    size_t i;
+    float acc = 0.0f;
+    for (i = 0; i < n; i++) acc += a[i] - a[i]; /* 0 for finite values, NaN once any is not */
+    return acc == 0.0f;
+}
 static int spkr__mul_size(size_t a, size_t b, size_t *out) {
     if (b != 0 && a > SIZE_MAX / b) return 0;
     *out = a * b;
@@ -1766,12 +1795,27 @@ static size_t spkr__read_file(void *user, void *buf, size_t size) {
 static size_t spkr__write_file(void *user, const void *data, size_t size) {
     return fwrite(data, 1, size, (FILE *)user);
 }
-/* Opens path.tmp for writing, never over an existing file of that name (it
-   may be the user's): NULL then, and when it cannot be created. */
-static FILE *spkr__create_tmp(const char *tmp) {
-    FILE *f = fopen(tmp, "rb");
-    if (f) { fclose(f); return NULL; }
-    return fopen(tmp, "wb");
+/* Writes a new file at path through write_fn(user, f): never over anything
+   that exists there (checked with stat() on POSIX systems, so that a FIFO is
+   not opened, then created with C11's exclusive "x" mode, which also refuses
+   a link), and on failure the file this call created is removed. */
+typedef int (*spkr__file_writer_fn)(void *user, FILE *f); /* nonzero = failed */
+static spkr_result spkr__write_new_file(const char *path, spkr__file_writer_fn write_fn, void *user) {
+    FILE *f;
+    int failed;
+#if defined(__unix__) || defined(__APPLE__)
+    struct stat st;
+    if (stat(path, &st) == 0) return SPKR_ERROR_FILE_EXISTS;
+#else
+    if ((f = fopen(path, "rb")) != NULL) { fclose(f); return SPKR_ERROR_FILE_EXISTS; }
+#endif
+    f = fopen(path, "wbx");
+    if (!f) return SPKR_ERROR_IO; /* no directory, no permission, or created meanwhile */
+    failed = write_fn(user, f);
+    failed |= fflush(f) != 0;
+    failed |= fclose(f) != 0;
+    if (failed) { remove(path); return SPKR_ERROR_IO; }
+    return SPKR_OK;
 }
 
 SPKRDEF spkr_result spkr_decode_file(const char *path, const spkr_decode_desc *desc, spkr_stream *out, spkr_decode_info *info) {
@@ -1785,26 +1829,19 @@ SPKRDEF spkr_result spkr_decode_file(const char *path, const spkr_decode_desc *d
     return r;
 }
 
+typedef struct spkr__encode_job { const spkr_stream *s; const spkr_format *format; int first, count; } spkr__encode_job;
+static int spkr__encode_to_file(void *user, FILE *f) {
+    spkr__encode_job *j = (spkr__encode_job *)user;
+    return spkr_encode_callback(j->s, j->format, j->first, j->count, spkr__write_file, f) != SPKR_OK;
+}
 SPKRDEF spkr_result spkr_encode_file(const char *path, const spkr_stream *s, const spkr_format *format, int first, int count) {
-    FILE *f;
-    spkr_result r;
-    char *tmp;
-    size_t len, tmp_size;
-    if (!path || !s) return SPKR_ERROR_INVALID_ARGUMENT;
-    len = strlen(path);
-    tmp_size = len + 5;
-    tmp = (char *)spkr__alloc(&s->allocator, tmp_size);
-    if (!tmp) return SPKR_ERROR_OUT_OF_MEMORY;
-    memcpy(tmp, path, len);
-    memcpy(tmp + len, ".tmp", 5);
-    f = spkr__create_tmp(tmp);
-    if (!f) { spkr__free(&s->allocator, tmp); return SPKR_ERROR_IO; }
-    r = spkr_encode_callback(s, format, first, count, spkr__write_file, f);
-    if (fclose(f) != 0 && r == SPKR_OK) r = SPKR_ERROR_IO;
-    if (r == SPKR_OK && rename(tmp, path) != 0) r = SPKR_ERROR_IO;
-    if (r != SPKR_OK) remove(tmp);
-    spkr__free(&s->allocator, tmp);
-    return r;
+    spkr__encode_job job;
+    size_t size;
+    spkr_result r = spkr_encoded_size(s, format, first, count, &size); /* bad arguments before any file exists */
+    if (r != SPKR_OK) return r;
+    if (!path) return SPKR_ERROR_INVALID_ARGUMENT;
+    job.s = s; job.format = format; job.first = first; job.count = count;
+    return spkr__write_new_file(path, spkr__encode_to_file, &job);
 }
 #endif /* SPKR_NO_STDIO */
 
@@ -1928,7 +1965,8 @@ static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_
                 float vb = spkr__sample_bilinear(b, qx + (b->width - 1) * 0.5, qy + (b->height - 1) * 0.5);
                 g = (float)((1.0 - frac) * va + frac * vb);
             }
-            out[(size_t)y * width + x] = g < 0.0f ? 0.0f : (g > 255.0f ? 255.0f : g);
+            /* clamped to 0..255; written so that NaN (a NaN pixel of the scene) gives 0 */
+            out[(size_t)y * width + x] = g >= 0.0f ? (g <= 255.0f ? g : 255.0f) : 0.0f;
         }
     }
 }
@@ -1942,6 +1980,7 @@ static spkr_result spkr__sim_check(const spkr_sim_desc *d, spkr_sim_desc *out, i
         if (!im->pixels) return SPKR_ERROR_INVALID_ARGUMENT;
         r = spkr__check_size(im->width, im->height);
         if (r != SPKR_OK) return r;
+        if (!spkr__all_finite(im->pixels, (size_t)im->width * im->height)) return SPKR_ERROR_INVALID_ARGUMENT;
     }
     *out = *d;
     *w = d->width > 0 ? d->width : d->images[0].width;
@@ -2881,7 +2920,8 @@ static int spkr__flow_auto_levels(const struct spkr__flow_ws *W) {
     return l;
 }
 
-static spkr_result spkr__flow_resolve(const struct spkr__flow_ws *W, const spkr_flow_desc *d, spkr__flow_params *p) {
+/* The options' ranges (NaN fails every comparison; a presmooth of -Inf is "none"). */
+static spkr_result spkr__flow_desc_check(const spkr_flow_desc *d) {
     if (!d) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d->levels < 0 || d->warps < 0 || d->warps > 1000 || d->iterations < 0 || d->iterations > 100000 ||
         d->finest_level < -1)
@@ -2889,6 +2929,11 @@ static spkr_result spkr__flow_resolve(const struct spkr__flow_ws *W, const spkr_
     if (!(d->smoothness >= 0 && d->smoothness <= 1e6f) || !(d->presmooth <= 10.0f) || !(d->zeta >= 0 && d->zeta <= 1e6f) ||
         !(d->data_epsilon >= 0 && d->data_epsilon <= 1e6f) || !(d->smooth_epsilon >= 0 && d->smooth_epsilon <= 1e6f))
         return SPKR_ERROR_INVALID_ARGUMENT;
+    return SPKR_OK;
+}
+static spkr_result spkr__flow_resolve(const struct spkr__flow_ws *W, const spkr_flow_desc *d, spkr__flow_params *p) {
+    spkr_result r = spkr__flow_desc_check(d);
+    if (r != SPKR_OK) return r;
     p->levels = d->levels ? d->levels : spkr__flow_auto_levels(W);
     if (p->levels > W->nlev) p->levels = W->nlev;
     p->finest = d->finest_level > 0 ? d->finest_level : 0;
@@ -3509,6 +3554,7 @@ SPKRDEF spkr_result spkr_flow_set_reference(spkr_flow_workspace *ws, const float
     spkr__flow_params p;
     spkr_result r;
     if (!ws || !ws->impl || !i0) return SPKR_ERROR_INVALID_ARGUMENT;
+    if (!spkr__all_finite(i0, (size_t)ws->width * ws->height)) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr__flow_resolve(ws->impl, desc, &p);
     if (r != SPKR_OK) return r;
     if (p.finest < ws->impl->finest_cap) return SPKR_ERROR_INVALID_ARGUMENT; /* not sized for it */
@@ -3526,6 +3572,7 @@ SPKRDEF spkr_result spkr_flow_ws(spkr_flow_workspace *ws, const float *i0, const
     struct spkr__flow_ws *W;
     spkr__flow_params p;
     spkr_result r;
+    size_t n;
     if (!ws || !ws->impl || !i1 || !u || !v) return SPKR_ERROR_INVALID_ARGUMENT;
     W = ws->impl;
     r = spkr__flow_resolve(W, desc, &p);
@@ -3533,6 +3580,10 @@ SPKRDEF spkr_result spkr_flow_ws(spkr_flow_workspace *ws, const float *i0, const
     if (!i0 && (!W->ref_ready || W->ref_levels != p.levels || W->ref_finest != p.finest || W->ref_presmooth != p.presmooth))
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (p.finest < W->finest_cap || (p.fb && confidence && !W->fb_cap)) return SPKR_ERROR_INVALID_ARGUMENT; /* not sized for it */
+    n = (size_t)ws->width * ws->height;
+    if ((i0 && !spkr__all_finite(i0, n)) || !spkr__all_finite(i1, n) ||
+        (p.use_initial && (!spkr__all_finite(u, n) || !spkr__all_finite(v, n))))
+        return SPKR_ERROR_INVALID_ARGUMENT;
     if (i0) { spkr__flow_own_reference(W); spkr__flow_build(W, 0, i0, &p); W->ref_ready = 0; }
     spkr__flow_build(W, 1, i1, &p);
     spkr__flow_solve(W, 0, 1, &p, p.use_initial ? u : NULL, p.use_initial ? v : NULL, u, v);
@@ -3628,33 +3679,27 @@ SPKRDEF spkr_result spkr_flo_decode(const void *data, size_t size, float *u, flo
 }
 
 #ifndef SPKR_NO_STDIO
+typedef struct spkr__bytes_job { const uint8_t *data; size_t size; } spkr__bytes_job;
+static int spkr__bytes_to_file(void *user, FILE *f) {
+    spkr__bytes_job *j = (spkr__bytes_job *)user;
+    return fwrite(j->data, 1, j->size, f) != j->size;
+}
 SPKRDEF spkr_result spkr_flo_save_file(const char *path, const float *u, const float *v, int width, int height) {
     spkr_allocator al;
-    size_t need, len;
-    char *tmp;
+    spkr__bytes_job job;
     uint8_t *buf;
-    FILE *f;
+    size_t need;
     spkr_result r = spkr_flo_size(width, height, &need);
     if (r != SPKR_OK) return r;
     if (!path || !u || !v) return SPKR_ERROR_INVALID_ARGUMENT;
     memset(&al, 0, sizeof(al));
-    len = strlen(path);
     buf = (uint8_t *)spkr__alloc(&al, need);
-    tmp = (char *)spkr__alloc(&al, len + 5);
-    if (!buf || !tmp) { spkr__free(&al, buf); spkr__free(&al, tmp); return SPKR_ERROR_OUT_OF_MEMORY; }
+    if (!buf) return SPKR_ERROR_OUT_OF_MEMORY;
     spkr_flo_encode(u, v, width, height, buf, need);
-    memcpy(tmp, path, len);
-    memcpy(tmp + len, ".tmp", 5);
-    f = spkr__create_tmp(tmp);
-    if (!f) r = SPKR_ERROR_IO;
-    else {
-        if (fwrite(buf, 1, need, f) != need) r = SPKR_ERROR_IO;
-        if (fclose(f) != 0) r = SPKR_ERROR_IO;
-        if (r == SPKR_OK && rename(tmp, path) != 0) r = SPKR_ERROR_IO;
-        if (r != SPKR_OK) remove(tmp);
-    }
+    job.data = buf;
+    job.size = need;
+    r = spkr__write_new_file(path, spkr__bytes_to_file, &job);
     spkr__free(&al, buf);
-    spkr__free(&al, tmp);
     return r;
 }
 
@@ -3779,7 +3824,7 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
    spikes per poll unless a name says "gray" (0..255, what the flow sees);
    displacements in pixels; time in polls. */
 
-#define SPKR__MAHTF_MAX_RADIUS 8                               /* largest r_l */
+#define SPKR__MAHTF_MAX_RADIUS SPKR_MAHTF_MAX_LTF_RADIUS        /* largest r_l */
 #define SPKR__MAHTF_MAX_TAPS (2 * SPKR__MAHTF_MAX_RADIUS + 1)  /* 17 taps */
 #define SPKR__MAHTF_MAX_PAIRS (SPKR__MAHTF_MAX_TAPS * (SPKR__MAHTF_MAX_TAPS - 1) / 2) /* 136 residual products */
 #define SPKR__MAHTF_FLOW_SLOTS 2    /* flows solved at once: the two sides of the key */
@@ -3803,8 +3848,10 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (d.window < 0 || d.stf_radius < 0 || d.ltf_interval < 0 || d.ltf_radius < 0 || d.local_window < 0 ||
         d.block < 0 || d.coarse_window < 0)
         return SPKR_ERROR_INVALID_ARGUMENT;
-    if (!(d.stf_sigma >= 0.0f) || !(d.ridge >= 0.0f) || !(d.static_threshold >= 0.0f) || d.occlusion != d.occlusion)
-        return SPKR_ERROR_INVALID_ARGUMENT; /* negative or NaN */
+    /* finite only (NaN and Inf fail these comparisons); the occlusion gate may be negative (off) */
+    if (!(d.stf_sigma >= 0.0f && d.stf_sigma <= 1e6f) || !(d.ridge >= 0.0f && d.ridge <= 1e6f) ||
+        !(d.static_threshold >= 0.0f && d.static_threshold <= 1e6f) || !(d.occlusion >= -1e6f && d.occlusion <= 1e6f))
+        return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.window == 0) d.window = 40;
     if (d.stf_radius == 0) d.stf_radius = 6;
     if (d.stf_sigma == 0.0f) d.stf_sigma = (float)d.stf_radius / 2.0f;
@@ -3820,9 +3867,15 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (d.occlusion == 0.0f) d.occlusion = 3.0f;
     if (d.coarse_window == 0) d.coarse_window = 2 * d.stf_radius + 1 > d.ltf_interval + 1 ? 2 * d.stf_radius + 1 : d.ltf_interval + 1;
     if (d.static_threshold == 0.0f) d.static_threshold = 0.5f;
-    if (d.stf_radius > 64 || d.ltf_interval > 256 || d.ltf_radius > SPKR__MAHTF_MAX_RADIUS || d.local_window > 255 ||
-        d.block > 256 || d.coarse_window > 1024 || d.window > 65535)
+    /* Bounds on the work and memory a desc can ask for (checked before any
+       allocation): the filters read SPKR_MAHTF_MAX_REACH polls each side at
+       most (the quality preset: 38), which bounds the frames kept, the
+       preliminary frames cached and the taps gathered. */
+    if (d.stf_radius > SPKR_MAHTF_MAX_STF_RADIUS || d.ltf_interval > SPKR_MAHTF_MAX_LTF_INTERVAL ||
+        d.ltf_radius > SPKR__MAHTF_MAX_RADIUS || d.ltf_interval * d.ltf_radius + d.stf_radius > SPKR_MAHTF_MAX_REACH ||
+        d.local_window > 255 || d.block > 256 || d.coarse_window > 2 * SPKR_MAHTF_MAX_REACH + 1 || d.window > 65535)
         return SPKR_ERROR_INVALID_ARGUMENT;
+    if (spkr__flow_desc_check(&d.flow) != SPKR_OK) return SPKR_ERROR_INVALID_ARGUMENT; /* refused now, not at the first flow */
     memset(&d.flow.allocator, 0, sizeof(d.flow.allocator)); /* the reconstructor's is used */
     *out = d;
     return SPKR_OK;

@@ -329,6 +329,29 @@ static void flow_invalid_arguments(void) {
     d.smoothness = -1;
     CHECK(spkr_flow(a, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
     CHECK(u[0] == 7 && u[3] == 7);
+    d.smoothness = 0;
+    {   /* non-finite images, and a non-finite warm start, are refused (they would spread everywhere) */
+        float bad[4] = {0, 1, 2, 3}, specials[3];
+        spkr_flow_workspace ws;
+        int i;
+        specials[0] = (float)NAN; specials[1] = (float)INFINITY; specials[2] = -(float)INFINITY;
+        REQUIRE_OK(spkr_flow_workspace_init(&ws, 2, 2, &d));
+        for (i = 0; i < 3; i++) {
+            bad[2] = specials[i];
+            CHECK(spkr_flow(bad, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+            CHECK(spkr_flow(a, bad, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+            CHECK(spkr_flow_set_reference(&ws, bad, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+            d.use_initial = 1;
+            u[0] = u[1] = u[2] = u[3] = 0.0f;
+            v[0] = v[1] = v[3] = 0.0f;
+            v[2] = specials[i];
+            CHECK(spkr_flow_ws(&ws, a, a, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+            d.use_initial = 0;
+        }
+        CHECK(u[0] == 0 && u[3] == 0);
+        CHECK_OK(spkr_flow_ws(&ws, a, a, &d, u, v, NULL)); /* the workspace is still usable */
+        spkr_flow_workspace_free(&ws);
+    }
 }
 
 static void test_flow_warp(void) {
@@ -386,6 +409,7 @@ static void test_flow_flo(void) {
         const char *path = "build/test_flow.flo";
         float *fu = NULL, *fv = NULL;
         FILE *f;
+        remove(path); /* the writer never replaces a file */
         CHECK_OK(spkr_flo_save_file(path, u, v, 3, 2));
         CHECK_OK(spkr_flo_load_file(path, NULL, &fu, &fv, &w, &h));
         CHECK(w == 3 && h == 2 && fu && fv && fu[3] == 3.25f && fv[5] == -6.5f);

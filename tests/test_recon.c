@@ -145,6 +145,64 @@ static void recon_resolve(void) {
     CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
 }
 
+/* Every bound on the work a desc can ask for holds at its edge, and no
+   non-finite parameter is taken (issue: `--ltf-interval 256 --ltf-radius 8
+   --stf-radius 64` took 2 GB and 20 s for one frame). */
+static void recon_bounds(void) {
+    spkr_recon_desc d, rd;
+    float bad[3] = {0.0f, 0.0f, 0.0f};
+    int i;
+    bad[0] = (float)NAN; bad[1] = (float)INFINITY; bad[2] = -(float)INFINITY;
+    memset(&d, 0, sizeof(d));
+    d.width = 40;
+    d.height = 30;
+    d.mahtf.stf_radius = SPKR_MAHTF_MAX_STF_RADIUS;
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+    d.mahtf.stf_radius++;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.mahtf.stf_radius = 0;
+    d.mahtf.ltf_interval = SPKR_MAHTF_MAX_LTF_INTERVAL;
+    d.mahtf.ltf_radius = 4; /* reach 64 * 4 + 6 = 262 */
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.mahtf.ltf_radius = 3; /* 198 */
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+    d.mahtf.ltf_interval++;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.mahtf.ltf_interval = 31; d.mahtf.ltf_radius = 8; d.mahtf.stf_radius = 8; /* reach exactly 256 */
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+    d.mahtf.stf_radius = 9;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.mahtf.ltf_interval = d.mahtf.ltf_radius = d.mahtf.stf_radius = 0;
+    d.mahtf.local_window = 256;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.mahtf.local_window = 0;
+    d.mahtf.block = 257;
+    CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.mahtf.block = 0;
+    for (i = 0; i < 3; i++) {
+        d.mahtf.stf_sigma = bad[i];
+        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+        d.mahtf.stf_sigma = 0.0f;
+        d.mahtf.ridge = bad[i];
+        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+        d.mahtf.ridge = 0.0f;
+        d.mahtf.occlusion = bad[i];
+        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+        d.mahtf.occlusion = 0.0f;
+        d.mahtf.static_threshold = bad[i];
+        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+        d.mahtf.static_threshold = 0.0f;
+        d.white_rate = bad[i];
+        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+        d.white_rate = 0.0f;
+        d.mahtf.flow.smoothness = bad[i];
+        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
+        d.mahtf.flow.smoothness = 0.0f;
+    }
+    d.mahtf.occlusion = -1.0f; /* negative: the gate is off */
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+}
+
 /* --- states ------------------------------------------------------------- */
 
 static void recon_states(void) {
@@ -692,6 +750,7 @@ static void recon_camera_live(void) {
 const test_case test_recon_cases[] = {
     {"recon/names", recon_names, 0},
     {"recon/resolve", recon_resolve, 0},
+    {"recon/bounds", recon_bounds, 0},
     {"recon/states", recon_states, 0},
     {"recon/chunked_equals_memory", recon_chunked_equals_memory, 0},
     {"recon/any_order", recon_any_order, 0},

@@ -277,6 +277,42 @@ static void bad_desc(void) {
     CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_BAD_DIMENSIONS);
 }
 
+/* Non-finite pixels are refused by spkr_sim_init; made non-finite later,
+   they are defined (the light is clamped to 0..255, NaN is black): no
+   undefined float-to-integer conversion (UBSan in make sanitize). */
+static void non_finite_pixels(void) {
+    float img[8], specials[3];
+    spkr_image im = {8, 1, img};
+    spkr_sim_desc d;
+    spkr_stream s;
+    spkr_sim sim;
+    uint8_t frame[1];
+    float truth[8];
+    int i, t, fired_nan = 0, fired_far = 0;
+    specials[0] = (float)NAN; specials[1] = (float)INFINITY; specials[2] = -(float)INFINITY;
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.rate = 0.5f; d.seed = 2;
+    for (i = 0; i < 3; i++) {
+        fill(img, 8, 128.0f);
+        img[1] = specials[i];
+        CHECK(spkr_simulate(&d, 10, &s) == SPKR_ERROR_INVALID_ARGUMENT);
+        CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+    }
+    fill(img, 8, 128.0f);
+    REQUIRE_OK(spkr_sim_init(&sim, &d));
+    img[1] = (float)NAN; /* the scene is not copied: changed behind the simulator's back */
+    for (t = 0; t < 400; t++) {
+        CHECK_OK(spkr_sim_step(&sim, frame));
+        fired_nan += (frame[0] >> 1) & 1;
+        fired_far += (frame[0] >> 6) & 1;
+    }
+    CHECKF(fired_nan == 0, "the NaN pixel fired %d times", fired_nan);
+    CHECKF(fired_far >= 99 && fired_far <= 102, "gray 128 fired %d times in 400 polls at rate 0.5", fired_far);
+    CHECK_OK(spkr_sim_ground_truth(&sim, 10, truth));
+    CHECK(truth[1] == 0.0f && truth[6] == 128.0f);
+    spkr_sim_free(&sim);
+}
+
 const test_case test_sim_cases[] = {
     {"sim/statistics/mean_rate", statistics_mean_rate, 0},
     {"sim/statistics/dark_current", statistics_dark_current, 0},
@@ -290,4 +326,5 @@ const test_case test_sim_cases[] = {
     {"sim/ground_truth/sequence", ground_truth_sequence, 0},
     {"sim/path", path, 0},
     {"sim/bad_desc", bad_desc, 0},
+    {"sim/non_finite_pixels", non_finite_pixels, 0},
     {NULL, NULL, 0}};

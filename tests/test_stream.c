@@ -1,7 +1,10 @@
 /* test_stream.c - section 2: stream formats, decoding, writing, bad input. */
+#define _POSIX_C_SOURCE 200809L /* symlink() and lstat() for the file tests */
 #include "test.h"
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 /* An asymmetric stream: every bit differs by pixel and frame, so a flip, a
    transpose or a frame swap cannot pass a comparison. 1 when it was made. */
@@ -461,6 +464,115 @@ static void counting(void) {
     spkr_stream_free(&s);
 }
 
+/* --- writing: every failure seen, nothing replaced ------------------------- */
+
+/* A writer that takes `limit` bytes in all, then writes short. */
+typedef struct limited_writer { size_t limit, taken; } limited_writer;
+static size_t limited_write(void *user, const void *data, size_t size) {
+    limited_writer *w = (limited_writer *)user;
+    size_t room = w->limit - w->taken, n = size < room ? size : room;
+    (void)data;
+    w->taken += n;
+    return n;
+}
+
+/* spkr_encode_callback with a sink that fails at every byte offset of the
+   output (row tags too): SPKR_ERROR_IO every time, never beyond the limit. */
+static void encode_write_fails_everywhere(void) {
+    spkr_stream s;
+    spkr_format fmt;
+    size_t total, k;
+    int bad = 0;
+    REQUIRE(make_pattern(&s, 24, 4, 3, 7));
+    memset(&fmt, 0, sizeof(fmt));
+    fmt.width = 24; fmt.height = 4; fmt.row_tag_bits = 16;
+    REQUIRE_OK_ELSE(spkr_encoded_size(&s, &fmt, 0, 3, &total), spkr_stream_free(&s));
+    for (k = 0; k < total; k++) {
+        limited_writer w = {0, 0};
+        w.limit = k;
+        if (spkr_encode_callback(&s, &fmt, 0, 3, limited_write, &w) != SPKR_ERROR_IO || w.taken != k) bad++;
+    }
+    CHECKF(bad == 0, "%d of %zu offsets not reported as I/O errors", bad, total);
+    {
+        limited_writer w = {0, 0};
+        w.limit = total;
+        CHECK_OK(spkr_encode_callback(&s, &fmt, 0, 3, limited_write, &w));
+        CHECK(w.taken == total);
+    }
+    spkr_stream_free(&s);
+}
+
+static int file_holds(const char *path, const char *text) {
+    char buf[64];
+    size_t n;
+    FILE *f = fopen(path, "rb");
+    if (!f) return 0;
+    n = fread(buf, 1, sizeof(buf), f);
+    fclose(f);
+    return n == strlen(text) && memcmp(buf, text, n) == 0;
+}
+static int write_text(const char *path, const char *text) {
+    FILE *f = fopen(path, "wb");
+    int ok = f && fputs(text, f) >= 0;
+    if (f && fclose(f) != 0) ok = 0;
+    return ok;
+}
+
+/* The file helpers create a new file and never write over anything that
+   exists: a file, a link (also one to nowhere), a device. */
+static void encode_file_never_replaces(void) {
+#ifndef SPKR_NO_STDIO
+    const char *path = "build/test_never_replaces.dat", *link = "build/test_never_replaces.lnk",
+               *target = "build/test_never_replaces.target";
+    spkr_stream s, back;
+    spkr_decode_desc dd;
+    spkr_format fmt;
+    struct stat st;
+    REQUIRE(make_pattern(&s, 16, 8, 4, 3));
+    memset(&fmt, 0, sizeof(fmt));
+    fmt.width = 16; fmt.height = 8;
+    remove(path); remove(link); remove(target);
+    CHECK_OK(spkr_encode_file(path, &s, &fmt, 0, 4));
+    memset(&dd, 0, sizeof(dd));
+    dd.format.width = 16; dd.format.height = 8;
+    if (spkr_decode_file(path, &dd, &back, NULL) == SPKR_OK) {
+        CHECK(back.frames == 4 && !memcmp(back.bits, s.bits, 4 * s.frame_bytes));
+        spkr_stream_free(&back);
+    } else CHECK(!"the written file decodes");
+    /* an existing file is left alone */
+    CHECK(write_text(path, "keep"));
+    CHECK(spkr_encode_file(path, &s, &fmt, 0, 4) == SPKR_ERROR_FILE_EXISTS);
+    CHECK(file_holds(path, "keep"));
+    /* a link to a file: neither the link nor its target replaced */
+    CHECK(write_text(target, "target"));
+    CHECK(symlink("test_never_replaces.target", link) == 0);
+    CHECK(spkr_encode_file(link, &s, &fmt, 0, 4) == SPKR_ERROR_FILE_EXISTS);
+    CHECK(file_holds(target, "target") && lstat(link, &st) == 0 && S_ISLNK(st.st_mode));
+    /* a link to nowhere: not followed, nothing created where it points */
+    remove(target);
+    CHECK(spkr_encode_file(link, &s, &fmt, 0, 4) != SPKR_OK);
+    CHECK(lstat(target, &st) != 0 && lstat(link, &st) == 0 && S_ISLNK(st.st_mode));
+    /* a device stays a device (as root, replacing /dev/null would break the system) */
+    CHECK(spkr_encode_file("/dev/null", &s, &fmt, 0, 4) == SPKR_ERROR_FILE_EXISTS);
+    CHECK(stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode));
+    /* no directory: an I/O error, nothing left behind */
+    CHECK(spkr_encode_file("build/no-such-dir/x.dat", &s, &fmt, 0, 4) == SPKR_ERROR_IO);
+    /* a bad argument stays a bad argument, and leaves no file */
+    remove(path);
+    CHECK(spkr_encode_file(path, &s, &fmt, 5, 1) != SPKR_OK);
+    CHECK(stat(path, &st) != 0);
+    /* the .flo writer goes the same way */
+    {
+        float u[2] = {1.0f, 2.0f}, v[2] = {3.0f, 4.0f};
+        CHECK(spkr_flo_save_file(target, u, v, 2, 1) == SPKR_OK);
+        CHECK(spkr_flo_save_file(target, u, v, 2, 1) == SPKR_ERROR_FILE_EXISTS);
+        CHECK(spkr_flo_save_file(link, u, v, 2, 1) == SPKR_ERROR_FILE_EXISTS); /* now points at it */
+    }
+    remove(path); remove(link); remove(target);
+    spkr_stream_free(&s);
+#endif
+}
+
 const test_case test_stream_cases[] = {
     {"stream/result_strings", result_strings, 0},
     {"stream/round_trip/16x8", round_trip_16x8, 0},
@@ -484,4 +596,6 @@ const test_case test_stream_cases[] = {
     {"stream/encode/size_and_capacity", encode_size_and_capacity, 0},
     {"stream/push/stop", push_stop, 0},
     {"stream/count", counting, 0},
+    {"stream/encode/write_fails_everywhere", encode_write_fails_everywhere, 0},
+    {"stream/encode/file_never_replaces", encode_file_never_replaces, 0},
     {NULL, NULL, 0}};
