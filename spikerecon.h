@@ -610,6 +610,8 @@ typedef spkr_result (*spkr_flow_provider_fn)(void *user, int64_t poll0, int64_t 
 #define SPKR_MAHTF_MAX_LTF_INTERVAL 64
 #define SPKR_MAHTF_MAX_LTF_RADIUS 8
 #define SPKR_MAHTF_MAX_REACH 256
+#define SPKR_MAHTF_MAX_LOCAL_WINDOW 255 /* pixels: the side of the fitting window */
+#define SPKR_MAHTF_MAX_BLOCK 256        /* pixels between weight fits */
 typedef struct spkr_mahtf_desc {
     int window;          /* temporal window in polls; 0 = 40. Sets ltf_radius when that is 0:
                             r_l = (window/2) / ltf_interval, clamped to 1..8 */
@@ -3879,7 +3881,7 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
        preliminary frames cached and the taps gathered. */
     if (d.stf_radius > SPKR_MAHTF_MAX_STF_RADIUS || d.ltf_interval > SPKR_MAHTF_MAX_LTF_INTERVAL ||
         d.ltf_radius > SPKR__MAHTF_MAX_RADIUS || d.ltf_interval * d.ltf_radius + d.stf_radius > SPKR_MAHTF_MAX_REACH ||
-        d.local_window > 255 || d.block > 256 || d.coarse_window > 2 * SPKR_MAHTF_MAX_REACH + 1 || d.window > 65535)
+        d.local_window > SPKR_MAHTF_MAX_LOCAL_WINDOW || d.block > SPKR_MAHTF_MAX_BLOCK || d.coarse_window > 2 * SPKR_MAHTF_MAX_REACH + 1 || d.window > 65535)
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (spkr__flow_desc_check(&d.flow) != SPKR_OK) return SPKR_ERROR_INVALID_ARGUMENT; /* refused now, not at the first flow */
     memset(&d.flow.allocator, 0, sizeof(d.flow.allocator)); /* the reconstructor's is used */

@@ -20,7 +20,7 @@
      --rate R          spikes per poll of white (default: estimated from the first frames)
    The stream is raw 400x250 with 16 tag bits per row (52-byte rows), tags
    holding the row number (the library's default check). Frames go from the
-   framer straight into the reconstructor (spkr_recon_push_fn); memory does
+   framer straight into the reconstructor (spkr_recon_push); memory does
    not grow with FRAMES. Both outputs go through the tool's checked output
    files (examples/cli.c): a temporary beside each, every write checked,
    renamed only when the whole capture succeeded; a failed or interrupted
@@ -77,7 +77,6 @@ static void reconstruct_ready(capture *c) {
         }
         c->y4m_frames++;
         c->next += c->every;
-        c->r.want = c->next; /* the polls between are not wanted: the reconstructor may drop their frames */
     }
     c->r.want = c->next; /* the frames between are not wanted: the reconstructor may drop them */
 }

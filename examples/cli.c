@@ -233,15 +233,15 @@ static int cli_pattern_scan(const char *p, int *width, int *zero) {
     return n;
 }
 
-int cli_pattern_valid(const char *pattern) {
+int cli_pattern_conversions(const char *pattern) {
     int w, z;
-    return cli_pattern_scan(pattern, &w, &z) == 1;
+    return cli_pattern_scan(pattern, &w, &z);
 }
 
 int cli_name(char *out, size_t size, const char *pattern, int64_t index) {
     size_t n = 0;
     const char *p;
-    int w, z;
+    int w, z, conversions;
     if (size == 0) return -1;
     if (index < 0) {
         size_t len = strlen(pattern);
@@ -249,7 +249,8 @@ int cli_name(char *out, size_t size, const char *pattern, int64_t index) {
         memcpy(out, pattern, len + 1);
         return 0;
     }
-    if (cli_pattern_scan(pattern, &w, &z) != 1) return -1;
+    conversions = cli_pattern_scan(pattern, &w, &z);
+    if (conversions < 0 || conversions > 1) return -1; /* invalid, or two polls in one name */
     for (p = pattern; *p; p++) {
         if (*p != '%') {
             if (n + 1 >= size) return -1;
@@ -968,13 +969,18 @@ void cli_input_close(cli_input *in) {
 
 void cli_recon_desc_default(spkr_recon_desc *d) { memset(d, 0, sizeof(*d)); }
 
+#define CLI_STRING(x) #x
+#define CLI_NUMBER(macro) CLI_STRING(macro) /* the value of a macro, as text */
 const char cli_recon_flags_help[] =
     "  --method mahtf|stf|ltf|tfi|tfp   (default mahtf)\n"
     "  --preset fast|balanced|quality   speed-quality preset of stf/ltf/mahtf (default balanced)\n"
     "  --window L        TFP window (tfp), or the temporal window of stf/ltf/mahtf, in polls (41 / 40)\n"
     "  --tfi-m M         TFI spikes on each side (1), also of the filters' preliminary TFI\n"
     "  --search S        TFI search radius in polls, 1..32767 (40)\n"
-    "  --stf-radius R --stf-sigma S --ltf-interval T --ltf-radius R --local-window N --block B\n"
+    "  --stf-radius R (1.." CLI_NUMBER(SPKR_MAHTF_MAX_STF_RADIUS) ") --stf-sigma S --ltf-interval T (1.."
+    CLI_NUMBER(SPKR_MAHTF_MAX_LTF_INTERVAL) ") --ltf-radius R (1.." CLI_NUMBER(SPKR_MAHTF_MAX_LTF_RADIUS) "):\n"
+    "                    the filters reach T x R + stf-radius polls each side, at most " CLI_NUMBER(SPKR_MAHTF_MAX_REACH) "\n"
+    "  --local-window N (3.." CLI_NUMBER(SPKR_MAHTF_MAX_LOCAL_WINDOW) ") --block B (1.." CLI_NUMBER(SPKR_MAHTF_MAX_BLOCK) ")\n"
     "  --ridge X --occlusion X (0 or negative: off) --interp bilinear|bicubic --prelim tfi|spikes\n"
     "  --no-shortcuts    no static-scene / small-motion shortcuts\n"
     "  --rate R          spikes per poll of white (default: estimated from the first frame's window)\n"
@@ -1001,11 +1007,12 @@ int cli_parse_recon_option(int argc, char **argv, int *i, spkr_recon_desc *rd, i
         rd->tfp.window = d->window = v;
     } else if (!strcmp(a, "--tfi-m")) ok = cli_parse_int(a, val, 1, 64, &rd->tfi.cycles);
     else if (!strcmp(a, "--search")) ok = cli_parse_int(a, val, 1, 32767, &rd->tfi.search);
-    else if (!strcmp(a, "--stf-radius")) ok = cli_parse_int(a, val, 1, 64, &d->stf_radius);
-    else if (!strcmp(a, "--ltf-interval")) ok = cli_parse_int(a, val, 1, 256, &d->ltf_interval);
-    else if (!strcmp(a, "--ltf-radius")) ok = cli_parse_int(a, val, 1, 8, &d->ltf_radius);
-    else if (!strcmp(a, "--local-window")) ok = cli_parse_int(a, val, 3, 255, &d->local_window);
-    else if (!strcmp(a, "--block")) ok = cli_parse_int(a, val, 1, 256, &d->block);
+    /* the filters' bounds are the library's (spkr_recon_init also bounds their reach) */
+    else if (!strcmp(a, "--stf-radius")) ok = cli_parse_int(a, val, 1, SPKR_MAHTF_MAX_STF_RADIUS, &d->stf_radius);
+    else if (!strcmp(a, "--ltf-interval")) ok = cli_parse_int(a, val, 1, SPKR_MAHTF_MAX_LTF_INTERVAL, &d->ltf_interval);
+    else if (!strcmp(a, "--ltf-radius")) ok = cli_parse_int(a, val, 1, SPKR_MAHTF_MAX_LTF_RADIUS, &d->ltf_radius);
+    else if (!strcmp(a, "--local-window")) ok = cli_parse_int(a, val, 3, SPKR_MAHTF_MAX_LOCAL_WINDOW, &d->local_window);
+    else if (!strcmp(a, "--block")) ok = cli_parse_int(a, val, 1, SPKR_MAHTF_MAX_BLOCK, &d->block);
     else if (!strcmp(a, "--workers")) ok = cli_parse_int(a, val, 0, 64, &rd->workers);
     else if (!strcmp(a, "--stf-sigma")) { ok = cli_parse_double(a, val, 0.05, 100, &x); d->stf_sigma = (float)x; }
     else if (!strcmp(a, "--ridge")) { ok = cli_parse_double(a, val, 1e-6, 1e6, &x); d->ridge = (float)x; }
@@ -1029,7 +1036,8 @@ int cli_parse_recon_option(int argc, char **argv, int *i, spkr_recon_desc *rd, i
 
 int cli_recon_error(const char *what, spkr_result r) {
     if (r == SPKR_ERROR_INVALID_ARGUMENT) /* the library's bounds of the reconstruction flags, checked before any work */
-        return cli_usage_error("%s: the reconstruction flags are beyond the library's bounds or do not fit together (%s)", what,
-                               spkr_result_string(r));
+        return cli_usage_error("%s: the reconstruction flags are beyond the library's bounds or do not fit together: the "
+                               "filters reach --ltf-interval x --ltf-radius + --stf-radius polls each side, at most %d (%s)",
+                               what, SPKR_MAHTF_MAX_REACH, spkr_result_string(r));
     return cli_data_error("%s: %s", what, spkr_result_string(r));
 }

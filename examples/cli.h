@@ -61,12 +61,17 @@ int cli_parse_int_list(const char *flag, const char *text, int *out, int cap, lo
 int cli_parse_flip(const char *text, spkr_orientation *out);
 
 /* --- output names ------------------------------------------------------------ */
-/* A pattern has exactly one conversion %d, %Nd or %0Nd (N of at most two
-   digits) and may have %% for a literal %; anything else with a % in it is
-   not a pattern (and is a plain name where one file is written). */
-int cli_pattern_valid(const char *pattern);
-/* The name of file `index` of a pattern (index >= 0, the pattern valid), or
-   the plain name itself (index < 0). 0, or -1 when it does not fit in size. */
+/* The PNG names of `reconstruct` are patterns: a conversion %d, %Nd or %0Nd
+   (N of one or two digits) takes the poll, %% is a literal %, and a % that
+   starts anything else makes the name invalid. Returns the number of
+   conversions, or -1 for an invalid name (found at once, whatever its
+   length: a width of more than two digits stops the scan). A range needs
+   exactly one conversion, one frame at most one. Every other output name
+   (videos, .dat, .flo, pictures) is a plain name, % and all. */
+int cli_pattern_conversions(const char *pattern);
+/* The name of file `index` of a pattern (index >= 0, a pattern of at most
+   one conversion), or the plain name itself (index < 0). 0, or -1 when it
+   does not fit in size. */
 int cli_name(char *out, size_t size, const char *pattern, int64_t index);
 /* Nonzero when path ends with suffix, ignoring ASCII case. */
 int cli_has_suffix(const char *path, const char *suffix);

@@ -20,7 +20,7 @@ typedef struct job {
     spkr_recon r;
     const cli_input *in;
     const char *out;            /* PNG name or pattern, NAME.y4m, or "-" */
-    int64_t out_index;          /* one PNG: the poll when out is a pattern, else -1 (a plain name) */
+    int64_t out_index;          /* one PNG: the poll (its name is a pattern); a video: -1 (a plain name) */
     int range;                  /* --from/--to (else --at) */
     int y4m;                    /* one video: NAME.y4m or stdout */
     cli_out file;               /* the video, or the PNG being written */
@@ -115,7 +115,7 @@ static int usage(void) {
     fputs(cli_recon_flags_help, stderr);
     fputs("  --at, --from, --to 0..2147483647 (below --max-frames), --step 1..2147483647\n"
           "  -o frame_%05d.png  a range of at most 1000000 PNG files: one %d, %Nd or %0Nd (N: two digits at most),\n"
-          "                     %% for a literal %; one frame takes a pattern too, or any plain name\n"
+          "                     %% for a literal %; the PNG of one frame follows the same rules (at most one %d)\n"
           "  --fps N           frame rate written in a .y4m header, 1..1000000 (25)\n", stderr);
     return CLI_USAGE;
 }
@@ -167,15 +167,21 @@ int cmd_reconstruct(int argc, char **argv) {
                                (long long)so.max_frames);
     j.y4m = !strcmp(j.out, "-") || cli_has_suffix(j.out, ".y4m");
     j.total = (to - from) / step + 1;
-    if (j.range && !j.y4m && !cli_pattern_valid(j.out))
-        return cli_usage_error("-o: a range needs a pattern with one %%d, like frame_%%05d.png ('%s')", j.out);
+    if (!j.y4m) { /* PNG names are patterns, checked before any work */
+        int conversions = cli_pattern_conversions(j.out);
+        if (j.range && conversions != 1)
+            return cli_usage_error("-o: a range needs a pattern with one %%d, like frame_%%05d.png ('%s')", j.out);
+        if (conversions < 0 || conversions > 1)
+            return cli_usage_error("-o: '%s' is not a valid PNG name: a %% starts %%d, %%Nd or %%0Nd (N of one or two digits; "
+                                   "at most one of them) or %%%% (a literal %%)", j.out);
+    }
     if (j.range && !j.y4m && j.total > CLI_MAX_RANGE_FILES)
         return cli_usage_error("-o: a range writes at most %ld PNG files; --from %d --to %d --step %d makes %lld (write a .y4m "
                                "video, or a larger --step)", CLI_MAX_RANGE_FILES, from, to, step, (long long)j.total);
     if (j.gt_path && j.range) return cli_usage_error("--gt compares one frame: use it with --at");
     if (j.gt_path && !strcmp(j.out, "-"))
         return cli_usage_error("--gt prints to stdout: it cannot be used with -o - (the video goes there)");
-    j.out_index = !j.y4m && cli_pattern_valid(j.out) ? from : -1; /* one PNG: a pattern is expanded, any other name kept */
+    j.out_index = j.y4m ? -1 : from; /* a PNG name is a pattern (%d takes the poll, %% is a %); a video's is plain */
     /* nothing the user gave is replaced: checked for every name before any work */
     cli_files_init(&files);
     cli_files_input(&files, "the spike file being read", path);

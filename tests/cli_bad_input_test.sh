@@ -216,6 +216,13 @@ row U64 1 "--frames: '1.9' is not a whole number in [1, 2147483647]" -- "$TOOL" 
 row U65 1 "--at: '2.5' is not a whole number in [0, 2147483647]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 2.5 -o "$T/u.png"
 row U82 1 "--workers: '1e1' is not a whole number in [0, 64]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 2 --workers 1e1 -o "$T/u.png"
 row U83 1 "-W: ' 16' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -W " 16" -H 16
+# PNG names of one frame are patterns too: checked before the input is opened (it does not exist here)
+row U84 1 "u%.png' is not a valid PNG name" -- "$TOOL" reconstruct "$T/nothing.dat" -W 16 -H 16 --at 1 -o "$T/u%.png"
+row U85 1 "-o: 'f%999999999d.png' is not a valid PNG name" -- sh -c "cd '$T' && '$TOOL' reconstruct nothing.dat -W 16 -H 16 --at 1 -o 'f%999999999d.png'"
+# the filters' bounds are the library's (SPKR_MAHTF_MAX_*), their reach too
+row U86 1 "--stf-radius: '33' is not a whole number in [1, 32]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --stf-radius 33
+row U87 1 "--ltf-interval: '65' is not a whole number in [1, 64]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ltf-interval 65
+row U88 1 "--ltf-interval x --ltf-radius + --stf-radius polls each side, at most 256" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ltf-interval 64 --ltf-radius 8
 row U66 1 "--gt-at: 5 is listed twice" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --frames 10 --gt-at 5,5
 row U67 1 "is not a list of at most 256 whole numbers in [0, 2147483647]" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --gt-at "$gt257"
 row U68 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/f%999999999d.png"
@@ -235,7 +242,7 @@ row U79 1 "r0/../v.flo is the same file as -o" -- "$TOOL" flow "$T/img.pgm" "$T/
 row U80 1 "g5.png is the same file as -o" -- "$TOOL" simulate "$T/img.pgm" -o "$T/g5.png" --frames 10 --gt-at 5 --gt-prefix "$T/g"
 cmp -s "$S" "$T/s.orig" && cmp -s "$T/img.pgm" "$T/img.orig" && cmp -s "$T/gt_0.png" "$T/gt_0.orig" && [ -L "$T/link.png" ] &&
     pass=$((pass+1)) || { fail=$((fail+1)); echo "FAIL U73-80: an input was replaced"; }
-absent U63-83 "$T/u.dat" "$T/u.png" "$T/u0.png" "$T/f0.png" "$T/f1.png" "$T/nodir" "$T/v.flo" "$T/g5.png" "$T/x.dat"
+absent U63-88 "$T/u.dat" "$T/u.png" "$T/u%.png" "$T/u0.png" "$T/f0.png" "$T/f1.png" "$T/nodir" "$T/v.flo" "$T/g5.png" "$T/x.dat"
 
 # hostile images, through each command that reads one (simulate, flow, reconstruct --gt)
 row D40 2 "big.png: cannot read image: 30000x30000 is too big" -- "$TOOL" simulate "$T/big.png" -o "$T/d.dat"

@@ -3,7 +3,7 @@
 # a FIFO, /dev/null and /dev/stdout are written in place and never replaced;
 # a symbolic link to a file writes that file (the link stays); a file that is
 # replaced keeps its permissions; names of 252-255 bytes work for every
-# output; patterns (%%, widths) and a plain one-frame name with a %; a failed
+# output; patterns (%%, widths; a lone % refused before any work); a failed
 # command leaves every earlier file as it was (also the frames of a range); a
 # signal stops a command, which removes its temporaries and dies of it (also
 # `info` on an endless input); image formats accepted; bounded streams.
@@ -75,6 +75,15 @@ echo "old" > first.png; ln first.png alias.png
 "$TOOL" reconstruct $R --at 20 -o first.png 2>err
 check "a file with a second name is replaced by a new file: the other name keeps the old bytes" \
     test "$(cat alias.png)" = old -a "$(cmp -s first.png ref.png && echo same)" = same
+# an existing NAME.tmp that is a symbolic link (the temporary name of older
+# versions) is never followed: its target stays, the output is written
+echo "not yours" > victim
+ln -s victim out.png.tmp
+# shellcheck disable=SC2086
+"$TOOL" reconstruct $R --at 20 -o out.png 2>err
+check "-o out.png beside a link out.png.tmp: the link's target is untouched" \
+    test "$(cat victim)" = "not yours" -a -L out.png.tmp -a "$(readlink out.png.tmp)" = victim
+check "-o out.png beside a link out.png.tmp: out.png is written" cmp -s out.png ref.png
 check "no temporaries after the links" no_temps
 
 # --- names of 252-255 bytes, for every kind of output ------------------------------
@@ -98,11 +107,23 @@ check "no temporaries after the long names" no_temps
 
 # --- patterns and plain names ------------------------------------------------------
 # shellcheck disable=SC2086
-"$TOOL" reconstruct $R --at 20 -o '50%.png' 2>err
-check "one frame: a name with a lone % is a plain name" cmp -s '50%.png' ref.png
+"$TOOL" reconstruct $R --at 20 -o '50%%.png' 2>err
+check "one frame: %% is a literal %" cmp -s '50%.png' ref.png
 # shellcheck disable=SC2086
-"$TOOL" reconstruct $R --at 20 -o 'a%%b.png' 2>err
-check "one frame: a name without a conversion is used as it is (%% too)" cmp -s 'a%%b.png' ref.png
+"$TOOL" reconstruct $R --at 20 -o 'a%%%%b.png' 2>err
+check "one frame: %%%% is two literal %" cmp -s 'a%%b.png' ref.png
+# shellcheck disable=SC2086
+"$TOOL" reconstruct $R --at 20 -o '7%.png' 2>err
+check "one frame: a lone % is refused (status 1), nothing written" test $? -eq 1 -a ! -e '7%.png'
+# a name refused before any work: the spike file is not even opened (it does
+# not exist: that would be status 2)
+"$TOOL" reconstruct missing.dat -W 16 -H 16 --at 20 -o 'f%999999999d.png' 2>err
+check "one frame: a 9-digit width is refused before the input is opened" test $? -eq 1
+"$TOOL" reconstruct missing.dat -W 16 -H 16 --from 20 --to 30 -o 'f%999999999d.png' 2>err
+check "a range: a 9-digit width is refused before the input is opened" test $? -eq 1
+# shellcheck disable=SC2086
+"$TOOL" reconstruct $R --from 20 --to 24 -o 'y%d.y4m' 2>err
+check "a video's name is plain: its % stays" cmp -s 'y%d.y4m' ref.y4m
 # shellcheck disable=SC2086
 "$TOOL" reconstruct $R --at 20 -o 'one_%04d.png' 2>err
 check "one frame: a pattern takes the poll" cmp -s one_0020.png ref.png
