@@ -159,6 +159,10 @@ static int cli_png_walk(const unsigned char *p, size_t n, cli_png *png, char *er
         len = cli_be32(chunk);
         if (len > 0x7FFFFFFFu) return cli_fail(err, err_size, "corrupt %s: a chunk longer than 2^31 - 1 bytes", "PNG");
         if (n - at - 12 < len) return cli_fail(err, err_size, "truncated %s: it ends inside a chunk", "PNG");
+        /* an empty IDAT is legal but never written by encoders, and stb_image
+           (2.27) reads a first empty one to NULL + 0, undefined behaviour that
+           fuzz_image found: refused */
+        if (!memcmp(chunk + 4, "IDAT", 4) && len == 0) return cli_fail(err, err_size, "corrupt %s: an empty IDAT chunk", "PNG");
         if (!memcmp(chunk + 4, "IDAT", 4)) png->idat += len;
         at += 12u + len;
         if (!memcmp(chunk + 4, "IEND", 4)) break;

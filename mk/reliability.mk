@@ -3,7 +3,7 @@
 #   make fuzz FUZZ_SECONDS=N   every harness N seconds (clang, libFuzzer + ASan/UBSan)
 #   make fuzz-smoke            every harness FUZZ_SMOKE_SECONDS, then the corpus replay
 #   make fuzz-replay           the committed corpus through gcc-built replay mains (ASan/UBSan)
-#   make sanitize              the test runner and CLI tests under ASan/UBSan
+#   make sanitize              the test runner, the image checks (cli_image_check) and CLI tests under ASan/UBSan
 #   make valgrind              memcheck of build/spikerecon: info, simulate, reconstruct (files and stdin)
 
 FUZZ_HARNESSES    = decode push rowtag recon flo framer image
@@ -82,8 +82,13 @@ $(SAN_BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 	@mkdir -p $(SAN_BUILD)
 	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
-sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon
+$(SAN_BUILD)/cli_image_check: tests/cli_image_check.c examples/cli_image.c examples/cli.h $(HDR) $(BUILD)/stb_impl.o
+	@mkdir -p $(SAN_BUILD)
+	$(CC) $(ALL_CFLAGS) $(SAN_FLAGS) $(STB_INC) tests/cli_image_check.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+sanitize: $(SAN_BUILD)/test_runner $(SAN_BUILD)/spikerecon $(SAN_BUILD)/cli_image_check
 	$(SAN_ENV) $(SAN_BUILD)/test_runner
+	$(SAN_ENV) $(SAN_BUILD)/cli_image_check
 	@# cli_test.sh also runs the parts' tests/cli_*_test.sh (cli_bad_input_test.sh among them)
 	$(SAN_ENV) sh tests/cli_test.sh $(SAN_BUILD)/spikerecon
 

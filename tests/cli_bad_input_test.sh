@@ -195,6 +195,7 @@ png 4 4 10 > "$T/early.png"
 png 4 4 30 > "$T/more.png"
 head -c $(($(wc -c < "$T/p4.png") - 12)) "$T/p4.png" > "$T/noend.png"
 head -c 50 "$T/p4.png" > "$T/cutpng.png"
+{ head -c 33 "$T/p4.png"; be32 0; printf IDAT; be32 0; tail -c +34 "$T/p4.png"; } > "$T/emptyidat.png"
 { cat "$T/p4.png"; head -c 17825792 /dev/zero; } > "$T/long.png"
 printf '#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 4 +X 8\n\002\002\000\010' > "$T/hdr.hdr"
 { bytes 0 0 2 0 0 0 0 0 0 0 0 0 4 0 4 0 8 0; head -c 16 /dev/zero; } > "$T/tga.tga"
@@ -267,6 +268,7 @@ row D58 2 "p2.pgm: cannot read image: ASCII PGM is not accepted" -- "$TOOL" simu
 row D59 2 "max0.pgm: cannot read image: corrupt PGM header: maxval must be 1..65535" -- "$TOOL" simulate "$T/max0.pgm" -o "$T/d.dat"
 row D60 2 "over.pgm: cannot read image: corrupt PGM: a sample above its maxval 100" -- "$TOOL" simulate "$T/over.pgm" -o "$T/d.dat"
 row D61 2 "longhead.pgm: cannot read image: corrupt PGM: a header longer than 4096 bytes" -- "$TOOL" simulate "$T/longhead.pgm" -o "$T/d.dat"
+row D73 2 "emptyidat.png: cannot read image: corrupt PNG: an empty IDAT chunk" -- "$TOOL" simulate "$T/emptyidat.png" -o "$T/d.dat"
 # streams longer than --max-frames: stopped (an endless one too), or refused by their size
 row D62 2 "/dev/zero: more than 1000 frames (--max-frames 1000)" -- "$TOOL" info /dev/zero -W 8 -H 1 --max-frames 1000
 row D63 2 "huge.dat: more than 16777216 frames (--max-frames 16777216)" -- "$TOOL" info "$T/huge.dat" -W 8 -H 1

@@ -276,6 +276,17 @@ static void refusals(void) {
     f = png_file(1, 1, 8, 0, 0, raw, sizeof(raw), NULL, 0); REFUSED(f.p, f.n, "more than its size"); free(f.p);
     f = png_file(4, 4, 8, 0, 0, raw, 19, NULL, 0); REFUSED(f.p, f.n, "its image data ends early"); free(f.p);
     f = png_file(16384, 4096, 8, 0, 0, raw, 100, NULL, 0); REFUSED(f.p, f.n, "too little image data for its size"); free(f.p);
+    /* an empty IDAT chunk before the image data (stb_image would compute NULL + 0) */
+    f = png_file(4, 4, 8, 0, 0, raw, 20, NULL, 0);
+    {
+        buf g = {NULL, 0, 0};
+        put(&g, f.p, 33);               /* signature and IHDR */
+        chunk(&g, "IDAT", NULL, 0);
+        put(&g, f.p + 33, f.n - 33);
+        REFUSED(g.p, g.n, "corrupt PNG: an empty IDAT chunk");
+        free(g.p);
+    }
+    free(f.p);
     /* a PNG that does not start with IHDR, or whose filter bytes are bad (stb says why) */
     f = png_file(4, 4, 8, 0, 0, raw, 20, NULL, 0);
     memcpy(f.p + 12, "CgBI", 4); REFUSED(f.p, f.n, "does not start with an IHDR chunk"); free(f.p);
