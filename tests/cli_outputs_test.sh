@@ -175,7 +175,7 @@ done
 check "PNG and PGM of one size flow together" test $? -eq 0 -a -s mixed.flo
 
 # --- bounded streams: memory does not grow with the stream ---------------------------
-if (ulimit -v 300000; "$TOOL" --version) >/dev/null 2>&1; then
+if (ulimit -v 300000; "$TOOL" --version; exit $?) >/dev/null 2>&1; then # (not exec: an abort is reported to /dev/null)
     (ulimit -v 300000; "$TOOL" info /dev/zero -W 400 -H 250 --max-frames 30000) 2>err
     check "info of 30000 frames (375 MB) of /dev/zero within 300 MB of address space: stopped at --max-frames" \
         grep -q "/dev/zero: more than 30000 frames" err
