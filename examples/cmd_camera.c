@@ -9,9 +9,13 @@
    queue has no room for is dropped from the preview only, and counted. The
    preview thread feeds the frames it gets to a streaming reconstructor (a
    gap left by dropped frames restarts it at the next frame) and every
-   --preview-ms writes the newest poll it can reconstruct, atomically (a
-   viewer never sees half an image). A signal (Ctrl-C) stops the recording
-   at the next frame; the file then holds every frame received. */
+   --preview-ms writes the newest poll it can reconstruct, each image a
+   checked output (cli_out) of its own renamed over the last one at once
+   (cli_out_commit: a viewer never sees half an image). The recording is a
+   checked output too, flushed after every read and committed when the
+   recording ends, however it ends: a signal (Ctrl-C) stops it at the next
+   frame and the file then holds every frame received; a failed preview does
+   not cost the recording. */
 #define _POSIX_C_SOURCE 200809L
 #define _FILE_OFFSET_BITS 64
 #include "cli.h"
@@ -116,16 +120,19 @@ typedef struct preview {
     int64_t images;             /* preview images written */
     int64_t restarts;           /* reconstructor restarts after a gap */
     int64_t last_poll;          /* poll of the last image written, -1 when none */
-    int write_errno;            /* first failed write of the image, 0 if none */
+    int write_failed;           /* an image could not be written (cli_out said why): no more are tried */
     spkr_result error;          /* the reconstructor's failure, SPKR_OK if none */
 } preview;
 
 /* Writes poll `poll` of the reconstructor as the preview image. */
 static void preview_write(preview *p, spkr_recon *r, int64_t poll, uint8_t *gray) {
-    spkr_result e = spkr_recon_frame_gray(r, poll, gray);
-    if (e != SPKR_OK) { p->error = e; return; }
-    if (cli_write_png_atomic(p->path, gray, p->width, p->height, 1) != 0) {
-        if (!p->write_errno) p->write_errno = errno ? errno : EIO;
+    static cli_out o; /* one image at a time, from this thread only; 64 KiB, so not on its stack */
+    spkr_result e;
+    if (p->write_failed) return;
+    if ((e = spkr_recon_frame_gray(r, poll, gray)) != SPKR_OK) { p->error = e; return; }
+    if (cli_out_open(&o, p->path, -1) != CLI_OK || cli_write_png(&o, gray, p->width, p->height, 1) != CLI_OK ||
+        cli_out_commit(&o) != CLI_OK) {
+        p->write_failed = 1;
         return;
     }
     p->images++;
@@ -177,22 +184,22 @@ static void *preview_main(void *arg) {
 /* --- the recorder ------------------------------------------------------- */
 
 typedef struct recorder {
-    cli_out out;                /* OUT.dat, or f == NULL without --record */
-    const char *out_path;
+    cli_out out;                /* OUT.dat, when out_path is set */
+    const char *out_path;       /* NULL without --record */
     spkr_format out_format;     /* the PKU layout reading undoes */
     uint8_t *stored;            /* one stored frame */
     size_t stored_bytes;
     preview *pv;                /* NULL without --preview */
     int64_t frames, max_frames; /* max_frames 0: no limit */
-    int failed;                 /* a write failed: stop */
+    int failed;                 /* a write failed (cli_out said why): stop */
 } recorder;
 
 static int record_frame(void *user, const uint8_t *frame, int64_t index) {
     recorder *rc = (recorder *)user;
     (void)index;
-    if (rc->out.f) {
+    if (rc->out_path) {
         if (spkr_encode_frame(&rc->out_format, frame, rc->stored) != SPKR_OK ||
-            cli_out_write(&rc->out, rc->stored, rc->stored_bytes) != 0) {
+            cli_out_write(&rc->out, rc->stored, rc->stored_bytes) != CLI_OK) {
             rc->failed = 1;
             return 1;
         }
@@ -233,8 +240,9 @@ int cmd_camera(int argc, char **argv) {
     spkr_camera cam;
     spkr_capture_stats st;
     spkr_recon_desc rd;
-    recorder rc;
+    static recorder rc; /* its cli_out holds a 64 KiB buffer: not on the stack */
     preview pv;
+    static cli_files files;
     camera_replay replay;
     pthread_t thread;
     const char *replay_path = NULL, *preview_path = NULL;
@@ -283,11 +291,12 @@ int cmd_camera(int argc, char **argv) {
     if (so.keep_whole_frames) return cli_usage_error("camera: --keep-whole-frames is for files; a capture keeps whole frames");
     if ((replay_path != NULL) + (cd.path != NULL) + (vid >= 0 || pid >= 0) != 1 || (vid >= 0) != (pid >= 0)) return usage();
     if (!rc.out_path && !preview_path) return usage();
-    if (rc.out_path && preview_path && (!strcmp(rc.out_path, preview_path) || cli_same_file(rc.out_path, preview_path)))
-        return cli_usage_error("camera: --record and --preview name the same file");
-    if (replay_path && ((rc.out_path && cli_same_file(rc.out_path, replay_path)) ||
-                        (preview_path && cli_same_file(preview_path, replay_path))))
-        return cli_usage_error("camera: %s is the capture being replayed; not replaced", replay_path);
+    /* nothing read is replaced, and the two outputs are two files */
+    cli_files_init(&files);
+    if (replay_path) cli_files_input(&files, "the capture being replayed", replay_path);
+    if (rc.out_path) cli_files_output(&files, "--record", rc.out_path, -1, 0, 1);
+    if (preview_path) cli_files_output(&files, "--preview", preview_path, -1, 0, 1);
+    if ((status = cli_files_check(&files)) != CLI_OK) return status;
     cd.framer.format = so.format;
     cd.vendor_id = (unsigned short)(vid < 0 ? 0 : vid);
     cd.product_id = (unsigned short)(pid < 0 ? 0 : pid);
@@ -342,16 +351,8 @@ int cmd_camera(int argc, char **argv) {
             spkr_recon_free(&probe);
         }
         rc.pv = &pv;
-        { /* the preview is written through PREVIEW.png.tmp: say now, not at the end, if that cannot work */
-            cli_out o;
-            if (cli_out_open(&o, preview_path) != 0) { status = cli_write_error(preview_path, errno); goto done; }
-            cli_out_abort(&o);
-        }
     }
-    if (rc.out_path && cli_out_open(&rc.out, rc.out_path) != 0) {
-        status = cli_write_error(rc.out_path, errno);
-        goto done;
-    }
+    if (rc.out_path && (status = cli_out_open(&rc.out, rc.out_path, -1)) != CLI_OK) goto done;
     if (rc.pv) {
         sigset_t block, old;
         int e;
@@ -372,10 +373,7 @@ int cmd_camera(int argc, char **argv) {
            (max_frames == 0 || rc.frames < max_frames) && !(have_replay && replay.ended)) {
         int got = 0;
         if ((r = spkr_camera_read(&cam, record_frame, &rc, 64, 100, &got)) != SPKR_OK) break;
-        if (got > 0 && rc.out.f && !rc.failed && fflush(rc.out.f) != 0) { /* on disk as it comes: a crash loses little */
-            rc.out.err = errno ? errno : EIO;
-            rc.failed = 1;
-        }
+        if (got > 0 && rc.out_path && !rc.failed && cli_out_flush(&rc.out) != CLI_OK) rc.failed = 1; /* on disk as it comes */
         if (cli_seconds() - last_progress >= 1.0) {
             double dt = cli_seconds() - t0;
             last_progress = cli_seconds();
@@ -386,7 +384,7 @@ int cmd_camera(int argc, char **argv) {
     if (have_thread) { queue_close(&pv.queue); pthread_join(thread, NULL); have_thread = 0; }
     spkr_camera_stats(&cam, &st);
     camera_stats_text(text, sizeof(text), &st);
-    if (rc.failed) status = cli_write_error(rc.out_path, rc.out.err ? rc.out.err : EIO);
+    if (rc.failed) status = CLI_DATA; /* cli_out said why */
     else if (r != SPKR_OK && rc.frames == 0) status = cli_data_error("camera: %s (%s)", spkr_camera_error(&cam), spkr_result_string(r));
     else if (rc.frames == 0) status = cli_data_error("camera: no frame arrived (%s)", text);
     else {
@@ -394,8 +392,8 @@ int cmd_camera(int argc, char **argv) {
             status = cli_data_error("camera: the camera failed after %lld frames: %s (%s); the frames received are kept",
                                     (long long)rc.frames, spkr_camera_error(&cam), spkr_result_string(r));
         printf("camera: %lld frames in %.2f s; %s\n", (long long)rc.frames, cli_seconds() - t0, text);
-        if (rc.out.f) {
-            if (cli_out_commit(&rc.out) != 0) status = cli_write_error(rc.out_path, errno);
+        if (rc.out_path) { /* kept now, even if the preview failed or a signal ended the recording */
+            if (cli_out_close(&rc.out) != CLI_OK || cli_out_commit(&rc.out) != CLI_OK) status = CLI_DATA;
             else printf("camera: recorded %lld frames to %s\n", (long long)rc.frames, rc.out_path);
         }
         if (rc.pv) {
@@ -404,19 +402,18 @@ int cmd_camera(int argc, char **argv) {
                    (long long)pv.images, (long long)pv.last_poll, pv.path, (long long)pv.queue.dropped,
                    (long long)pv.queue.offered, queue, (long long)pv.restarts);
             if (pv.error != SPKR_OK) status = cli_data_error("camera: preview: %s", spkr_result_string(pv.error));
-            else if (pv.write_errno) status = cli_write_error(pv.path, pv.write_errno);
+            else if (pv.write_failed) status = CLI_DATA; /* cli_out said why */
         }
         if (cli_interrupted()) cli_note("camera: interrupted after %lld frames; %s holds every frame received",
                                         (long long)rc.frames, rc.out_path ? rc.out_path : "nothing");
     }
 done:
     if (have_thread) { queue_close(&pv.queue); pthread_join(thread, NULL); }
-    if (rc.out.f) cli_out_abort(&rc.out); /* not committed: nothing is left behind */
+    /* a recording not committed is removed by cli_finish: nothing is left behind */
     if (have_queue) queue_free(&pv.queue);
     free(rc.stored);
     if (have_cam) spkr_camera_close(&cam);
     if (have_hid) hid_exit();
     if (have_replay) camera_replay_close(&replay);
-    if (fflush(stdout) != 0 && status == CLI_OK) status = cli_data_error("stdout: cannot write");
-    return status;
+    return status; /* main's cli_finish checks stdout */
 }

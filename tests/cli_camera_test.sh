@@ -43,7 +43,7 @@ expect 1 "usage" -- "$TOOL" camera --replay "$T/x.bin"
 expect 1 "usage" -- "$TOOL" camera --record "$T/x.dat"
 expect 1 "not a hex USB id" -- "$TOOL" camera --vid 12345 --pid 1 --record "$T/x.dat"
 expect 2 "cannot read" -- "$TOOL" camera --replay "$T/missing.bin" --record "$T/x.dat"
-check "unreadable replay: no file left" test ! -e "$T/x.dat" -a ! -e "$T/x.dat.tmp"
+check "unreadable replay: no file left" test ! -e "$T/x.dat" -a -z "$(find "$T" -name '.spikerecon-*.tmp')"
 
 # a raw tagged capture: every surviving frame recorded, exactly
 "$T/rawgen" "$T/raw.bin" 300 "$T/expected.dat"
@@ -81,6 +81,12 @@ check "--frames 50: the first 50 frames" same "$T/s50.dat" "$T/s50_want.dat"
 expect 1 "is the capture being replayed" -- "$TOOL" camera --replay "$T/s.dat" -W 400 -H 160 --row-tags 0 --record "$T/s.dat"
 check "the replayed file is untouched" same "$T/srec.dat" "$T/s.dat"
 expect 2 "cannot write" -- "$TOOL" camera --replay "$T/s.dat" -W 400 -H 160 --row-tags 0 --record "$T/no/dir/r.dat"
+expect 1 "is the same file as --record" -- "$TOOL" camera --replay "$T/s.dat" -W 400 -H 160 --row-tags 0 --record "$T/a.dat" --preview "$T/a.dat"
+expect 1 "is the capture being replayed" -- "$TOOL" camera --replay "$T/s.dat" -W 400 -H 160 --row-tags 0 --preview "$T/s.dat"
+check "aliasing refused: nothing written" test ! -e "$T/a.dat"
+# a preview that cannot be written: status 2, said at once, the recording kept whole
+expect 2 "p.png: cannot write" -- "$TOOL" camera --replay "$T/s.dat" -W 400 -H 160 --row-tags 0 --record "$T/keep.dat" --preview "$T/no/dir/p.png"
+check "failed preview: the recording is kept, the file" same "$T/keep.dat" "$T/s.dat"
 
 # Ctrl-C: a FIFO that gives 30 frames, then stays open; SIGINT ends the
 # recording with a valid file of those 30 frames, and the tool dies of SIGINT
@@ -89,15 +95,15 @@ mkfifo "$T/fifo"
 PID=$!
 exec 3>"$T/fifo"
 head -c $((30 * 8000)) "$T/s.dat" >&3
-n=0
-while [ "$(size "$T/int.dat.tmp" 2>/dev/null || echo 0)" -lt $((30 * 8000)) ] && [ $n -lt 300 ]; do sleep 0.1; n=$((n+1)); done
+n=0 # the progress line (once a second) counts the frames read, written and flushed
+while ! grep -q "camera: 30 frames" "$T/int_err" && [ $n -lt 300 ]; do sleep 0.1; n=$((n+1)); done
 kill -INT "$PID"
 wait "$PID"; status=$?; PID=
 exec 3>&-
 check "Ctrl-C: the tool dies of SIGINT (status $status, want 130)" test "$status" -eq 130
 head -c $((30 * 8000)) "$T/s.dat" >"$T/s30.dat"
 check "Ctrl-C: the recording holds the 30 frames received" same "$T/int.dat" "$T/s30.dat"
-check "Ctrl-C: no temporary left" test ! -e "$T/int.dat.tmp" -a ! -e "$T/int.png.tmp"
+check "Ctrl-C: no temporary left" test -z "$(find "$T" -name '.spikerecon-*.tmp')"
 check "Ctrl-C: said so" grep -q "interrupted after 30 frames; $T/int.dat holds every frame received" "$T/int_err"
 # --seconds: a FIFO that stays open ends the recording by itself, with a
 # valid file of the frames that came (the first ones of what was sent)
@@ -111,7 +117,7 @@ n=$(($(size "$T/sec.dat") / 8000))
 head -c $((n * 8000)) "$T/s.dat" >"$T/sec_want.dat"
 check "--seconds: whole frames ($n), the first ones sent" test "$n" -ge 1 -a "$(size "$T/sec.dat")" -eq $((n * 8000))
 check "--seconds: the frames are those sent" same "$T/sec.dat" "$T/sec_want.dat"
-check "no temporary files left" test -z "$(find "$T" -name '*.tmp')"
+check "no temporary files left" test -z "$(find "$T" -name '.spikerecon-*.tmp')"
 
 echo "cli_camera_test: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
