@@ -186,11 +186,7 @@ int main(int argc, char **argv) {
     }
     opened = 1;
     cap.want = frames;
-    cap.out_format.width = cam.framer.dec.format.width;
-    cap.out_format.height = cam.framer.dec.format.height;
-    cap.out_format.orientation = cam.framer.dec.format.orientation; /* what reading OUT.dat undoes */
-    if (spkr_format_frame_bytes(&cap.out_format, &cap.stored_bytes) != SPKR_OK ||
-        !(cap.stored = (uint8_t *)malloc(cap.stored_bytes))) {
+    if (camera_recording_format(&cam, &cap.out_format, &cap.stored, &cap.stored_bytes) != 0) {
         status = cli_data_error("out of memory");
         goto done;
     }

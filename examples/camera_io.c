@@ -5,6 +5,8 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 #include <unistd.h>
 
 int camera_replay_open(camera_replay *r, const char *path) {
@@ -40,4 +42,14 @@ void camera_stats_text(char *out, size_t size, const spkr_capture_stats *st) {
     snprintf(out, size, "frames %lld, bytes %llu, dropped bytes %llu, resyncs %lld, frames lost (estimate) %lld",
              (long long)st->frames_out, (unsigned long long)st->bytes_in, (unsigned long long)st->bytes_dropped,
              (long long)st->resyncs, (long long)st->frames_dropped);
+}
+
+int camera_recording_format(const spkr_camera *cam, spkr_format *format, uint8_t **stored, size_t *stored_bytes) {
+    memset(format, 0, sizeof(*format));
+    format->width = cam->framer.dec.format.width;
+    format->height = cam->framer.dec.format.height;
+    format->orientation = cam->framer.dec.format.orientation; /* what reading OUT.dat undoes */
+    *stored = NULL;
+    if (spkr_format_frame_bytes(format, stored_bytes) != SPKR_OK || !(*stored = (uint8_t *)malloc(*stored_bytes))) return -1;
+    return 0;
 }

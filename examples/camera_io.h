@@ -22,6 +22,11 @@ int camera_replay_open(camera_replay *r, const char *path);
 int camera_replay_read(void *user, uint8_t *buf, int size, int timeout_ms);
 void camera_replay_close(camera_replay *r);
 
+/* The .dat layout a capture is recorded in: the camera's frame size and the
+   orientation reading undoes (no row tags), with a buffer for one stored
+   frame (*stored, free() it). 0, or -1 when out of memory. */
+int camera_recording_format(const spkr_camera *cam, spkr_format *format, uint8_t **stored, size_t *stored_bytes);
+
 /* "frames F, bytes B, dropped bytes D, resyncs R, frames lost (estimate) L" */
 void camera_stats_text(char *out, size_t size, const spkr_capture_stats *st);
 

@@ -829,6 +829,107 @@ int cli_write_png(cli_out *o, const unsigned char *pixels, int width, int height
     free(png);
     return status == CLI_OK ? cli_out_close(o) : status;
 }
+/* --- frame outputs ------------------------------------------------------------ */
+
+const char cli_frame_formats_help[] =
+    "  -o NAME           the format by the extension: .png (8 bit; --depth 16: 16 bit), .pgm (P5, 8 or 16 bit),\n"
+    "                    .pfm (float, spikes per poll), .y4m (gray video, --fps); - : y4m on stdout;\n"
+    "                    no extension (/dev/null): png\n";
+
+int cli_frame_is_video(const char *name) { return !strcmp(name, "-") || cli_has_suffix(name, ".y4m"); }
+
+int cli_frame_out_init(cli_frame_out *f, const char *name, int depth, int width, int height, int fps) {
+    const char *slash = strrchr(name, '/'), *dot = strrchr(slash ? slash + 1 : name, '.');
+    memset(f, 0, sizeof(*f));
+    f->depth = depth;
+    f->width = width;
+    f->height = height;
+    f->fps = fps;
+    if (cli_frame_is_video(name)) f->format = CLI_FRAME_Y4M;
+    else if (!dot || cli_has_suffix(name, ".png")) f->format = CLI_FRAME_PNG;
+    else if (cli_has_suffix(name, ".pgm")) f->format = CLI_FRAME_PGM;
+    else if (cli_has_suffix(name, ".pfm")) f->format = CLI_FRAME_PFM;
+    else
+        return cli_usage_error("-o: '%s': the extension gives the format: .png, .pgm, .pfm or .y4m (- for y4m on stdout)", name);
+    if (depth != 8 && (f->format == CLI_FRAME_PFM || f->format == CLI_FRAME_Y4M))
+        return cli_usage_error("--depth %d: PNG and PGM only (PFM holds floats, Y4M 8-bit gray)", depth);
+    /* 4 bytes a pixel: a float of PFM, the most any format takes (<= 4 * SPKR_MAX_PIXELS) */
+    if (!(f->bytes = (unsigned char *)malloc((size_t)4 * (size_t)width * (size_t)height)))
+        return cli_data_error("-o: out of memory for a %dx%d frame", width, height);
+    return CLI_OK;
+}
+
+int cli_frame_out_begin(cli_frame_out *f, cli_out *o) {
+    char head[128];
+    int len;
+    if (f->format != CLI_FRAME_Y4M) return CLI_OK;
+    len = snprintf(head, sizeof(head), "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 Cmono\n", f->width, f->height, f->fps);
+    return cli_out_write(o, head, (size_t)len);
+}
+
+/* rate / white as a gray level of `levels` (255 or 65535), rounded and clamped. */
+static unsigned cli_gray_level(float rate, float white_rate, float levels) {
+    /* a zero, negative or NaN white rate would divide by nothing: 1 spike per poll, as spkr_rate_to_gray */
+    float g = rate * (levels / (white_rate > 1e-6f ? white_rate : 1.0f)) + 0.5f;
+    return g >= levels ? (unsigned)levels : g > 0.0f ? (unsigned)g : 0u; /* NaN compares false: 0 */
+}
+
+int cli_frame_out_write(cli_frame_out *f, cli_out *o, const float *rate, float white_rate) {
+    size_t n = (size_t)f->width * (size_t)f->height, k;
+    unsigned char *b = f->bytes;
+    char head[64];
+    int len, status;
+    if (f->format == CLI_FRAME_PFM) {
+        int x, y;
+        len = snprintf(head, sizeof(head), "Pf\n%d %d\n-1.0\n", f->width, f->height);
+        for (y = 0; y < f->height; y++) /* the bottom row first */
+            for (x = 0; x < f->width; x++) {
+                uint32_t v;
+                unsigned char *p = b + 4 * ((size_t)(f->height - 1 - y) * f->width + x);
+                memcpy(&v, &rate[(size_t)y * f->width + x], 4);
+                p[0] = (unsigned char)v; p[1] = (unsigned char)(v >> 8); p[2] = (unsigned char)(v >> 16); p[3] = (unsigned char)(v >> 24);
+            }
+        if ((status = cli_out_write(o, head, (size_t)len)) != CLI_OK || (status = cli_out_write(o, b, 4 * n)) != CLI_OK) return status;
+        return cli_out_close(o);
+    }
+    if (f->depth == 16) {
+        uint16_t *s = (uint16_t *)(void *)b; /* PNG: the samples; PGM: their big-endian bytes, in place */
+        for (k = 0; k < n; k++) s[k] = (uint16_t)cli_gray_level(rate[k], white_rate, 65535.0f);
+        if (f->format == CLI_FRAME_PNG) {
+            size_t size = 0;
+            unsigned char *png = cli_image_png16(s, f->width, f->height, &size);
+            if (!png) return cli_data_error("%s: cannot write: out of memory for the PNG", o->name);
+            status = cli_out_write(o, png, size);
+            free(png);
+            return status == CLI_OK ? cli_out_close(o) : status;
+        }
+        for (k = 0; k < n; k++) {
+            uint16_t v = s[k];
+            b[2 * k] = (unsigned char)(v >> 8);
+            b[2 * k + 1] = (unsigned char)v;
+        }
+    } else
+        for (k = 0; k < n; k++) b[k] = (unsigned char)cli_gray_level(rate[k], white_rate, 255.0f);
+    switch (f->format) {
+    case CLI_FRAME_Y4M:
+        if ((status = cli_out_write(o, "FRAME\n", 6)) != CLI_OK) return status;
+        return cli_out_write(o, b, n);
+    case CLI_FRAME_PGM:
+        len = snprintf(head, sizeof(head), "P5\n%d %d\n%d\n", f->width, f->height, f->depth == 16 ? 65535 : 255);
+        if ((status = cli_out_write(o, head, (size_t)len)) != CLI_OK ||
+            (status = cli_out_write(o, b, n * (size_t)(f->depth / 8))) != CLI_OK)
+            return status;
+        return cli_out_close(o);
+    default:
+        return cli_write_png(o, b, f->width, f->height, 1);
+    }
+}
+
+void cli_frame_out_free(cli_frame_out *f) {
+    free(f->bytes);
+    f->bytes = NULL;
+}
+
 /* --- stream options ---------------------------------------------------------- */
 
 void cli_stream_options_default(cli_stream_options *o) {

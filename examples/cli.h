@@ -179,11 +179,50 @@ float *cli_image_decode(const unsigned char *data, size_t size, int *width, int 
    out of memory. */
 unsigned char *cli_image_png(const unsigned char *pixels, int width, int height, int channels, size_t *size);
 
+/* A 16-bit gray PNG of samples (0..65535), encoded in memory (free() it);
+   NULL when out of memory. */
+unsigned char *cli_image_png16(const uint16_t *samples, int width, int height, size_t *size);
+
 /* Loads an image file (as above) as gray levels; NULL with "PATH: cannot read
    image: REASON" in err. free() it. */
 float *cli_load_gray(const char *path, int *width, int *height, char *err, size_t err_size);
 /* Writes an 8-bit PNG (1 or 3 channels) to an open output and closes it. */
 int cli_write_png(cli_out *o, const unsigned char *pixels, int width, int height, int channels);
+
+/* --- frame outputs --------------------------------------------------------------
+   A reconstructed poll written as an image or as a frame of a video, in the
+   format the output's name gives by its extension (ASCII case ignored):
+     .png  PNG, 8 bit (--depth 8, the default) or 16 bit (--depth 16)
+     .pgm  binary PGM (P5), maxval 255 (8 bit) or 65535 (16 bit, big-endian)
+     .pfm  PFM ("Pf", one channel): the light itself in spikes per poll, float32
+           little-endian (scale -1), rows bottom to top as the format says
+     .y4m  YUV4MPEG2 gray video (C mono), 8 bit, --fps frames a second; "-" is
+           a Y4M video on stdout
+   A name without an extension (a device such as /dev/null) is PNG. Gray
+   levels are 255 (8 bit) or 65535 (16 bit) x rate / white rate, rounded and
+   clamped (a NaN rate is 0). An image is one output (cli_out) per frame; a
+   video is one output, its header written once, each frame as it is made. */
+typedef enum cli_frame_format { CLI_FRAME_PNG, CLI_FRAME_PGM, CLI_FRAME_PFM, CLI_FRAME_Y4M } cli_frame_format;
+typedef struct cli_frame_out {
+    cli_frame_format format;
+    int depth;                  /* bits of a gray level: 8 or 16 (PNG, PGM) */
+    int width, height;
+    int fps;                    /* Y4M frames a second */
+    unsigned char *bytes;       /* one frame encoded: 4 bytes a pixel */
+} cli_frame_out;
+/* Nonzero when the name is a Y4M video ("-" or .y4m): one plain name, not a pattern. */
+int cli_frame_is_video(const char *name);
+/* The format of a name; a usage error (naming the formats) for another
+   extension, or for --depth 16 with PFM or Y4M. */
+int cli_frame_out_init(cli_frame_out *f, const char *name, int depth, int width, int height, int fps);
+/* Y4M: the stream header, on an open output; images: nothing. */
+int cli_frame_out_begin(cli_frame_out *f, cli_out *o);
+/* One frame (width * height rates, spikes per poll) to o: an image is
+   complete and o closed; a video frame is appended. */
+int cli_frame_out_write(cli_frame_out *f, cli_out *o, const float *rate, float white_rate);
+void cli_frame_out_free(cli_frame_out *f);
+/* For usage texts: the formats and their extensions. */
+extern const char cli_frame_formats_help[];
 
 /* --- spike streams -------------------------------------------------------------
    Stream-format flags shared by the subcommands that read spike files:

@@ -348,3 +348,69 @@ unsigned char *cli_image_png(const unsigned char *pixels, int width, int height,
     *size = b.size;
     return b.data;
 }
+
+/* --- writing 16-bit PNG ------------------------------------------------------------------
+   stb_image_write writes 8 bits only: the chunks are made here, the image
+   data compressed by stb's zlib compressor (public in stb_image_write.c,
+   though its header does not declare it). */
+unsigned char *stbi_zlib_compress(unsigned char *data, int data_len, int *out_len, int quality);
+
+static uint32_t cli_crc32(const unsigned char *p, size_t n) { /* PNG's CRC (ISO 3309), bit by bit */
+    uint32_t c = 0xFFFFFFFFu;
+    size_t k;
+    int b;
+    for (k = 0; k < n; k++) {
+        c ^= p[k];
+        for (b = 0; b < 8; b++) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+static unsigned char *cli_put_be32(unsigned char *p, uint32_t v) {
+    p[0] = (unsigned char)(v >> 24); p[1] = (unsigned char)(v >> 16); p[2] = (unsigned char)(v >> 8); p[3] = (unsigned char)v;
+    return p + 4;
+}
+
+/* One chunk at p: length, type, data, CRC of type and data; returns its end. */
+static unsigned char *cli_png_chunk(unsigned char *p, const char *type, const unsigned char *data, size_t n) {
+    unsigned char *start = p + 4;
+    p = cli_put_be32(p, (uint32_t)n);
+    memcpy(p, type, 4);
+    if (n) memcpy(p + 4, data, n);
+    p += 4 + n;
+    return cli_put_be32(p, cli_crc32(start, n + 4));
+}
+
+unsigned char *cli_image_png16(const uint16_t *samples, int width, int height, size_t *size) {
+    size_t row = 1 + 2 * (size_t)width, raw_size = row * (size_t)height, k;
+    unsigned char *raw, *z, *png = NULL, *p, ihdr[13];
+    int x, y, zlen = 0;
+    if (raw_size > INT_MAX || !(raw = (unsigned char *)malloc(raw_size))) return NULL; /* stb takes an int size */
+    for (y = 0; y < height; y++) { /* filter 0 (none), then big-endian samples */
+        unsigned char *r = raw + (size_t)y * row;
+        r[0] = 0;
+        for (x = 0; x < width; x++) {
+            uint16_t v = samples[(size_t)y * width + x];
+            r[1 + 2 * x] = (unsigned char)(v >> 8);
+            r[2 + 2 * x] = (unsigned char)v;
+        }
+    }
+    z = stbi_zlib_compress(raw, (int)raw_size, &zlen, 8);
+    free(raw);
+    if (!z) return NULL;
+    cli_put_be32(ihdr, (uint32_t)width);
+    cli_put_be32(ihdr + 4, (uint32_t)height);
+    ihdr[8] = 16; /* bits per sample */
+    ihdr[9] = 0;  /* gray */
+    ihdr[10] = ihdr[11] = ihdr[12] = 0; /* deflate, filtering method 0, not interlaced */
+    k = sizeof(cli_png_signature) + (12 + 13) + (12 + (size_t)zlen) + 12;
+    if ((png = (unsigned char *)malloc(k)) != NULL) {
+        memcpy(png, cli_png_signature, sizeof(cli_png_signature));
+        p = cli_png_chunk(png + sizeof(cli_png_signature), "IHDR", ihdr, 13);
+        p = cli_png_chunk(p, "IDAT", z, (size_t)zlen);
+        cli_png_chunk(p, "IEND", NULL, 0);
+        *size = k;
+    }
+    free(z); /* STBIW_FREE is free */
+    return png;
+}

@@ -112,7 +112,8 @@ static int queue_take(frame_queue *q, uint8_t *frame, int64_t *poll, int hold) {
 
 typedef struct preview {
     frame_queue queue;
-    const char *path;           /* PREVIEW.png */
+    const char *path;           /* PREVIEW.png, .pgm or .pfm */
+    cli_frame_out format;       /* the image format the name gives */
     int interval_ms;
     int hold;                   /* --stall-preview: start only once the recording ended */
     spkr_recon_desc desc;       /* white_rate fixed once estimated, so restarts do not flicker */
@@ -125,12 +126,12 @@ typedef struct preview {
 } preview;
 
 /* Writes poll `poll` of the reconstructor as the preview image. */
-static void preview_write(preview *p, spkr_recon *r, int64_t poll, uint8_t *gray) {
+static void preview_write(preview *p, spkr_recon *r, int64_t poll, float *rate) {
     static cli_out o; /* one image at a time, from this thread only; 64 KiB, so not on its stack */
     spkr_result e;
     if (p->write_failed) return;
-    if ((e = spkr_recon_frame_gray(r, poll, gray)) != SPKR_OK) { p->error = e; return; }
-    if (cli_out_open(&o, p->path, -1) != CLI_OK || cli_write_png(&o, gray, p->width, p->height, 1) != CLI_OK ||
+    if ((e = spkr_recon_frame(r, poll, rate)) != SPKR_OK) { p->error = e; return; }
+    if (cli_out_open(&o, p->path, -1) != CLI_OK || cli_frame_out_write(&p->format, &o, rate, r->white_rate) != CLI_OK ||
         cli_out_commit(&o) != CLI_OK) {
         p->write_failed = 1;
         return;
@@ -142,12 +143,13 @@ static void preview_write(preview *p, spkr_recon *r, int64_t poll, uint8_t *gray
 static void *preview_main(void *arg) {
     preview *p = (preview *)arg;
     size_t n = (size_t)p->width * (size_t)p->height;
-    uint8_t *frame = (uint8_t *)malloc(p->queue.frame_bytes), *gray = (uint8_t *)malloc(n);
+    uint8_t *frame = (uint8_t *)malloc(p->queue.frame_bytes);
+    float *rate = (float *)malloc(n * sizeof(float));
     spkr_recon r;
     int have = 0;
     int64_t poll, expect = -1, target = -1;
     double last = cli_seconds();
-    if (!frame || !gray) p->error = SPKR_ERROR_OUT_OF_MEMORY;
+    if (!frame || !rate) p->error = SPKR_ERROR_OUT_OF_MEMORY;
     while (p->error == SPKR_OK && queue_take(&p->queue, frame, &poll, p->hold)) {
         if (!have || poll != expect) { /* the first frame, or a gap left by dropped frames */
             if (have) { spkr_recon_free(&r); p->restarts++; }
@@ -164,7 +166,7 @@ static void *preview_main(void *arg) {
             spkr_result ready = spkr_recon_ready(&r, target);
             if (ready == SPKR_ERROR_OUT_OF_RANGE) target = -1; /* too close to a restart: the next frame's turn */
             else if (ready == SPKR_OK) {
-                preview_write(p, &r, target, gray);
+                preview_write(p, &r, target, rate);
                 if (p->desc.white_rate == 0.0f) p->desc.white_rate = r.white_rate;
                 last = cli_seconds();
                 target = -1;
@@ -174,10 +176,10 @@ static void *preview_main(void *arg) {
     /* the recording ended: its last frame becomes ready, and is the last image */
     if (have && p->error == SPKR_OK && (p->error = spkr_recon_finish(&r)) == SPKR_OK && r.next_poll > 0 &&
         spkr_recon_ready(&r, r.next_poll - 1) == SPKR_OK)
-        preview_write(p, &r, r.next_poll - 1, gray);
+        preview_write(p, &r, r.next_poll - 1, rate);
     if (have) spkr_recon_free(&r);
     free(frame);
-    free(gray);
+    free(rate);
     return NULL;
 }
 
@@ -228,7 +230,7 @@ static int usage(void) {
     cli_usage_error("usage: spikerecon camera --list\n"
                     "       spikerecon camera --vid HEX --pid HEX [--serial S] | --path P | --replay RAW\n"
                     "           [--record OUT.dat] [--seconds S] [--frames N]\n"
-                    "           [--preview PREVIEW.png [--preview-ms 500] [--queue 256] [reconstruction flags]]\n"
+                    "           [--preview PREVIEW.png|.pgm|.pfm [--preview-ms 500] [--queue 256] [reconstruction flags]]\n"
                     "           [-W 400 -H 250 --flip vertical|none|rot180 --row-tags 16] [--report-skip N] [--strict]\n"
                     "  (at least one of --record and --preview; the preview reconstructs with --method tfp by default)");
     return CLI_USAGE;
@@ -297,6 +299,12 @@ int cmd_camera(int argc, char **argv) {
     if (rc.out_path) cli_files_output(&files, "--record", rc.out_path, -1, 0, 1);
     if (preview_path) cli_files_output(&files, "--preview", preview_path, -1, 0, 1);
     if ((status = cli_files_check(&files)) != CLI_OK) return status;
+    if (preview_path) { /* the image format by the extension, as reconstruct's -o (the frame size is the stream's) */
+        if (cli_frame_is_video(preview_path))
+            return cli_usage_error("--preview: '%s': an image replaced in place: .png, .pgm or .pfm", preview_path);
+        if ((status = cli_frame_out_init(&pv.format, preview_path, 8, so.format.width, so.format.height, 0)) != CLI_OK)
+            return status;
+    }
     cd.framer.format = so.format;
     cd.vendor_id = (unsigned short)(vid < 0 ? 0 : vid);
     cd.product_id = (unsigned short)(pid < 0 ? 0 : pid);
@@ -305,13 +313,15 @@ int cmd_camera(int argc, char **argv) {
 
     /* the source first: a missing device leaves nothing behind */
     if (replay_path) {
-        if (camera_replay_open(&replay, replay_path) != 0)
-            return cli_data_error("%s: cannot read: %s", replay_path, strerror(errno));
+        if (camera_replay_open(&replay, replay_path) != 0) {
+            status = cli_data_error("%s: cannot read: %s", replay_path, strerror(errno));
+            goto done;
+        }
         have_replay = 1;
         cd.read_fn = camera_replay_read;
         cd.read_user = &replay;
     } else {
-        if (hid_init() != 0) return cli_data_error("camera: hid_init failed");
+        if (hid_init() != 0) { status = cli_data_error("camera: hid_init failed"); goto done; }
         have_hid = 1;
     }
     if ((r = spkr_camera_open(&cam, &cd)) != SPKR_OK) {
@@ -322,11 +332,7 @@ int cmd_camera(int argc, char **argv) {
         goto done;
     }
     have_cam = 1;
-    rc.out_format.width = cam.framer.dec.format.width;
-    rc.out_format.height = cam.framer.dec.format.height;
-    rc.out_format.orientation = cam.framer.dec.format.orientation; /* what reading OUT.dat undoes */
-    if (spkr_format_frame_bytes(&rc.out_format, &rc.stored_bytes) != SPKR_OK ||
-        !(rc.stored = (uint8_t *)malloc(rc.stored_bytes))) {
+    if (camera_recording_format(&cam, &rc.out_format, &rc.stored, &rc.stored_bytes) != 0) {
         status = cli_data_error("camera: out of memory");
         goto done;
     }
@@ -411,6 +417,7 @@ done:
     if (have_thread) { queue_close(&pv.queue); pthread_join(thread, NULL); }
     /* a recording not committed is removed by cli_finish: nothing is left behind */
     if (have_queue) queue_free(&pv.queue);
+    cli_frame_out_free(&pv.format);
     free(rc.stored);
     if (have_cam) spkr_camera_close(&cam);
     if (have_hid) hid_exit();

@@ -1,6 +1,9 @@
 /* cmd_reconstruct.c - `spikerecon reconstruct FILE`: images from spikes, one
-   poll (--at T) or a range (--from A --to B --step S), as PNG files or one
-   YUV4MPEG2 gray video (-o NAME.y4m, or -o - for stdout).
+   poll (--at T) or a range (--from A --to B --step S), as image files (PNG 8
+   or 16 bit, PGM, PFM: the extension of -o chooses, see cli.h) numbered by
+   poll or consecutively (--number poll|seq), or one YUV4MPEG2 gray video
+   (-o NAME.y4m, or -o - for stdout). One frame and a range take the same
+   formats.
 
    The file is read as a stream, in constant memory whatever its length: a
    regular file is checked by its size, then read from the first frame the
@@ -19,13 +22,16 @@
 typedef struct job {
     spkr_recon r;
     const cli_input *in;
-    const char *out;            /* PNG name or pattern, NAME.y4m, or "-" */
-    int64_t out_index;          /* one PNG: the poll (its name is a pattern); a video: -1 (a plain name) */
+    const char *out;            /* image name or pattern, NAME.y4m, or "-" */
+    int64_t out_index;          /* one image: its number (its name is a pattern); a video: -1 (a plain name) */
     int range;                  /* --from/--to (else --at) */
     int y4m;                    /* one video: NAME.y4m or stdout */
-    cli_out file;               /* the video, or the PNG being written */
+    int number_seq;             /* --number seq: images numbered 0, 1, 2, ... (else by poll) */
+    cli_frame_out format;       /* what -o names: the format of each frame */
+    cli_out file;               /* the video, or the image being written */
     const char *gt_path;
-    float *gt, *recf;           /* ground truth, and the result as floats for PSNR / SSIM */
+    float *gt, *recf;           /* ground truth, and the result as gray levels in floats for PSNR / SSIM */
+    float *rate;                /* the poll reconstructed, spikes per poll */
     uint8_t *gray;
     int64_t from, to, step, next;
     int auto_rate;
@@ -36,20 +42,18 @@ typedef struct job {
 
 static void report_quality(job *j, int64_t t) {
     size_t k, n = (size_t)j->r.width * (size_t)j->r.height;
+    spkr_rate_to_gray(j->rate, n, j->r.white_rate, j->gray); /* the 8-bit image, as the ground truth is */
     for (k = 0; k < n; k++) j->recf[k] = j->gray[k];
     printf("poll %lld: PSNR %.2f dB, SSIM %.4f against %s\n", (long long)t, spkr_psnr(j->recf, j->gt, n),
            spkr_ssim(j->recf, j->gt, j->r.width, j->r.height), j->gt_path);
 }
 
+/* Frame `done` of the run, poll t: a video frame, or an image of its own. */
 static int write_frame(job *j, int64_t t) {
-    size_t n = (size_t)j->r.width * (size_t)j->r.height;
     int status;
-    if (j->y4m) {
-        if ((status = cli_out_write(&j->file, "FRAME\n", 6)) != CLI_OK) return status;
-        return cli_out_write(&j->file, j->gray, n);
-    }
-    if (j->range && (status = cli_out_open(&j->file, j->out, t)) != CLI_OK) return status; /* one opened before the work */
-    return cli_write_png(&j->file, j->gray, j->r.width, j->r.height, 1);
+    if (j->range && !j->y4m && (status = cli_out_open(&j->file, j->out, j->number_seq ? j->done : t)) != CLI_OK)
+        return status; /* one image, or the video, was opened before the work */
+    return cli_frame_out_write(&j->format, &j->file, j->rate, j->r.white_rate);
 }
 
 /* Makes every wanted poll whose frames are all in. Returns nonzero when the
@@ -63,7 +67,7 @@ static int make_ready(job *j) {
                                        (long long)j->to, (long long)j->r.end_poll - 1);
             break;
         }
-        if (rr == SPKR_OK) rr = spkr_recon_frame_gray(&j->r, j->next, j->gray);
+        if (rr == SPKR_OK) rr = spkr_recon_frame(&j->r, j->next, j->rate);
         if (rr != SPKR_OK) {
             if (rr == SPKR_ERROR_CANCELLED && cli_interrupted()) j->status = cli_data_error("%s: interrupted", j->in->name);
             else j->status = cli_data_error("%s: poll %lld: %s", j->in->name, (long long)j->next, spkr_result_string(rr));
@@ -109,13 +113,16 @@ static int cancel_on_signal(void *user, int done, int total) {
 static int usage(void) {
     cli_usage_error("usage: spikerecon reconstruct FILE|- [-W 400 -H 250 --flip vertical|none|rot180 --row-tags BITS "
                     "--keep-whole-frames --max-frames N]\n"
-                    "         --at T -o OUT.png|OUT.y4m|- [--gt TRUTH.png]\n"
-                    "       | --from A --to B [--step S] -o frame_%%05d.png|OUT.y4m|- [--fps N]");
+                    "         --at T -o OUT.png|.pgm|.pfm|.y4m|- [--depth 8|16] [--gt TRUTH.png]\n"
+                    "       | --from A --to B [--step S] -o frame_%%05d.png|.pgm|.pfm|OUT.y4m|- [--number poll|seq] [--depth 8|16] [--fps N]");
     fputs(cli_stream_flags_help, stderr);
     fputs(cli_recon_flags_help, stderr);
+    fputs(cli_frame_formats_help, stderr);
     fputs("  --at, --from, --to 0..2147483647 (below --max-frames), --step 1..2147483647\n"
-          "  -o frame_%05d.png  a range of at most 1000000 PNG files: one %d, %Nd or %0Nd (N: two digits at most),\n"
-          "                     %% for a literal %; the PNG of one frame follows the same rules (at most one %d)\n"
+          "  -o frame_%05d.png  a range of at most 1000000 image files: one %d, %Nd or %0Nd (N: two digits at most),\n"
+          "                     %% for a literal %; the image of one frame follows the same rules (at most one %d)\n"
+          "  --number poll|seq  %d of an image takes the poll (default), or 0, 1, 2, ... in order (seq)\n"
+          "  --depth 8|16      bits of a gray level of .png and .pgm (8)\n"
           "  --fps N           frame rate written in a .y4m header, 1..1000000 (25)\n", stderr);
     return CLI_USAGE;
 }
@@ -127,13 +134,14 @@ int cmd_reconstruct(int argc, char **argv) {
     static job j;
     static cli_files files;
     const char *path = NULL;
-    int i, status = CLI_OK, at = -1, from = -1, to = -1, step = 1, fps = 25, have_recon = 0;
+    int i, status = CLI_OK, at = -1, from = -1, to = -1, step = 1, fps = 25, depth = 8, have_recon = 0;
     int64_t first;
     size_t n;
     spkr_result rr;
     cli_stream_options_default(&so);
     cli_recon_desc_default(&rd);
     memset(&j, 0, sizeof(j));
+    memset(&in, 0, sizeof(in)); /* closed at done: also before it is opened */
     for (i = 0; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         int ok = 1;
@@ -141,8 +149,16 @@ int cmd_reconstruct(int argc, char **argv) {
             if (status) return status;
             continue;
         }
-        if ((!strcmp(a, "-o") || !strcmp(a, "--gt")) && !val) return cli_usage_error("%s needs a value", a);
+        if ((!strcmp(a, "-o") || !strcmp(a, "--gt") || !strcmp(a, "--number") || !strcmp(a, "--depth")) && !val)
+            return cli_usage_error("%s needs a value", a);
         if (!strcmp(a, "-o")) j.out = val;
+        else if (!strcmp(a, "--number")) {
+            if (strcmp(val, "poll") && strcmp(val, "seq")) return cli_usage_error("--number: '%s' is not poll or seq", val);
+            j.number_seq = !strcmp(val, "seq");
+        } else if (!strcmp(a, "--depth")) {
+            if (strcmp(val, "8") && strcmp(val, "16")) return cli_usage_error("--depth: '%s' is not 8 or 16", val);
+            depth = atoi(val);
+        }
         else if (!strcmp(a, "--gt")) j.gt_path = val;
         else if (!strcmp(a, "--at")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &at);
         else if (!strcmp(a, "--from")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &from);
@@ -165,30 +181,39 @@ int cmd_reconstruct(int argc, char **argv) {
     if (to >= so.max_frames)
         return cli_usage_error("reconstruct: poll %d is not below --max-frames %lld (the frames of a stream read at most)", to,
                                (long long)so.max_frames);
-    j.y4m = !strcmp(j.out, "-") || cli_has_suffix(j.out, ".y4m");
+    j.y4m = cli_frame_is_video(j.out);
     j.total = (to - from) / step + 1;
-    if (!j.y4m) { /* PNG names are patterns, checked before any work */
+    if (!j.y4m) { /* image names are patterns, checked before any work */
         int conversions = cli_pattern_conversions(j.out);
-        if (j.range && conversions != 1)
-            return cli_usage_error("-o: a range needs a pattern with one %%d, like frame_%%05d.png ('%s')", j.out);
-        if (conversions < 0 || conversions > 1)
-            return cli_usage_error("-o: '%s' is not a valid PNG name: a %% starts %%d, %%Nd or %%0Nd (N of one or two digits; "
-                                   "at most one of them) or %%%% (a literal %%)", j.out);
+        if (j.range && conversions != 1) {
+            status = cli_usage_error("-o: a range needs a pattern with one %%d, like frame_%%05d.png ('%s')", j.out);
+            goto done;
+        }
+        if (conversions < 0 || conversions > 1) {
+            status = cli_usage_error("-o: '%s' is not a valid image name: a %% starts %%d, %%Nd or %%0Nd (N of one or two "
+                                     "digits; at most one of them) or %%%% (a literal %%)", j.out);
+            goto done;
+        }
     }
-    if (j.range && !j.y4m && j.total > CLI_MAX_RANGE_FILES)
-        return cli_usage_error("-o: a range writes at most %ld PNG files; --from %d --to %d --step %d makes %lld (write a .y4m "
-                               "video, or a larger --step)", CLI_MAX_RANGE_FILES, from, to, step, (long long)j.total);
-    if (j.gt_path && j.range) return cli_usage_error("--gt compares one frame: use it with --at");
-    if (j.gt_path && !strcmp(j.out, "-"))
-        return cli_usage_error("--gt prints to stdout: it cannot be used with -o - (the video goes there)");
-    j.out_index = j.y4m ? -1 : from; /* a PNG name is a pattern (%d takes the poll, %% is a %); a video's is plain */
+    if (j.range && !j.y4m && j.total > CLI_MAX_RANGE_FILES) {
+        status = cli_usage_error("-o: a range writes at most %ld image files; --from %d --to %d --step %d makes %lld (write a "
+                                 ".y4m video, or a larger --step)", CLI_MAX_RANGE_FILES, from, to, step, (long long)j.total);
+        goto done;
+    }
+    if (j.gt_path && j.range) { status = cli_usage_error("--gt compares one frame: use it with --at"); goto done; }
+    if (j.gt_path && !strcmp(j.out, "-")) {
+        status = cli_usage_error("--gt prints to stdout: it cannot be used with -o - (the video goes there)");
+        goto done;
+    }
+    j.out_index = j.y4m ? -1 : j.number_seq ? 0 : from; /* an image name is a pattern (%d takes its number, %% is a %); a video's is plain */
     /* nothing the user gave is replaced: checked for every name before any work */
     cli_files_init(&files);
     cli_files_input(&files, "the spike file being read", path);
     cli_files_input(&files, "the ground truth", j.gt_path);
-    if (j.range && !j.y4m) cli_files_output(&files, "-o", j.out, from, step, j.total);
+    if (j.range && !j.y4m) cli_files_output(&files, "-o", j.out, j.out_index, j.number_seq ? 1 : step, j.total);
     else cli_files_output(&files, "-o", j.out, j.out_index, 0, 1);
-    if ((status = cli_files_check(&files)) != CLI_OK) return status;
+    if ((status = cli_files_check(&files)) != CLI_OK) goto done;
+    if ((status = cli_frame_out_init(&j.format, j.out, depth, so.format.width, so.format.height, fps)) != CLI_OK) goto done;
     j.from = from;
     j.to = to;
     j.step = step;
@@ -196,7 +221,7 @@ int cmd_reconstruct(int argc, char **argv) {
     j.auto_rate = rd.white_rate == 0.0f;
 
     /* the input: for a regular file, its size and the polls wanted are checked before any output */
-    if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;
+    if ((status = cli_input_open(&in, path, &so)) != CLI_OK) goto done;
     j.in = &in;
     if (in.regular && to >= in.frames) {
         status = cli_data_error("%s: poll %d is beyond the last poll %lld of the stream", in.name, to, (long long)in.frames - 1);
@@ -215,7 +240,8 @@ int cmd_reconstruct(int argc, char **argv) {
     }
     j.gray = (uint8_t *)malloc(n);
     j.recf = (float *)malloc(n * sizeof(float));
-    if (!j.gray || !j.recf) { status = cli_data_error("%s: out of memory", in.name); goto done; }
+    j.rate = (float *)malloc(n * sizeof(float));
+    if (!j.gray || !j.recf || !j.rate) { status = cli_data_error("%s: out of memory", in.name); goto done; }
 
     rd.width = so.format.width;
     rd.height = so.format.height;
@@ -229,11 +255,7 @@ int cmd_reconstruct(int argc, char **argv) {
     if (j.y4m || !j.range) {
         if ((status = cli_out_open(&j.file, j.out, j.out_index)) != CLI_OK) goto done;
     }
-    if (j.y4m) {
-        char head[128];
-        int len = snprintf(head, sizeof(head), "YUV4MPEG2 W%d H%d F%d:1 Ip A1:1 Cmono\n", so.format.width, so.format.height, fps);
-        if ((status = cli_out_write(&j.file, head, (size_t)len)) != CLI_OK) goto done;
-    }
+    if (j.y4m && (status = cli_frame_out_begin(&j.format, &j.file)) != CLI_OK) goto done;
 
     j.t0 = cli_seconds();
     status = cli_input_stream(&in, first, on_frame, &j);
@@ -254,5 +276,7 @@ done:
     free(j.gt);
     free(j.recf);
     free(j.gray);
+    free(j.rate);
+    cli_frame_out_free(&j.format);
     return status; /* main() keeps the outputs, or removes them all (cli_finish) */
 }

@@ -21,12 +21,13 @@ static const command commands[] = {
      "              [--max-frames N]"},
     {"simulate", cmd_simulate, "simulate IMAGE -o OUT.dat [--frames N --vx --vy --rot --zoom --rate --photons --dark --seed --gt-at LIST --gt-prefix P]"},
     {"reconstruct", cmd_reconstruct, "reconstruct FILE|- [--method mahtf|stf|ltf|tfi|tfp] [--preset P] [--window L] [--rate R] [--workers N]\n"
-     "              --at T -o OUT.png|OUT.y4m|- [--gt TRUTH.png]  (or --from A --to B [--step S] -o frame_%05d.png|OUT.y4m|- [--fps N])\n"
+     "              --at T -o OUT.png|.pgm|.pfm|.y4m|- [--depth 8|16] [--gt TRUTH.png]\n"
+     "              (or --from A --to B [--step S] -o frame_%05d.png|.pgm|.pfm|OUT.y4m|- [--number poll|seq] [--fps N])\n"
      "              (`spikerecon reconstruct` alone lists every reconstruction flag)"},
     {"flow", cmd_flow, "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"},
     {"demo", cmd_demo, "demo [-o demo.png]: simulate a moving built-in scene, reconstruct it, compare"},
 #ifdef SPKR_CLI_CAMERA /* a build with hidapi (see the Makefile) */
-    {"camera", cmd_camera, "camera --list | --vid HEX --pid HEX [--serial S] [--record OUT.dat] [--seconds S] [--preview PREVIEW.png]"},
+    {"camera", cmd_camera, "camera --list | --vid HEX --pid HEX [--serial S] [--record OUT.dat] [--seconds S] [--preview PREVIEW.png|.pgm|.pfm]"},
 #endif
 };
 
@@ -34,11 +35,12 @@ static void usage(FILE *f) {
     size_t i;
     fprintf(f, "spikerecon %s - spike camera reconstruction\nusage:\n", spkr_version());
     for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++) fprintf(f, "  spikerecon %s\n", commands[i].usage);
-    fprintf(f, "FILE - reads the spike stream from stdin; -o - writes a y4m video to stdout\n");
+    fprintf(f, "FILE - reads the spike stream from stdin; -o - writes a y4m video to stdout; the extension of -o\n"
+               "  gives the format: .png (8 bit, --depth 16: 16 bit), .pgm (P5), .pfm (float spikes per poll), .y4m\n");
     fprintf(f, "limits, checked before any work:\n"
                "  -W, -H 1..16384 with W*H at most 67108864; --row-tags 0..4096; a stream is read for at most\n"
                "    --max-frames frames (1..2147483647, default 16777216)\n"
-               "  --at, --from, --to 0..2147483647, --step 1..2147483647; a range writes at most 1000000 PNG files;\n"
+               "  --at, --from, --to 0..2147483647, --step 1..2147483647; a range writes at most 1000000 image files;\n"
                "    a pattern has one %%d, %%Nd or %%0Nd (N: two digits at most), %%%% for a literal %%\n"
                "  simulate: --frames 1..2147483647, --gt-at at most 256 polls below --frames, none twice,\n"
                "    --seed 0..18446744073709551615\n"

@@ -52,7 +52,7 @@ S="$T/s.dat"
 : > "$T/empty.dat"
 head -c 20 "$S" > "$T/short.dat"
 head -c 100 "$S" > "$T/cut.dat"
-mkdir "$T/dir.dat" "$T/r0"
+mkdir "$T/dir.dat" "$T/dir.png" "$T/r0"
 echo "not an image" > "$T/bad.png"
 : > "$T/empty.png"
 head -c 16777217 /dev/zero > "$T/huge.dat"
@@ -131,7 +131,7 @@ row D09 2 "poll 50 is beyond the last poll 49" -- "$TOOL" reconstruct "$S" -W 16
 row D10 2 "poll 60 is beyond the last poll 49" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 40 --to 60 -o "$T/d%d.png"
 row D11 2 "cut.dat: size is not a whole number" -- "$TOOL" reconstruct "$T/cut.dat" -W 16 -H 16 --at 1 -o "$T/d.png"
 row D12 2 "nodir/d.png: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/nodir/d.png"
-row D13 2 "dir.dat: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/dir.dat"
+row D13 2 "dir.png: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/dir.png"
 row D14 2 "nope.png: cannot read image" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/d.png" --gt "$T/nope.png"
 row D15 2 "odd.pgm: ground truth is 3x3, the stream 16x16" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/d.png" --gt "$T/odd.pgm"
 row D16 2 "r1/x.png: cannot write" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 0 --to 1 -o "$T/r%d/x.png"
@@ -218,17 +218,21 @@ row U65 1 "--at: '2.5' is not a whole number in [0, 2147483647]" -- "$TOOL" reco
 row U82 1 "--workers: '1e1' is not a whole number in [0, 64]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 2 --workers 1e1 -o "$T/u.png"
 row U83 1 "-W: ' 16' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -W " 16" -H 16
 # PNG names of one frame are patterns too: checked before the input is opened (it does not exist here)
-row U84 1 "u%.png' is not a valid PNG name" -- "$TOOL" reconstruct "$T/nothing.dat" -W 16 -H 16 --at 1 -o "$T/u%.png"
-row U85 1 "-o: 'f%999999999d.png' is not a valid PNG name" -- sh -c "cd '$T' && '$TOOL' reconstruct nothing.dat -W 16 -H 16 --at 1 -o 'f%999999999d.png'"
+row U84 1 "u%.png' is not a valid image name" -- "$TOOL" reconstruct "$T/nothing.dat" -W 16 -H 16 --at 1 -o "$T/u%.png"
+row U85 1 "-o: 'f%999999999d.png' is not a valid image name" -- sh -c "cd '$T' && '$TOOL' reconstruct nothing.dat -W 16 -H 16 --at 1 -o 'f%999999999d.png'"
 # the filters' bounds are the library's (SPKR_MAHTF_MAX_*), their reach too
 row U86 1 "--stf-radius: '33' is not a whole number in [1, 32]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --stf-radius 33
 row U87 1 "--ltf-interval: '65' is not a whole number in [1, 64]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ltf-interval 65
 row U88 1 "--ltf-interval x --ltf-radius + --stf-radius polls each side, at most 256" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ltf-interval 64 --ltf-radius 8
+row U89 1 "the extension gives the format: .png, .pgm, .pfm or .y4m" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.jpg"
+row U90 1 "--depth 16: PNG and PGM only" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.pfm" --depth 16
+row U91 1 "--depth: '12' is not 8 or 16" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --depth 12
+row U92 1 "--number: 'frame' is not poll or seq" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --number frame
 row U66 1 "--gt-at: 5 is listed twice" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --frames 10 --gt-at 5,5
 row U67 1 "is not a list of at most 256 whole numbers in [0, 2147483647]" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --gt-at "$gt257"
 row U68 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/f%999999999d.png"
 row U69 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/f%100d.png"
-row U70 1 "a range writes at most 1000000 PNG files" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 0 --to 1000000 -o "$T/u%d.png"
+row U70 1 "a range writes at most 1000000 image files" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 0 --to 1000000 -o "$T/u%d.png"
 row U71 1 "poll 10 is not below --max-frames 5" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 10 --max-frames 5 -o "$T/u.png"
 row U72 1 "--max-frames: '0' is not a whole number in [1, 2147483647]" -- "$TOOL" info "$S" -W 16 -H 16 --max-frames 0
 row U81 1 "-o: the name is longer than 4095 bytes" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 1 -o "$T/$(printf '%04100d' 0)"

@@ -63,6 +63,12 @@ check "queue full: the last preview is poll 39" grep -q "(last: poll 39)" "$T/ou
 head -c $((40 * F)) "$T/expected.dat" >"$T/first40.dat"
 "$TOOL" reconstruct "$T/first40.dat" --method tfp --rate 0.6 --at 39 -o "$T/ref39.png" 2>/dev/null
 check "queue full: the preview image is reconstruct --at 39 of the first 40 frames" same "$T/p2.png" "$T/ref39.png"
+# the preview's format by its extension, as reconstruct's -o: the last PGM is reconstruct --at 39's
+expect 0 "" -- "$TOOL" camera --replay "$T/raw.bin" --record "$T/rec4.dat" --preview "$T/p4.pgm" --queue 40 --stall-preview --method tfp --rate 0.6
+"$TOOL" reconstruct "$T/first40.dat" --method tfp --rate 0.6 --at 39 -o "$T/ref39.pgm" 2>/dev/null
+check "a .pgm preview is reconstruct --at 39 -o .pgm" same "$T/p4.pgm" "$T/ref39.pgm"
+expect 1 "an image replaced in place" -- "$TOOL" camera --replay "$T/raw.bin" --preview "$T/p.y4m"
+expect 1 "the extension gives the format" -- "$TOOL" camera --replay "$T/raw.bin" --preview "$T/p.jpg"
 # a preview of every frame with MAHTF: whatever it drops, the recording is whole
 expect 0 "recorded 300 frames" -- "$TOOL" camera --replay "$T/raw.bin" --record "$T/rec3.dat" --preview "$T/p3.png" --preview-ms 0 \
     --queue 2 --method mahtf --preset fast --rate 0.6
