@@ -29,6 +29,20 @@ const char *cli_program = "spikerecon";
 /* --- messages and progress ---------------------------------------------- */
 
 static int cli_progress_open; /* a progress line is on stderr without its newline */
+int cli_quiet;
+
+int cli_parse_quiet_option(const char *arg) {
+    if (strcmp(arg, "-q") && strcmp(arg, "--quiet")) return 0;
+    cli_quiet = 1;
+    return 1;
+}
+
+/* stderr is a terminal: progress is redrawn in place, else written as lines */
+static int cli_stderr_is_tty(void) {
+    static int known, tty;
+    if (!known) { tty = isatty(2); known = 1; }
+    return tty;
+}
 
 static void cli_new_line(void) {
     if (cli_progress_open) fputc('\n', stderr);
@@ -60,6 +74,7 @@ int cli_data_error(const char *fmt, ...) {
 }
 void cli_note(const char *fmt, ...) {
     va_list ap;
+    if (cli_quiet) return;
     cli_new_line();
     va_start(ap, fmt);
     vfprintf(stderr, fmt, ap);
@@ -68,12 +83,39 @@ void cli_note(const char *fmt, ...) {
 }
 void cli_progress(const char *fmt, ...) {
     va_list ap;
-    fputc('\r', stderr);
+    int tty = cli_stderr_is_tty();
+    if (cli_quiet) return;
+    if (tty) fputc('\r', stderr);
     va_start(ap, fmt);
     vfprintf(stderr, fmt, ap);
     va_end(ap);
+    if (tty) fputs("\033[K", stderr); /* the rest of a longer earlier line erased */
+    else fputc('\n', stderr);
     fflush(stderr);
-    cli_progress_open = 1;
+    cli_progress_open = tty;
+}
+
+void cli_progress_bar(cli_progress_state *p, const char *what, double done, int64_t total) {
+    double now = cli_seconds(), elapsed = now - p->t0, rate = elapsed > 0 ? done / elapsed : 0.0;
+    /* a bar redrawn 10 times a second on a terminal; elsewhere a line every 2 s, and the last one */
+    double every = cli_stderr_is_tty() ? 0.1 : 2.0;
+    int finished = done >= (double)total;
+    if (cli_quiet || total < 1 || (!finished && p->shown && now - p->last < every) || (finished && p->finished)) return;
+    p->last = now;
+    p->shown = 1;
+    p->finished = finished;
+    if (cli_stderr_is_tty()) {
+        char bar[21];
+        int k, full = (int)(20.0 * done / (double)total);
+        for (k = 0; k < 20; k++) bar[k] = k < full ? '#' : '.';
+        bar[20] = 0;
+        if (finished || rate <= 0) cli_progress("%s [%s] %3.0f%% %.0f/%lld, %.1f s", what, bar, 100.0 * done / (double)total, done,
+                                                (long long)total, elapsed);
+        else cli_progress("%s [%s] %3.0f%% %.0f/%lld, ETA %.0f s", what, bar, 100.0 * done / (double)total, done,
+                          (long long)total, ((double)total - done) / rate);
+    } else
+        cli_progress("%s: %.0f / %lld frames (%.0f%%), %.2f frames/s%s", what, done, (long long)total,
+                     100.0 * done / (double)total, rate, finished ? "" : ", running");
 }
 void cli_progress_end(void) { cli_new_line(); }
 

@@ -33,10 +33,24 @@ int cli_usage_error(const char *fmt, ...);
 int cli_data_error(const char *fmt, ...);
 /* A note on stderr, as it is (e.g. "reconstruct: automatic exposure ..."). */
 void cli_note(const char *fmt, ...);
-/* A progress line on stderr ("\r" then the text, no newline); the next
-   message or cli_progress_end starts a new line. */
+/* -q/--quiet: no progress and no notes (errors are still printed, results
+   still go to stdout). cli_parse_quiet_option sets it for "-q" or
+   "--quiet" and returns 1; 0 for any other argument. */
+extern int cli_quiet;
+int cli_parse_quiet_option(const char *arg);
+/* A progress line on stderr. On a terminal it is redrawn in place ("\r",
+   no newline; the next message or cli_progress_end starts a new line);
+   elsewhere (a file, a pipe) each is a line of its own. */
 void cli_progress(const char *fmt, ...);
 void cli_progress_end(void);
+/* Progress over a sequence of `total` frames, `done` of them made (a
+   fraction counts: the library's progress callback reports the stages of
+   the frame being made). On a terminal a bar with the percentage and an ETA,
+   redrawn at most 10 times a second; elsewhere a plain line every 2 s and
+   one when done reaches total. Zero-initialize the state, then set t0 to
+   cli_seconds() when the work starts. */
+typedef struct cli_progress_state { double t0, last; int shown, finished; } cli_progress_state;
+void cli_progress_bar(cli_progress_state *p, const char *what, double done, int64_t total);
 /* Seconds on a monotonic clock (for rates in progress lines). */
 double cli_seconds(void);
 

@@ -263,6 +263,7 @@ int cmd_camera(int argc, char **argv) {
     for (i = 0; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         int ok = 1, takes = 1;
+        if (cli_parse_quiet_option(a)) continue;
         if (cli_parse_stream_option(argc, argv, &i, &so, &status)) { if (status) return status; continue; }
         if (cli_parse_recon_option(argc, argv, &i, &rd, &status)) { if (status) return status; continue; }
         if (!strcmp(a, "--list")) { list = 1; takes = 0; }

@@ -35,8 +35,9 @@ int cmd_demo(int argc, char **argv) {
     int i, m, status = CLI_OK, x, y, t, inited = 0, have_sim = 0;
     static cli_out o;
     for (i = 0; i < argc; i++) {
+        if (cli_parse_quiet_option(argv[i])) continue;
         if (!strcmp(argv[i], "-o") && i + 1 < argc) out = argv[++i];
-        else return cli_usage_error("usage: spikerecon demo [-o demo.png]");
+        else return cli_usage_error("usage: spikerecon demo [-o demo.png] [-q]");
     }
     if ((status = cli_out_open(&o, out, -1)) != CLI_OK) return status; /* before the work: a bad directory fails now */
     scene = (float *)malloc((size_t)sw * sh * sizeof(float));

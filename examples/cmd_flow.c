@@ -21,6 +21,7 @@ int cmd_flow(int argc, char **argv) {
     static cli_out fo, vo;
     memset(&d, 0, sizeof(d));
     for (i = 0; i < argc; i++) {
+        if (cli_parse_quiet_option(argv[i])) continue;
         if (!strcmp(argv[i], "-o") || !strcmp(argv[i], "--vis")) {
             if (i + 1 >= argc) return cli_usage_error("flow: %s needs a file name", argv[i]);
             if (argv[i][1] == 'o') out = argv[++i];

@@ -25,6 +25,7 @@ int cmd_info(int argc, char **argv) {
     int i, status = CLI_OK;
     cli_stream_options_default(&so);
     for (i = 0; i < argc; i++) {
+        if (cli_parse_quiet_option(argv[i])) continue;
         if (cli_parse_stream_option(argc, argv, &i, &so, &status)) { if (status) return status; continue; }
         if (argv[i][0] == '-' && argv[i][1]) return cli_usage_error("info: unknown option '%s'", argv[i]);
         if (path) return cli_usage_error("info: one FILE only ('%s' and '%s')", path, argv[i]);

@@ -36,7 +36,8 @@ typedef struct job {
     int64_t from, to, step, next;
     int auto_rate;
     int64_t done, total;
-    double t0;
+    cli_progress_state progress;  /* over the whole sequence */
+    char label[64];             /* "reconstruct (METHOD)", what the progress says */
     int status;
 } job;
 
@@ -79,11 +80,7 @@ static int make_ready(job *j) {
         if (j->gt) report_quality(j, j->next); /* before writing, as a failed write may follow */
         if ((j->status = write_frame(j, j->next)) != CLI_OK) break;
         j->done++;
-        if (j->total > 1) {
-            double dt = cli_seconds() - j->t0;
-            cli_progress("reconstruct: %lld / %lld frames (%s, %.1f frames/s)", (long long)j->done, (long long)j->total,
-                         spkr_method_name(j->r.desc.method), dt > 0 ? (double)j->done / dt : 0.0);
-        }
+        if (j->total > 1) cli_progress_bar(&j->progress, j->label, (double)j->done, j->total);
         j->next += j->step;
     }
     return j->status != CLI_OK || j->next > j->to;
@@ -104,9 +101,12 @@ static int on_frame(void *user, const uint8_t *bits, int64_t index) {
     return make_ready(j);
 }
 
-/* The reconstructor's progress callback: lets a signal cancel a long frame. */
-static int cancel_on_signal(void *user, int done, int total) {
-    (void)user; (void)done; (void)total;
+/* The reconstructor's progress callback, `done` of the `total` stages of
+   the frame being made: moves the sequence's progress within a frame (a
+   MAHTF frame takes seconds), and lets a signal cancel it. */
+static int frame_progress(void *user, int done, int total) {
+    job *j = (job *)user;
+    if (j->total > 1 && total > 0) cli_progress_bar(&j->progress, j->label, (double)j->done + (double)done / total, j->total);
     return cli_interrupted() != 0;
 }
 
@@ -145,6 +145,7 @@ int cmd_reconstruct(int argc, char **argv) {
     for (i = 0; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         int ok = 1;
+        if (cli_parse_quiet_option(a)) continue;
         if (cli_parse_stream_option(argc, argv, &i, &so, &status) || cli_parse_recon_option(argc, argv, &i, &rd, &status)) {
             if (status) return status;
             continue;
@@ -245,7 +246,8 @@ int cmd_reconstruct(int argc, char **argv) {
 
     rd.width = so.format.width;
     rd.height = so.format.height;
-    rd.progress = cancel_on_signal;
+    rd.progress = frame_progress;
+    rd.progress_user = &j;
     if ((rr = spkr_recon_init(&j.r, &rd)) != SPKR_OK) { status = cli_recon_error("reconstruct", rr); goto done; }
     have_recon = 1;
     first = from - j.r.history > 0 ? from - j.r.history : 0; /* the first frame poll `from` reads */
@@ -257,7 +259,8 @@ int cmd_reconstruct(int argc, char **argv) {
     }
     if (j.y4m && (status = cli_frame_out_begin(&j.format, &j.file)) != CLI_OK) goto done;
 
-    j.t0 = cli_seconds();
+    snprintf(j.label, sizeof(j.label), "reconstruct (%s)", spkr_method_name(j.r.desc.method));
+    j.progress.t0 = cli_seconds();
     status = cli_input_stream(&in, first, on_frame, &j);
     if (status == CLI_OK) status = j.status;
     if (status == CLI_OK && j.next <= j.to) { /* the data ended: its last polls become ready */

@@ -70,6 +70,7 @@ int cmd_simulate(int argc, char **argv) {
     for (i = 0; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         int ok = 1, takes = 1;
+        if (cli_parse_quiet_option(a)) continue;
         if ((!strcmp(a, "-o") || !strcmp(a, "--gt-prefix")) && !val) return cli_usage_error("%s needs a value", a);
         if (!strcmp(a, "-o")) out = val;
         else if (!strcmp(a, "--frames")) ok = cli_parse_int(a, val, 1, CLI_MAX_POLL, &frames);

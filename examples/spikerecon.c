@@ -48,6 +48,7 @@ static void usage(FILE *f) {
                "    a PNG file at most twice its raw pixel data + 16 MiB\n"
                "outputs: written to a temporary beside the file and renamed when the command succeeded; a FIFO or\n"
                "  a device (/dev/null, /dev/stdout) is written in place, never replaced\n");
+    fprintf(f, "every command: -q, --quiet  no progress, no notes (errors are still printed)\n");
     fprintf(f, "exit status: 0 success, 1 bad usage, 2 bad input data or a failed write\n");
 }
 

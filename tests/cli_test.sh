@@ -43,7 +43,7 @@ expect 0 "5 / 5 frames" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --method
 check "range: five files" test "$(ls "$T" | grep -c '^f_0[1-5]0\.png$')" -eq 5
 expect 0 "automatic exposure: white = " -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 5 -o "$T/auto.png"
 check "automatic exposure: said once" test "$(grep -c 'automatic exposure' "$T/err")" -eq 1
-expect 0 "3 / 3 frames (mahtf, " -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 20 --to 22 -o "$T/mr_%02d.png"
+expect 0 "reconstruct (mahtf): 3 / 3 frames (100%)" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 20 --to 22 -o "$T/mr_%02d.png"
 check "mahtf range: three files" test "$(ls "$T" | grep -c '^mr_2[0-2]\.png$')" -eq 3
 check "range: exposure said once, on a line of its own" test "$(grep -c '^reconstruct: automatic exposure' "$T/err")" -eq 1
 expect 0 "PSNR" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --stf-radius 4 --ltf-interval 6 --ltf-radius 2 --local-window 15 \
