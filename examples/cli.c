@@ -895,8 +895,8 @@ int cli_frame_out_init(cli_frame_out *f, const char *name, int depth, int width,
         return cli_usage_error("-o: '%s': the extension gives the format: .png, .pgm, .pfm or .y4m (- for y4m on stdout)", name);
     if (depth != 8 && (f->format == CLI_FRAME_PFM || f->format == CLI_FRAME_Y4M))
         return cli_usage_error("--depth %d: PNG and PGM only (PFM holds floats, Y4M 8-bit gray)", depth);
-    /* 4 bytes a pixel: a float of PFM, the most any format takes (<= 4 * SPKR_MAX_PIXELS) */
-    if (!(f->bytes = (unsigned char *)malloc((size_t)4 * (size_t)width * (size_t)height)))
+    /* bytes a pixel: a float of PFM, or the gray level (<= 4 * SPKR_MAX_PIXELS) */
+    if (!(f->bytes = (unsigned char *)malloc((size_t)(f->format == CLI_FRAME_PFM ? 4 : depth / 8) * (size_t)width * (size_t)height)))
         return cli_data_error("-o: out of memory for a %dx%d frame", width, height);
     return CLI_OK;
 }
@@ -909,11 +909,11 @@ int cli_frame_out_begin(cli_frame_out *f, cli_out *o) {
     return cli_out_write(o, head, (size_t)len);
 }
 
-/* rate / white as a gray level of `levels` (255 or 65535), rounded and clamped. */
-static unsigned cli_gray_level(float rate, float white_rate, float levels) {
+/* rate / white as a 16-bit gray level, rounded and clamped: spkr_rate_to_gray's rule with 65535 for 255. */
+static uint16_t cli_gray16(float rate, float white_rate) {
     /* a zero, negative or NaN white rate would divide by nothing: 1 spike per poll, as spkr_rate_to_gray */
-    float g = rate * (levels / (white_rate > 1e-6f ? white_rate : 1.0f)) + 0.5f;
-    return g >= levels ? (unsigned)levels : g > 0.0f ? (unsigned)g : 0u; /* NaN compares false: 0 */
+    float g = rate * (65535.0f / (white_rate > 1e-6f ? white_rate : 1.0f)) + 0.5f;
+    return (uint16_t)(g >= 65535.0f ? 65535 : g > 0.0f ? (int)g : 0); /* NaN compares false: 0 */
 }
 
 int cli_frame_out_write(cli_frame_out *f, cli_out *o, const float *rate, float white_rate) {
@@ -936,7 +936,7 @@ int cli_frame_out_write(cli_frame_out *f, cli_out *o, const float *rate, float w
     }
     if (f->depth == 16) {
         uint16_t *s = (uint16_t *)(void *)b; /* PNG: the samples; PGM: their big-endian bytes, in place */
-        for (k = 0; k < n; k++) s[k] = (uint16_t)cli_gray_level(rate[k], white_rate, 65535.0f);
+        for (k = 0; k < n; k++) s[k] = cli_gray16(rate[k], white_rate);
         if (f->format == CLI_FRAME_PNG) {
             size_t size = 0;
             unsigned char *png = cli_image_png16(s, f->width, f->height, &size);
@@ -951,7 +951,7 @@ int cli_frame_out_write(cli_frame_out *f, cli_out *o, const float *rate, float w
             b[2 * k + 1] = (unsigned char)v;
         }
     } else
-        for (k = 0; k < n; k++) b[k] = (unsigned char)cli_gray_level(rate[k], white_rate, 255.0f);
+        spkr_rate_to_gray(rate, n, white_rate, b);
     switch (f->format) {
     case CLI_FRAME_Y4M:
         if ((status = cli_out_write(o, "FRAME\n", 6)) != CLI_OK) return status;

@@ -222,7 +222,7 @@ typedef struct cli_frame_out {
     int depth;                  /* bits of a gray level: 8 or 16 (PNG, PGM) */
     int width, height;
     int fps;                    /* Y4M frames a second */
-    unsigned char *bytes;       /* one frame encoded: 4 bytes a pixel */
+    unsigned char *bytes;       /* one frame's pixels encoded: 4 bytes a pixel for PFM, else depth / 8 */
 } cli_frame_out;
 /* Nonzero when the name is a Y4M video ("-" or .y4m): one plain name, not a pattern. */
 int cli_frame_is_video(const char *name);
