@@ -182,26 +182,27 @@ int cmd_reconstruct(int argc, char **argv) {
     if (j.gt_path && !strcmp(j.out, "-"))
         return cli_usage_error("--gt prints to stdout: it cannot be used with -o - (the video goes there)");
     j.out_index = j.y4m ? -1 : from; /* a PNG name is a pattern (%d takes the poll, %% is a %); a video's is plain */
-    /* nothing the user gave is replaced: checked for every name before any work */
-    cli_files_init(&files);
-    cli_files_input(&files, "the spike file being read", path);
-    cli_files_input(&files, "the ground truth", j.gt_path);
-    if (j.range && !j.y4m) cli_files_output(&files, "-o", j.out, from, step, j.total);
-    else cli_files_output(&files, "-o", j.out, j.out_index, 0, 1);
-    if ((status = cli_files_check(&files)) != CLI_OK) return status;
     j.from = from;
     j.to = to;
     j.step = step;
     j.next = from;
     j.auto_rate = rd.white_rate == 0.0f;
 
-    /* the input: for a regular file, its size and the polls wanted are checked before any output */
+    /* the input: for a regular file, its size and the polls wanted are checked
+       first (nothing is read yet), before the names of a long range are */
     if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;
     j.in = &in;
     if (in.regular && to >= in.frames) {
         status = cli_data_error("%s: poll %d is beyond the last poll %lld of the stream", in.name, to, (long long)in.frames - 1);
         goto done;
     }
+    /* nothing the user gave is replaced: checked for every name before any work */
+    cli_files_init(&files);
+    cli_files_input(&files, "the spike file being read", path);
+    cli_files_input(&files, "the ground truth", j.gt_path);
+    if (j.range && !j.y4m) cli_files_output(&files, "-o", j.out, from, step, j.total);
+    else cli_files_output(&files, "-o", j.out, j.out_index, 0, 1);
+    if ((status = cli_files_check(&files)) != CLI_OK) goto done;
     n = (size_t)so.format.width * (size_t)so.format.height;
     if (j.gt_path) {
         char err[512];
