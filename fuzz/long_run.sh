@@ -12,7 +12,7 @@ mkdir -p build/fuzz
 for h in "$@"; do
   mkdir -p build/fuzz/corpus-$h
   log=build/fuzz/long-$h-$(date +%H%M%S).log
-  len=4096; [ "$h" = recon ] && len=600 # recon inputs are at most 524 bytes
+  len=4096; [ "$h" = recon ] && len=600 # recon inputs are at most 530 bytes
   dict=fuzz/spkr.dict; [ -f "fuzz/$h.dict" ] && dict=fuzz/$h.dict # a harness's own dictionary (image)
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   nice -n 10 build/fuzz/fuzz_$h -runs="$runs" -max_len=$len -dict=$dict \

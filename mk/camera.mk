@@ -46,7 +46,7 @@ camera-check: $(BUILD)/camera_capture $(BUILD)/camera_rawgen
 	@test "$$(wc -c < $(BUILD)/camera_300.dat)" -eq 3750000 || { echo "camera_300.dat: want all 300 frames"; exit 1; }
 	@rm -f $(BUILD)/camera_300.dat $(BUILD)/camera_every100.y4m
 	@status=0; $(BUILD)/camera_capture --file $(BUILD)/camera_raw60.bin 61 - --live $(BUILD)/camera_short.y4m || status=$$?; \
-	  if [ $$status -ne 2 ] || [ -e $(BUILD)/camera_short.y4m ] || [ -e $(BUILD)/camera_short.y4m.tmp ]; then \
+	  if [ $$status -ne 2 ] || [ -e $(BUILD)/camera_short.y4m ] || ls -A $(BUILD) | grep -q '^\.spikerecon-.*\.tmp$$'; then \
 	    echo "a short capture must fail (status $$status, want 2) and leave no video"; exit 1; fi
 	sh tests/camera_write_test.sh $(BUILD)
 	@echo "camera-check: ok"
