@@ -719,7 +719,7 @@ float *cli_load_gray(const char *path, int *width, int *height, char *err, size_
     size_t got = 0, cap = CLI_IMAGE_HEAD, limit, used;
     long r;
     float *out = NULL;
-    int fd = open(path, O_RDONLY | O_NOCTTY | O_CLOEXEC), regular = 0;
+    int fd = open(path, O_RDONLY | O_NOCTTY | O_CLOEXEC), regular = 0, too_large = 0;
     why[0] = '\0';
     if (fd < 0 || fstat(fd, &st) != 0) snprintf(why, sizeof(why), "%s", strerror(errno));
     else if (S_ISDIR(st.st_mode)) snprintf(why, sizeof(why), "%s", strerror(EISDIR));
@@ -729,8 +729,9 @@ float *cli_load_gray(const char *path, int *width, int *height, char *err, size_
         /* the bound: a PGM/PPM up to its pixels, a PNG up to one byte past the most it may take */
         limit = info.need ? info.need : info.max_bytes + 1;
         regular = S_ISREG(st.st_mode);
-        if (regular && !info.need && (uint64_t)st.st_size > (uint64_t)info.max_bytes) got = limit; /* too large: not read */
-        while (got == cap && cap < limit) { /* the buffer is full and there may be more */
+        /* a regular PNG file's size is known: one too large is not read at all */
+        too_large = regular && !info.need && (uint64_t)st.st_size > (uint64_t)info.max_bytes;
+        while (!too_large && got == cap && cap < limit) { /* the buffer is full and there may be more */
             size_t next = cap > limit / 2 ? limit : 2 * cap;
             unsigned char *grown;
             if (regular && (uint64_t)st.st_size < (uint64_t)next && (size_t)st.st_size >= cap) next = (size_t)st.st_size + 1;
@@ -743,7 +744,7 @@ float *cli_load_gray(const char *path, int *width, int *height, char *err, size_
             }
             got += (size_t)r;
         }
-        if (!why[0] && !info.need && got > info.max_bytes)
+        if (!why[0] && !info.need && (too_large || got > info.max_bytes))
             snprintf(why, sizeof(why), "the file is larger than %zu bytes, the most a %dx%d PNG may take", info.max_bytes,
                      info.width, info.height);
         if (!why[0]) out = cli_image_decode(buf, got, width, height, &used, why, sizeof(why));
