@@ -3881,7 +3881,8 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
        preliminary frames cached and the taps gathered. */
     if (d.stf_radius > SPKR_MAHTF_MAX_STF_RADIUS || d.ltf_interval > SPKR_MAHTF_MAX_LTF_INTERVAL ||
         d.ltf_radius > SPKR__MAHTF_MAX_RADIUS || d.ltf_interval * d.ltf_radius + d.stf_radius > SPKR_MAHTF_MAX_REACH ||
-        d.local_window > SPKR_MAHTF_MAX_LOCAL_WINDOW || d.block > SPKR_MAHTF_MAX_BLOCK || d.coarse_window > 2 * SPKR_MAHTF_MAX_REACH + 1 || d.window > 65535)
+        d.local_window > SPKR_MAHTF_MAX_LOCAL_WINDOW || d.block > SPKR_MAHTF_MAX_BLOCK ||
+        d.coarse_window > 2 * SPKR_MAHTF_MAX_REACH + 1 || d.window > 65535)
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (spkr__flow_desc_check(&d.flow) != SPKR_OK) return SPKR_ERROR_INVALID_ARGUMENT; /* refused now, not at the first flow */
     memset(&d.flow.allocator, 0, sizeof(d.flow.allocator)); /* the reconstructor's is used */
