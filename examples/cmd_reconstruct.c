@@ -207,6 +207,20 @@ int cmd_reconstruct(int argc, char **argv) {
         goto done;
     }
     j.out_index = j.y4m ? -1 : j.number_seq ? 0 : from; /* an image name is a pattern (%d takes its number, %% is a %); a video's is plain */
+    j.from = from;
+    j.to = to;
+    j.step = step;
+    j.next = from;
+    j.auto_rate = rd.white_rate == 0.0f;
+
+    /* the input: for a regular file, its size and the polls wanted are checked
+       first (nothing is read yet), before the names of a long range are */
+    if ((status = cli_input_open(&in, path, &so)) != CLI_OK) goto done;
+    j.in = &in;
+    if (in.regular && to >= in.frames) {
+        status = cli_data_error("%s: poll %d is beyond the last poll %lld of the stream", in.name, to, (long long)in.frames - 1);
+        goto done;
+    }
     /* nothing the user gave is replaced: checked for every name before any work */
     cli_files_init(&files);
     cli_files_input(&files, "the spike file being read", path);
@@ -215,19 +229,6 @@ int cmd_reconstruct(int argc, char **argv) {
     else cli_files_output(&files, "-o", j.out, j.out_index, 0, 1);
     if ((status = cli_files_check(&files)) != CLI_OK) goto done;
     if ((status = cli_frame_out_init(&j.format, j.out, depth, so.format.width, so.format.height, fps)) != CLI_OK) goto done;
-    j.from = from;
-    j.to = to;
-    j.step = step;
-    j.next = from;
-    j.auto_rate = rd.white_rate == 0.0f;
-
-    /* the input: for a regular file, its size and the polls wanted are checked before any output */
-    if ((status = cli_input_open(&in, path, &so)) != CLI_OK) goto done;
-    j.in = &in;
-    if (in.regular && to >= in.frames) {
-        status = cli_data_error("%s: poll %d is beyond the last poll %lld of the stream", in.name, to, (long long)in.frames - 1);
-        goto done;
-    }
     n = (size_t)so.format.width * (size_t)so.format.height;
     if (j.gt_path) {
         char err[512];
