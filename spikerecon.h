@@ -124,7 +124,7 @@ extern "C" {
 typedef enum spkr_result {
     SPKR_OK = 0,
     SPKR_ERROR_INVALID_ARGUMENT, /* a NULL pointer, a negative size, a bad option */
-    SPKR_ERROR_BAD_DIMENSIONS,   /* zero size, or width*height not a multiple of 8 */
+    SPKR_ERROR_BAD_DIMENSIONS,   /* zero size, or row tags on rows that are not whole bytes */
     SPKR_ERROR_TOO_BIG,          /* beyond SPKR_MAX_* or size arithmetic would overflow */
     SPKR_ERROR_TRUNCATED,        /* input ends inside a frame */
     SPKR_ERROR_OUT_OF_MEMORY,
@@ -170,10 +170,12 @@ typedef enum spkr_orientation {
 
 /* The on-disk layout of a stream. Zero fields mean the PKU defaults. A stored
    frame is width*height bits in raster order, LSB first (pixel k is bit k%8 of
-   byte k/8), frames back to back, no header. With row_tag_bits > 0 (the raw
-   400x250 camera output uses 16) every stored row of width bits is followed by
-   that many tag bits, which decoding drops and writing sets to zero; width and
-   row_tag_bits must then be multiples of 8. */
+   byte k/8), frames back to back, no header. A frame is padded to whole bytes
+   (ceil(width*height/8) bytes, e.g. 7,813 at 250x250): the pad bits follow
+   the last stored pixel in its byte, are written as zero and ignored when read.
+   With row_tag_bits > 0 (the raw 400x250 camera output uses 16) every stored
+   row of width bits is followed by that many tag bits, which decoding drops and
+   writing sets to zero; width and row_tag_bits must then be multiples of 8. */
 typedef struct spkr_format {
     int width;                    /* pixels; 0 = 400 */
     int height;                   /* pixels; 0 = 250 */
@@ -939,7 +941,7 @@ SPKRDEF const char *spkr_result_string(spkr_result r) {
     switch (r) {
     case SPKR_OK: return "ok";
     case SPKR_ERROR_INVALID_ARGUMENT: return "invalid argument";
-    case SPKR_ERROR_BAD_DIMENSIONS: return "bad dimensions (zero, or width*height not a multiple of 8)";
+    case SPKR_ERROR_BAD_DIMENSIONS: return "bad dimensions (zero, or row tags on rows that are not whole bytes)";
     case SPKR_ERROR_TOO_BIG: return "too big (beyond the size limits or size arithmetic would overflow)";
     case SPKR_ERROR_TRUNCATED: return "truncated (the data ends inside a frame)";
     case SPKR_ERROR_OUT_OF_MEMORY: return "out of memory";
@@ -1227,6 +1229,10 @@ static spkr_result spkr__check_size(int width, int height) {
     return SPKR_OK;
 }
 
+/* Bytes of one packed frame of `pixels` bits, stored or upright: the last
+   byte is padded with zero bits when the count is not a multiple of 8. */
+static size_t spkr__packed_bytes(size_t pixels) { return (pixels + 7u) / 8u; }
+
 static spkr_result spkr__resolve_format(const spkr_format *in, spkr_format *out) {
     spkr_format f;
     spkr_result r;
@@ -1238,7 +1244,6 @@ static spkr_result spkr__resolve_format(const spkr_format *in, spkr_format *out)
     if (f.orientation < SPKR_ORIENT_DEFAULT || f.orientation > SPKR_ORIENT_ROTATE_180) return SPKR_ERROR_INVALID_ARGUMENT;
     r = spkr__check_size(f.width, f.height);
     if (r != SPKR_OK) return r;
-    if (((int64_t)f.width * f.height) % 8 != 0) return SPKR_ERROR_BAD_DIMENSIONS;
     if (f.row_tag_bits < 0 || f.row_tag_bits > 4096) return SPKR_ERROR_INVALID_ARGUMENT;
     if (f.row_tag_bits > 0 && (f.width % 8 != 0 || f.row_tag_bits % 8 != 0)) return SPKR_ERROR_BAD_DIMENSIONS;
     *out = f;
@@ -1251,7 +1256,7 @@ SPKRDEF spkr_result spkr_format_frame_bytes(const spkr_format *format, size_t *s
     if (r != SPKR_OK) return r;
     if (!stored_frame_bytes) return SPKR_ERROR_INVALID_ARGUMENT;
     *stored_frame_bytes = (size_t)f.height * (((size_t)f.width + (size_t)f.row_tag_bits) / 8u);
-    if (f.row_tag_bits == 0) *stored_frame_bytes = (size_t)f.width * (size_t)f.height / 8u;
+    if (f.row_tag_bits == 0) *stored_frame_bytes = spkr__packed_bytes((size_t)f.width * (size_t)f.height);
     return SPKR_OK;
 }
 
@@ -1263,7 +1268,7 @@ SPKRDEF spkr_result spkr_stream_init(spkr_stream *s, const spkr_stream_desc *des
     memset(s, 0, sizeof(*s));
     s->width = desc->width;
     s->height = desc->height;
-    s->frame_bytes = ((size_t)desc->width * (size_t)desc->height + 7u) / 8u;
+    s->frame_bytes = spkr__packed_bytes((size_t)desc->width * (size_t)desc->height);
     s->allocator = desc->allocator;
     return SPKR_OK;
 }
@@ -1436,12 +1441,46 @@ static size_t spkr__stored_index(const spkr_format *f, size_t x, size_t y) {
     }
 }
 
-/* Stored frame -> upright frame, and back (the exact inverse; tags written
-   as zero). With row tags (width and tags whole bytes) rows move one at a
-   time: stored row y holds upright row h-1-y (vertical flip), row y (none), or
-   row h-1-y reversed pixel by pixel (rotate 180). */
+/* Frames padded to whole bytes (W*H not a multiple of 8): the pad bits of a
+   frame's last byte, P = 8*ceil(W*H/8) - W*H of them (0..7). */
+static unsigned spkr__pad_bits(size_t pixels) { return (unsigned)(8u * spkr__packed_bytes(pixels) - pixels); }
+
+/* Rotate 180 of a frame of nb bytes padded with P bits: reversing the whole
+   bit string (byte order and the bits of each byte) puts stored pixel k at
+   bit 8*nb-1-k = (N-1-k) + P, so upright pixel j lands P bits above bit j; a
+   shift down by P then drops the stored pad bits (now the lowest P) and
+   leaves the upright pad bits zero. Writing is the inverse: a shift up by P
+   (the upright pad bits leave past the top), then the reversal. */
+static void spkr__stored_to_upright_rot180(const uint8_t *stored, uint8_t *upright, size_t nb, unsigned pad) {
+    size_t j;
+    for (j = 0; j < nb; j++) upright[j] = spkr__reversed_bits[stored[nb - 1u - j]];
+    if (pad == 0) return;
+    for (j = 0; j < nb; j++) /* in place, ascending: byte j+1 is still unshifted */
+        upright[j] = (uint8_t)((upright[j] >> pad) | (j + 1u < nb ? (unsigned)upright[j + 1u] << (8u - pad) : 0u));
+}
+static void spkr__upright_to_stored_rot180(const uint8_t *upright, uint8_t *stored, size_t nb, unsigned pad) {
+    size_t j;
+    for (j = 0; j < nb; j++) { /* stored byte j = reversed byte nb-1-j of (upright shifted up by pad) */
+        size_t i = nb - 1u - j;
+        unsigned up = upright[i];
+        if (pad) up = (up << pad) | (i > 0 ? (unsigned)upright[i - 1u] >> (8u - pad) : 0u);
+        stored[j] = spkr__reversed_bits[up & 0xFFu];
+    }
+}
+/* A frame copied as it is, its pad bits (the top `pad` bits of the last byte) cleared. */
+static void spkr__copy_frame_clear_pad(uint8_t *dst, const uint8_t *src, size_t nb, unsigned pad) {
+    memcpy(dst, src, nb);
+    if (pad) dst[nb - 1u] = (uint8_t)(dst[nb - 1u] & ((1u << (8u - pad)) - 1u));
+}
+
+/* Stored frame -> upright frame, and back (the exact inverse; tags and pad
+   bits written as zero, the input's pad bits ignored). With row tags (width
+   and tags whole bytes, so no pad) rows move one at a time: stored row y
+   holds upright row h-1-y (vertical flip), row y (none), or row h-1-y
+   reversed pixel by pixel (rotate 180). */
 static void spkr__stored_to_upright(const spkr_format *f, const uint8_t *stored, uint8_t *upright) {
-    size_t w = (size_t)f->width, h = (size_t)f->height, nb = w * h / 8u, x, y, j;
+    size_t w = (size_t)f->width, h = (size_t)f->height, nb = spkr__packed_bytes(w * h), x, y, j;
+    unsigned pad = spkr__pad_bits(w * h);
     if (f->row_tag_bits > 0) {
         size_t row = w / 8u, stride = row + (size_t)f->row_tag_bits / 8u;
         for (y = 0; y < h; y++) {
@@ -1452,14 +1491,13 @@ static void spkr__stored_to_upright(const spkr_format *f, const uint8_t *stored,
             else memcpy(upright + (h - 1u - y) * row, src, row);
         }
     } else if (f->orientation == SPKR_ORIENT_NONE) {
-        memcpy(upright, stored, nb);
+        spkr__copy_frame_clear_pad(upright, stored, nb, pad);
     } else if (f->orientation == SPKR_ORIENT_ROTATE_180) {
-        /* pixel k <-> W*H-1-k: reverse the byte order and the bits in each byte */
-        for (j = 0; j < nb; j++) upright[j] = spkr__reversed_bits[stored[nb - 1u - j]];
+        spkr__stored_to_upright_rot180(stored, upright, nb, pad);
     } else if (w % 8u == 0) {
         size_t row = w / 8u;
         for (y = 0; y < h; y++) memcpy(upright + y * row, stored + (h - 1u - y) * row, row);
-    } else { /* rows are not byte aligned: move bit by bit */
+    } else { /* rows are not byte aligned: move bit by bit (the pad bits stay zero) */
         memset(upright, 0, nb);
         for (y = 0; y < h; y++)
             for (x = 0; x < w; x++)
@@ -1468,7 +1506,8 @@ static void spkr__stored_to_upright(const spkr_format *f, const uint8_t *stored,
 }
 
 static void spkr__upright_to_stored(const spkr_format *f, const uint8_t *upright, uint8_t *stored) {
-    size_t w = (size_t)f->width, h = (size_t)f->height, nb = w * h / 8u, x, y, j;
+    size_t w = (size_t)f->width, h = (size_t)f->height, nb = spkr__packed_bytes(w * h), x, y, j;
+    unsigned pad = spkr__pad_bits(w * h);
     if (f->row_tag_bits > 0) {
         size_t row = w / 8u, tag = (size_t)f->row_tag_bits / 8u;
         for (y = 0; y < h; y++) {
@@ -1480,9 +1519,9 @@ static void spkr__upright_to_stored(const spkr_format *f, const uint8_t *upright
             memset(dst + row, 0, tag);
         }
     } else if (f->orientation == SPKR_ORIENT_NONE) {
-        memcpy(stored, upright, nb);
+        spkr__copy_frame_clear_pad(stored, upright, nb, pad);
     } else if (f->orientation == SPKR_ORIENT_ROTATE_180) {
-        for (j = 0; j < nb; j++) stored[j] = spkr__reversed_bits[upright[nb - 1u - j]];
+        spkr__upright_to_stored_rot180(upright, stored, nb, pad);
     } else if (w % 8u == 0) {
         size_t row = w / 8u;
         for (y = 0; y < h; y++) memcpy(stored + (h - 1u - y) * row, upright + y * row, row);
@@ -1515,7 +1554,7 @@ SPKRDEF spkr_result spkr_decoder_init(spkr_decoder *d, const spkr_decoder_desc *
     if (r != SPKR_OK) return r;
     r = spkr_format_frame_bytes(&nd.format, &nd.stored_frame_bytes);
     if (r != SPKR_OK) return r;
-    nd.frame_bytes = (size_t)nd.format.width * (size_t)nd.format.height / 8u;
+    nd.frame_bytes = spkr__packed_bytes((size_t)nd.format.width * (size_t)nd.format.height);
     nd.pending = (uint8_t *)spkr__alloc(&nd.allocator, nd.stored_frame_bytes); /* one partial stored frame */
     nd.frame = (uint8_t *)spkr__alloc(&nd.allocator, nd.frame_bytes);
     if (!nd.pending || !nd.frame) {
@@ -2012,7 +2051,7 @@ SPKRDEF spkr_result spkr_sim_step(spkr_sim *sim, uint8_t *frame_bits) {
     d = &sim->desc;
     n = (size_t)sim->width * (size_t)sim->height;
     spkr__scene_at(d, sim->width, sim->height, sim->poll, sim->light);
-    memset(frame_bits, 0, (n + 7u) / 8u);
+    memset(frame_bits, 0, spkr__packed_bytes(n));
     photons = d->photons;
     unit = photons > 0.0 ? SPKR_SIM_ONE / photons : 0.0; /* charge of one photon */
     for (k = 0; k < n; k++) {
@@ -5220,7 +5259,7 @@ SPKRDEF spkr_result spkr_recon_init(spkr_recon *r, const spkr_recon_desc *desc) 
     if (!I) return SPKR_ERROR_OUT_OF_MEMORY;
     I->allocator = nr.desc.allocator;
     I->n = (size_t)nr.width * (size_t)nr.height;
-    I->frame_bytes = (I->n + 7u) / 8u;
+    I->frame_bytes = spkr__packed_bytes(I->n);
     I->slots = (int64_t)before + after + 1 + SPKR__RECON_SLACK;
     /* the buffers */
     memset(&l, 0, sizeof(l));

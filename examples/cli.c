@@ -331,6 +331,7 @@ void cli_stream_options_default(cli_stream_options *o) {
 int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status) {
     const char *a = argv[*i], *val = *i + 1 < argc ? argv[*i + 1] : NULL;
     int ok = 1;
+    if (!strcmp(a, "-W") || !strcmp(a, "-H")) o->size_given = 1;
     if (!strcmp(a, "-W")) ok = cli_parse_int("-W", val, 1, 16384, &o->format.width);
     else if (!strcmp(a, "-H")) ok = cli_parse_int("-H", val, 1, 16384, &o->format.height);
     else if (!strcmp(a, "--flip")) ok = cli_parse_flip(val, &o->format.orientation);
@@ -386,8 +387,8 @@ int cli_input_open(cli_input *in, const char *path, const cli_stream_options *o)
     in->name = in->is_stdin ? "stdin" : path;
     r = spkr_format_frame_bytes(fm, &in->frame_bytes);
     if (r == SPKR_ERROR_BAD_DIMENSIONS) /* the sizes come from the flags: a usage error */
-        return cli_usage_error("%s: %dx%d is not a valid frame size: width*height must be a positive multiple of 8 "
-                               "(and with row tags, width and --row-tags multiples of 8; --row-tags is %d)",
+        return cli_usage_error("%s: %dx%d is not a valid frame size: with row tags, width and --row-tags must be "
+                               "multiples of 8 (--row-tags is %d)",
                                in->name, fm->width, fm->height, fm->row_tag_bits);
     if (r != SPKR_OK)
         return cli_usage_error("%s: frame size %dx%d: %s", in->name, fm->width, fm->height, spkr_result_string(r));

@@ -76,6 +76,7 @@ int cli_has_suffix(const char *path, const char *suffix);
 typedef struct cli_stream_options {
     spkr_format format;
     int keep_whole_frames;
+    int size_given;             /* -W or -H was given (else a data set's config.yaml may set the size) */
 } cli_stream_options;
 void cli_stream_options_default(cli_stream_options *o);
 int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status);

@@ -115,11 +115,6 @@ int cmd_simulate(int argc, char **argv) {
     d.image_count = 1;
     if (d.width == 0) d.width = w;
     if (d.height == 0) d.height = h;
-    if (((long)d.width * d.height) % 8 != 0) {
-        free(pixels);
-        return cli_usage_error("simulate: sensor %dx%d: width*height must be a multiple of 8 for a .dat file (set -W/-H)",
-                               d.width, d.height);
-    }
     r = spkr_sim_init(&sim, &d);
     if (r != SPKR_OK) { free(pixels); return cli_usage_error("simulate: %s", spkr_result_string(r)); }
     fmt.width = sim.width;

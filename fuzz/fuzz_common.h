@@ -86,10 +86,11 @@ FZ_FN int fz_resolve(const spkr_format *in, spkr_format *f, size_t *stored_bytes
     if ((int)f->orientation == 0) f->orientation = SPKR_ORIENT_FLIP_VERTICAL;
     if ((int)f->orientation < 1 || (int)f->orientation > 3) return 0;
     if (f->width < 1 || f->height < 1 || f->width > SPKR_MAX_DIMENSION || f->height > SPKR_MAX_DIMENSION) return 0;
-    if ((int64_t)f->width * f->height > (int64_t)SPKR_MAX_PIXELS || ((int64_t)f->width * f->height) % 8) return 0;
+    if ((int64_t)f->width * f->height > (int64_t)SPKR_MAX_PIXELS) return 0;
     if (f->row_tag_bits < 0 || f->row_tag_bits > 4096) return 0;
     if (f->row_tag_bits > 0 && (f->width % 8 || f->row_tag_bits % 8)) return 0;
-    *stored_bytes = (size_t)f->height * (size_t)(f->width + f->row_tag_bits) / 8u;
+    /* a frame is padded to whole bytes; rows with tags are whole bytes already */
+    *stored_bytes = ((size_t)f->height * (size_t)(f->width + f->row_tag_bits) + 7u) / 8u;
     return 1;
 }
 
@@ -103,7 +104,7 @@ FZ_FN int fz_stored_bit(const spkr_format *f, const uint8_t *stored, int x, int 
 }
 FZ_FN void fz_reference_frame(const spkr_format *f, const uint8_t *stored, uint8_t *upright) {
     int x, y;
-    memset(upright, 0, (size_t)f->width * (size_t)f->height / 8u);
+    memset(upright, 0, ((size_t)f->width * (size_t)f->height + 7u) / 8u); /* pad bits zero */
     for (y = 0; y < f->height; y++)
         for (x = 0; x < f->width; x++) {
             size_t k = (size_t)y * (size_t)f->width + (size_t)x;
@@ -166,7 +167,7 @@ FZ_FN void fz_check_decode(const uint8_t *data, size_t size, spkr_decode_desc de
     }
     FZ_CHECK(expect_trailing == 0 || desc.keep_whole_frames);
     FZ_CHECK(s.width == f.width && s.height == f.height && s.frames == (int)expect_frames);
-    FZ_CHECK(s.frame_bytes == (size_t)f.width * (size_t)f.height / 8u);
+    FZ_CHECK(s.frame_bytes == ((size_t)f.width * (size_t)f.height + 7u) / 8u);
     if (s.frames > 0) {
         uint8_t *ref = (uint8_t *)malloc(s.frame_bytes), *enc;
         size_t enc_size = 0;
@@ -177,7 +178,8 @@ FZ_FN void fz_check_decode(const uint8_t *data, size_t size, spkr_decode_desc de
             FZ_CHECK(!memcmp(ref, s.bits + (size_t)t * s.frame_bytes, s.frame_bytes));
         }
         free(ref);
-        /* writing is the inverse of reading: frames [first, first+count) give back their bytes, tags zeroed */
+        /* writing is the inverse of reading: frames [first, first+count) give back their bytes, tags
+           and the pad bits of a frame's last byte (W*H not a multiple of 8) zeroed */
         first = first_byte % (s.frames + 1);
         count = count_byte == 255 ? -1 : count_byte % (s.frames + 2);
         FZ_CHECK(spkr_encoded_size(&s, &f, first, count, &enc_size) == SPKR_OK);
@@ -190,9 +192,11 @@ FZ_FN void fz_check_decode(const uint8_t *data, size_t size, spkr_decode_desc de
         if (r == SPKR_OK) {
             size_t i, row = (size_t)(f.width + f.row_tag_bits) / 8u, tag = (size_t)f.row_tag_bits / 8u;
             const uint8_t *src = data + (size_t)first * sfb;
+            unsigned pad = (unsigned)(8u * sfb - (size_t)f.height * (size_t)(f.width + f.row_tag_bits));
             for (i = 0; i < enc_size; i++) {
                 int is_tag = tag > 0 && i % row >= row - tag;
-                FZ_CHECK(enc[i] == (is_tag ? 0 : src[i]));
+                unsigned keep = pad && i % sfb == sfb - 1u ? (1u << (8u - pad)) - 1u : 0xFFu;
+                FZ_CHECK(enc[i] == (is_tag ? 0 : (src[i] & keep)));
             }
         }
         if (r == SPKR_OK && count > 0) { /* one frame at a time: the same bytes */

@@ -122,7 +122,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     expect = (uint8_t *)malloc(max_frames * (m.sfb + 1u));
     FZ_CHECK(expect != NULL);
     memset(&ctx, 0, sizeof(ctx));
-    ctx.frame_bytes = (size_t)m.f.width * (size_t)m.f.height / 8u;
+    ctx.frame_bytes = ((size_t)m.f.width * (size_t)m.f.height + 7u) / 8u;
     ctx.expect = expect;
     pos = 0;
     for (;;) {

@@ -61,7 +61,7 @@ row U06 1 "-W: 'abc' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -
 row U07 1 "-W: '0' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -W 0
 row U08 1 "-H: '16385' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -H 16385
 row U09 1 "is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -W 99999999999999999999
-row U10 1 "7x7 is not a valid frame size" -- "$TOOL" info "$S" -W 7 -H 7
+row U10 2 "not a whole number of 7-byte frames (7x7)" -- "$TOOL" info "$S" -W 7 -H 7
 row U11 1 "frame size 16384x16384: too big" -- "$TOOL" info "$S" -W 16384 -H 16384
 row U12 1 "--flip: 'up' is not one of vertical, none, rot180" -- "$TOOL" info "$S" --flip up
 row U13 1 "--row-tags is 4" -- "$TOOL" info "$S" -W 16 -H 16 --row-tags 4
@@ -77,8 +77,6 @@ row U22 1 "--seed: '-1' is not a number" -- "$TOOL" simulate "$T/img.pgm" -o "$T
 row U23 1 "--threshold-spread: '0.6' is not a number in [0, 0.5]" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --threshold-spread 0.6
 row U24 1 "--gt-at: '10,abc' is not a list" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --gt-at 10,abc
 row U25 1 "--gt-at: poll 10 is not below --frames 10" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --frames 10 --gt-at 10
-row U26 1 "sensor 3x3: width*height must be a multiple of 8" -- "$TOOL" simulate "$T/odd.pgm" -o "$T/u.dat"
-row U27 1 "sensor 5x3: width*height must be a multiple of 8" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" -W 5 -H 3
 row U28 1 "simulate: unknown option '--bogus'" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --bogus 1
 absent U17-28 "$T/u.dat"
 row U29 1 "usage: spikerecon reconstruct FILE" -- "$TOOL" reconstruct "$S" -W 16 -H 16 -o "$T/u.png"

@@ -46,6 +46,17 @@ check "automatic exposure: said once" test "$(grep -c 'automatic exposure' "$T/e
 expect 0 "3 / 3 frames (mahtf, " -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 20 --to 22 -o "$T/mr_%02d.png"
 check "mahtf range: three files" test "$(ls "$T" | grep -c '^mr_2[0-2]\.png$')" -eq 3
 check "range: exposure said once, on a line of its own" test "$(grep -c '^reconstruct: automatic exposure' "$T/err")" -eq 1
+# frames whose W*H is not a multiple of 8 are padded to whole bytes: 250x6 is 188 bytes a frame
+expect 0 "wrote" -- "$TOOL" simulate "$T/demo.png" -W 250 -H 6 --frames 50 --seed 3 -o "$T/pad.dat" --gt-at 25 --gt-prefix "$T/pad_gt_"
+check "simulate 250x6: 188 bytes a frame" test "$(size "$T/pad.dat")" -eq $((50 * 188))
+expect 0 "250 x 6 pixels, 50 frames" -- "$TOOL" info "$T/pad.dat" -W 250 -H 6
+for o in vertical none rot180; do # each orientation written, read back, reconstructed to the same bits
+    expect 0 "" -- "$TOOL" simulate "$T/demo.png" -W 250 -H 6 --frames 50 --seed 3 --flip $o -o "$T/pad_$o.dat"
+    expect 0 "" -- "$TOOL" reconstruct "$T/pad_$o.dat" -W 250 -H 6 --flip $o --method tfp --rate 0.6 --at 25 -o "$T/pad_$o.png"
+done
+check "padded frames: the same image in every orientation" same "$T/pad_vertical.png" "$T/pad_none.png"
+check "padded frames: rotate 180 too" same "$T/pad_vertical.png" "$T/pad_rot180.png"
+check "padded frames: orientations store different bytes" test "$(cmp -s "$T/pad_vertical.dat" "$T/pad_rot180.dat"; echo $?)" -eq 1
 expect 0 "PSNR" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --stf-radius 4 --ltf-interval 6 --ltf-radius 2 --local-window 15 \
     --block 6 --ridge 2 --occlusion 0 --stf-sigma 1.5 --interp bicubic --prelim spikes --no-shortcuts --search 30 --tfi-m 2 \
     --window 30 --rate 0.6 --at 30 -o "$T/m.png" --gt "$T/gt_30.png"
@@ -174,7 +185,6 @@ expect 1 "usage" -- "$TOOL" info
 expect 1 "unknown option" -- "$TOOL" info "$T/s.dat" --bogus
 expect 1 "is not a whole number" -- "$TOOL" info "$T/s.dat" -W abc
 expect 1 "is not one of" -- "$TOOL" info "$T/s.dat" --flip sideways
-expect 1 "multiple of 8" -- "$TOOL" info "$T/s.dat" -W 5 -H 5
 expect 1 "is not one of" -- "$TOOL" reconstruct "$T/s.dat" --method magic --at 1 -o "$T/x.png"
 expect 1 "not a valid choice" -- "$TOOL" reconstruct "$T/s.dat" --preset turbo --at 1 -o "$T/x.png"
 expect 1 "is not a whole number" -- "$TOOL" reconstruct "$T/s.dat" --ltf-radius 99 --at 1 -o "$T/x.png"
@@ -184,7 +194,6 @@ expect 1 "usage" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 -o "$T/x.png"
 expect 1 "after --to" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 9 --to 5 -o "$T/x_%d.png"
 expect 1 "needs a value" -- "$TOOL" simulate "$T/demo.png" -o
 expect 1 "not below --frames" -- "$TOOL" simulate "$T/demo.png" -o "$T/y.dat" --frames 10 --gt-at 10
-expect 1 "multiple of 8" -- "$TOOL" simulate "$T/demo.png" -W 5 -H 5 -o "$T/y.dat"
 expect 1 "is not a number" -- "$TOOL" simulate "$T/demo.png" -o "$T/y.dat" --rate 2
 check "no output after usage errors" test ! -e "$T/x.png" -a ! -e "$T/y.dat"
 # nothing the user gave is replaced

@@ -75,7 +75,7 @@ static void round_trips(int w, int h, int tags) {
         memset(&f, 0, sizeof(f));
         f.width = w; f.height = h; f.orientation = orients[o]; f.row_tag_bits = tags;
         CHECK_OK(spkr_format_frame_bytes(&f, &stored));
-        CHECK(stored == (size_t)h * (size_t)(w + tags) / 8);
+        CHECK(stored == (tags ? (size_t)h * (size_t)(w + tags) / 8 : ((size_t)w * h + 7) / 8)); /* padded to whole bytes */
         CHECK_OK(spkr_encoded_size(&src, &f, 0, -1, &size));
         CHECK(size == stored * frames);
         buf = (uint8_t *)malloc(size);
@@ -133,6 +133,12 @@ static void round_trip_12x2(void) { round_trips(12, 2, 0); } /* rows that are no
 static void round_trip_1x8(void) { round_trips(1, 8, 0); }
 static void round_trip_8x1(void) { round_trips(8, 1, 0); }
 static void round_trip_16x3_tags(void) { round_trips(16, 3, 8); }
+/* frames padded to whole bytes: W*H not a multiple of 8 */
+static void round_trip_250x250(void) { round_trips(250, 250, 0); } /* 7,813 bytes a frame, 4 pad bits */
+static void round_trip_5x5(void) { round_trips(5, 5, 0); }
+static void round_trip_7x3(void) { round_trips(7, 3, 0); }
+static void round_trip_1x1(void) { round_trips(1, 1, 0); }
+static void round_trip_16x3(void) { round_trips(16, 3, 0); } /* rows of whole bytes, 6 bytes */
 
 static void result_strings(void) {
     int r;
@@ -163,21 +169,23 @@ static void orientation_one_bit(void) {
     }
 }
 
-/* Rows that are not whole bytes (width % 8 != 0, width*height % 8 == 0): the
-   stored frames are built here bit by bit from the documented layout (stored
-   pixel k is bit k%8 of byte k/8; vertical flip: stored row r is upright row
-   h-1-r; rotate 180: stored pixel k is upright pixel w*h-1-k; none: upright),
-   from an asymmetric upright pattern, and decoding must give that pattern
-   back (and writing must give the stored bytes back). */
+/* Rows that are not whole bytes (width % 8 != 0), and frames padded to whole
+   bytes (width*height % 8 != 0): the stored frames are built here bit by bit
+   from the documented layout (stored pixel k is bit k%8 of byte k/8, a frame
+   takes ceil(w*h/8) bytes, its pad bits zero; vertical flip: stored row r is
+   upright row h-1-r; rotate 180: stored pixel k is upright pixel w*h-1-k;
+   none: upright), from an asymmetric upright pattern, and decoding must give
+   that pattern back (and writing must give the stored bytes back). Pad bits
+   set in the input change nothing. */
 static void orientation_unaligned_rows(void) {
-    static const int sizes[][2] = {{12, 2}, {20, 6}, {4, 2}, {6, 4}};
+    static const int sizes[][2] = {{12, 2}, {20, 6}, {4, 2}, {6, 4}, {5, 5}, {7, 3}, {3, 3}, {9, 7}, {19, 6}};
     static const spkr_orientation orients[] = {SPKR_ORIENT_FLIP_VERTICAL, SPKR_ORIENT_NONE, SPKR_ORIENT_ROTATE_180,
                                                SPKR_ORIENT_DEFAULT};
     enum { FRAMES = 3 };
     size_t si, oi;
     for (si = 0; si < sizeof(sizes) / sizeof(sizes[0]); si++) {
         int w = sizes[si][0], h = sizes[si][1], t, x, y;
-        size_t fb = (size_t)w * h / 8;
+        size_t fb = ((size_t)w * h + 7) / 8;
         uint8_t up[FRAMES][20 * 6], stored[FRAMES * 15], back[FRAMES * 15];
         uint32_t seed = 0x9E3779B9u + (uint32_t)si;
         int flip_differs = 0;
@@ -230,6 +238,25 @@ static void orientation_unaligned_rows(void) {
             CHECKF(memcmp(back, stored, fb * FRAMES) == 0, "%dx%d orientation %d: encoding differs", w, h, (int)o);
             CHECK_OK(spkr_encode_frame(&dd.format, s.bits + s.frame_bytes, back));
             CHECK(memcmp(back, stored + fb, fb) == 0);
+            if ((w * h) % 8) { /* pad bits set in the input are ignored, in memory and by the push decoder */
+                int pad = (int)(8 * fb) - w * h;
+                spkr_stream s2, s3;
+                spkr_decoder dec;
+                collect col;
+                size_t used = 0;
+                for (t = 0; t < FRAMES; t++) stored[(size_t)t * fb + fb - 1] |= (uint8_t)(0xFFu << (8 - pad));
+                CHECK_OK(spkr_decode_memory(stored, fb * FRAMES, &dd, &s2, NULL));
+                CHECKF(s2.frames == FRAMES && memcmp(s2.bits, s.bits, fb * FRAMES) == 0, "%dx%d orientation %d: pad bits read",
+                       w, h, (int)o);
+                spkr_stream_free(&s2);
+                CHECK_OK(decoder_new(&dec, &dd.format));
+                CHECK_OK(stream_new(&s3, w, h));
+                col.s = &s3; col.stop_after = 0;
+                CHECK_OK(spkr_decoder_push(&dec, stored, fb * FRAMES, collect_frame, &col, &used));
+                CHECK(used == fb * FRAMES && s3.frames == FRAMES && memcmp(s3.bits, s.bits, fb * FRAMES) == 0);
+                spkr_decoder_free(&dec);
+                spkr_stream_free(&s3);
+            }
             spkr_stream_free(&s);
         }
     }
@@ -320,8 +347,15 @@ static void format_sizes(void) {
     spkr_format f;
     size_t sz;
     memset(&f, 0, sizeof(f));
-    f.width = 5; f.height = 5; /* 25 bits */
+    f.width = 5; f.height = 5; /* 25 bits: padded to 4 bytes */
+    CHECK_OK(spkr_format_frame_bytes(&f, &sz));
+    CHECK(sz == 4);
+    f.width = 250; f.height = 250;
+    CHECK_OK(spkr_format_frame_bytes(&f, &sz));
+    CHECK(sz == 7813);
+    f.row_tag_bits = 16; /* row tags need rows of whole bytes */
     CHECK(spkr_format_frame_bytes(&f, &sz) == SPKR_ERROR_BAD_DIMENSIONS);
+    f.row_tag_bits = 0;
     f.width = -8; f.height = 1;
     CHECK(spkr_format_frame_bytes(&f, &sz) == SPKR_ERROR_BAD_DIMENSIONS);
     f.width = 100000; f.height = 8;
@@ -461,6 +495,7 @@ static void counting(void) {
     spkr_stream_free(&s);
 }
 
+
 const test_case test_stream_cases[] = {
     {"stream/result_strings", result_strings, 0},
     {"stream/round_trip/16x8", round_trip_16x8, 0},
@@ -470,6 +505,11 @@ const test_case test_stream_cases[] = {
     {"stream/round_trip/1x8", round_trip_1x8, 0},
     {"stream/round_trip/8x1", round_trip_8x1, 0},
     {"stream/round_trip/16x3_tags8", round_trip_16x3_tags, 0},
+    {"stream/round_trip/250x250_padded", round_trip_250x250, 0},
+    {"stream/round_trip/5x5_padded", round_trip_5x5, 0},
+    {"stream/round_trip/7x3_padded", round_trip_7x3, 0},
+    {"stream/round_trip/1x1_padded", round_trip_1x1, 0},
+    {"stream/round_trip/16x3", round_trip_16x3, 0},
     {"stream/orientation/one_bit", orientation_one_bit, 0},
     {"stream/orientation/unaligned_rows", orientation_unaligned_rows, 0},
     {"stream/row_tags", row_tags, 0},
