@@ -70,7 +70,8 @@
 
    SECTIONS (the data flows one way through them)
        1. common: results, allocator, limits, worker threads
-       2. spike streams: format, decoding (memory, callback, push), writing
+       2. spike streams: format, decoding (memory, callback, push), writing,
+          the frame size of a headerless file
        3. simulator: integrate-and-fire sensor over a moving scene
        4. light inference: pixel statistics and exposure, TFP, TFI
        5. optical flow
@@ -287,6 +288,45 @@ SPKRDEF spkr_result spkr_encode_memory(const spkr_stream *s, const spkr_format *
                                        void *buf, size_t capacity);
 SPKRDEF spkr_result spkr_encode_callback(const spkr_stream *s, const spkr_format *format, int first, int count,
                                          spkr_write_fn write, void *user);
+
+/* The frame size of a headerless file, found from its bytes. A .dat file does
+   not state its size and a wrong one still decodes: a wrong width shears the
+   image, a wrong frame length mixes frames. Candidates are the known camera
+   sizes (400x250 PKU, 248x250 and 250x250 UHSR, 1000x1000, 1920x1080) and
+   every W x H with sides of at least 16 pixels and an aspect of at most 4:1
+   whose frame of ceil(W*H/8) bytes divides total_bytes (0 = the length is not
+   known: the known sizes only). Each is scored by the correlation of the spike
+   counts of vertically neighbouring pixels (pixel k and k + W) over the frames
+   of the prefix: the rows of a natural scene are alike, a wrong width
+   compares pixels that are not neighbours. That score is multiplied by the
+   contrast of the frame length (the spread of the firing rates of its bits:
+   at a wrong length a bit shows different pixels in turn, whose rates
+   average out). A length that holds a whole number of frames of a
+   smaller length is marked `repeats` (its counts repeat at the smaller
+   length: the same pixels at other polls) and ranked after the rest.
+   Orientation does not matter; row tags are not considered. Every length is
+   counted over its first 64 frames, so a length is tried when the prefix
+   holds 64 frames of it (SPKR_SIZE_GUESS_PREFIX bytes hold 64 frames of
+   every known size). */
+typedef struct spkr_size_candidate {
+    int width, height;     /* pixels */
+    double score;          /* spatial * contrast (a negative correlation as 0): higher is more plausible */
+    double spatial;        /* -1..1, correlation of vertical neighbours' counts (pixel k and k + W) */
+    double contrast;       /* spikes per poll: spread of the firing rates of the frame's bits beyond chance */
+    int frames;            /* frames of the prefix counted (64) */
+    int known;             /* 1: one of the known camera sizes */
+    int repeats;           /* 1: its frames look like several frames of a smaller length */
+} spkr_size_candidate;
+#define SPKR_SIZE_GUESS_PREFIX ((size_t)16 << 20)
+/* The best min(capacity, candidates) candidates, best first, in out[0..*count).
+   allocator may be NULL (malloc/free). */
+SPKRDEF spkr_result spkr_guess_frame_size(const void *prefix, size_t prefix_size, uint64_t total_bytes,
+                                          const spkr_allocator *allocator, spkr_size_candidate *out, int capacity,
+                                          int *count);
+/* The same score for one size (e.g. the size in use); SPKR_ERROR_TRUNCATED
+   when the prefix holds no whole frame of it. */
+SPKRDEF spkr_result spkr_frame_size_score(const void *prefix, size_t prefix_size, int width, int height,
+                                          const spkr_allocator *allocator, spkr_size_candidate *out);
 
 #ifndef SPKR_NO_STDIO
 SPKRDEF spkr_result spkr_decode_file(const char *path, const spkr_decode_desc *desc, spkr_stream *out,
@@ -1799,6 +1839,263 @@ SPKRDEF spkr_result spkr_encode_memory(const spkr_stream *s, const spkr_format *
     w.p = (uint8_t *)buf;
     w.left = capacity;
     return spkr_encode_callback(s, format, first, count, spkr__write_memory, &w);
+}
+
+/* --- the frame size of a headerless file ------------------------------- */
+
+static const int spkr__known_sizes[][2] = {
+    {400, 250},   /* PKU camera, REDS-based sets */
+    {248, 250},   /* UHSR captures with 248 of their 250 columns kept (whole bytes a frame) */
+    {250, 250},   /* UHSR captures, whole (frames padded to 7,813 bytes) */
+    {1000, 1000}, /* PCIe capture camera */
+    {1920, 1080}, /* the 1920x1080 camera, its frame headers removed */
+};
+enum {
+    SPKR__GUESS_MIN_SIDE = 16,   /* pixels: smaller sides have too few neighbours to tell */
+    SPKR__GUESS_MAX_ASPECT = 4,  /* longest side at most 4x the shortest */
+    SPKR__GUESS_FRAMES = 64,     /* frames counted for every length (fewer when the prefix holds fewer of
+                                    400x250): the same polls per pixel for all lengths */
+    SPKR__GUESS_MIN_FRAMES = 8,  /* and never fewer: two halves of 4 polls */
+    SPKR__GUESS_MAX_REPEAT = 16, /* a frame tested as 2..16 shorter frames stacked */
+    SPKR__GUESS_SIZES_PER_LENGTH = 128
+};
+/* A frame W x H is m frames of W x H/m stacked when W x H/m has at least
+   this fraction of its contrast (both see the same pixels; the margin is for
+   chance). Half frames of a real one mix two pixels per bit: 0.66-0.86 of
+   the contrast on the shared and simulated files. */
+#define SPKR__GUESS_REPEAT_MARGIN 0.95
+
+/* Scratch of a guess: spike counts of the first and second half of the
+   frames counted, for the longest length tried, and a histogram. */
+typedef struct spkr__guess_work {
+    uint16_t *first, *second;
+    size_t *histogram;
+    size_t frames;            /* frames counted for every length */
+} spkr__guess_work;
+
+static int spkr__is_known_size(int w, int h) {
+    size_t i;
+    for (i = 0; i < sizeof(spkr__known_sizes) / sizeof(spkr__known_sizes[0]); i++)
+        if (spkr__known_sizes[i][0] == w && spkr__known_sizes[i][1] == h) return 1;
+    return 0;
+}
+
+/* Clips counts of at most max_count to their 99.5th percentile, so that hot
+   pixels (firing at almost every poll) do not dominate the correlations.
+   histogram has 65536 entries. */
+static void spkr__clip_counts(uint16_t *counts, size_t n, size_t max_count, size_t *histogram) {
+    size_t k, seen = 0;
+    unsigned q = 0;
+    memset(histogram, 0, (max_count + 1u) * sizeof(size_t));
+    for (k = 0; k < n; k++) histogram[counts[k]]++;
+    while (q < max_count && (seen += histogram[q]) < n - n / 200u) q++; /* 99.5% of the counts are <= q */
+    for (k = 0; k < n; k++)
+        if (counts[k] > q) counts[k] = (uint16_t)q;
+}
+
+/* Covariance (correlate 0) or Pearson correlation (correlate 1) of a[k] and
+   b[k + offset], k < n - offset; a correlation is 0 when either side has no
+   variance (a uniform frame tells nothing). */
+static double spkr__offset_moment(const uint16_t *a, const uint16_t *b, size_t n, size_t offset, int correlate) {
+    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, m, vx, vy;
+    size_t k, pairs;
+    if (offset >= n) return 0.0;
+    pairs = n - offset;
+    for (k = 0; k < pairs; k++) {
+        double x = a[k], y = b[k + offset];
+        sx += x; sy += y; sxx += x * x; syy += y * y; sxy += x * y;
+    }
+    m = (double)pairs;
+    if (!correlate) return (sxy - sx * sy / m) / m;
+    vx = sxx - sx * sx / m;
+    vy = syy - sy * sy / m;
+    if (vx <= 0.0 || vy <= 0.0) return 0.0;
+    return (sxy - sx * sy / m) / sqrt(vx * vy);
+}
+
+/* Scores one size W x H: counts of its frame length over the first and
+   second half of w->frames frames. Contrast, in spikes per poll: the square
+   root of the covariance, over the stored bits, of the firing rates of the
+   two halves. At the true length each bit is one pixel in both halves, so
+   that is the spread of the pixels' rates, the noise of the halves being
+   independent; at another length a bit shows different pixels in turn, and
+   the two halves agree less. Spatial: correlation of the summed, clipped
+   counts of pixel k and pixel k + W. */
+static void spkr__score_size(const uint8_t *prefix, spkr__guess_work *w, spkr_size_candidate *c) {
+    size_t n = (size_t)c->width * (size_t)c->height, fb = spkr__packed_bytes(n), half = w->frames / 2u, t, k;
+    double cov;
+    memset(w->first, 0, n * sizeof(uint16_t));
+    memset(w->second, 0, n * sizeof(uint16_t));
+    for (t = 0; t < 2u * half; t++) spkr__count_frame(t < half ? w->first : w->second, prefix + t * fb, n, 1);
+    cov = spkr__offset_moment(w->first, w->second, n, 0, 0) / ((double)half * (double)half);
+    for (k = 0; k < n; k++) w->first[k] = (uint16_t)(w->first[k] + w->second[k]);
+    spkr__clip_counts(w->first, n, 2u * half, w->histogram);
+    c->spatial = spkr__offset_moment(w->first, w->first, n, (size_t)c->width, 1);
+    c->contrast = cov > 0.0 ? sqrt(cov) : 0.0;
+    c->score = (c->spatial > 0.0 ? c->spatial : 0.0) * c->contrast;
+    c->frames = (int)(2u * half);
+    c->known = spkr__is_known_size(c->width, c->height);
+    c->repeats = 0;
+}
+
+/* Is W x H m frames of W x H/m stacked (m = 2..MAX_REPEAT dividing H)? The
+   shorter frames show the same pixels, so they have as much contrast. */
+static int spkr__size_repeats(const uint8_t *prefix, spkr__guess_work *w, const spkr_size_candidate *c) {
+    int m;
+    for (m = 2; m <= SPKR__GUESS_MAX_REPEAT; m++) {
+        spkr_size_candidate part;
+        if (c->height % m || c->height / m < SPKR__GUESS_MIN_SIDE) continue;
+        memset(&part, 0, sizeof(part));
+        part.width = c->width;
+        part.height = c->height / m;
+        spkr__score_size(prefix, w, &part);
+        if (part.contrast >= SPKR__GUESS_REPEAT_MARGIN * c->contrast) return 1;
+    }
+    return 0;
+}
+
+/* Better first: not repeating, then a higher score, then a known size. */
+static int spkr__candidate_better(const spkr_size_candidate *a, const spkr_size_candidate *b) {
+    if (a->repeats != b->repeats) return a->repeats < b->repeats;
+    if (a->score != b->score) return a->score > b->score;
+    return a->known > b->known;
+}
+/* Inserts c into the sorted list out[0..*count) of at most capacity entries. */
+static void spkr__keep_candidate(spkr_size_candidate *out, int capacity, int *count, const spkr_size_candidate *c) {
+    int i;
+    if (*count == capacity && !spkr__candidate_better(c, &out[capacity - 1])) return; /* not among the best */
+    i = *count < capacity ? (*count)++ : capacity - 1;
+    for (; i > 0 && spkr__candidate_better(c, &out[i - 1]); i--) out[i] = out[i - 1];
+    out[i] = *c;
+}
+
+static int spkr__size_allowed(int64_t w, int64_t h) {
+    return w >= SPKR__GUESS_MIN_SIDE && h >= SPKR__GUESS_MIN_SIDE && w <= SPKR__GUESS_MAX_ASPECT * h &&
+           h <= SPKR__GUESS_MAX_ASPECT * w && spkr__check_size((int)w, (int)h) == SPKR_OK;
+}
+
+/* The sizes of frame_bytes bytes a frame worth trying into
+   sizes[0..SIZES_PER_LENGTH): the known ones, and with `derived` every W x H
+   within the side and aspect limits (W*H in [8*frame_bytes - 7,
+   8*frame_bytes]). Returns the count. */
+static int spkr__sizes_of_length(size_t frame_bytes, int derived, spkr_size_candidate *sizes) {
+    int n = 0, i;
+    size_t j;
+    int64_t pixels, w;
+    memset(sizes, 0, SPKR__GUESS_SIZES_PER_LENGTH * sizeof(*sizes));
+    for (pixels = 8 * (int64_t)frame_bytes - 7; derived && pixels <= 8 * (int64_t)frame_bytes; pixels++)
+        for (w = 1; w * w <= pixels && n + 2 <= SPKR__GUESS_SIZES_PER_LENGTH; w++) { /* w <= sqrt: w x h and h x w */
+            int64_t h = pixels / w;
+            if (pixels <= 0 || pixels % w || !spkr__size_allowed(w, h)) continue;
+            sizes[n].width = (int)w; sizes[n].height = (int)h; n++;
+            if (w != h) { sizes[n].width = (int)h; sizes[n].height = (int)w; n++; }
+        }
+    for (j = 0; j < sizeof(spkr__known_sizes) / sizeof(spkr__known_sizes[0]); j++) {
+        int kw = spkr__known_sizes[j][0], kh = spkr__known_sizes[j][1], dup = 0;
+        if (spkr__packed_bytes((size_t)kw * (size_t)kh) != frame_bytes) continue;
+        for (i = 0; i < n; i++) dup |= sizes[i].width == kw && sizes[i].height == kh;
+        if (!dup && n < SPKR__GUESS_SIZES_PER_LENGTH) { sizes[n].width = kw; sizes[n].height = kh; n++; }
+    }
+    return n;
+}
+
+/* Frames counted for every length: 64, or as many 400x250 frames as the
+   prefix holds (a short recording), at least MIN_FRAMES. */
+static size_t spkr__guess_frame_count(size_t prefix_size) {
+    size_t f = prefix_size / 12500u;
+    if (f > (size_t)SPKR__GUESS_FRAMES) f = (size_t)SPKR__GUESS_FRAMES;
+    return f < (size_t)SPKR__GUESS_MIN_FRAMES ? (size_t)SPKR__GUESS_MIN_FRAMES : f;
+}
+
+/* Is frame length b tried? The prefix must hold the frames counted, and b
+   must divide the file (derived sizes) or be a known size's length (when the
+   file's length is unknown, or divisible by it). */
+static int spkr__length_wanted(size_t b, size_t prefix_size, size_t frames, uint64_t total_bytes, int *derived) {
+    size_t j;
+    int known = 0;
+    if (b == 0 || b > prefix_size / frames || b > (size_t)SPKR_MAX_PIXELS / 8u) return 0;
+    *derived = total_bytes > 0 && total_bytes % b == 0 && 8u * b >= (size_t)SPKR__GUESS_MIN_SIDE * SPKR__GUESS_MIN_SIDE;
+    for (j = 0; j < sizeof(spkr__known_sizes) / sizeof(spkr__known_sizes[0]); j++)
+        known |= spkr__packed_bytes((size_t)spkr__known_sizes[j][0] * (size_t)spkr__known_sizes[j][1]) == b &&
+                 (total_bytes == 0 || total_bytes % b == 0);
+    return *derived || known;
+}
+
+static void spkr__guess_work_free(const spkr_allocator *a, spkr__guess_work *w) {
+    spkr__free(a, w->first);
+    spkr__free(a, w->second);
+    spkr__free(a, w->histogram);
+}
+static spkr_result spkr__guess_work_init(const spkr_allocator *a, size_t longest, size_t frames, spkr__guess_work *w) {
+    w->frames = frames;
+    w->first = (uint16_t *)spkr__calloc(a, 8u * longest, sizeof(uint16_t));
+    w->second = (uint16_t *)spkr__calloc(a, 8u * longest, sizeof(uint16_t));
+    w->histogram = (size_t *)spkr__calloc(a, 65536u, sizeof(size_t));
+    if (w->first && w->second && w->histogram) return SPKR_OK;
+    spkr__guess_work_free(a, w);
+    return SPKR_ERROR_OUT_OF_MEMORY;
+}
+
+SPKRDEF spkr_result spkr_guess_frame_size(const void *prefix, size_t prefix_size, uint64_t total_bytes,
+                                          const spkr_allocator *allocator, spkr_size_candidate *out, int capacity,
+                                          int *count) {
+    spkr_allocator a;
+    spkr_size_candidate sizes[SPKR__GUESS_SIZES_PER_LENGTH];
+    spkr__guess_work w;
+    size_t b, longest = 0, frames = spkr__guess_frame_count(prefix_size);
+    int derived, i, kept;
+    spkr_result r;
+    if (!prefix || !out || capacity <= 0 || !count) return SPKR_ERROR_INVALID_ARGUMENT;
+    *count = 0;
+    memset(&a, 0, sizeof(a));
+    if (allocator) a = *allocator;
+    for (b = 1; b <= prefix_size / frames; b++) /* the longest length tried sizes the scratch */
+        if (spkr__length_wanted(b, prefix_size, frames, total_bytes, &derived)) longest = b;
+    if (longest == 0) return SPKR_OK;
+    if ((r = spkr__guess_work_init(&a, longest, frames, &w)) != SPKR_OK) return r;
+    for (b = 1; b <= longest; b++) {
+        int n;
+        if (!spkr__length_wanted(b, prefix_size, frames, total_bytes, &derived)) continue;
+        n = spkr__sizes_of_length(b, derived, sizes);
+        for (i = 0; i < n; i++) {
+            spkr__score_size((const uint8_t *)prefix, &w, &sizes[i]);
+            spkr__keep_candidate(out, capacity, count, &sizes[i]);
+        }
+    }
+    /* stacked frames among the best: marked, and the list sorted again */
+    kept = *count;
+    *count = 0;
+    for (i = 0; i < kept; i++) sizes[i % SPKR__GUESS_SIZES_PER_LENGTH] = out[i];
+    for (i = 0; i < kept && i < SPKR__GUESS_SIZES_PER_LENGTH; i++) {
+        sizes[i].repeats = spkr__size_repeats((const uint8_t *)prefix, &w, &sizes[i]);
+        spkr__keep_candidate(out, capacity, count, &sizes[i]);
+    }
+    spkr__guess_work_free(&a, &w);
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_frame_size_score(const void *prefix, size_t prefix_size, int width, int height,
+                                          const spkr_allocator *allocator, spkr_size_candidate *out) {
+    spkr_allocator a;
+    spkr_size_candidate c;
+    spkr__guess_work w;
+    size_t b, frames = spkr__guess_frame_count(prefix_size);
+    spkr_result r;
+    if (!prefix || !out) return SPKR_ERROR_INVALID_ARGUMENT;
+    if ((r = spkr__check_size(width, height)) != SPKR_OK) return r;
+    b = spkr__packed_bytes((size_t)width * (size_t)height);
+    if (prefix_size / b < frames) return SPKR_ERROR_TRUNCATED;
+    memset(&a, 0, sizeof(a));
+    if (allocator) a = *allocator;
+    if ((r = spkr__guess_work_init(&a, b, frames, &w)) != SPKR_OK) return r;
+    memset(&c, 0, sizeof(c));
+    c.width = width;
+    c.height = height;
+    spkr__score_size((const uint8_t *)prefix, &w, &c);
+    c.repeats = spkr__size_repeats((const uint8_t *)prefix, &w, &c);
+    *out = c;
+    spkr__guess_work_free(&a, &w);
+    return SPKR_OK;
 }
 
 #ifndef SPKR_NO_STDIO

@@ -496,6 +496,87 @@ static void counting(void) {
 }
 
 
+/* The frame size found from the bytes: files of known size, simulated from
+   the built-in scene moving slowly (photon noise, a few hot pixels), each
+   encoded in the PKU layout (vertical flip), padded sizes among them: the
+   true size must come first, its score must beat the common 400x250 read of
+   the same bytes when that is a candidate, and scoring the true size alone
+   gives the same figure as the ranking. */
+static void guess_size_simulated(void) {
+    static const int sizes[][2] = {{400, 250}, {248, 250}, {250, 250}, {320, 240}, {160, 120}, {250, 400}};
+    size_t si;
+    for (si = 0; si < sizeof(sizes) / sizeof(sizes[0]); si++) {
+        int w = sizes[si][0], h = sizes[si][1], count = 0, frames = 120;
+        spkr_sim_desc d;
+        spkr_image im;
+        spkr_stream s;
+        spkr_format f;
+        spkr_size_candidate c[5], one;
+        float *scene = (float *)malloc((size_t)w * h * 2 * sizeof(float));
+        uint8_t *buf;
+        size_t size = 0;
+        REQUIRE(scene);
+        spkr_sim_test_scene(2 * w, h, scene); /* wider than the sensor: the scene moves through it */
+        memset(&d, 0, sizeof(d));
+        im.width = 2 * w; im.height = h; im.pixels = scene;
+        d.width = w; d.height = h; d.images = &im; d.image_count = 1;
+        d.motion.vx = 0.3; d.photons = 20.0f; d.hot_fraction = 0.001f; d.seed = 7u + (uint64_t)si;
+        REQUIRE_OK_ELSE(spkr_simulate(&d, frames, &s), free(scene));
+        memset(&f, 0, sizeof(f));
+        f.width = w; f.height = h;
+        REQUIRE_OK_ELSE(spkr_encoded_size(&s, &f, 0, -1, &size), free(scene); spkr_stream_free(&s));
+        buf = (uint8_t *)malloc(size);
+        REQUIRE_ELSE(buf, free(scene); spkr_stream_free(&s));
+        CHECK_OK(spkr_encode_memory(&s, &f, 0, -1, buf, size));
+        CHECK_OK(spkr_guess_frame_size(buf, size, size, NULL, c, 5, &count));
+        CHECKF(count > 0 && c[0].width == w && c[0].height == h, "%dx%d: first %dx%d (score %.4f, then %dx%d %.4f)", w, h,
+               count > 0 ? c[0].width : 0, count > 0 ? c[0].height : 0, count > 0 ? c[0].score : 0.0,
+               count > 1 ? c[1].width : 0, count > 1 ? c[1].height : 0, count > 1 ? c[1].score : 0.0);
+        CHECK_OK(spkr_frame_size_score(buf, size, w, h, NULL, &one));
+        CHECK(count > 0 && one.score == c[0].score && !one.repeats);
+        if (w * h != 400 * 250 && size / 12500 >= 64) { /* the default size read of these bytes scores far lower */
+            CHECK_OK(spkr_frame_size_score(buf, size, 400, 250, NULL, &one));
+            CHECKF(one.score < 0.5 * c[0].score, "%dx%d read as 400x250: %.4f against %.4f", w, h, one.score, c[0].score);
+        }
+        free(buf);
+        free(scene);
+        spkr_stream_free(&s);
+    }
+}
+
+/* The real capture (248 x 250, 200 frames) and the REDS-based files (400 x 250). */
+static void guess_size_data(void) {
+    static const struct { const char *file; int w, h; } files[] = {
+        {"real/uhsr_helicopter_248x250_200f.dat", 248, 250},
+        {"reds/200_part1_key_id151.dat", 400, 250},
+        {"reds/203_part2_key_id151.dat", 400, 250},
+        {"reds/short41/000_part1_key_id21.dat", 400, 250},
+    };
+    size_t i;
+    for (i = 0; i < sizeof(files) / sizeof(files[0]); i++) {
+        char path[1024];
+        FILE *fp;
+        uint8_t *buf = (uint8_t *)malloc(SPKR_SIZE_GUESS_PREFIX);
+        size_t n;
+        long total;
+        spkr_size_candidate c[3];
+        int count = 0;
+        REQUIRE(buf);
+        snprintf(path, sizeof(path), "%s/%s", spkr_test_data_dir, files[i].file);
+        fp = fopen(path, "rb");
+        REQUIREF(fp, "%s", path);
+        fseek(fp, 0, SEEK_END);
+        total = ftell(fp);
+        fseek(fp, 0, SEEK_SET);
+        n = fread(buf, 1, SPKR_SIZE_GUESS_PREFIX, fp);
+        fclose(fp);
+        CHECK_OK(spkr_guess_frame_size(buf, n, (uint64_t)total, NULL, c, 3, &count));
+        CHECKF(count > 0 && c[0].width == files[i].w && c[0].height == files[i].h, "%s: first %dx%d", files[i].file,
+               count > 0 ? c[0].width : 0, count > 0 ? c[0].height : 0);
+        free(buf);
+    }
+}
+
 const test_case test_stream_cases[] = {
     {"stream/result_strings", result_strings, 0},
     {"stream/round_trip/16x8", round_trip_16x8, 0},
@@ -524,4 +605,6 @@ const test_case test_stream_cases[] = {
     {"stream/encode/size_and_capacity", encode_size_and_capacity, 0},
     {"stream/push/stop", push_stop, 0},
     {"stream/count", counting, 0},
+    {"stream/guess_size/simulated", guess_size_simulated, 0},
+    {"stream/guess_size/data", guess_size_data, 1},
     {NULL, NULL, 0}};
