@@ -14,11 +14,11 @@ DATA    ?= ../shared/data
 BUILD   := build
 
 CLI_SRC = examples/spikerecon.c examples/cli.c examples/cmd_info.c examples/cmd_simulate.c \
-          examples/cmd_reconstruct.c examples/cmd_flow.c examples/cmd_demo.c
+          examples/cmd_reconstruct.c examples/cmd_flow.c examples/cmd_demo.c examples/cmd_eval.c examples/cli_dataset.c
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 HDR     = spikerecon.h
 
-.PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode bench bench-smoke bench-memory simd-check mutants
+.PHONY: all test test-data demo deps clean help examples compile-matrix bench-decode bench bench-smoke bench-memory bench-eval simd-check mutants
 
 all: $(BUILD)/spikerecon $(BUILD)/minimal
 
@@ -58,7 +58,7 @@ $(BUILD)/.deps:
 $(BUILD)/stb_impl.o: examples/stb_impl.c $(BUILD)/.deps
 	$(CC) $(OPT) $(STB_INC) -c $< -o $@
 
-$(BUILD)/spikerecon: $(CLI_SRC) examples/cli.h $(HDR) $(BUILD)/stb_impl.o
+$(BUILD)/spikerecon: $(CLI_SRC) examples/cli.h examples/cli_dataset.h $(HDR) $(BUILD)/stb_impl.o
 	$(CC) $(ALL_CFLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
 # SPKR_DEBUG: the tests also check the library's hot-path invariants
@@ -129,6 +129,10 @@ bench-smoke: $(BUILD)/bench
 # Peak memory and wall time on 20,000-poll recordings (docs/benchmarks.md); about 5 minutes.
 bench-memory: $(BUILD)/spikerecon
 	sh bench/memory.sh $(BUILD)/spikerecon $(BUILD)/memory
+
+# eval -j 2 against -j 1 on 8 simulated files (docs/datasets.md); about a minute.
+bench-eval: $(BUILD)/spikerecon
+	sh bench/eval_jobs.sh $(BUILD)/spikerecon $(BUILD)/bench-eval
 
 # Mutation run: every mutant of tests/mutants.txt alone, then the suite (about 1-2 minutes each).
 mutants:

@@ -1,9 +1,11 @@
 /* cmd_info.c - `spikerecon info FILE`: what a spike file holds. The file (or
    stdin, `-`) is read frame by frame into a census of per-pixel spike counts:
-   constant memory whatever its length. */
+   constant memory whatever its length. Without -W/-H a data set's
+   config.yaml may give the size; a size implausible for the data is warned
+   about, and `info --guess-size FILE` ranks the candidate sizes. */
 #define _POSIX_C_SOURCE 200809L
 #define _FILE_OFFSET_BITS 64
-#include "cli.h"
+#include "cli_dataset.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +16,30 @@ static int add_frame(void *user, const uint8_t *bits, int64_t index) {
     return 0;
 }
 
+/* info --guess-size FILE: the candidates, most plausible first. */
+static int guess_size(const char *path) {
+    spkr_size_candidate c[10];
+    int count = 0, i, status;
+    size_t got = 0;
+    uint64_t bytes = 0;
+    if ((status = cli_size_guess(path, c, 10, &count, &got, &bytes)) != CLI_OK) return status;
+    printf("file          %s (%llu bytes, the first %zu read)\n", path, (unsigned long long)bytes, got);
+    if (count == 0) {
+        printf("no candidate: no known size, and no size of at least 16x16 whose frames divide the file, with enough "
+               "frames in the bytes read (64, or as many as 400x250 frames fit)\n");
+        return fflush(stdout) != 0 || ferror(stdout) ? cli_data_error("stdout: cannot write") : CLI_OK;
+    }
+    printf("rank  size          score  spatial  contrast  frames  note\n");
+    for (i = 0; i < count; i++) {
+        char size[32];
+        snprintf(size, sizeof(size), "%dx%d", c[i].width, c[i].height);
+        printf("%4d  %-11s  %6.4f  %7.4f  %8.4f  %6d  %s%s\n", i + 1, size, c[i].score, c[i].spatial, c[i].contrast,
+               c[i].frames, c[i].known ? "known camera size" : "",
+               c[i].repeats ? (c[i].known ? ", frames stacked" : "frames stacked") : "");
+    }
+    return fflush(stdout) != 0 || ferror(stdout) ? cli_data_error("stdout: cannot write") : CLI_OK;
+}
+
 int cmd_info(int argc, char **argv) {
     cli_stream_options so;
     const char *path = NULL;
@@ -22,17 +48,20 @@ int cmd_info(int argc, char **argv) {
     spkr_census_summary sum;
     spkr_stream_desc sd;
     spkr_result r;
-    int i, status = CLI_OK;
+    int i, status = CLI_OK, guess = 0;
     cli_stream_options_default(&so);
     for (i = 0; i < argc; i++) {
         if (cli_parse_stream_option(argc, argv, &i, &so, &status)) { if (status) return status; continue; }
+        if (!strcmp(argv[i], "--guess-size")) { guess = 1; continue; }
         if (argv[i][0] == '-' && argv[i][1]) return cli_usage_error("info: unknown option '%s'", argv[i]);
         if (path) return cli_usage_error("info: one FILE only ('%s' and '%s')", path, argv[i]);
         path = argv[i];
     }
     if (!path)
         return cli_usage_error("usage: spikerecon info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] "
-                               "[--keep-whole-frames]");
+                               "[--keep-whole-frames]\n       spikerecon info --guess-size FILE");
+    if (guess) return guess_size(path);
+    if ((status = cli_dataset_size(&so, path, 0)) != CLI_OK) return status;
     if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;
     memset(&sd, 0, sizeof(sd));
     sd.width = so.format.width;
@@ -54,6 +83,7 @@ int cmd_info(int argc, char **argv) {
         printf("hot pixels    %lld (fire at more than 95%% of polls)\n", (long long)sum.hot_pixels);
         printf("dead pixels   %lld (no spike at all)\n", (long long)sum.dead_pixels);
         if (fflush(stdout) != 0 || ferror(stdout)) status = cli_data_error("stdout: cannot write");
+        if (status == CLI_OK) cli_size_warning(path, &so); /* a note on stderr; the data itself decoded fine */
     }
     spkr_census_free(&census);
     cli_input_close(&in);

@@ -10,7 +10,7 @@
    its frames have arrived, and reading stops once the last one is out. */
 #define _POSIX_C_SOURCE 200809L
 #define _FILE_OFFSET_BITS 64
-#include "cli.h"
+#include "cli_dataset.h"
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -196,6 +196,7 @@ int cmd_reconstruct(int argc, char **argv) {
     j.auto_rate = rd.white_rate == 0.0f;
 
     /* the input: for a regular file, its size and the polls wanted are checked before any output */
+    if ((status = cli_dataset_size(&so, path, 0)) != CLI_OK) return status; /* a data set's config.yaml, without -W/-H */
     if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;
     j.in = &in;
     if (in.regular && to >= in.frames) {

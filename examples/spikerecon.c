@@ -9,16 +9,20 @@ int cmd_simulate(int argc, char **argv);
 int cmd_reconstruct(int argc, char **argv);
 int cmd_flow(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
+int cmd_eval(int argc, char **argv);
 
 typedef struct command { const char *name; int (*run)(int argc, char **argv); const char *usage; } command;
 
 static const command commands[] = {
-    {"info", cmd_info, "info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] [--keep-whole-frames]"},
+    {"info", cmd_info, "info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] [--keep-whole-frames]\n"
+     "              info --guess-size FILE: the candidate frame sizes, most plausible first"},
     {"simulate", cmd_simulate, "simulate IMAGE -o OUT.dat [--frames N --vx --vy --rot --zoom --rate --photons --dark --seed --gt-at LIST --gt-prefix P]"},
     {"reconstruct", cmd_reconstruct, "reconstruct FILE|- [--method mahtf|stf|ltf|tfi|tfp] [--preset P] [--window L] [--rate R] [--workers N]\n"
      "              --at T -o OUT.png|OUT.y4m|- [--gt TRUTH.png]  (or --from A --to B [--step S] -o frame_%05d.png|OUT.y4m|- [--fps N])\n"
      "              (`spikerecon reconstruct` alone lists every reconstruction flag)"},
     {"flow", cmd_flow, "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"},
+    {"eval", cmd_eval, "eval DATASET|FILE.dat|LIST... [--methods mahtf:fast,tfp,...] [-j N] [--csv OUT.csv] [--shard K/N]\n"
+     "              eval --merge A.csv B.csv ... [--csv ALL.csv]: PSNR, SSIM and time per file, mean and spread"},
     {"demo", cmd_demo, "demo [-o demo.png]: simulate a moving built-in scene, reconstruct it, compare"},
 };
 

@@ -169,6 +169,18 @@ row D30 2 "nodir/v.png: cannot write the flow picture" -- "$TOOL" flow "$F1" "$F
 absent U44-D30 "$T/v.flo"
 [ -d "$T/dir.dat" ] && pass=$((pass+1)) || { fail=$((fail+1)); echo "FAIL: dir.dat replaced"; }
 
+# eval (docs/datasets.md): a data set of one file, s_key_id5.dat with its truth beside it
+mkdir "$T/ds" "$T/nogt"; cp "$S" "$T/ds/s_key_id5.dat"; cp "$T/img.pgm" "$T/ds/s_key_id5.png"; cp "$S" "$T/nogt/s_key_id5.dat"
+row U63 1 "usage: spikerecon eval" -- "$TOOL" eval
+row U64 1 "--method: 'magic' is not one of" -- "$TOOL" eval "$T/ds" -W 16 -H 16 --methods tfp,magic
+row U65 1 "--shard: '3/2' is not K/N with 0 <= K < N" -- "$TOOL" eval "$T/ds" -W 16 -H 16 --shard 3/2
+row U66 1 "--csv: " -- "$TOOL" eval "$T/ds" -W 16 -H 16 --csv "$T/ds/s_key_id5.dat"
+row D43 2 "does not end in _key_idK" -- "$TOOL" eval "$S" -W 16 -H 16
+row D40 2 "no ground truth" -- "$TOOL" eval "$T/nogt" -W 16 -H 16
+row D41 2 "img.pgm: not a CSV of" -- "$TOOL" eval --merge "$T/img.pgm"
+row D42 2 "ground truth is" -- "$TOOL" eval "$T/ds" -W 16 -H 8 --keep-whole-frames
+absent U66 "$T/ds/s_key_id5.dat.tmp"
+
 # every documented row was run, and every row run is documented
 for id in $(grep -oE '^\| [UD][0-9][0-9] \|' "$DOC" | tr -d '| '); do
     case " $ids " in *" $id "*) pass=$((pass+1)) ;; *) fail=$((fail+1)); echo "FAIL: $id is in $DOC but not tested" ;; esac

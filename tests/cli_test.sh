@@ -236,7 +236,7 @@ check "no output after data errors" test ! -e "$T/z.png" -a ! -e "$T/y.dat"
 check "no temporary files left" test -z "$(find "$T" -name '*.tmp')"
 
 for extra in tests/cli_*_test.sh; do # the parts' own CLI tests
-    case "$extra" in tests/cli_data_test.sh|tests/cli_test.sh) continue;; esac
+    case "$extra" in tests/cli_data_*|tests/cli_test.sh) continue;; esac  # cli_data_*: make test-data
     [ -f "$extra" ] || continue
     if sh "$extra" "$TOOL"; then pass=$((pass+1)); else fail=$((fail+1)); echo "FAIL: $extra"; fi
 done
