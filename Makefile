@@ -14,7 +14,7 @@ DATA    ?= ../shared/data
 BUILD   := build
 
 CLI_SRC = examples/spikerecon.c examples/cli.c examples/cmd_info.c examples/cmd_simulate.c \
-          examples/cmd_reconstruct.c examples/cmd_flow.c examples/cmd_demo.c examples/cmd_eval.c examples/cli_dataset.c
+          examples/cmd_reconstruct.c examples/cmd_flow.c examples/cmd_demo.c examples/cmd_eval.c examples/cli_dataset.c examples/cmd_reconstruct_batch.c
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 HDR     = spikerecon.h
 

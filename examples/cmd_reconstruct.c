@@ -131,6 +131,10 @@ static int usage(void) {
     return CLI_USAGE;
 }
 
+/* several inputs, -j, or %n in -o: cmd_reconstruct_batch.c, which runs this command once per input */
+int reconstruct_is_batch(int argc, char **argv);
+int cmd_reconstruct_batch(int argc, char **argv);
+
 int cmd_reconstruct(int argc, char **argv) {
     cli_stream_options so;
     spkr_recon_desc rd;
@@ -141,6 +145,7 @@ int cmd_reconstruct(int argc, char **argv) {
     int64_t first;
     size_t n;
     spkr_result rr;
+    if (reconstruct_is_batch(argc, argv)) return cmd_reconstruct_batch(argc, argv);
     cli_stream_options_default(&so);
     cli_recon_desc_default(&rd);
     memset(&j, 0, sizeof(j));
