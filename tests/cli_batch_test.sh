@@ -5,15 +5,7 @@
 TOOL=${1:-build/spikerecon}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-pass=0; fail=0
-expect() { # expect STATUS MESSAGE-SUBSTRING -- command...
-    want=$1; msg=$2; shift 3
-    "$@" >"$T/out" 2>"$T/err"; got=$?
-    if [ "$got" -eq "$want" ] && { [ -z "$msg" ] || grep -qF -- "$msg" "$T/err" "$T/out"; }; then pass=$((pass+1))
-    else fail=$((fail+1)); echo "FAIL: $* -> status $got (want $want), output:"; cat "$T/err" "$T/out"; fi
-}
-check() { d=$1; shift; if "$@"; then pass=$((pass+1)); else fail=$((fail+1)); echo "FAIL: $d"; fi; }
-same() { cmp -s "$1" "$2"; }
+. "$(dirname "$0")/cli_common.sh"
 
 "$TOOL" demo -o "$T/demo.png" >/dev/null 2>&1 || { echo "FAIL: demo"; exit 1; }
 mkdir -p "$T/in" "$T/one" "$T/j1" "$T/j3" "$T/gt"

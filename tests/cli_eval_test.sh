@@ -9,15 +9,7 @@ TOOL=${1:-build/spikerecon}
 HERE=$(dirname "$0")
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-pass=0; fail=0
-expect() { # expect STATUS MESSAGE-SUBSTRING -- command...
-    want=$1; msg=$2; shift 3
-    "$@" >"$T/out" 2>"$T/err"; got=$?
-    if [ "$got" -eq "$want" ] && { [ -z "$msg" ] || grep -qF -- "$msg" "$T/err" "$T/out"; }; then pass=$((pass+1))
-    else fail=$((fail+1)); echo "FAIL: $* -> status $got (want $want), output:"; cat "$T/err" "$T/out"; fi
-}
-check() { d=$1; shift; if "$@"; then pass=$((pass+1)); else fail=$((fail+1)); echo "FAIL: $d"; fi; }
-same() { cmp -s "$1" "$2"; }
+. "$(dirname "$0")/cli_common.sh"
 no_times() { cut -d, -f1-5,7- "$1"; } # a CSV without its seconds column
 
 # the data set: spike/sceneN_key_id20.dat and gt/sceneN_key_id20.png, 96x64, 40 polls

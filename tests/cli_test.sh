@@ -8,20 +8,7 @@ TOOL=${1:-build/spikerecon}
 T=$(mktemp -d)
 WRITER=
 trap 'if [ -n "$WRITER" ]; then kill "$WRITER" 2>/dev/null; fi; rm -rf "$T"' EXIT
-pass=0; fail=0
-
-# expect STATUS MESSAGE-SUBSTRING -- command...   (a fixed string; "" = any output)
-expect() {
-    want=$1; msg=$2; shift 3
-    "$@" >"$T/out" 2>"$T/err"; got=$?
-    if [ "$got" -eq "$want" ] && { [ -z "$msg" ] || grep -qF -- "$msg" "$T/err" "$T/out"; }; then pass=$((pass+1))
-    else fail=$((fail+1)); echo "FAIL: $* -> status $got (want $want), output:"; cat "$T/err" "$T/out"; fi
-}
-check() { # check DESCRIPTION test-expression...
-    d=$1; shift
-    if "$@"; then pass=$((pass+1)); else fail=$((fail+1)); echo "FAIL: $d"; fi
-}
-same() { cmp -s "$1" "$2"; } # same FILE FILE: byte-identical
+. "$(dirname "$0")/cli_common.sh" # pass, fail; expect, check, same
 size() { wc -c <"$1" | tr -d ' '; }
 
 # a scene to simulate from: the demo writes one (its left column is the ground truth)
