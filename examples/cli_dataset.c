@@ -88,6 +88,7 @@ int cli_dataset_size(cli_stream_options *o, const char *spike_path, int quiet) {
 static int cli_read_prefix(const char *path, uint8_t **buf, size_t *got, uint64_t *file_bytes, int quiet) {
     FILE *f;
     struct stat st;
+    size_t want;
     *buf = NULL;
     errno = 0;
     if (!(f = fopen(path, "rb"))) return quiet ? CLI_DATA : cli_data_error("%s: cannot read: %s", path, strerror(errno ? errno : EIO));
@@ -96,9 +97,10 @@ static int cli_read_prefix(const char *path, uint8_t **buf, size_t *got, uint64_
         return quiet ? CLI_DATA : cli_data_error("%s: the frame size can be guessed for a regular file only", path);
     }
     *file_bytes = (uint64_t)st.st_size;
-    *buf = (uint8_t *)malloc(SPKR_SIZE_GUESS_PREFIX);
+    want = *file_bytes < SPKR_SIZE_GUESS_PREFIX ? (size_t)*file_bytes : SPKR_SIZE_GUESS_PREFIX;
+    *buf = (uint8_t *)malloc(want ? want : 1);
     if (!*buf) { fclose(f); return quiet ? CLI_DATA : cli_data_error("%s: out of memory", path); }
-    *got = fread(*buf, 1, SPKR_SIZE_GUESS_PREFIX, f);
+    *got = fread(*buf, 1, want, f);
     if (ferror(f)) {
         int e = errno ? errno : EIO;
         fclose(f);

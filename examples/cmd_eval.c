@@ -396,8 +396,8 @@ int cmd_eval(int argc, char **argv) {
         if (nrows > 0) status = cli_eval_print_table(rows, nrows, with_times);
         if (status == CLI_OK && csv && nrows > 0) status = cli_eval_write_csv(csv, rows, nrows);
         if (status == CLI_OK && failed)
-            status = cli_data_error("eval: %d of %d files failed (messages above); the table leaves them out", failed,
-                                    plan.jobs);
+            status = cli_data_error("eval: %d of %d runs (a file under a method) failed (messages above); the table "
+                                    "leaves them out", failed, plan.jobs);
     }
 out:
     free(rows); /* its strings belong to the list and the configurations */

@@ -128,6 +128,8 @@ static int usage(void) {
                     "       | --from A --to B [--step S] -o frame_%%05d.png|OUT.y4m|- [--fps N]");
     fputs(cli_recon_flags_help, stderr);
     fputs("  --fps N           frame rate written in a .y4m header (25)\n", stderr);
+    fputs("  A.dat B.dat ... -o out/%n_%05d.png [--gt gt/%n.png] [-j N]: several inputs, %n the input's name,\n"
+          "                    on N processes (default one per core)\n", stderr);
     return CLI_USAGE;
 }
 

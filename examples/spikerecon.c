@@ -19,7 +19,8 @@ static const command commands[] = {
     {"simulate", cmd_simulate, "simulate IMAGE -o OUT.dat [--frames N --vx --vy --rot --zoom --rate --photons --dark --seed --gt-at LIST --gt-prefix P]"},
     {"reconstruct", cmd_reconstruct, "reconstruct FILE|- [--method mahtf|stf|ltf|tfi|tfp] [--preset P] [--window L] [--rate R] [--workers N]\n"
      "              --at T -o OUT.png|OUT.y4m|- [--gt TRUTH.png]  (or --from A --to B [--step S] -o frame_%05d.png|OUT.y4m|- [--fps N])\n"
-     "              (`spikerecon reconstruct` alone lists every reconstruction flag)"},
+     "              (`spikerecon reconstruct` alone lists every reconstruction flag)\n"
+     "              reconstruct A.dat B.dat ... [-j N] ... -o out/%n_%05d.png|out/%n.y4m [--gt gt/%n.png]: several inputs"},
     {"flow", cmd_flow, "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"},
     {"eval", cmd_eval, "eval DATASET|FILE.dat|LIST... [--methods mahtf:fast,tfp,...] [-j N] [--csv OUT.csv] [--shard K/N]\n"
      "              eval --merge A.csv B.csv ... [--csv ALL.csv]: PSNR, SSIM and time per file, mean and spread"},
