@@ -76,6 +76,10 @@ int cli_name(char *out, size_t size, const char *pattern, int64_t index);
 /* Nonzero when path ends with suffix, ignoring ASCII case. */
 int cli_has_suffix(const char *path, const char *suffix);
 
+/* Nonzero when both names are one existing file (the same device and inode:
+   a hard link or a symbolic link to it too). */
+int cli_same_file(const char *a, const char *b);
+
 /* The files a command reads and writes, checked before any work: an output
    that is one of the inputs (the same file: the same path, a hard link or a
    symbolic link to it), or two outputs that are the same file, are refused
@@ -183,6 +187,7 @@ typedef struct cli_stream_options {
     spkr_format format;
     int keep_whole_frames;
     int64_t max_frames;         /* frames read at most (CLI_DEFAULT_MAX_FRAMES) */
+    int size_given;             /* -W or -H was given (else a data set's config.yaml may set the size) */
 } cli_stream_options;
 void cli_stream_options_default(cli_stream_options *o);
 int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status);

@@ -10,7 +10,7 @@
    its frames have arrived, and reading stops once the last one is out. */
 #define _POSIX_C_SOURCE 200809L
 #define _FILE_OFFSET_BITS 64
-#include "cli.h"
+#include "cli_dataset.h"
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -116,9 +116,15 @@ static int usage(void) {
     fputs("  --at, --from, --to 0..2147483647 (below --max-frames), --step 1..2147483647\n"
           "  -o frame_%05d.png  a range of at most 1000000 PNG files: one %d, %Nd or %0Nd (N: two digits at most),\n"
           "                     %% for a literal %; the PNG of one frame follows the same rules (at most one %d)\n"
-          "  --fps N           frame rate written in a .y4m header, 1..1000000 (25)\n", stderr);
+          "  --fps N           frame rate written in a .y4m header, 1..1000000 (25)\n"
+          "  A.dat B.dat ... -o out/%n_%05d.png [--gt gt/%n.png] [-j N]: several inputs, %n the input's name,\n"
+          "                    on N processes (default one per core)\n", stderr);
     return CLI_USAGE;
 }
+
+/* several inputs, -j, or %n in -o: cmd_reconstruct_batch.c, which runs this command once per input */
+int reconstruct_is_batch(int argc, char **argv);
+int cmd_reconstruct_batch(int argc, char **argv);
 
 int cmd_reconstruct(int argc, char **argv) {
     cli_stream_options so;
@@ -131,6 +137,7 @@ int cmd_reconstruct(int argc, char **argv) {
     int64_t first;
     size_t n;
     spkr_result rr;
+    if (reconstruct_is_batch(argc, argv)) return cmd_reconstruct_batch(argc, argv);
     cli_stream_options_default(&so);
     cli_recon_desc_default(&rd);
     memset(&j, 0, sizeof(j));
@@ -190,6 +197,7 @@ int cmd_reconstruct(int argc, char **argv) {
 
     /* the input: for a regular file, its size and the polls wanted are checked
        first (nothing is read yet), before the names of a long range are */
+    if ((status = cli_dataset_size(&so, path, 0)) != CLI_OK) return status; /* a data set's config.yaml, without -W/-H */
     if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;
     j.in = &in;
     if (in.regular && to >= in.frames) {
