@@ -299,21 +299,23 @@ SPKRDEF spkr_result spkr_encode_callback(const spkr_stream *s, const spkr_format
    counts of vertically neighbouring pixels (pixel k and k + W) over the frames
    of the prefix: the rows of a natural scene are alike, a wrong width
    compares pixels that are not neighbours. That score is multiplied by the
-   contrast of the frame length (the spread of the firing rates of its bits:
-   at a wrong length a bit shows different pixels in turn, whose rates
-   average out). A length that holds a whole number of frames of a
-   smaller length is marked `repeats` (its counts repeat at the smaller
-   length: the same pixels at other polls) and ranked after the rest.
-   Orientation does not matter; row tags are not considered. Every length is
-   counted over its first 64 frames, so a length is tried when the prefix
-   holds 64 frames of it (SPKR_SIZE_GUESS_PREFIX bytes hold 64 frames of
-   every known size). */
+   contrast of the frame length (the spread of the firing rates of its bits,
+   measured as the covariance of the rates of the first and second half of
+   the frames counted, so the noise cancels: at a wrong length a bit shows
+   different pixels in turn, whose rates average out). A size W x H whose
+   W x H/m (m = 2..16) keeps 0.95 of its contrast is marked `repeats`
+   (several frames stacked in one) and ranked after the rest. Orientation
+   does not matter; row tags are not considered. Every length is counted
+   over the same number of frames (64, or as many 400x250 frames as a short
+   prefix holds, at least 8), and is tried when the prefix holds that many
+   of it (SPKR_SIZE_GUESS_PREFIX bytes hold 64 frames of every known size). */
 typedef struct spkr_size_candidate {
     int width, height;     /* pixels */
     double score;          /* spatial * contrast (a negative correlation as 0): higher is more plausible */
     double spatial;        /* -1..1, correlation of vertical neighbours' counts (pixel k and k + W) */
-    double contrast;       /* spikes per poll: spread of the firing rates of the frame's bits beyond chance */
-    int frames;            /* frames of the prefix counted (64) */
+    double contrast;       /* spikes per poll: spread of the firing rates of the frame's bits, noise
+                              cancelled (square root of the covariance of two halves' rates) */
+    int frames;            /* frames of the prefix counted (64, fewer for a short prefix) */
     int known;             /* 1: one of the known camera sizes */
     int repeats;           /* 1: its frames look like several frames of a smaller length */
 } spkr_size_candidate;
@@ -324,7 +326,7 @@ SPKRDEF spkr_result spkr_guess_frame_size(const void *prefix, size_t prefix_size
                                           const spkr_allocator *allocator, spkr_size_candidate *out, int capacity,
                                           int *count);
 /* The same score for one size (e.g. the size in use); SPKR_ERROR_TRUNCATED
-   when the prefix holds no whole frame of it. */
+   when the prefix holds fewer of its frames than are counted. */
 SPKRDEF spkr_result spkr_frame_size_score(const void *prefix, size_t prefix_size, int width, int height,
                                           const spkr_allocator *allocator, spkr_size_candidate *out);
 
