@@ -151,10 +151,14 @@ static void eval_job(const eval_plan *p, int job, eval_result *res) {
     res->status = eval_one(&p->list->items[job / p->nconfigs], &p->configs[job % p->nconfigs], p->so, res);
 }
 
+/* A progress bar on stderr: runs done of all, elapsed seconds. */
 static void eval_progress(eval_plan *p) {
+    static const char bar[] = "####################";
     double dt = cli_seconds() - p->t0;
+    int filled;
     p->done++;
-    cli_progress("eval: %d / %d (%.0f%%), %.1f s", p->done, p->jobs, 100.0 * p->done / p->jobs, dt);
+    filled = (int)(20.0 * p->done / p->jobs);
+    cli_progress("eval: [%-20.*s] %d / %d (%.0f%%), %.1f s", filled, bar, p->done, p->jobs, 100.0 * p->done / p->jobs, dt);
 }
 
 /* Runs every job on `workers` processes (1: in this one). */

@@ -28,7 +28,7 @@ M="--methods tfp,tfi,mahtf:fast -W 96 -H 64"
 expect 0 "5 files, 3 configurations" -- "$TOOL" eval "$T/ds" $M -j 1 --no-times --csv "$T/j1.csv"
 cp "$T/out" "$T/t1"
 check "eval: a row per file" test "$(grep -c '^scene[1-5]_key_id20 ' "$T/t1")" -eq 5
-check "eval: progress on stderr" grep -qF "eval: 15 / 15 (100%)" "$T/err"
+check "eval: a progress bar on stderr" grep -qF "eval: [####################] 15 / 15 (100%)" "$T/err"
 check "eval: a CSV row per file and method" test "$(wc -l < "$T/j1.csv")" -eq 16
 expect 0 "" -- "$TOOL" eval "$T/ds" $M -j 3 --no-times --csv "$T/j3.csv"
 check "eval -j 3: the same table as -j 1" same "$T/out" "$T/t1"
