@@ -1,8 +1,11 @@
 #!/bin/sh
 # eval_jobs.sh TOOL DIR - `spikerecon eval -j 2` against `-j 1` over 8
 # simulated 400x250 files (121 polls each, MAHTF balanced at poll 60): the
-# wall time of each, median of 3 runs, and their ratio. Takes /tmp/bench.lock
-# while timing (and waits while another run holds it). docs/datasets.md.
+# wall time of each, median of 3 runs, and their ratio. As a control, what
+# the machine allows: two independent `-j 1` runs over half the files each
+# at once (`--shard 0/2`, `1/2`), against one `-j 1` run over all of them.
+# Takes /tmp/bench.lock while timing (and waits while another run holds it).
+# docs/datasets.md.
 TOOL=${1:-build/spikerecon}
 DIR=${2:-build/bench-eval}
 set -e
@@ -22,11 +25,17 @@ while [ -e /tmp/bench.lock ]; do sleep 30; done
 touch /tmp/bench.lock
 trap 'rm -f /tmp/bench.lock' EXIT INT TERM
 now() { date +%s.%N; }
-for j in 1 2; do
+for j in 1 2 c; do
     r=1
     while [ $r -le 3 ]; do
         t0=$(now)
-        "$TOOL" eval "$DIR/ds" --rate 0.6 -j $j --no-times > "$DIR/table_j$j.txt" 2>/dev/null
+        if [ $j = c ]; then # the control: two independent processes at once
+            "$TOOL" eval "$DIR/ds" --rate 0.6 -j 1 --shard 0/2 --no-times > /dev/null 2>&1 &
+            "$TOOL" eval "$DIR/ds" --rate 0.6 -j 1 --shard 1/2 --no-times > /dev/null 2>&1
+            wait
+        else
+            "$TOOL" eval "$DIR/ds" --rate 0.6 -j $j --no-times > "$DIR/table_j$j.txt" 2>/dev/null
+        fi
         t1=$(now)
         echo "$t0 $t1" | awk '{ printf "%.3f\n", $2 - $1 }' >> "$DIR/times_j$j.txt.new"
         r=$((r + 1))
@@ -35,6 +44,8 @@ for j in 1 2; do
 done
 rm -f /tmp/bench.lock
 trap - EXIT INT TERM
-m1=$(sed -n 2p "$DIR/times_j1.txt"); m2=$(sed -n 2p "$DIR/times_j2.txt")
+m1=$(sed -n 2p "$DIR/times_j1.txt"); m2=$(sed -n 2p "$DIR/times_j2.txt"); mc=$(sed -n 2p "$DIR/times_jc.txt")
 cmp -s "$DIR/table_j1.txt" "$DIR/table_j2.txt" && same=identical || same=DIFFERENT
 echo "eval, 8 files of 400x250, mahtf balanced: -j 1 $m1 s, -j 2 $m2 s (medians of 3), ratio $(echo "$m1 $m2" | awk '{ printf "%.2f", $2 / $1 }'); tables $same"
+echo "control, two independent -j 1 runs on half the files each at once: $mc s, ratio $(echo "$m1 $mc" | awk '{ printf "%.2f", $2 / $1 }') (what the machine allows)"
+echo "load average: $(cut -d' ' -f1-3 /proc/loadavg)"
