@@ -506,7 +506,7 @@ static void guess_size_simulated(void) {
     static const int sizes[][2] = {{400, 250}, {248, 250}, {250, 250}, {320, 240}, {160, 120}, {250, 400}};
     size_t si;
     for (si = 0; si < sizeof(sizes) / sizeof(sizes[0]); si++) {
-        int w = sizes[si][0], h = sizes[si][1], count = 0, frames = 120;
+        int w = sizes[si][0], h = sizes[si][1], count = 0, frames = 140;
         spkr_sim_desc d;
         spkr_image im;
         spkr_stream s;
@@ -534,6 +534,8 @@ static void guess_size_simulated(void) {
                count > 1 ? c[1].width : 0, count > 1 ? c[1].height : 0, count > 1 ? c[1].score : 0.0);
         CHECK_OK(spkr_frame_size_score(buf, size, w, h, NULL, &one));
         CHECK(count > 0 && one.score == c[0].score && !one.repeats);
+        if (spkr_frame_size_score(buf, size, w, 2 * h, NULL, &one) == SPKR_OK) /* two frames as one: marked */
+            CHECKF(one.repeats, "%dx%d read as %dx%d: not marked as stacked frames", w, h, w, 2 * h);
         if (w * h != 400 * 250 && size / 12500 >= 64) { /* the default size read of these bytes scores far lower */
             CHECK_OK(spkr_frame_size_score(buf, size, 400, 250, NULL, &one));
             CHECKF(one.score < 0.5 * c[0].score, "%dx%d read as 400x250: %.4f against %.4f", w, h, one.score, c[0].score);
