@@ -4734,63 +4734,97 @@ typedef struct spkr__gather_task {
     const spkr__gather_poll *polls;
 } spkr__gather_task;
 
-/* SSE2: four samples at once when all four fall inside [0, w-1) x [0, h-1)
-   (else those four go through the scalar code): each lane does the scalar
-   code's IEEE operations in the same order (no fused multiply-add), so the
-   result is the same bit for bit. SPKR_NO_SIMD turns it off. */
+/* SSE2: four samples at once when all four fall in the sampler's interior
+   (bilinear: [0, w-1) x [0, h-1); bicubic: [1, w-2) x [1, h-2), where no
+   index needs a clamp); else those four go through the scalar code. Each
+   lane does the scalar code's IEEE operations in the same order (no fused
+   multiply-add), so the result is the same bit for bit. The codes are read
+   lane by lane (SSE2 has no gather). SPKR_NO_SIMD turns it off. */
 #if defined(__SSE2__) && !defined(SPKR_NO_SIMD)
 #include <emmintrin.h>
-#define SPKR__GATHER_SIMD(CODE, NT)                                                                                        \
+/* Catmull-Rom weights of 4 fractions at once: spkr__cubic_weights's operations. */
+#define SPKR__CUBIC_WEIGHTS4(t, wt)                                                                                        \
     {                                                                                                                      \
-        const __m128 v_frac = _mm_set1_ps(frac), v_fy0 = _mm_set1_ps(fy0), v_zero = _mm_setzero_ps();                      \
-        const __m128 v_wl = _mm_set1_ps(wl), v_hl = _mm_set1_ps(hl), v_one = _mm_set1_ps(1.0f), v_w0 = _mm_set1_ps(w0);  \
-        const __m128 v_w1 = _mm_set1_ps(w1);                                                                               \
+        const __m128 c05 = _mm_set1_ps(0.5f), c15 = _mm_set1_ps(1.5f), c1 = _mm_set1_ps(1.0f);                             \
+        wt[0] = _mm_mul_ps(_mm_sub_ps(_mm_mul_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(-0.5f), t), c1), t), c05), t);          \
+        wt[1] = _mm_add_ps(_mm_mul_ps(_mm_mul_ps(_mm_sub_ps(_mm_mul_ps(c15, t), _mm_set1_ps(2.5f)), t), t), c1);           \
+        wt[2] = _mm_mul_ps(_mm_add_ps(_mm_mul_ps(_mm_add_ps(_mm_mul_ps(_mm_set1_ps(-1.5f), t), _mm_set1_ps(2.0f)), t),     \
+                                      c05), t);                                                                            \
+        wt[3] = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(_mm_mul_ps(c05, t), c05), t), t);                                         \
+    }
+#define SPKR__GATHER_SIMD(CODE, BICUBIC, NT)                                                                               \
+    {                                                                                                                      \
+        const __m128 v_frac = _mm_set1_ps(frac), v_fy0 = _mm_set1_ps(fy0), v_lo = _mm_set1_ps(BICUBIC ? 1.0f : 0.0f);      \
+        const __m128 v_wl = _mm_set1_ps(BICUBIC ? wl2 : wl), v_hl = _mm_set1_ps(BICUBIC ? hl2 : hl);                       \
+        const __m128 v_one = _mm_set1_ps(1.0f), v_w0 = _mm_set1_ps(w0), v_w1 = _mm_set1_ps(w1);                            \
         __m128 v_x = _mm_set_ps(3.0f, 2.0f, 1.0f, 0.0f);                                                                   \
-        for (; x + 4 <= w; x += 4, v_x = _mm_add_ps(v_x, _mm_set1_ps(4.0f))) {                                            \
+        for (; x + 4 <= w; x += 4, v_x = _mm_add_ps(v_x, _mm_set1_ps(4.0f))) {                                             \
             __m128 ua4 = _mm_loadu_ps(ua + x), va4 = _mm_loadu_ps(va + x);                                                 \
-            __m128 vpx = _mm_add_ps(_mm_add_ps(v_x, ua4), _mm_mul_ps(v_frac, _mm_sub_ps(_mm_loadu_ps(ub + x), ua4)));       \
-            __m128 vpy = _mm_add_ps(_mm_add_ps(v_fy0, va4), _mm_mul_ps(v_frac, _mm_sub_ps(_mm_loadu_ps(vb + x), va4)));     \
-            __m128 inside = _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(vpx, v_zero), _mm_cmpge_ps(vpy, v_zero)),                    \
-                                       _mm_and_ps(_mm_cmplt_ps(vpx, v_wl), _mm_cmplt_ps(vpy, v_hl)));                         \
-            __m128i vxi, vyi;                                                                                                \
-            __m128 vfx, vfy, vsv;                                                                                             \
-            int ix[4], iy[4], j;                                                                                           \
-            float v00[4], v01[4], v10[4], v11[4];                                                                          \
+            __m128 vpx = _mm_add_ps(_mm_add_ps(v_x, ua4), _mm_mul_ps(v_frac, _mm_sub_ps(_mm_loadu_ps(ub + x), ua4)));      \
+            __m128 vpy = _mm_add_ps(_mm_add_ps(v_fy0, va4), _mm_mul_ps(v_frac, _mm_sub_ps(_mm_loadu_ps(vb + x), va4)));    \
+            __m128 inside = _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(vpx, v_lo), _mm_cmpge_ps(vpy, v_lo)),                       \
+                                       _mm_and_ps(_mm_cmplt_ps(vpx, v_wl), _mm_cmplt_ps(vpy, v_hl)));                      \
+            __m128i vxi, vyi;                                                                                              \
+            __m128 vfx, vfy, vsv;                                                                                          \
+            int ix[4], iy[4], j, l;                                                                                        \
             if (_mm_movemask_ps(inside) != 15) { /* a lane needs the clamped or the skip path */                           \
                 int x_end = x + 4;                                                                                         \
-                for (; x < x_end; x++) SPKR__GATHER_PIXEL(CODE, 0, NT)                                                      \
+                for (; x < x_end; x++) SPKR__GATHER_PIXEL(CODE, BICUBIC, NT)                                               \
                 x -= 4;                                                                                                    \
                 continue;                                                                                                  \
             }                                                                                                              \
-            vxi = _mm_cvttps_epi32(vpx);                                                                                     \
-            vyi = _mm_cvttps_epi32(vpy);                                                                                     \
-            vfx = _mm_sub_ps(vpx, _mm_cvtepi32_ps(vxi));                                                                      \
-            vfy = _mm_sub_ps(vpy, _mm_cvtepi32_ps(vyi));                                                                      \
-            _mm_storeu_si128((__m128i *)ix, vxi);                                                                           \
-            _mm_storeu_si128((__m128i *)iy, vyi);                                                                           \
-            for (j = 0; j < 4; j++) {                                                                                      \
-                size_t r0 = (size_t)iy[j] * w + (size_t)ix[j], r1 = r0 + w;                                                \
-                v00[j] = rate[CODE(r0)];                                                                                   \
-                v01[j] = rate[CODE(r0 + 1)];                                                                               \
-                v10[j] = rate[CODE(r1)];                                                                                   \
-                v11[j] = rate[CODE(r1 + 1)];                                                                               \
+            vxi = _mm_cvttps_epi32(vpx);                                                                                   \
+            vyi = _mm_cvttps_epi32(vpy);                                                                                   \
+            vfx = _mm_sub_ps(vpx, _mm_cvtepi32_ps(vxi));                                                                   \
+            vfy = _mm_sub_ps(vpy, _mm_cvtepi32_ps(vyi));                                                                   \
+            _mm_storeu_si128((__m128i *)ix, vxi);                                                                          \
+            _mm_storeu_si128((__m128i *)iy, vyi);                                                                          \
+            if (!BICUBIC) {                                                                                                \
+                float v00[4], v01[4], v10[4], v11[4];                                                                      \
+                __m128 gx = _mm_sub_ps(v_one, vfx), gy = _mm_sub_ps(v_one, vfy), top, bottom;                              \
+                for (j = 0; j < 4; j++) {                                                                                  \
+                    size_t r0 = (size_t)iy[j] * w + (size_t)ix[j], r1 = r0 + w;                                            \
+                    v00[j] = rate[CODE(r0)];                                                                               \
+                    v01[j] = rate[CODE(r0 + 1)];                                                                           \
+                    v10[j] = rate[CODE(r1)];                                                                               \
+                    v11[j] = rate[CODE(r1 + 1)];                                                                           \
+                }                                                                                                          \
+                top = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(v00), gx), _mm_mul_ps(_mm_loadu_ps(v01), vfx));                   \
+                bottom = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(v10), gx), _mm_mul_ps(_mm_loadu_ps(v11), vfx));                \
+                vsv = _mm_add_ps(_mm_mul_ps(top, gy), _mm_mul_ps(bottom, vfy));                                            \
+            } else { /* spkr__prelim_bicubic: rows of 4 taps from 0, then the rows from 0 */                               \
+                float tv[4][4][4]; /* [row][column][lane] */                                                               \
+                __m128 wx[4], wy[4];                                                                                       \
+                SPKR__CUBIC_WEIGHTS4(vfx, wx)                                                                              \
+                SPKR__CUBIC_WEIGHTS4(vfy, wy)                                                                              \
+                for (l = 0; l < 4; l++) {                                                                                  \
+                    size_t r0 = (size_t)(iy[l] - 1) * w + (size_t)(ix[l] - 1);                                             \
+                    for (j = 0; j < 4; j++, r0 += w) {                                                                     \
+                        tv[j][0][l] = rate[CODE(r0)];                                                                      \
+                        tv[j][1][l] = rate[CODE(r0 + 1)];                                                                  \
+                        tv[j][2][l] = rate[CODE(r0 + 2)];                                                                  \
+                        tv[j][3][l] = rate[CODE(r0 + 3)];                                                                  \
+                    }                                                                                                      \
+                }                                                                                                          \
+                vsv = _mm_setzero_ps();                                                                                    \
+                for (j = 0; j < 4; j++) {                                                                                  \
+                    __m128 rsum = _mm_add_ps(_mm_setzero_ps(), _mm_mul_ps(wx[0], _mm_loadu_ps(tv[j][0])));                 \
+                    rsum = _mm_add_ps(rsum, _mm_mul_ps(wx[1], _mm_loadu_ps(tv[j][1])));                                    \
+                    rsum = _mm_add_ps(rsum, _mm_mul_ps(wx[2], _mm_loadu_ps(tv[j][2])));                                    \
+                    rsum = _mm_add_ps(rsum, _mm_mul_ps(wx[3], _mm_loadu_ps(tv[j][3])));                                    \
+                    vsv = _mm_add_ps(vsv, _mm_mul_ps(wy[j], rsum));                                                        \
+                }                                                                                                          \
             }                                                                                                              \
-            {                                                                                                              \
-                __m128 gx = _mm_sub_ps(v_one, vfx), gy = _mm_sub_ps(v_one, vfy);                                             \
-                __m128 top = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(v00), gx), _mm_mul_ps(_mm_loadu_ps(v01), vfx));             \
-                __m128 bottom = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(v10), gx), _mm_mul_ps(_mm_loadu_ps(v11), vfx));          \
-                vsv = _mm_add_ps(_mm_mul_ps(top, gy), _mm_mul_ps(bottom, vfy));                                              \
-            }                                                                                                              \
-            _mm_storeu_ps(a0 + x, _mm_add_ps(_mm_loadu_ps(a0 + x), _mm_mul_ps(v_w0, vsv)));                                 \
+            _mm_storeu_ps(a0 + x, _mm_add_ps(_mm_loadu_ps(a0 + x), _mm_mul_ps(v_w0, vsv)));                                \
             _mm_storeu_ps(s0 + x, _mm_add_ps(_mm_loadu_ps(s0 + x), v_w0));                                                 \
             if (NT == 2) {                                                                                                 \
-                _mm_storeu_ps(a1 + x, _mm_add_ps(_mm_loadu_ps(a1 + x), _mm_mul_ps(v_w1, vsv)));                             \
+                _mm_storeu_ps(a1 + x, _mm_add_ps(_mm_loadu_ps(a1 + x), _mm_mul_ps(v_w1, vsv)));                            \
                 _mm_storeu_ps(s1 + x, _mm_add_ps(_mm_loadu_ps(s1 + x), v_w1));                                             \
             }                                                                                                              \
         }                                                                                                                  \
     }
 #else
-#define SPKR__GATHER_SIMD(CODE, NT) {}
+#define SPKR__GATHER_SIMD(CODE, BICUBIC, NT) {}
 #endif
 
 /* Rows of one band: every sample of every poll along the trajectory of each
@@ -4803,6 +4837,7 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
     int w = m->width, h = m->height, y0, y1, y, x, q, ti, i;
     const int bicubic = m->d.interp == SPKR_INTERP_BICUBIC;
     const float wl = (float)(w - 1), hl = (float)(h - 1); /* below these, x0 + 1 and y0 + 1 are inside */
+    const float wl2 = (float)(w - 2), hl2 = (float)(h - 2); /* below these (and from 1), x0 - 1 .. x0 + 2 are inside */
     (void)worker;
     spkr__band(item, c->bands, h, &y0, &y1);
     for (i = c->ilo; i <= c->ihi; i++) {
@@ -4825,8 +4860,9 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
             /* One instance per code width, sampler and tap count (most polls feed one or two taps),
                so the inner loop has no branch on them. A sample more than half a pixel outside the
                image is skipped (the trajectory left the sensor); inside [0, w-1) x [0, h-1) bilinear
-               sampling needs no clamp (the same arithmetic as spkr__prelim_bilinear). */
-#define SPKR__GATHER_PIXEL(CODE, BICUBIC, NT)                                                                             \
+               sampling, inside [1, w-2) x [1, h-2) bicubic sampling needs no clamp (the same
+               arithmetic as spkr__prelim_bilinear / spkr__prelim_bicubic, so the same bits). */
+#define SPKR__GATHER_PIXEL(CODE, BICUBIC, NT)                                                                              \
             {                                                                                                              \
                 float px = (float)x + ua[x] + frac * (ub[x] - ua[x]);                                                      \
                 float py = fy0 + va[x] + frac * (vb[x] - va[x]);                                                           \
@@ -4836,15 +4872,29 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
                     int xi = (int)px, yi = (int)py;                                                                        \
                     float fx = px - (float)xi, fy = py - (float)yi;                                                        \
                     size_t r0 = (size_t)yi * w + xi, r1 = r0 + w;                                                          \
-                    sv = (rate[CODE(r0)] * (1.0f - fx) + rate[CODE(r0 + 1)] * fx) * (1.0f - fy) +                         \
+                    sv = (rate[CODE(r0)] * (1.0f - fx) + rate[CODE(r0 + 1)] * fx) * (1.0f - fy) +                          \
                          (rate[CODE(r1)] * (1.0f - fx) + rate[CODE(r1 + 1)] * fx) * fy;                                    \
-                } else if (px >= -0.5f && py >= -0.5f && px <= xmax && py <= ymax) {                                      \
+                } else if (BICUBIC && px >= 1.0f && py >= 1.0f && px < wl2 && py < hl2) {                                  \
+                    int xi = (int)px, yi = (int)py, jr;                                                                    \
+                    float cwx[4], cwy[4];                                                                                  \
+                    size_t r0 = (size_t)(yi - 1) * w + (size_t)(xi - 1);                                                   \
+                    spkr__cubic_weights(px - (float)xi, cwx);                                                              \
+                    spkr__cubic_weights(py - (float)yi, cwy);                                                              \
+                    for (jr = 0; jr < 4; jr++, r0 += w) { /* spkr__prelim_bicubic's sums, without its clamps */            \
+                        float rsum = 0.0f;                                                                                 \
+                        rsum += cwx[0] * rate[CODE(r0)];                                                                   \
+                        rsum += cwx[1] * rate[CODE(r0 + 1)];                                                               \
+                        rsum += cwx[2] * rate[CODE(r0 + 2)];                                                               \
+                        rsum += cwx[3] * rate[CODE(r0 + 3)];                                                               \
+                        sv += cwy[jr] * rsum;                                                                              \
+                    }                                                                                                      \
+                } else if (px >= -0.5f && py >= -0.5f && px <= xmax && py <= ymax) {                                       \
                     sv = BICUBIC ? spkr__prelim_bicubic(pf, w, h, px, py) : spkr__prelim_bilinear(pf, w, h, px, py);       \
                 } else {                                                                                                   \
                     have = 0; /* no sample */                                                                              \
                 }                                                                                                          \
                 if (!have) {                                                                                               \
-                } else if (NT == 1) {                                                                                             \
+                } else if (NT == 1) {                                                                                      \
                     a0[x] += w0 * sv;                                                                                      \
                     s0[x] += w0;                                                                                           \
                 } else if (NT == 2) {                                                                                      \
@@ -4859,9 +4909,9 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
                     }                                                                                                      \
                 }                                                                                                          \
             }
-#define SPKR__GATHER_ROW(CODE, BICUBIC, NT)                                                                               \
+#define SPKR__GATHER_ROW(CODE, BICUBIC, NT)                                                                                \
             x = 0;                                                                                                         \
-            if (!BICUBIC && NT != 0) { SPKR__GATHER_SIMD(CODE, NT) }                                                       \
+            if (NT != 0) { SPKR__GATHER_SIMD(CODE, BICUBIC, NT) }                                                          \
             for (; x < w; x++) SPKR__GATHER_PIXEL(CODE, BICUBIC, NT)
 #define SPKR__CODE8(i) c8[i]
 #define SPKR__CODE16(i) c16[i]

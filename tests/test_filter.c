@@ -690,6 +690,58 @@ static void occlusion(void) {
     spkr_stream_free(&b);
 }
 
+/* --- the gather's samplers ----------------------------------------------- */
+
+/* The gather (spkr__gather_band, with its inline interior paths and, in SSE2
+   builds, four lanes at once) gives spkr__prelim_bilinear's and
+   spkr__prelim_bicubic's values bit for bit at every position, inside,
+   near the border, and skipped beyond half a pixel outside (0). One poll
+   with random codes and rates, random displacements of -3..3 px, one tap
+   of weight 1 (so the aligned frame is the sample itself). */
+static void gather_samplers(void) {
+    enum { W = 23, H = 17 };
+    static spkr__mahtf m;
+    static float acc[W * H], wsum[W * H], ua[W * H], va[W * H], table[256];
+    static uint8_t codes[W * H];
+    spkr__gather_poll gp;
+    spkr__gather_task task;
+    uint32_t seed = 12345u;
+    int interp, x, y, bad = 0, interior = 0, skipped = 0;
+    size_t z;
+    for (z = 0; z < 256; z++) { seed = seed * 1664525u + 1013904223u; table[z] = (float)(seed >> 8) / 16777216.0f; }
+    for (z = 0; z < (size_t)W * H; z++) {
+        seed = seed * 1664525u + 1013904223u;
+        codes[z] = (uint8_t)(seed >> 24);
+        seed = seed * 1664525u + 1013904223u;
+        ua[z] = ((float)(seed >> 8) / 16777216.0f - 0.5f) * 6.0f;
+        seed = seed * 1664525u + 1013904223u;
+        va[z] = ((float)(seed >> 8) / 16777216.0f - 0.5f) * 6.0f;
+    }
+    for (interp = SPKR_INTERP_BILINEAR; interp <= SPKR_INTERP_BICUBIC; interp++) {
+        memset(&m, 0, sizeof(m));
+        m.width = W; m.height = H; m.kr = 0; m.acc[0] = acc; m.wsum[0] = wsum;
+        m.d.interp = (spkr_interp)interp;
+        memset(&gp, 0, sizeof(gp));
+        gp.pf.c8 = codes; gp.pf.rate = table;
+        gp.ntaps = 1; gp.tap[0] = 0; gp.w[0] = 1.0f;
+        gp.ua = gp.ub = ua; gp.va = gp.vb = va; gp.frac = 0.0f;
+        task.m = &m; task.npolls = 1; task.ilo = task.ihi = 0; task.bands = 1; task.polls = &gp;
+        spkr__gather_band(&task, 0, 0);
+        for (y = 0, z = 0; y < H; y++)
+            for (x = 0; x < W; x++, z++) {
+                float px = (float)x + ua[z], py = (float)y + va[z], want = 0.0f;
+                if (px >= -0.5f && py >= -0.5f && px <= (float)W - 0.5f && py <= (float)H - 0.5f)
+                    want = interp == SPKR_INTERP_BICUBIC ? spkr__prelim_bicubic(&gp.pf, W, H, px, py)
+                                                         : spkr__prelim_bilinear(&gp.pf, W, H, px, py);
+                else skipped++;
+                interior += px >= 1.0f && py >= 1.0f && px < (float)(W - 2) && py < (float)(H - 2);
+                if (memcmp(&acc[z], &want, sizeof(float)) != 0) bad++;
+            }
+    }
+    CHECKF(bad == 0, "%d samples differ from the clamped samplers", bad);
+    CHECK(interior > W * H && skipped > 0); /* both paths were taken */
+}
+
 /* --- the LTF weight fit (spkr__ltf_fit, eq. 19) ------------------------- */
 /* mean_rr holds <r_j r_l> (r_j = A_0 - A_j) for j <= l in the order (1,1),
    (1,2), .., (1,nn), (2,2), ...; s0 is the key's noise variance. The
@@ -920,6 +972,7 @@ const test_case test_filter_cases[] = {
     {"filter/moving/ablations", moving_ablations, 0},
     {"filter/black_stream", black_stream, 0},
     {"filter/occlusion", occlusion, 0},
+    {"filter/gather/samplers", gather_samplers, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
