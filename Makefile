@@ -14,7 +14,8 @@ DATA    ?= ../shared/data
 BUILD   := build
 
 CLI_SRC = examples/spikerecon.c examples/cli.c examples/cli_image.c examples/cmd_info.c examples/cmd_simulate.c \
-          examples/cmd_reconstruct.c examples/cmd_flow.c examples/cmd_demo.c
+          examples/cmd_reconstruct.c examples/cmd_flow.c examples/cmd_demo.c examples/cmd_eval.c examples/cli_dataset.c \
+          examples/cmd_reconstruct_batch.c
 TEST_SRC = $(sort $(wildcard tests/test_*.c))
 HDR     = spikerecon.h
 VERSION := $(shell sed -n 's/^\#define SPKR_VERSION_STRING "\(.*\)"$$/\1/p' $(HDR))
@@ -48,7 +49,7 @@ INSTALLED     = $(INCLUDEDIR)/spikerecon.h $(BINDIR)/spikerecon $(PKGCONFIGDIR)/
                 $(MANDIR)/man1/spikerecon.1
 
 .PHONY: all test test-data demo deps clean help help-check compile-matrix bench-decode bench bench-smoke bench-memory \
-        simd-check mutants install uninstall figures
+        bench-eval simd-check mutants install uninstall figures
 
 # Every target a user runs has a description after `##` on its rule line;
 # `make help` prints them (from every makefile read), and help-check (part of
@@ -104,7 +105,7 @@ $(BUILD)/.camera-$(CAMERA):
 	@rm -f $(BUILD)/.camera-*
 	@touch $@
 
-$(BUILD)/spikerecon: $(CLI_SRC) $(CLI_HDRS) $(HDR) $(BUILD)/stb_impl.o $(BUILD)/.camera-$(CAMERA)
+$(BUILD)/spikerecon: $(CLI_SRC) $(CLI_HDRS) examples/cli_dataset.h $(HDR) $(BUILD)/stb_impl.o $(BUILD)/.camera-$(CAMERA)
 	$(CC) $(ALL_CFLAGS) $(CLI_CAMERA_FLAGS) $(STB_INC) $(CLI_SRC) $(BUILD)/stb_impl.o -o $@ $(CLI_CAMERA_LIBS) $(LDLIBS)
 
 # SPKR_DEBUG: the tests also check the library's hot-path invariants
@@ -193,6 +194,10 @@ bench-smoke: $(BUILD)/bench ## the benchmark on a reduced suite (< 2 min)
 # Peak memory and wall time on 20,000-poll recordings (docs/benchmarks.md); about 5 minutes.
 bench-memory: $(BUILD)/spikerecon ## peak memory and time on 20,000-poll recordings (about 5 min)
 	sh bench/memory.sh $(BUILD)/spikerecon $(BUILD)/memory
+
+# eval -j 2 against -j 1 on 8 simulated files (docs/datasets.md); about a minute.
+bench-eval: $(BUILD)/spikerecon ## eval -j 2 against -j 1 on 8 simulated files (about a minute)
+	sh bench/eval_jobs.sh $(BUILD)/spikerecon $(BUILD)/bench-eval
 
 # Mutation run: every mutant of tests/mutants.txt alone, then the suite (about 1-2 minutes each).
 mutants: ## apply each bug of tests/mutants.txt, report survivors (about an hour)

@@ -114,8 +114,8 @@ void cli_progress_bar(cli_progress_state *p, const char *what, double done, int6
         else cli_progress("%s [%s] %3.0f%% %.0f/%lld, ETA %.0f s", what, bar, 100.0 * done / (double)total, done,
                           (long long)total, ((double)total - done) / rate);
     } else
-        cli_progress("%s: %.0f / %lld frames (%.0f%%), %.2f frames/s%s", what, done, (long long)total,
-                     100.0 * done / (double)total, rate, finished ? "" : ", running");
+        cli_progress("%s: %.0f / %lld %s (%.0f%%), %.2f %s/s%s", what, done, (long long)total, p->unit ? p->unit : "frames",
+                     100.0 * done / (double)total, rate, p->unit ? p->unit : "frames", finished ? "" : ", running");
 }
 void cli_progress_end(void) { cli_new_line(); }
 
@@ -349,6 +349,11 @@ static size_t cli_split(const char *path, char *dir, size_t size) {
     memcpy(dir, path, len);
     dir[len] = '\0';
     return (size_t)(slash - path) + 1;
+}
+
+int cli_same_file(const char *a, const char *b) {
+    struct stat sa, sb;
+    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
 /* --- inputs and outputs checked before any work ---------------------------------- */
@@ -993,6 +998,7 @@ const char cli_stream_flags_help[] =
 int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status) {
     const char *a = argv[*i], *val = *i + 1 < argc ? argv[*i + 1] : NULL;
     int ok = 1;
+    if (!strcmp(a, "-W") || !strcmp(a, "-H")) o->size_given = 1;
     if (!strcmp(a, "-W")) ok = cli_parse_int("-W", val, 1, 16384, &o->format.width);
     else if (!strcmp(a, "-H")) ok = cli_parse_int("-H", val, 1, 16384, &o->format.height);
     else if (!strcmp(a, "--flip")) ok = cli_parse_flip(val, &o->format.orientation);
@@ -1045,8 +1051,8 @@ int cli_input_open(cli_input *in, const char *path, const cli_stream_options *o)
     in->name = in->is_stdin ? "stdin" : path;
     r = spkr_format_frame_bytes(fm, &in->frame_bytes);
     if (r == SPKR_ERROR_BAD_DIMENSIONS) /* the sizes come from the flags: a usage error */
-        return cli_usage_error("%s: %dx%d is not a valid frame size: width*height must be a positive multiple of 8 "
-                               "(and with row tags, width and --row-tags multiples of 8; --row-tags is %d)",
+        return cli_usage_error("%s: %dx%d is not a valid frame size: with row tags, width and --row-tags must be "
+                               "multiples of 8 (--row-tags is %d)",
                                in->name, fm->width, fm->height, fm->row_tag_bits);
     if (r != SPKR_OK)
         return cli_usage_error("%s: frame size %dx%d: %s", in->name, fm->width, fm->height, spkr_result_string(r));

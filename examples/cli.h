@@ -49,7 +49,11 @@ void cli_progress_end(void);
    redrawn at most 10 times a second; elsewhere a plain line every 2 s and
    one when done reaches total. Zero-initialize the state, then set t0 to
    cli_seconds() when the work starts. */
-typedef struct cli_progress_state { double t0, last; int shown, finished; } cli_progress_state;
+typedef struct cli_progress_state {
+    double t0, last;
+    int shown, finished;
+    const char *unit;  /* what is counted, plural ("frames" when NULL) */
+} cli_progress_state;
 void cli_progress_bar(cli_progress_state *p, const char *what, double done, int64_t total);
 /* Seconds on a monotonic clock (for rates in progress lines). */
 double cli_seconds(void);
@@ -89,6 +93,10 @@ int cli_pattern_conversions(const char *pattern);
 int cli_name(char *out, size_t size, const char *pattern, int64_t index);
 /* Nonzero when path ends with suffix, ignoring ASCII case. */
 int cli_has_suffix(const char *path, const char *suffix);
+
+/* Nonzero when both names are one existing file (the same device and inode:
+   a hard link or a symbolic link to it too). */
+int cli_same_file(const char *a, const char *b);
 
 /* The files a command reads and writes, checked before any work: an output
    that is one of the inputs (the same file: the same path, a hard link or a
@@ -247,6 +255,7 @@ typedef struct cli_stream_options {
     spkr_format format;
     int keep_whole_frames;
     int64_t max_frames;         /* frames read at most (CLI_DEFAULT_MAX_FRAMES) */
+    int size_given;             /* -W or -H was given (else a data set's config.yaml may set the size) */
 } cli_stream_options;
 void cli_stream_options_default(cli_stream_options *o);
 int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status);

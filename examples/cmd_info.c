@@ -1,9 +1,12 @@
 /* cmd_info.c - `spikerecon info FILE`: what a spike file holds. The file (or
    stdin, `-`) is read frame by frame into a census of per-pixel spike counts:
-   constant memory whatever its length, and at most --max-frames frames. */
+   constant memory whatever its length, and at most --max-frames frames.
+   Without -W/-H a data set's config.yaml may give the size; a size
+   implausible for the data is warned about, and `info --guess-size FILE`
+   ranks the candidate sizes. */
 #define _POSIX_C_SOURCE 200809L
 #define _FILE_OFFSET_BITS 64
-#include "cli.h"
+#include "cli_dataset.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +17,30 @@ static int add_frame(void *user, const uint8_t *bits, int64_t index) {
     return 0;
 }
 
+/* info --guess-size FILE: the candidates, most plausible first. */
+static int guess_size(const char *path) {
+    spkr_size_candidate c[10];
+    int count = 0, i, status;
+    size_t got = 0;
+    uint64_t bytes = 0;
+    if ((status = cli_size_guess(path, c, 10, &count, &got, &bytes)) != CLI_OK) return status;
+    printf("file          %s (%llu bytes, the first %zu read)\n", path, (unsigned long long)bytes, got);
+    if (count == 0) {
+        printf("no candidate: no known size, and no size of at least 16x16 whose frames divide the file, with enough "
+               "frames in the bytes read (64, or as many as 400x250 frames fit)\n");
+        return fflush(stdout) != 0 || ferror(stdout) ? cli_data_error("stdout: cannot write") : CLI_OK;
+    }
+    printf("rank  size          score  spatial  contrast  frames  note\n");
+    for (i = 0; i < count; i++) {
+        char size[32];
+        snprintf(size, sizeof(size), "%dx%d", c[i].width, c[i].height);
+        printf("%4d  %-11s  %6.4f  %7.4f  %8.4f  %6d  %s%s\n", i + 1, size, c[i].score, c[i].spatial, c[i].contrast,
+               c[i].frames, c[i].known ? "known camera size" : "",
+               c[i].repeats ? (c[i].known ? ", frames stacked" : "frames stacked") : "");
+    }
+    return fflush(stdout) != 0 || ferror(stdout) ? cli_data_error("stdout: cannot write") : CLI_OK;
+}
+
 int cmd_info(int argc, char **argv) {
     cli_stream_options so;
     const char *path = NULL;
@@ -22,21 +49,24 @@ int cmd_info(int argc, char **argv) {
     spkr_census_summary sum;
     spkr_stream_desc sd;
     spkr_result r;
-    int i, status = CLI_OK;
+    int i, status = CLI_OK, guess = 0;
     cli_stream_options_default(&so);
     for (i = 0; i < argc; i++) {
         if (cli_parse_quiet_option(argv[i])) continue;
         if (cli_parse_stream_option(argc, argv, &i, &so, &status)) { if (status) return status; continue; }
+        if (!strcmp(argv[i], "--guess-size")) { guess = 1; continue; }
         if (argv[i][0] == '-' && argv[i][1]) return cli_usage_error("info: unknown option '%s'", argv[i]);
         if (path) return cli_usage_error("info: one FILE only ('%s' and '%s')", path, argv[i]);
         path = argv[i];
     }
     if (!path) {
         cli_usage_error("usage: spikerecon info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] "
-                        "[--keep-whole-frames] [--max-frames N]");
+                        "[--keep-whole-frames] [--max-frames N]\n       spikerecon info --guess-size FILE");
         fputs(cli_stream_flags_help, stderr);
         return CLI_USAGE;
     }
+    if (guess) return guess_size(path);
+    if ((status = cli_dataset_size(&so, path, 0)) != CLI_OK) return status;
     if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;
     if (in.regular && in.frames > so.max_frames) { /* known from its size: refused before reading */
         cli_input_close(&in);
@@ -61,6 +91,7 @@ int cmd_info(int argc, char **argv) {
         printf("auto white    %.4f spikes per poll (99.5th percentile of pixel rates)\n", sum.white_rate);
         printf("hot pixels    %lld (fire at more than 95%% of polls)\n", (long long)sum.hot_pixels);
         printf("dead pixels   %lld (no spike at all)\n", (long long)sum.dead_pixels); /* flushed and checked by cli_finish */
+        if (status == CLI_OK) cli_size_warning(path, &so); /* a note on stderr; the data itself decoded fine */
     }
     spkr_census_free(&census);
     cli_input_close(&in);

@@ -118,11 +118,6 @@ int cmd_simulate(int argc, char **argv) {
     d.image_count = 1;
     if (d.width == 0) d.width = w;
     if (d.height == 0) d.height = h;
-    if (((long)d.width * d.height) % 8 != 0) {
-        status = cli_usage_error("simulate: sensor %dx%d: width*height must be a multiple of 8 for a .dat file (set -W/-H)",
-                                 d.width, d.height);
-        goto done;
-    }
     if ((r = spkr_sim_init(&sim, &d)) != SPKR_OK) {
         status = cli_usage_error("simulate: sensor %dx%d: %s", d.width, d.height, spkr_result_string(r));
         goto done;

@@ -12,19 +12,24 @@ int cmd_simulate(int argc, char **argv);
 int cmd_reconstruct(int argc, char **argv);
 int cmd_flow(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
+int cmd_eval(int argc, char **argv);
 int cmd_camera(int argc, char **argv);
 
 typedef struct command { const char *name; int (*run)(int argc, char **argv); const char *usage; } command;
 
 static const command commands[] = {
     {"info", cmd_info, "info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] [--keep-whole-frames]\n"
-     "              [--max-frames N]"},
+     "              [--max-frames N]\n"
+     "              info --guess-size FILE: the candidate frame sizes, most plausible first"},
     {"simulate", cmd_simulate, "simulate IMAGE -o OUT.dat [--frames N --vx --vy --rot --zoom --rate --photons --dark --seed --gt-at LIST --gt-prefix P]"},
     {"reconstruct", cmd_reconstruct, "reconstruct FILE|- [--method mahtf|stf|ltf|tfi|tfp] [--preset P] [--window L] [--rate R] [--workers N]\n"
      "              --at T -o OUT.png|.pgm|.pfm|.y4m|- [--depth 8|16] [--gt TRUTH.png]\n"
      "              (or --from A --to B [--step S] -o frame_%05d.png|.pgm|.pfm|OUT.y4m|- [--number poll|seq] [--fps N])\n"
-     "              (`spikerecon reconstruct` alone lists every reconstruction flag)"},
+     "              (`spikerecon reconstruct` alone lists every reconstruction flag)\n"
+     "              reconstruct A.dat B.dat ... [-j N] ... -o out/%n_%05d.png|out/%n.y4m [--gt gt/%n.png]: several inputs"},
     {"flow", cmd_flow, "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"},
+    {"eval", cmd_eval, "eval DATASET|FILE.dat|LIST... [--methods mahtf:fast,tfp,...] [-j N] [--csv OUT.csv] [--shard K/N]\n"
+     "              eval --merge A.csv B.csv ... [--csv ALL.csv]: PSNR, SSIM and time per file, mean and spread"},
     {"demo", cmd_demo, "demo [-o demo.png]: simulate a moving built-in scene, reconstruct it, compare"},
 #ifdef SPKR_CLI_CAMERA /* a build with hidapi (see the Makefile) */
     {"camera", cmd_camera, "camera --list | --vid HEX --pid HEX [--serial S] [--record OUT.dat] [--seconds S] [--preview PREVIEW.png|.pgm|.pfm]"},

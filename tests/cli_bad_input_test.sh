@@ -68,7 +68,7 @@ row U06 1 "-W: 'abc' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -
 row U07 1 "-W: '0' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -W 0
 row U08 1 "-H: '16385' is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -H 16385
 row U09 1 "is not a whole number in [1, 16384]" -- "$TOOL" info "$S" -W 99999999999999999999
-row U10 1 "7x7 is not a valid frame size" -- "$TOOL" info "$S" -W 7 -H 7
+row U10 2 "not a whole number of 7-byte frames (7x7)" -- "$TOOL" info "$S" -W 7 -H 7
 row U11 1 "frame size 16384x16384: too big" -- "$TOOL" info "$S" -W 16384 -H 16384
 row U12 1 "--flip: 'up' is not one of vertical, none, rot180" -- "$TOOL" info "$S" --flip up
 row U13 1 "--row-tags is 4" -- "$TOOL" info "$S" -W 16 -H 16 --row-tags 4
@@ -84,8 +84,6 @@ row U22 1 "--seed: '-1' is not a whole number in [0, 18446744073709551615]" -- "
 row U23 1 "--threshold-spread: '0.6' is not a number in [0, 0.5]" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --threshold-spread 0.6
 row U24 1 "--gt-at: '10,abc' is not a list" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --gt-at 10,abc
 row U25 1 "--gt-at: poll 10 is not below --frames 10" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --frames 10 --gt-at 10
-row U26 1 "sensor 3x3: width*height must be a multiple of 8" -- "$TOOL" simulate "$T/odd.pgm" -o "$T/u.dat"
-row U27 1 "sensor 5x3: width*height must be a multiple of 8" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" -W 5 -H 3
 row U28 1 "simulate: unknown option '--bogus'" -- "$TOOL" simulate "$T/img.pgm" -o "$T/u.dat" --bogus 1
 absent U17-28 "$T/u.dat"
 row U29 1 "usage: spikerecon reconstruct FILE" -- "$TOOL" reconstruct "$S" -W 16 -H 16 -o "$T/u.png"
@@ -292,6 +290,17 @@ row D71 2 "stdout: cannot write: No space left on device" -- sh -c "'$TOOL' info
 row D72 2 "stdout: cannot write: No space left on device" -- sh -c "'$TOOL' reconstruct '$S' -W 16 -H 16 --at 5 -o '$T/d.png' --gt '$T/img.pgm' >/dev/full"
 [ -c /dev/full ] && [ -L "$T/dangling.png" ] && pass=$((pass+1)) || { fail=$((fail+1)); echo "FAIL D66-72: a special output was replaced"; }
 absent D40-72 "$T/d.dat" "$T/d.png" "$T/v.flo" "$T/$long"
+# eval (docs/datasets.md): a data set of one file, s_key_id5.dat with its truth beside it
+mkdir "$T/ds" "$T/nogt"; cp "$S" "$T/ds/s_key_id5.dat"; cp "$T/img.pgm" "$T/ds/s_key_id5.png"; cp "$S" "$T/nogt/s_key_id5.dat"
+row U93 1 "usage: spikerecon eval" -- "$TOOL" eval
+row U94 1 "--method: 'magic' is not one of" -- "$TOOL" eval "$T/ds" -W 16 -H 16 --methods tfp,magic
+row U95 1 "--shard: '3/2' is not K/N with 0 <= K < N" -- "$TOOL" eval "$T/ds" -W 16 -H 16 --shard 3/2
+row U96 1 "--csv: " -- "$TOOL" eval "$T/ds" -W 16 -H 16 --csv "$T/ds/s_key_id5.dat"
+row D77 2 "does not end in _key_idK" -- "$TOOL" eval "$S" -W 16 -H 16
+row D74 2 "no ground truth" -- "$TOOL" eval "$T/nogt" -W 16 -H 16
+row D75 2 "img.pgm: not a CSV of" -- "$TOOL" eval --merge "$T/img.pgm"
+row D76 2 "ground truth is" -- "$TOOL" eval "$T/ds" -W 16 -H 8 --keep-whole-frames
+absent U96 "$T/ds/s_key_id5.dat.tmp"
 
 # every documented row was run, and every row run is documented
 for id in $(grep -oE '^\| [UD][0-9][0-9] \|' "$DOC" | tr -d '| '); do
