@@ -16,15 +16,7 @@ CC=${CC:-cc}
 T=$(mktemp -d)
 PID=
 trap 'if [ -n "$PID" ]; then kill "$PID" 2>/dev/null; fi; rm -rf "$T"' EXIT
-pass=0; fail=0
-expect() { # expect STATUS MESSAGE-SUBSTRING -- command...
-    want=$1; msg=$2; shift 3
-    "$@" >"$T/out" 2>"$T/err"; got=$?
-    if [ "$got" -eq "$want" ] && { [ -z "$msg" ] || grep -qF -- "$msg" "$T/err" "$T/out"; }; then pass=$((pass+1))
-    else fail=$((fail+1)); echo "FAIL: $* -> status $got (want $want), output:"; cat "$T/err" "$T/out"; fi
-}
-check() { d=$1; shift; if "$@"; then pass=$((pass+1)); else fail=$((fail+1)); echo "FAIL: $d"; fi; }
-same() { cmp -s "$1" "$2"; }
+. "$(dirname "$0")/cli_common.sh" # pass/fail, expect, check, same
 size() { wc -c <"$1" | tr -d ' '; }
 
 "$TOOL" camera --list >"$T/out" 2>&1
