@@ -49,9 +49,11 @@ static void cli_new_line(void) {
     cli_progress_open = 0;
 }
 
+int cli_help_mode;
+
 static int cli_error(int status, const char *fmt, va_list ap) {
     cli_new_line();
-    fprintf(stderr, "%s: ", cli_program);
+    if (!cli_help_mode) fprintf(stderr, "%s: ", cli_program); /* a usage asked for is not an error */
     vfprintf(stderr, fmt, ap);
     fputc('\n', stderr);
     return status;

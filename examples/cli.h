@@ -38,6 +38,9 @@ void cli_note(const char *fmt, ...);
    "--quiet" and returns 1; 0 for any other argument. */
 extern int cli_quiet;
 int cli_parse_quiet_option(const char *arg);
+/* Nonzero while `spikerecon CMD --help` prints CMD's usage: messages lose
+   their "spikerecon: " prefix. */
+extern int cli_help_mode;
 /* A progress line on stderr. On a terminal it is redrawn in place ("\r",
    no newline; the next message or cli_progress_end starts a new line);
    elsewhere (a file, a pipe) each is a line of its own. */

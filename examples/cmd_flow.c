@@ -33,7 +33,7 @@ int cmd_flow(int argc, char **argv) {
             in[nin++] = argv[i];
         }
     }
-    if (nin != 2 || !out) return cli_usage_error("flow: usage: " FLOW_USAGE);
+    if (nin != 2 || !out) return cli_usage_error("usage: spikerecon " FLOW_USAGE);
     /* nothing the user gave is replaced, and the two outputs are two files */
     cli_files_init(&files);
     cli_files_input(&files, "the first input image", in[0]);

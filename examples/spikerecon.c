@@ -2,10 +2,12 @@
    Run `spikerecon help` for the list; each subcommand lives in cmd_<name>.c,
    what they share in cli.c and cli_image.c. This file also holds the one
    copy of the spikerecon implementation the tool links. */
+#define _POSIX_C_SOURCE 200809L /* dup2 */
 #define SPIKERECON_IMPLEMENTATION
 #include "cli.h"
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 int cmd_info(int argc, char **argv);
 int cmd_simulate(int argc, char **argv);
@@ -53,8 +55,28 @@ static void usage(FILE *f) {
                "    a PNG file at most twice its raw pixel data + 16 MiB\n"
                "outputs: written to a temporary beside the file and renamed when the command succeeded; a FIFO or\n"
                "  a device (/dev/null, /dev/stdout) is written in place, never replaced\n");
-    fprintf(f, "every command: -q, --quiet  no progress, no notes (errors are still printed)\n");
+    fprintf(f, "every command: -q, --quiet  no progress, no notes (errors are still printed);\n"
+               "  CMD --help (or -h) alone: its usage on stdout\n");
     fprintf(f, "exit status: 0 success, 1 bad usage, 2 bad input data or a failed write\n");
+}
+
+/* `spikerecon CMD --help` (or -h): the usage CMD prints when it is run
+   without arguments, on stdout, status 0. demo runs without arguments, so
+   it has its line of the table. */
+static int command_help(const command *c) {
+    static char *no_args[] = {NULL};
+    int status;
+    if (!strcmp(c->name, "demo")) {
+        printf("usage: spikerecon %s\n", c->usage);
+        return cli_finish(CLI_OK);
+    }
+    fflush(stdout);
+    fflush(stderr);
+    if (dup2(STDOUT_FILENO, STDERR_FILENO) < 0) return cli_data_error("--help: cannot write the usage to stdout");
+    cli_help_mode = 1;
+    status = c->run(0, no_args);
+    cli_help_mode = 0;
+    return cli_finish(status == CLI_USAGE ? CLI_OK : status);
 }
 
 int main(int argc, char **argv) {
@@ -65,6 +87,7 @@ int main(int argc, char **argv) {
     for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++)
         if (!strcmp(argv[1], commands[i].name)) {
             int status;
+            if (argc == 3 && (!strcmp(argv[2], "--help") || !strcmp(argv[2], "-h"))) return command_help(&commands[i]);
             cli_catch_signals(); /* a command stopped by a signal removes what it wrote, then dies of it */
             status = cli_finish(commands[i].run(argc - 2, argv + 2)); /* its outputs, kept or removed */
             cli_reraise();

@@ -158,8 +158,8 @@ row D24 2 "nodir/demo.png: cannot write" -- "$TOOL" demo -o "$T/nodir/demo.png"
 absent D17-24 "$T/d.dat" "$T/gt5.png"
 # --- flow ---------------------------------------------------------------------
 F1="$T/img.pgm"; F2="$T/img2.pgm"
-row U44 1 "flow: usage: flow A.png B.png -o FLOW.flo" -- "$TOOL" flow
-row U45 1 "flow: usage: flow A.png B.png -o FLOW.flo" -- "$TOOL" flow "$F1" "$F2"
+row U44 1 "usage: spikerecon flow A.png B.png -o FLOW.flo" -- "$TOOL" flow
+row U45 1 "usage: spikerecon flow A.png B.png -o FLOW.flo" -- "$TOOL" flow "$F1" "$F2"
 row U46 1 "flow: -o needs a file name" -- "$TOOL" flow "$F1" "$F2" -o
 row U47 1 "flow: --vis needs a file name" -- "$TOOL" flow "$F1" "$F2" -o "$T/v.flo" --vis
 row U48 1 "flow: unknown option '--bogus'" -- "$TOOL" flow "$F1" "$F2" -o "$T/v.flo" --bogus

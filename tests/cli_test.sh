@@ -12,6 +12,16 @@ trap 'if [ -n "$WRITER" ]; then kill "$WRITER" 2>/dev/null; fi; rm -rf "$T"' EXI
 size() { wc -c <"$1" | tr -d ' '; }
 
 # a scene to simulate from: the demo writes one (its left column is the ground truth)
+# CMD --help: the command's usage on stdout, status 0, nothing on stderr, no
+# work done (demo writes no picture); every command `spikerecon help` lists
+tool_abs=$(cd "$(dirname "$TOOL")" && pwd)/$(basename "$TOOL")
+for c in $("$TOOL" help | sed -n 's/^  spikerecon \([a-z]*\).*/\1/p' | sort -u); do
+    (cd "$T" && "$tool_abs" "$c" --help) >"$T/help.out" 2>"$T/help.err"; st=$?
+    check "$c --help: status 0 ($st), usage on stdout, stderr empty" \
+        test "$st" -eq 0 -a -s "$T/help.out" -a ! -s "$T/help.err"
+    check "$c --help: starts with its usage line" test "$(head -c $((19 + ${#c})) "$T/help.out")" = "usage: spikerecon $c "
+done
+check "demo --help wrote no picture" test ! -e "$T/demo.png"
 expect 0 "wrote" -- "$TOOL" demo -o "$T/demo.png"
 check "demo png exists" test -s "$T/demo.png"
 expect 0 "wrote" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 160 --frames 60 --vx 0.5 --seed 3 -o "$T/s.dat" --gt-at 10,30 --gt-prefix "$T/gt_"
