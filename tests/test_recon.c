@@ -179,25 +179,18 @@ static void recon_bounds(void) {
     d.mahtf.block = 257;
     CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
     d.mahtf.block = 0;
-    for (i = 0; i < 3; i++) {
-        d.mahtf.stf_sigma = bad[i];
-        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-        d.mahtf.stf_sigma = 0.0f;
-        d.mahtf.ridge = bad[i];
-        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-        d.mahtf.ridge = 0.0f;
-        d.mahtf.occlusion = bad[i];
-        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-        d.mahtf.occlusion = 0.0f;
-        d.mahtf.static_threshold = bad[i];
-        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-        d.mahtf.static_threshold = 0.0f;
-        d.white_rate = bad[i];
-        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-        d.white_rate = 0.0f;
-        d.mahtf.flow.smoothness = bad[i];
-        CHECK(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT);
-        d.mahtf.flow.smoothness = 0.0f;
+    { /* every float parameter refuses NaN and the infinities (0 is its default) */
+        float *const params[] = {&d.mahtf.stf_sigma, &d.mahtf.ridge, &d.mahtf.occlusion, &d.mahtf.static_threshold,
+                                 &d.white_rate, &d.mahtf.flow.smoothness};
+        static const char *const names[] = {"stf_sigma", "ridge", "occlusion", "static_threshold", "white_rate",
+                                            "flow.smoothness"};
+        size_t k;
+        for (k = 0; k < sizeof(params) / sizeof(params[0]); k++)
+            for (i = 0; i < 3; i++) {
+                *params[k] = bad[i];
+                CHECKF(spkr_recon_resolve(&d, &rd) == SPKR_ERROR_INVALID_ARGUMENT, "%s = %g accepted", names[k], bad[i]);
+                *params[k] = 0.0f;
+            }
     }
     d.mahtf.occlusion = -1.0f; /* negative: the gate is off */
     CHECK_OK(spkr_recon_resolve(&d, &rd));
