@@ -9,6 +9,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <stddef.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -31,12 +32,6 @@ const char *cli_program = "spikerecon";
 static int cli_progress_open; /* a progress line is on stderr without its newline */
 int cli_quiet;
 
-int cli_parse_quiet_option(const char *arg) {
-    if (strcmp(arg, "-q") && strcmp(arg, "--quiet")) return 0;
-    cli_quiet = 1;
-    return 1;
-}
-
 /* stderr is a terminal: progress is redrawn in place, else written as lines */
 static int cli_stderr_is_tty(void) {
     static int known, tty;
@@ -49,11 +44,9 @@ static void cli_new_line(void) {
     cli_progress_open = 0;
 }
 
-int cli_help_mode;
-
 static int cli_error(int status, const char *fmt, va_list ap) {
     cli_new_line();
-    if (!cli_help_mode) fprintf(stderr, "%s: ", cli_program); /* a usage asked for is not an error */
+    fprintf(stderr, "%s: ", cli_program);
     vfprintf(stderr, fmt, ap);
     fputc('\n', stderr);
     return status;
@@ -240,13 +233,165 @@ int cli_parse_int_list(const char *flag, const char *text, int *out, int cap, lo
     return n;
 }
 
-int cli_parse_flip(const char *text, spkr_orientation *out) {
-    if (!text) return cli_usage_error("--flip needs a value: vertical, none or rot180"), 0;
-    if (!strcmp(text, "vertical")) *out = SPKR_ORIENT_FLIP_VERTICAL;
-    else if (!strcmp(text, "none")) *out = SPKR_ORIENT_NONE;
-    else if (!strcmp(text, "rot180")) *out = SPKR_ORIENT_ROTATE_180;
-    else return cli_usage_error("--flip: '%s' is not one of vertical, none, rot180", text), 0;
+/* --- command-line options, described once (cli.h) -------------------------- */
+
+static int cli_set_quiet(const cli_option *opt, const char *value, void *target) {
+    (void)opt, (void)value, (void)target;
+    cli_quiet = 1;
     return 1;
+}
+
+static const cli_option cli_common_options[] = {
+    {"--quiet", "-q", NULL, "no progress, no notes (errors are still printed)", CLI_OPT_CALL, 0, 0, 0, NULL, cli_set_quiet},
+    {"--help", "-h", NULL, "this usage on stdout", CLI_OPT_HELP, 0, 0, 0, NULL, NULL},
+    {"--version", NULL, NULL, "the version on stdout", CLI_OPT_VERSION, 0, 0, 0, NULL, NULL},
+};
+const cli_group cli_common_group = {"every command", cli_common_options, CLI_COUNT(cli_common_options)};
+
+int cli_option_takes_value(const cli_option *o) { return o->value != NULL || o->kind == CLI_OPT_CHOICE; }
+
+static const cli_option *cli_group_find(const cli_group *g, const char *arg) {
+    int k;
+    for (k = 0; k < g->count; k++)
+        if (!strcmp(arg, g->options[k].name) || (g->options[k].alias && !strcmp(arg, g->options[k].alias)))
+            return &g->options[k];
+    return NULL;
+}
+
+/* The option named arg and the index of its group (CLI_MAX_GROUPS: the common one). */
+static const cli_option *cli_command_find(const cli_command *c, const char *arg, int *group) {
+    const cli_option *o;
+    int g;
+    for (g = 0; g < CLI_MAX_GROUPS && c->groups[g]; g++)
+        if ((o = cli_group_find(c->groups[g], arg))) { *group = g; return o; }
+    *group = CLI_MAX_GROUPS;
+    return cli_group_find(&cli_common_group, arg);
+}
+
+const cli_option *cli_find_option(const cli_command *c, const char *arg) {
+    int g;
+    return cli_command_find(c, arg, &g);
+}
+
+/* "a, b or c" style lists of the choices, for messages and placeholders */
+static void cli_choice_list(const cli_choice *ch, const char *between, const char *last, char *out, size_t size) {
+    size_t n = 0;
+    int k, count = 0;
+    out[0] = '\0';
+    while (ch[count].name) count++;
+    for (k = 0; k < count && n < size; k++)
+        n += (size_t)snprintf(out + n, size - n, "%s%s", k == 0 ? "" : k == count - 1 ? last : between, ch[k].name);
+}
+
+/* Parses one option's value (NULL for an option without one) into target. 1, or 0 after a usage error. */
+static int cli_option_apply(const cli_option *o, const char *value, void *target) {
+    void *dest = target ? (char *)target + o->offset : NULL; /* the common options have no target */
+    double x;
+    int k;
+    if (cli_option_takes_value(o) && !value) return cli_usage_error("%s needs a value", o->name), 0;
+    switch (o->kind) {
+    case CLI_OPT_FLAG: *(int *)dest = 1; return 1;
+    case CLI_OPT_INT: return cli_parse_int(o->name, value, (long)o->lo, (long)o->hi, (int *)dest);
+    case CLI_OPT_INT64: return cli_parse_int64(o->name, value, (int64_t)o->lo, (int64_t)o->hi, (int64_t *)dest);
+    case CLI_OPT_U64: return cli_parse_u64(o->name, value, (uint64_t *)dest);
+    case CLI_OPT_DOUBLE: return cli_parse_double(o->name, value, o->lo, o->hi, (double *)dest);
+    case CLI_OPT_FLOAT:
+        if (!cli_parse_double(o->name, value, o->lo, o->hi, &x)) return 0;
+        *(float *)dest = (float)x;
+        return 1;
+    case CLI_OPT_STRING: *(const char **)dest = value; return 1;
+    case CLI_OPT_CHOICE: {
+        char names[256];
+        int count = 0;
+        for (k = 0; o->choices[k].name; k++)
+            if (!strcmp(value, o->choices[k].name)) { *(int *)dest = o->choices[k].value; return 1; } /* an int or an enum */
+        while (o->choices[count].name) count++;
+        cli_choice_list(o->choices, ", ", count == 2 ? " or " : ", ", names, sizeof(names));
+        return cli_usage_error("%s: '%s' is not %s%s", o->name, value, count == 2 ? "" : "one of ", names), 0;
+    }
+    case CLI_OPT_CALL: return o->handler(o, value, target);
+    default: return 0; /* --help, --version: cli_parse */
+    }
+}
+
+int cli_option_set(const cli_group *g, const char *name, const char *value, void *target) {
+    const cli_option *o = cli_group_find(g, name);
+    return o ? cli_option_apply(o, value, target) : (cli_usage_error("unknown option '%s'", name), 0);
+}
+
+int cli_parse(const cli_command *c, int argc, char **argv, void *const *targets, void *user, int *status) {
+    int i, g;
+    *status = CLI_USAGE;
+    for (i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        const cli_option *o;
+        if (a[0] != '-' || !a[1]) { /* an argument, not an option ("-" is stdin or stdout) */
+            if (!c->positional) return cli_usage_error("%s: unexpected argument '%s'", c->name, a), 0;
+            if (!c->positional(user, a, i)) return 0;
+            continue;
+        }
+        if (!(o = cli_command_find(c, a, &g)))
+            return cli_usage_error("%s: unknown option '%s' (spikerecon %s --help lists them)", c->name, a, c->name), 0;
+        if (o->kind == CLI_OPT_HELP) { cli_usage_print(stdout, c); *status = CLI_OK; return 0; }
+        if (o->kind == CLI_OPT_VERSION) { printf("spikerecon %s\n", spkr_version()); *status = CLI_OK; return 0; }
+        if (!cli_option_apply(o, cli_option_takes_value(o) && i + 1 < argc ? argv[i + 1] : NULL,
+                              g < CLI_MAX_GROUPS ? targets[g] : NULL))
+            return 0;
+        if (cli_option_takes_value(o)) i++;
+    }
+    *status = CLI_OK;
+    return 1;
+}
+
+/* A bound in the usage: whole numbers as such, others as %g */
+static int cli_bound_text(char *out, size_t size, double v) {
+    return v == (double)(long long)v && v > -1e15 && v < 1e15 ? snprintf(out, size, "%lld", (long long)v)
+                                                             : snprintf(out, size, "%g", v);
+}
+
+static void cli_option_usage(FILE *f, const cli_option *o) {
+    char names[256];
+    int width = fprintf(f, "  %s%s%s", o->alias ? o->alias : "", o->alias ? ", " : "", o->name);
+    if (cli_option_takes_value(o)) {
+        if (!o->value) cli_choice_list(o->choices, "|", "|", names, sizeof(names));
+        width += fprintf(f, " %s", o->value ? o->value : names);
+    }
+    fprintf(f, "%*s%s", width < 26 ? 27 - width : 1, "", o->help); /* the help from column 27, or after a space */
+    if (o->lo != 0.0 || o->hi != 0.0) {
+        char lo[32], hi[32];
+        cli_bound_text(lo, sizeof(lo), o->lo);
+        cli_bound_text(hi, sizeof(hi), o->hi);
+        fprintf(f, " [%s..%s]", lo, hi);
+    }
+    fputc('\n', f);
+}
+
+static void cli_group_usage(FILE *f, const cli_group *g) {
+    int k;
+    fprintf(f, "%s:\n", g->title);
+    for (k = 0; k < g->count; k++) cli_option_usage(f, &g->options[k]);
+}
+
+void cli_usage_print(FILE *f, const cli_command *c) {
+    const char *line = c->synopsis;
+    int g, k;
+    for (k = 0; *line; k++) {
+        size_t len = strcspn(line, "\n");
+        fprintf(f, "%s spikerecon %s %.*s\n", k == 0 ? "usage:" : "      ", c->name, (int)len, line);
+        line += len;
+        if (*line) line++;
+    }
+    fprintf(f, "%s\n", c->about);
+    for (g = 0; g < CLI_MAX_GROUPS && c->groups[g]; g++) cli_group_usage(f, c->groups[g]);
+    cli_group_usage(f, &cli_common_group);
+    if (c->notes) fputs(c->notes, f);
+}
+
+int cli_usage(const cli_command *c) {
+    cli_new_line();
+    fprintf(stderr, "%s: ", cli_program); /* the first line is the message, the rest the whole usage */
+    cli_usage_print(stderr, c);
+    return CLI_USAGE;
 }
 
 /* --- output names ---------------------------------------------------------------- */
@@ -881,10 +1026,25 @@ int cli_write_png(cli_out *o, const unsigned char *pixels, int width, int height
 }
 /* --- frame outputs ------------------------------------------------------------ */
 
-const char cli_frame_formats_help[] =
-    "  -o NAME           the format by the extension: .png (8 bit; --depth 16: 16 bit), .pgm (P5, 8 or 16 bit),\n"
-    "                    .pfm (float, spikes per poll), .y4m (gray video, --fps); - : y4m on stdout;\n"
-    "                    no extension (/dev/null): png\n";
+void cli_output_options_default(cli_output_options *o) {
+    memset(o, 0, sizeof(*o));
+    o->depth = 8;
+    o->fps = 25;
+}
+
+static const cli_choice cli_depth_choices[] = {{"8", 8}, {"16", 16}, {NULL, 0}};
+static const cli_choice cli_number_choices[] = {{"poll", 0}, {"seq", 1}, {NULL, 0}};
+static const cli_option cli_output_options_rows[] = {
+    {"-o", NULL, "OUT", "the image, pattern or video written (formats below)", CLI_OPT_STRING,
+     offsetof(cli_output_options, out), 0, 0, NULL, NULL},
+    {"--depth", NULL, NULL, "bits of a gray level of .png and .pgm (8)", CLI_OPT_CHOICE, offsetof(cli_output_options, depth), 0,
+     0, cli_depth_choices, NULL},
+    {"--number", NULL, NULL, "%d of an image name takes the poll (default), or 0, 1, 2, ... in order (seq)", CLI_OPT_CHOICE,
+     offsetof(cli_output_options, number_seq), 0, 0, cli_number_choices, NULL},
+    {"--fps", NULL, "N", "frame rate written in a .y4m header (25)", CLI_OPT_INT, offsetof(cli_output_options, fps), 1,
+     1000000, NULL, NULL},
+};
+const cli_group cli_output_group = {"output", cli_output_options_rows, CLI_COUNT(cli_output_options_rows)};
 
 int cli_frame_is_video(const char *name) { return !strcmp(name, "-") || cli_has_suffix(name, ".y4m"); }
 
@@ -990,28 +1150,35 @@ void cli_stream_options_default(cli_stream_options *o) {
     o->max_frames = CLI_DEFAULT_MAX_FRAMES;
 }
 
-const char cli_stream_flags_help[] =
-    "  -W, -H            frame size, 1..16384 each, W*H a multiple of 8 of at most 67108864 (400 x 250)\n"
-    "  --flip vertical|none|rot180   how the rows are stored (vertical: the PKU layout)\n"
-    "  --row-tags BITS   tag bits after each row, 0..4096 (0)\n"
-    "  --keep-whole-frames   use the whole frames of a stream that ends inside a frame\n"
-    "  --max-frames N    frames of a stream read at most, 1..2147483647 (16777216); a longer stream is an error\n";
-
-int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status) {
-    const char *a = argv[*i], *val = *i + 1 < argc ? argv[*i + 1] : NULL;
-    int ok = 1;
-    if (!strcmp(a, "-W") || !strcmp(a, "-H")) o->size_given = 1;
-    if (!strcmp(a, "-W")) ok = cli_parse_int("-W", val, 1, 16384, &o->format.width);
-    else if (!strcmp(a, "-H")) ok = cli_parse_int("-H", val, 1, 16384, &o->format.height);
-    else if (!strcmp(a, "--flip")) ok = cli_parse_flip(val, &o->format.orientation);
-    else if (!strcmp(a, "--row-tags")) ok = cli_parse_int("--row-tags", val, 0, 4096, &o->format.row_tag_bits);
-    else if (!strcmp(a, "--max-frames")) ok = cli_parse_int64("--max-frames", val, 1, CLI_MAX_POLL, &o->max_frames);
-    else if (!strcmp(a, "--keep-whole-frames")) { o->keep_whole_frames = 1; return 1; }
-    else return 0;
-    (*i)++;
-    if (!ok) *status = CLI_USAGE;
-    return 1;
+/* -W and -H: also says the size was given (a data set's config.yaml no longer sets it) */
+static int cli_parse_size(const cli_option *opt, const char *value, void *target) {
+    cli_stream_options *o = (cli_stream_options *)target;
+    o->size_given = 1;
+    return cli_parse_int(opt->name, value, (long)opt->lo, (long)opt->hi, (int *)(void *)((char *)target + opt->offset));
 }
+
+const cli_choice cli_flip_choices[] = {
+    {"vertical", SPKR_ORIENT_FLIP_VERTICAL}, {"none", SPKR_ORIENT_NONE}, {"rot180", SPKR_ORIENT_ROTATE_180}, {NULL, 0}};
+
+static const cli_option cli_stream_format_options[] = {
+    {"-W", NULL, "W", "frame width, default 400; W*H a multiple of 8 of at most 67108864", CLI_OPT_CALL,
+     offsetof(cli_stream_options, format.width), 1, 16384, NULL, cli_parse_size},
+    {"-H", NULL, "H", "frame height, default 250", CLI_OPT_CALL, offsetof(cli_stream_options, format.height), 1, 16384, NULL,
+     cli_parse_size},
+    {"--flip", NULL, NULL, "how the rows are stored (vertical, the default: the PKU layout)", CLI_OPT_CHOICE,
+     offsetof(cli_stream_options, format.orientation), 0, 0, cli_flip_choices, NULL},
+    {"--row-tags", NULL, "BITS", "tag bits after each row, default 0", CLI_OPT_INT,
+     offsetof(cli_stream_options, format.row_tag_bits), 0, 4096, NULL, NULL},
+};
+const cli_group cli_stream_format_group = {"stream format", cli_stream_format_options, CLI_COUNT(cli_stream_format_options)};
+
+static const cli_option cli_stream_read_options[] = {
+    {"--keep-whole-frames", NULL, NULL, "use the whole frames of a stream that ends inside a frame", CLI_OPT_FLAG,
+     offsetof(cli_stream_options, keep_whole_frames), 0, 0, NULL, NULL},
+    {"--max-frames", NULL, "N", "frames of a stream read at most, default 16777216; a longer stream is an error",
+     CLI_OPT_INT64, offsetof(cli_stream_options, max_frames), 1, CLI_MAX_POLL, NULL, NULL},
+};
+const cli_group cli_stream_read_group = {"reading a spike file", cli_stream_read_options, CLI_COUNT(cli_stream_read_options)};
 
 /* --- the streaming reader ------------------------------------------------------ */
 
@@ -1187,70 +1354,70 @@ void cli_input_close(cli_input *in) {
 
 void cli_recon_desc_default(spkr_recon_desc *d) { memset(d, 0, sizeof(*d)); }
 
-#define CLI_STRING(x) #x
-#define CLI_NUMBER(macro) CLI_STRING(macro) /* the value of a macro, as text */
-const char cli_recon_flags_help[] =
-    "  --method mahtf|stf|ltf|tfi|tfp   (default mahtf)\n"
-    "  --preset fast|balanced|quality   speed-quality preset of stf/ltf/mahtf (default balanced)\n"
-    "  --window L        TFP window (tfp), or the temporal window of stf/ltf/mahtf, in polls (41 / 40)\n"
-    "  --tfi-m M         TFI spikes on each side (1), also of the filters' preliminary TFI\n"
-    "  --search S        TFI search radius in polls, 1..32767 (40)\n"
-    "  --stf-radius R (1.." CLI_NUMBER(SPKR_MAHTF_MAX_STF_RADIUS) ") --stf-sigma S --ltf-interval T (1.."
-    CLI_NUMBER(SPKR_MAHTF_MAX_LTF_INTERVAL) ") --ltf-radius R (1.." CLI_NUMBER(SPKR_MAHTF_MAX_LTF_RADIUS) "):\n"
-    "                    the filters reach T x R + stf-radius polls each side, at most " CLI_NUMBER(SPKR_MAHTF_MAX_REACH) "\n"
-    "  --local-window N (3.." CLI_NUMBER(SPKR_MAHTF_MAX_LOCAL_WINDOW) ") --block B (1.." CLI_NUMBER(SPKR_MAHTF_MAX_BLOCK) ")\n"
-    "  --ridge X --occlusion X (0 or negative: off) --interp bilinear|bicubic --prelim tfi|spikes\n"
-    "  --no-shortcuts    no static-scene / small-motion shortcuts\n"
-    "  --rate R          spikes per poll of white (default: estimated from the first frame's window)\n"
-    "  --workers N       threads: 0 = one per core (default), 1 = none\n";
-
-int cli_parse_recon_option(int argc, char **argv, int *i, spkr_recon_desc *rd, int *status) {
-    const char *a = argv[*i], *val = *i + 1 < argc ? argv[*i + 1] : NULL;
-    spkr_mahtf_desc *d = &rd->mahtf;
-    double x = 0.0;
-    int ok, v = 0;
-    if (!strcmp(a, "--no-shortcuts")) { d->force_full = 1; return 1; }
-    if (!val && (!strcmp(a, "--method") || !strcmp(a, "--preset") || !strcmp(a, "--interp") || !strcmp(a, "--prelim"))) {
-        *status = cli_usage_error("%s needs a value", a);
-        return 1;
-    }
-    if (!strcmp(a, "--method")) {
-        ok = val && spkr_method_parse(val, &rd->method) == SPKR_OK;
-        if (!ok) cli_usage_error("--method: '%s' is not one of mahtf, stf, ltf, tfi, tfp", val ? val : "");
-    } else if (!strcmp(a, "--preset")) {
-        ok = val && spkr_preset_parse(val, &rd->preset) == SPKR_OK;
-        if (!ok) cli_usage_error("--preset: '%s' is not a valid choice (fast, balanced, quality)", val ? val : "");
-    } else if (!strcmp(a, "--window")) {
-        ok = cli_parse_int(a, val, 1, 65535, &v);
-        rd->tfp.window = d->window = v;
-    } else if (!strcmp(a, "--tfi-m")) ok = cli_parse_int(a, val, 1, 64, &rd->tfi.cycles);
-    else if (!strcmp(a, "--search")) ok = cli_parse_int(a, val, 1, 32767, &rd->tfi.search);
-    /* the filters' bounds are the library's (spkr_recon_init also bounds their reach) */
-    else if (!strcmp(a, "--stf-radius")) ok = cli_parse_int(a, val, 1, SPKR_MAHTF_MAX_STF_RADIUS, &d->stf_radius);
-    else if (!strcmp(a, "--ltf-interval")) ok = cli_parse_int(a, val, 1, SPKR_MAHTF_MAX_LTF_INTERVAL, &d->ltf_interval);
-    else if (!strcmp(a, "--ltf-radius")) ok = cli_parse_int(a, val, 1, SPKR_MAHTF_MAX_LTF_RADIUS, &d->ltf_radius);
-    else if (!strcmp(a, "--local-window")) ok = cli_parse_int(a, val, 3, SPKR_MAHTF_MAX_LOCAL_WINDOW, &d->local_window);
-    else if (!strcmp(a, "--block")) ok = cli_parse_int(a, val, 1, SPKR_MAHTF_MAX_BLOCK, &d->block);
-    else if (!strcmp(a, "--workers")) ok = cli_parse_int(a, val, 0, 64, &rd->workers);
-    else if (!strcmp(a, "--stf-sigma")) { ok = cli_parse_double(a, val, 0.05, 100, &x); d->stf_sigma = (float)x; }
-    else if (!strcmp(a, "--ridge")) { ok = cli_parse_double(a, val, 1e-6, 1e6, &x); d->ridge = (float)x; }
-    else if (!strcmp(a, "--occlusion")) { /* 0 or negative: no occlusion check (the library's 0 is its default, 3) */
-        ok = cli_parse_double(a, val, -1, 1e6, &x);
-        d->occlusion = x <= 0.0 ? -1.0f : (float)x;
-    } else if (!strcmp(a, "--rate")) { ok = cli_parse_double(a, val, 1e-6, 1.0, &x); rd->white_rate = (float)x; }
-    else if (!strcmp(a, "--interp")) {
-        ok = val && (!strcmp(val, "bilinear") || !strcmp(val, "bicubic"));
-        if (ok) d->interp = !strcmp(val, "bilinear") ? SPKR_INTERP_BILINEAR : SPKR_INTERP_BICUBIC;
-        else cli_usage_error("--interp: '%s' is not a valid choice (bilinear, bicubic)", val ? val : "");
-    } else if (!strcmp(a, "--prelim")) {
-        ok = val && (!strcmp(val, "tfi") || !strcmp(val, "spikes"));
-        if (ok) d->prelim = !strcmp(val, "tfi") ? SPKR_PRELIM_TFI : SPKR_PRELIM_SPIKES;
-        else cli_usage_error("--prelim: '%s' is not a valid choice (tfi, spikes)", val ? val : "");
-    } else return 0;
-    (*i)++;
-    if (!ok) *status = CLI_USAGE;
+/* --window: the TFP window and the filters' temporal window alike */
+static int cli_parse_window(const cli_option *opt, const char *value, void *target) {
+    spkr_recon_desc *rd = (spkr_recon_desc *)target;
+    int v;
+    if (!cli_parse_int(opt->name, value, (long)opt->lo, (long)opt->hi, &v)) return 0;
+    rd->tfp.window = rd->mahtf.window = v;
     return 1;
 }
+
+/* --occlusion: 0 or negative is no occlusion check (the library's 0 is its default, 3) */
+static int cli_parse_occlusion(const cli_option *opt, const char *value, void *target) {
+    spkr_recon_desc *rd = (spkr_recon_desc *)target;
+    double x;
+    if (!cli_parse_double(opt->name, value, opt->lo, opt->hi, &x)) return 0;
+    rd->mahtf.occlusion = x <= 0.0 ? -1.0f : (float)x;
+    return 1;
+}
+
+static const cli_choice cli_method_choices[] = {{"mahtf", SPKR_METHOD_MAHTF}, {"stf", SPKR_METHOD_STF},
+                                                {"ltf", SPKR_METHOD_LTF},     {"tfi", SPKR_METHOD_TFI},
+                                                {"tfp", SPKR_METHOD_TFP},     {NULL, 0}};
+static const cli_choice cli_preset_choices[] = {
+    {"fast", SPKR_PRESET_FAST}, {"balanced", SPKR_PRESET_BALANCED}, {"quality", SPKR_PRESET_QUALITY}, {NULL, 0}};
+static const cli_choice cli_interp_choices[] = {{"bilinear", SPKR_INTERP_BILINEAR}, {"bicubic", SPKR_INTERP_BICUBIC}, {NULL, 0}};
+static const cli_choice cli_prelim_choices[] = {{"tfi", SPKR_PRELIM_TFI}, {"spikes", SPKR_PRELIM_SPIKES}, {NULL, 0}};
+
+#define CLI_RECON(field) offsetof(spkr_recon_desc, field)
+/* the filters' bounds are the library's (spkr_recon_init also bounds their reach) */
+static const cli_option cli_recon_options[] = {
+    {"--method", NULL, NULL, "the reconstruction method (default mahtf)", CLI_OPT_CHOICE, CLI_RECON(method), 0, 0,
+     cli_method_choices, NULL},
+    {"--preset", NULL, NULL, "speed-quality preset of stf/ltf/mahtf (default balanced)", CLI_OPT_CHOICE, CLI_RECON(preset), 0,
+     0, cli_preset_choices, NULL},
+    {"--window", NULL, "L", "TFP window, or the temporal window of stf/ltf/mahtf, in polls (41 / 40)", CLI_OPT_CALL, 0, 1,
+     65535, NULL, cli_parse_window},
+    {"--tfi-m", NULL, "M", "TFI spikes on each side (1), also of the filters' preliminary TFI", CLI_OPT_INT,
+     CLI_RECON(tfi.cycles), 1, 64, NULL, NULL},
+    {"--search", NULL, "S", "TFI search radius in polls (40)", CLI_OPT_INT, CLI_RECON(tfi.search), 1, 32767, NULL, NULL},
+    {"--stf-radius", NULL, "R", "STF radius r_s in polls (6)", CLI_OPT_INT, CLI_RECON(mahtf.stf_radius), 1,
+     SPKR_MAHTF_MAX_STF_RADIUS, NULL, NULL},
+    {"--stf-sigma", NULL, "S", "STF Gaussian sigma in polls (stf-radius / 2)", CLI_OPT_FLOAT, CLI_RECON(mahtf.stf_sigma), 0.05, 100, NULL,
+     NULL},
+    {"--ltf-interval", NULL, "T", "polls between LTF taps (8); the filters reach T x R + stf-radius polls each side, at most "
+     CLI_NUMBER(SPKR_MAHTF_MAX_REACH), CLI_OPT_INT, CLI_RECON(mahtf.ltf_interval), 1, SPKR_MAHTF_MAX_LTF_INTERVAL, NULL, NULL},
+    {"--ltf-radius", NULL, "R", "LTF taps each side (from --window)", CLI_OPT_INT, CLI_RECON(mahtf.ltf_radius), 1,
+     SPKR_MAHTF_MAX_LTF_RADIUS, NULL, NULL},
+    {"--local-window", NULL, "N", "side of the square fitting window in pixels (25)", CLI_OPT_INT, CLI_RECON(mahtf.local_window), 3,
+     SPKR_MAHTF_MAX_LOCAL_WINDOW, NULL, NULL},
+    {"--block", NULL, "B", "pixels between weight fits (8)", CLI_OPT_INT, CLI_RECON(mahtf.block), 1, SPKR_MAHTF_MAX_BLOCK, NULL, NULL},
+    {"--ridge", NULL, "X", "ridge of the weight fit, relative to the noise variance (10)", CLI_OPT_FLOAT, CLI_RECON(mahtf.ridge), 1e-6, 1e6, NULL, NULL},
+    {"--occlusion", NULL, "X", "noise deviations that drop a tap (3); 0 or negative: no occlusion check", CLI_OPT_CALL, 0, -1, 1e6, NULL,
+     cli_parse_occlusion},
+    {"--interp", NULL, NULL, "interpolation of the aligned frames (bilinear; bicubic with --preset quality)", CLI_OPT_CHOICE, CLI_RECON(mahtf.interp), 0, 0,
+     cli_interp_choices, NULL},
+    {"--prelim", NULL, NULL, "the filters' preliminary frames (tfi)", CLI_OPT_CHOICE, CLI_RECON(mahtf.prelim), 0, 0,
+     cli_prelim_choices, NULL},
+    {"--no-shortcuts", NULL, NULL, "no static-scene / small-motion shortcuts", CLI_OPT_FLAG, CLI_RECON(mahtf.force_full), 0, 0,
+     NULL, NULL},
+    {"--rate", NULL, "R", "spikes per poll of white (default: estimated from the first frame's window)", CLI_OPT_FLOAT,
+     CLI_RECON(white_rate), 1e-6, 1.0, NULL, NULL},
+    {"--workers", NULL, "N", "threads: 0 = one per core (default), 1 = none", CLI_OPT_INT, CLI_RECON(workers), 0, 64, NULL,
+     NULL},
+};
+const cli_group cli_recon_group = {"reconstruction", cli_recon_options, CLI_COUNT(cli_recon_options)};
 
 int cli_recon_error(const char *what, spkr_result r) {
     if (r == SPKR_ERROR_INVALID_ARGUMENT) /* the library's bounds of the reconstruction flags, checked before any work */

@@ -23,6 +23,10 @@ enum { CLI_OK = 0, CLI_USAGE = 1, CLI_DATA = 2 };
 #define CLI_MAX_RANGE_FILES 1000000L      /* PNG files of one reconstruct range */
 #define CLI_MAX_PATTERN_WIDTH 99          /* %0Nd in an output pattern: N of at most two digits */
 #define CLI_PATH_MAX 4096                 /* bytes of a path, with its terminating NUL */
+#define CLI_MAX_JOBS 64                   /* -j of reconstruct and eval: worker processes */
+
+#define CLI_STRING(x) #x
+#define CLI_NUMBER(macro) CLI_STRING(macro) /* the value of a macro, as text (for usage texts) */
 
 /* The first word of every message ("spikerecon"; camera_capture sets its own). */
 extern const char *cli_program;
@@ -33,14 +37,9 @@ int cli_usage_error(const char *fmt, ...);
 int cli_data_error(const char *fmt, ...);
 /* A note on stderr, as it is (e.g. "reconstruct: automatic exposure ..."). */
 void cli_note(const char *fmt, ...);
-/* -q/--quiet: no progress and no notes (errors are still printed, results
-   still go to stdout). cli_parse_quiet_option sets it for "-q" or
-   "--quiet" and returns 1; 0 for any other argument. */
+/* -q/--quiet (an option of every command, cli_parse sets it): no progress
+   and no notes (errors are still printed, results still go to stdout). */
 extern int cli_quiet;
-int cli_parse_quiet_option(const char *arg);
-/* Nonzero while `spikerecon CMD --help` prints CMD's usage: messages lose
-   their "spikerecon: " prefix. */
-extern int cli_help_mode;
 /* A progress line on stderr. On a terminal it is redrawn in place ("\r",
    no newline; the next message or cli_progress_end starts a new line);
    elsewhere (a file, a pipe) each is a line of its own. */
@@ -79,7 +78,86 @@ int cli_parse_double(const char *flag, const char *text, double lo, double hi, d
 /* A list like "10,20,30" of whole numbers in [0, hi], none twice, into out
    (at most cap values); returns the count or -1 after a usage error. */
 int cli_parse_int_list(const char *flag, const char *text, int *out, int cap, long hi);
-int cli_parse_flip(const char *text, spkr_orientation *out);
+
+/* --- command-line options, described once ------------------------------------
+   A command's options are rows of tables (groups); a command composes its
+   own group with shared ones (the stream format, the reconstruction, the
+   frame outputs) and cli_parse reads its arguments through them: each
+   option is found by its name (or its alias), its value checked and stored
+   at `offset` in the group's target (a struct the command passes). Every
+   command also has -q/--quiet, -h/--help and --version (cli_common_group).
+   The usage texts (`CMD --help`, and the usage of a usage error) are
+   printed from the same tables, so they name exactly the options parsed. */
+typedef enum cli_option_kind {
+    CLI_OPT_FLAG,       /* no value: the int at offset becomes 1 */
+    CLI_OPT_INT,        /* int, a whole number in [lo, hi] */
+    CLI_OPT_INT64,      /* int64_t, a whole number in [lo, hi] */
+    CLI_OPT_U64,        /* uint64_t, a whole number in [0, 2^64 - 1] */
+    CLI_OPT_DOUBLE,     /* double, a finite number in [lo, hi] */
+    CLI_OPT_FLOAT,      /* float, a finite number in [lo, hi] */
+    CLI_OPT_STRING,     /* const char *: the argument itself */
+    CLI_OPT_CHOICE,     /* an int (or an enum) set to the value of the choice named */
+    CLI_OPT_CALL,       /* the handler parses and stores (its bounds: lo, hi, shown in the usage) */
+    CLI_OPT_HELP,       /* -h/--help: the command's usage on stdout, status 0 */
+    CLI_OPT_VERSION     /* --version: "spikerecon VERSION" on stdout, status 0 */
+} cli_option_kind;
+
+typedef struct cli_choice { const char *name; int value; } cli_choice;
+
+typedef struct cli_option {
+    const char *name;           /* "--window", "-W" */
+    const char *alias;          /* another name ("-q" of --quiet), or NULL */
+    const char *value;          /* the value's placeholder in the usage ("N"), NULL for none:
+                                   then the option takes no value (a choice always takes one,
+                                   its placeholder the choices a|b|c when NULL) */
+    const char *help;           /* one line */
+    cli_option_kind kind;
+    size_t offset;              /* where the value goes in the group's target */
+    double lo, hi;              /* bounds of a number (both 0: none shown) */
+    const cli_choice *choices;  /* CLI_OPT_CHOICE: ends with a NULL name */
+    /* CLI_OPT_CALL: parses `value` (NULL for an option without a value) into
+       the group's target; 1, or 0 after a usage error */
+    int (*handler)(const struct cli_option *opt, const char *value, void *target);
+} cli_option;
+
+typedef struct cli_group {
+    const char *title;          /* the heading of its options in the usage */
+    const cli_option *options;
+    int count;
+} cli_group;
+#define CLI_COUNT(rows) ((int)(sizeof(rows) / sizeof((rows)[0])))
+
+#define CLI_MAX_GROUPS 6
+typedef struct cli_command {
+    const char *name;           /* "reconstruct" */
+    const char *synopsis;       /* its forms, a line each ('\n' between), each after "spikerecon NAME " */
+    const char *about;          /* what it does, one line */
+    const char *notes;          /* printed after the options (NULL: none) */
+    const cli_group *groups[CLI_MAX_GROUPS]; /* NULL after the last; cli_common_group is added */
+    /* An argument that is not an option (a word not starting with '-', or
+       "-" alone): 1, or 0 after a usage error. NULL: none is accepted. */
+    int (*positional)(void *user, const char *arg, int index);
+} cli_command;
+
+extern const cli_group cli_common_group;       /* -q/--quiet, -h/--help, --version */
+
+/* Reads argv through the command's groups, targets[k] receiving the values
+   of groups[k] (cli_common_group needs none), left to right; stops at the
+   first error ("CMD: unknown option 'X'", "X needs a value", or the value's
+   own message). Returns 1 when the command goes on; else 0 with *status:
+   CLI_USAGE after an error, CLI_OK after -h/--help or --version (printed). */
+int cli_parse(const cli_command *c, int argc, char **argv, void *const *targets, void *user, int *status);
+/* The option of the command named `arg` (its groups and the common one), or NULL. */
+const cli_option *cli_find_option(const cli_command *c, const char *arg);
+int cli_option_takes_value(const cli_option *o);
+/* One option of a group given by name, as if it were on the command line
+   (for values that come from elsewhere, e.g. eval's --methods list). */
+int cli_option_set(const cli_group *g, const char *name, const char *value, void *target);
+/* The usage: the synopsis lines, what it does, every option of every group
+   with its placeholder, bounds and help, then the notes. */
+void cli_usage_print(FILE *f, const cli_command *c);
+/* The usage as the message of a usage error (stderr); returns CLI_USAGE. */
+int cli_usage(const cli_command *c);
 
 /* --- output names ------------------------------------------------------------ */
 /* The PNG names of `reconstruct` are patterns: a conversion %d, %Nd or %0Nd
@@ -247,13 +325,25 @@ int cli_frame_out_begin(cli_frame_out *f, cli_out *o);
 int cli_frame_out_write(cli_frame_out *f, cli_out *o, const float *rate, float white_rate);
 void cli_frame_out_free(cli_frame_out *f);
 /* For usage texts: the formats and their extensions. */
-extern const char cli_frame_formats_help[];
+#define CLI_FRAME_FORMATS_HELP \
+    "formats, by the extension of -o: .png (8 bit; --depth 16: 16 bit), .pgm (P5, 8 or 16 bit),\n" \
+    "  .pfm (float, spikes per poll), .y4m (gray video, --fps); - : y4m on stdout; no extension (/dev/null): png\n"
+/* The output options of a command that writes frames: -o, --depth,
+   --number, --fps (cli_output_group, target a cli_output_options). */
+typedef struct cli_output_options {
+    const char *out;            /* -o */
+    int depth;                  /* --depth 8|16 (8) */
+    int number_seq;             /* --number seq: images numbered 0, 1, 2, ... (else by poll) */
+    int fps;                    /* --fps (25) */
+} cli_output_options;
+void cli_output_options_default(cli_output_options *o);
+extern const cli_group cli_output_group;
 
 /* --- spike streams -------------------------------------------------------------
-   Stream-format flags shared by the subcommands that read spike files:
-   -W, -H, --flip, --row-tags, --keep-whole-frames, --max-frames. If argv[*i]
-   is one of them, consumes it (and its value), sets *status on a bad value
-   and returns 1. */
+   The stream format of the commands that read spike files or a camera
+   (cli_stream_format_group: -W, -H, --flip, --row-tags) and how a file is
+   read (cli_stream_read_group: --keep-whole-frames, --max-frames); both
+   have a cli_stream_options as their target. */
 typedef struct cli_stream_options {
     spkr_format format;
     int keep_whole_frames;
@@ -261,8 +351,9 @@ typedef struct cli_stream_options {
     int size_given;             /* -W or -H was given (else a data set's config.yaml may set the size) */
 } cli_stream_options;
 void cli_stream_options_default(cli_stream_options *o);
-int cli_parse_stream_option(int argc, char **argv, int *i, cli_stream_options *o, int *status);
-extern const char cli_stream_flags_help[];
+extern const cli_group cli_stream_format_group, cli_stream_read_group;
+/* The orientations of --flip (simulate has its own --flip row). */
+extern const cli_choice cli_flip_choices[];
 
 /* A spike file read frame by frame in constant memory: a regular file (its
    size checked when opened, seeks to the first frame wanted) or any other
@@ -296,13 +387,11 @@ int cli_input_stream(cli_input *in, int64_t first, spkr_frame_fn on_frame, void 
 int cli_input_too_long(const cli_input *in);
 void cli_input_close(cli_input *in);
 
-/* Reconstruction flags shared by `reconstruct` and `demo`: they fill an
-   spkr_recon_desc (method, preset, TFI, TFP and filter fields, white rate,
-   workers). If argv[*i] is one of them, consumes it and returns 1. */
+/* The reconstruction options of `reconstruct`, `eval` and `camera`
+   (cli_recon_group, target an spkr_recon_desc): method, preset, the TFI,
+   TFP and filter fields, white rate, workers. */
 void cli_recon_desc_default(spkr_recon_desc *d);
-int cli_parse_recon_option(int argc, char **argv, int *i, spkr_recon_desc *d, int *status);
-/* The reconstruction flags, for usage messages. */
-extern const char cli_recon_flags_help[];
+extern const cli_group cli_recon_group;
 /* A recon desc refused by spkr_recon_init / spkr_recon_start_at: a usage
    error for values beyond the library's bounds or that do not fit together,
    else a data error naming `what`. */

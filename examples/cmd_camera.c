@@ -22,6 +22,7 @@
 #include "camera_io.h"
 #include <hidapi.h>
 #include <errno.h>
+#include <stddef.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -226,31 +227,80 @@ static int list_devices(void) {
     return fflush(stdout) == 0 && !ferror(stdout) ? CLI_OK : cli_data_error("stdout: cannot write");
 }
 
-static int usage(void) {
-    cli_usage_error("usage: spikerecon camera --list\n"
-                    "       spikerecon camera --vid HEX --pid HEX [--serial S] | --path P | --replay RAW\n"
-                    "           [--record OUT.dat] [--seconds S] [--frames N]\n"
-                    "           [--preview PREVIEW.png|.pgm|.pfm [--preview-ms 500] [--queue 256] [reconstruction flags]]\n"
-                    "           [-W 400 -H 250 --flip vertical|none|rot180 --row-tags 16] [--report-skip N] [--strict]\n"
-                    "  (at least one of --record and --preview; the preview reconstructs with --method tfp by default)");
-    return CLI_USAGE;
+typedef struct camera_args {
+    spkr_camera_desc cd;        /* --serial, --path, --strict */
+    const char *replay, *record, *preview;
+    int list, vid, pid, skip, preview_ms, queue, hold, max_frames;
+    double seconds;
+} camera_args;
+
+/* --vid, --pid: a USB id in hex */
+static int parse_usb_id(const cli_option *opt, const char *value, void *target) {
+    camera_args *a = (camera_args *)target;
+    char *end;
+    long v = strtol(value, &end, 16);
+    if (end == value || *end || v < 0 || v > 0xFFFF)
+        return cli_usage_error("%s: '%s' is not a hex USB id (e.g. 1d6b)", opt->name, value), 0;
+    if (!strcmp(opt->name, "--vid")) a->vid = (int)v;
+    else a->pid = (int)v;
+    return 1;
 }
 
+#define CAM(field) offsetof(camera_args, field)
+static const cli_option camera_options[] = {
+    {"--list", NULL, NULL, "the HID devices, then nothing else", CLI_OPT_FLAG, CAM(list), 0, 0, NULL, NULL},
+    {"--vid", NULL, "HEX", "the camera's USB vendor id", CLI_OPT_CALL, 0, 0, 0, NULL, parse_usb_id},
+    {"--pid", NULL, "HEX", "the camera's USB product id", CLI_OPT_CALL, 0, 0, 0, NULL, parse_usb_id},
+    {"--serial", NULL, "S", "the camera's serial number, among several", CLI_OPT_STRING, CAM(cd.serial), 0, 0, NULL, NULL},
+    {"--path", NULL, "P", "the camera's HID device path (instead of --vid/--pid)", CLI_OPT_STRING, CAM(cd.path), 0, 0, NULL,
+     NULL},
+    {"--replay", NULL, "RAW", "a raw capture replayed as the camera (instead of a device)", CLI_OPT_STRING, CAM(replay), 0, 0,
+     NULL, NULL},
+    {"--record", NULL, "OUT.dat", "the frames recorded to a spike file", CLI_OPT_STRING, CAM(record), 0, 0, NULL, NULL},
+    {"--seconds", NULL, "S", "record for S seconds (default: until Ctrl-C or the end of a replay)", CLI_OPT_DOUBLE,
+     CAM(seconds), 0.001, 1e7, NULL, NULL},
+    {"--frames", NULL, "N", "record N frames", CLI_OPT_INT, CAM(max_frames), 1, CLI_MAX_POLL, NULL, NULL},
+    {"--preview", NULL, "PREVIEW.png", "a live preview image (.png, .pgm or .pfm) replaced every --preview-ms",
+     CLI_OPT_STRING, CAM(preview), 0, 0, NULL, NULL},
+    {"--preview-ms", NULL, "MS", "milliseconds between preview images (500)", CLI_OPT_INT, CAM(preview_ms), 0, 3600000, NULL,
+     NULL},
+    {"--queue", NULL, "N", "frames the preview's queue holds; more are dropped from the preview only (256)", CLI_OPT_INT,
+     CAM(queue), 1, 65536, NULL, NULL},
+    {"--stall-preview", NULL, NULL, "the preview starts only once the recording ended (a test of the queue)", CLI_OPT_FLAG,
+     CAM(hold), 0, 0, NULL, NULL},
+    {"--report-skip", NULL, "N", "bytes skipped at the start of each HID report (0)", CLI_OPT_INT, CAM(skip), 0, 1023, NULL,
+     NULL},
+    {"--strict", NULL, NULL, "also drop the first frame found after dropped bytes (it may hold garbage)", CLI_OPT_FLAG, CAM(cd.framer.strict), 0, 0, NULL, NULL},
+};
+static const cli_group camera_group = {"options", camera_options, CLI_COUNT(camera_options)};
+
+const cli_command cli_cmd_camera = {
+    "camera",
+    "--list\n--vid HEX --pid HEX [--serial S] | --path P | --replay RAW [--record OUT.dat] [--preview PREVIEW.png] [options]",
+    "record a spike camera's frames to a .dat file while a live preview image is refreshed",
+    "at least one of --record and --preview; a camera's raw rows have 16 tag bits (--row-tags 16 by default),\n"
+    "  and the preview reconstructs with --method tfp by default\n",
+    {&camera_group, &cli_stream_format_group, &cli_recon_group, NULL},
+    NULL,
+};
+
 int cmd_camera(int argc, char **argv) {
+    static camera_args a;
     cli_stream_options so;
-    spkr_camera_desc cd = SPKR_ZERO_INIT;
+    spkr_camera_desc cd;
     spkr_camera cam;
     spkr_capture_stats st;
     spkr_recon_desc rd;
+    void *targets[] = {&a, &so, &rd};
     static recorder rc; /* its cli_out holds a 64 KiB buffer: not on the stack */
     preview pv;
     static cli_files files;
     camera_replay replay;
     pthread_t thread;
-    const char *replay_path = NULL, *preview_path = NULL;
-    int i, status = CLI_OK, list = 0, vid = -1, pid = -1, skip = 0, preview_ms = 500, queue = 256, hold = 0;
-    int have_replay = 0, have_hid = 0, have_cam = 0, have_queue = 0, have_thread = 0, max_frames = 0;
-    double seconds = 0.0, t0, last_progress;
+    const char *replay_path, *preview_path;
+    int status = CLI_OK, list, vid, pid, skip, preview_ms, queue, hold;
+    int have_replay = 0, have_hid = 0, have_cam = 0, have_queue = 0, have_thread = 0, max_frames;
+    double seconds, t0, last_progress;
     spkr_result r = SPKR_OK;
     char text[256];
 
@@ -260,40 +310,28 @@ int cmd_camera(int argc, char **argv) {
     rd.method = SPKR_METHOD_TFP; /* the cheapest preview; any method works */
     memset(&rc, 0, sizeof(rc));
     memset(&pv, 0, sizeof(pv));
-    for (i = 0; i < argc; i++) {
-        const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        int ok = 1, takes = 1;
-        if (cli_parse_quiet_option(a)) continue;
-        if (cli_parse_stream_option(argc, argv, &i, &so, &status)) { if (status) return status; continue; }
-        if (cli_parse_recon_option(argc, argv, &i, &rd, &status)) { if (status) return status; continue; }
-        if (!strcmp(a, "--list")) { list = 1; takes = 0; }
-        else if (!strcmp(a, "--strict")) { cd.framer.strict = 1; takes = 0; }
-        else if (!strcmp(a, "--stall-preview")) { hold = 1; takes = 0; }
-        else if (!val) return cli_usage_error("camera: %s needs a value (or is unknown)", a);
-        else if (!strcmp(a, "--vid") || !strcmp(a, "--pid")) {
-            char *end;
-            long v = strtol(val, &end, 16);
-            if (end == val || *end || v < 0 || v > 0xFFFF) return cli_usage_error("%s: '%s' is not a hex USB id (e.g. 1d6b)", a, val);
-            if (a[2] == 'v') vid = (int)v;
-            else pid = (int)v;
-        } else if (!strcmp(a, "--serial")) cd.serial = val;
-        else if (!strcmp(a, "--path")) cd.path = val;
-        else if (!strcmp(a, "--replay")) replay_path = val;
-        else if (!strcmp(a, "--record")) rc.out_path = val;
-        else if (!strcmp(a, "--preview")) preview_path = val;
-        else if (!strcmp(a, "--seconds")) ok = cli_parse_double(a, val, 0.001, 1e7, &seconds);
-        else if (!strcmp(a, "--frames")) ok = cli_parse_int(a, val, 1, 2147483647L, &max_frames);
-        else if (!strcmp(a, "--preview-ms")) ok = cli_parse_int(a, val, 0, 3600000, &preview_ms);
-        else if (!strcmp(a, "--queue")) ok = cli_parse_int(a, val, 1, 65536, &queue);
-        else if (!strcmp(a, "--report-skip")) ok = cli_parse_int(a, val, 0, 1023, &skip);
-        else return cli_usage_error("camera: unknown option '%s'", a);
-        if (!ok) return CLI_USAGE;
-        i += takes;
-    }
+    memset(&a, 0, sizeof(a));
+    a.vid = a.pid = -1;
+    a.preview_ms = 500;
+    a.queue = 256;
+    if (!cli_parse(&cli_cmd_camera, argc, argv, targets, NULL, &status)) return status;
+    cd = a.cd;
+    replay_path = a.replay;
+    preview_path = a.preview;
+    rc.out_path = a.record;
+    list = a.list;
+    vid = a.vid;
+    pid = a.pid;
+    skip = a.skip;
+    preview_ms = a.preview_ms;
+    queue = a.queue;
+    hold = a.hold;
+    max_frames = a.max_frames;
+    seconds = a.seconds;
     if (list) return list_devices();
-    if (so.keep_whole_frames) return cli_usage_error("camera: --keep-whole-frames is for files; a capture keeps whole frames");
-    if ((replay_path != NULL) + (cd.path != NULL) + (vid >= 0 || pid >= 0) != 1 || (vid >= 0) != (pid >= 0)) return usage();
-    if (!rc.out_path && !preview_path) return usage();
+    if ((replay_path != NULL) + (cd.path != NULL) + (vid >= 0 || pid >= 0) != 1 || (vid >= 0) != (pid >= 0) ||
+        (!rc.out_path && !preview_path))
+        return cli_usage(&cli_cmd_camera);
     /* nothing read is replaced, and the two outputs are two files */
     cli_files_init(&files);
     if (replay_path) cli_files_input(&files, "the capture being replayed", replay_path);

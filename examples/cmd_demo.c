@@ -13,6 +13,21 @@
 #define DEMO_POLLS 81
 #define DEMO_METHODS 4
 
+static const cli_option demo_options[] = {
+    {"-o", NULL, "demo.png", "the picture written: the ground truth, then each method (demo.png)", CLI_OPT_STRING, 0, 0, 0,
+     NULL, NULL},
+};
+static const cli_group demo_group = {"options", demo_options, CLI_COUNT(demo_options)};
+
+const cli_command cli_cmd_demo = {
+    "demo",
+    "[-o demo.png]",
+    "simulate a moving built-in scene, reconstruct it with each method, compare (no data files needed)",
+    NULL,
+    {&demo_group, NULL},
+    NULL,
+};
+
 int cmd_demo(int argc, char **argv) {
     const char *out = "demo.png";
     static const struct { const char *label; spkr_method method; int window, tfi_m; } methods[DEMO_METHODS] = {
@@ -32,13 +47,10 @@ int cmd_demo(int argc, char **argv) {
     int made[DEMO_METHODS];
     double psnr[DEMO_METHODS], ssim[DEMO_METHODS];
     spkr_result r = SPKR_OK;
-    int i, m, status = CLI_OK, x, y, t, inited = 0, have_sim = 0;
+    int m, status = CLI_OK, x, y, t, inited = 0, have_sim = 0;
     static cli_out o;
-    for (i = 0; i < argc; i++) {
-        if (cli_parse_quiet_option(argv[i])) continue;
-        if (!strcmp(argv[i], "-o") && i + 1 < argc) out = argv[++i];
-        else return cli_usage_error("usage: spikerecon demo [-o demo.png] [-q]");
-    }
+    void *targets[] = {&out};
+    if (!cli_parse(&cli_cmd_demo, argc, argv, targets, NULL, &status)) return status;
     if ((status = cli_out_open(&o, out, -1)) != CLI_OK) return status; /* before the work: a bad directory fails now */
     scene = (float *)malloc((size_t)sw * sh * sizeof(float));
     gt = (float *)malloc(n * sizeof(float));

@@ -13,6 +13,7 @@
 #define _FILE_OFFSET_BITS 64
 #include "cli_dataset.h"
 #include <errno.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,7 +21,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-enum { EVAL_MAX_CONFIGS = 32, EVAL_MAX_JOBS = 64 };
+enum { EVAL_MAX_CONFIGS = 32, EVAL_MAX_JOBS = CLI_MAX_JOBS };
 
 /* A method configuration: the recon desc and its label in the table. */
 typedef struct eval_config {
@@ -226,58 +227,83 @@ static int eval_run_jobs(eval_plan *p, int workers) {
 
 /* --- the command -------------------------------------------------------- */
 
-static int usage(void) {
-    cli_usage_error("usage: spikerecon eval DATASET|FILE.dat|LIST... [--methods M[:PRESET],...] [-j N] [--csv OUT.csv]\n"
-                    "         [--shard K/N] [--no-times] [-W -H --flip ...] [reconstruction flags]\n"
-                    "       spikerecon eval --merge A.csv B.csv ... [--csv ALL.csv] [--no-times]\n"
-                    "  DATASET: spike/NAME_key_idK.dat with gt/NAME_key_idK.png, or the two side by side\n"
-                    "  LIST: lines `SPIKE.dat TRUTH.png POLL`\n"
-                    "  -j N: files in parallel on N processes (default: one per core); each file on one\n"
-                    "        worker thread unless --workers is given");
-    fputs(cli_recon_flags_help, stderr);
-    return CLI_USAGE;
-}
-
 /* --methods mahtf:fast,tfp,...: each entry through the reconstruction
-   flags' own parsing (--method M --preset P) on a copy of the base desc. */
+   options' own rows (--method M --preset P) on a copy of the base desc. */
 static int parse_configs(const char *text, const spkr_recon_desc *base, eval_config *cfg, int *n) {
     char buf[1024], *tok, *save = NULL;
     if (strlen(text) >= sizeof(buf)) return cli_usage_error("--methods: list too long");
     strcpy(buf, text);
     for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
-        char *colon = strchr(tok, ':'), *argv[4];
-        int argc = 0, i, status = CLI_OK;
+        char *colon = strchr(tok, ':');
         if (*n >= EVAL_MAX_CONFIGS) return cli_usage_error("--methods: at most %d configurations", EVAL_MAX_CONFIGS);
         cfg[*n].desc = *base;
         snprintf(cfg[*n].label, sizeof(cfg[*n].label), "%s", tok);
         if (colon) *colon = 0;
-        argv[argc++] = (char *)"--method";
-        argv[argc++] = tok;
-        if (colon) { argv[argc++] = (char *)"--preset"; argv[argc++] = colon + 1; }
-        for (i = 0; i < argc; i++)
-            if (!cli_parse_recon_option(argc, argv, &i, &cfg[*n].desc, &status) || status) return status ? status : CLI_USAGE;
+        if (!cli_option_set(&cli_recon_group, "--method", tok, &cfg[*n].desc) ||
+            (colon && !cli_option_set(&cli_recon_group, "--preset", colon + 1, &cfg[*n].desc)))
+            return CLI_USAGE;
         (*n)++;
     }
     if (*n == 0) return cli_usage_error("--methods needs a list like mahtf,mahtf:fast,tfp");
     return CLI_OK;
 }
 
-static int parse_shard(const char *text, int *k, int *n) {
+typedef struct eval_args {
+    char **inputs;              /* DATASET, FILE.dat, LIST or (--merge) CSV files */
+    int ninputs;
+    const char *csv, *methods;
+    int jobs, shard_k, shard_n, merge, no_times;
+} eval_args;
+
+static int eval_input(void *user, const char *arg, int index) {
+    eval_args *a = (eval_args *)user;
+    (void)index;
+    a->inputs[a->ninputs++] = (char *)arg;
+    return 1;
+}
+
+/* --shard K/N */
+static int parse_shard(const cli_option *opt, const char *text, void *target) {
+    eval_args *args = (eval_args *)target;
     char *end;
     const char *second;
     long a, b;
-    if (!text) return cli_usage_error("--shard needs a value K/N");
     errno = 0;
     a = strtol(text, &end, 10);
-    if (end == text || *end != '/' || errno) return cli_usage_error("--shard: '%s' is not K/N", text);
+    if (end == text || *end != '/' || errno) return cli_usage_error("%s: '%s' is not K/N", opt->name, text), 0;
     second = end + 1;
     b = strtol(second, &end, 10);
     if (end == second || *end || errno || b < 1 || b > 1000000 || a < 0 || a >= b)
-        return cli_usage_error("--shard: '%s' is not K/N with 0 <= K < N", text);
-    *k = (int)a;
-    *n = (int)b;
-    return CLI_OK;
+        return cli_usage_error("%s: '%s' is not K/N with 0 <= K < N", opt->name, text), 0;
+    args->shard_k = (int)a;
+    args->shard_n = (int)b;
+    return 1;
 }
+
+#define EVAL(field) offsetof(eval_args, field)
+static const cli_option eval_options[] = {
+    {"--methods", NULL, "M[:PRESET],...", "the configurations compared, like mahtf:fast,tfp (default: --method, --preset)",
+     CLI_OPT_STRING, EVAL(methods), 0, 0, NULL, NULL},
+    {"-j", NULL, "N", "files in parallel on N processes (default: one per core)", CLI_OPT_INT, EVAL(jobs), 1, EVAL_MAX_JOBS, NULL, NULL},
+    {"--csv", NULL, "OUT.csv", "every result as a CSV too", CLI_OPT_STRING, EVAL(csv), 0, 0, NULL, NULL},
+    {"--shard", NULL, "K/N", "this run's share: files K, K + N, ... of the sorted list (0 <= K < N)", CLI_OPT_CALL, 0, 0, 0,
+     NULL, parse_shard},
+    {"--merge", NULL, NULL, "the table of the CSV files of split runs", CLI_OPT_FLAG, EVAL(merge), 0, 0, NULL, NULL},
+    {"--no-times", NULL, NULL, "no time column (a table that does not depend on the machine)", CLI_OPT_FLAG, EVAL(no_times),
+     0, 0, NULL, NULL},
+};
+static const cli_group eval_group = {"options", eval_options, CLI_COUNT(eval_options)};
+
+const cli_command cli_cmd_eval = {
+    "eval",
+    "DATASET|FILE.dat|LIST... [options]\n--merge A.csv B.csv ... [--csv ALL.csv] [--no-times]",
+    "PSNR, SSIM and time per file of a method (or several) over a data set, their mean and spread",
+    "DATASET: spike/NAME_key_idK.dat with gt/NAME_key_idK.png, or the two side by side\n"
+    "LIST: lines `SPIKE.dat TRUTH.png POLL`\n"
+    "each file runs on one worker thread (--workers 1) unless --workers is given\n",
+    {&eval_group, &cli_stream_format_group, &cli_stream_read_group, &cli_recon_group, NULL},
+    eval_input,
+};
 
 static int eval_merge(char **files, int nfiles, const char *csv, int with_times) {
     cli_eval_row *rows = NULL;
@@ -297,46 +323,38 @@ static int eval_merge(char **files, int nfiles, const char *csv, int with_times)
 int cmd_eval(int argc, char **argv) {
     cli_stream_options so;
     spkr_recon_desc base;
+    eval_args args;
+    void *targets[] = {&args, &so, &so, &base};
     eval_config configs[EVAL_MAX_CONFIGS];
     cli_eval_list list;
     eval_plan plan;
     cli_eval_row *rows = NULL;
     char **inputs;
-    const char *csv = NULL, *methods = NULL;
-    int i, status = CLI_OK, ninputs = 0, nconfigs = 0, jobs_flag = 0, shard_k = 0, shard_n = 1, merge = 0;
-    int with_times = 1, workers_given = 0, nrows = 0;
+    const char *csv, *methods;
+    int i, status = CLI_OK, ninputs, nconfigs = 0, jobs_flag, shard_k, shard_n, merge, with_times, nrows = 0;
     long cores;
     cli_stream_options_default(&so);
     cli_recon_desc_default(&base);
+    base.workers = 1; /* files in parallel, not the threads of one file (unless --workers is given) */
+    memset(&args, 0, sizeof(args));
+    args.shard_n = 1;
     memset(&list, 0, sizeof(list));
     memset(&plan, 0, sizeof(plan));
-    if (argc == 0) return usage();
-    if (!(inputs = (char **)malloc((size_t)argc * sizeof(*inputs)))) return cli_data_error("out of memory");
-    for (i = 0; i < argc; i++) {
-        const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        int ok = 1;
-        if (!strcmp(a, "--workers")) workers_given = 1;
-        if (cli_parse_quiet_option(a)) continue;
-        if (cli_parse_stream_option(argc, argv, &i, &so, &status) || cli_parse_recon_option(argc, argv, &i, &base, &status)) {
-            if (status) goto out;
-            continue;
-        }
-        if (!strcmp(a, "--merge")) { merge = 1; continue; }
-        if (!strcmp(a, "--no-times")) { with_times = 0; continue; }
-        if ((!strcmp(a, "--csv") || !strcmp(a, "--methods")) && !val) { status = cli_usage_error("%s needs a value", a); goto out; }
-        if (!strcmp(a, "--csv")) csv = val;
-        else if (!strcmp(a, "--methods")) methods = val;
-        else if (!strcmp(a, "-j")) ok = cli_parse_int(a, val, 1, EVAL_MAX_JOBS, &jobs_flag);
-        else if (!strcmp(a, "--shard")) { if ((status = parse_shard(val, &shard_k, &shard_n)) != CLI_OK) goto out; }
-        else if (a[0] == '-' && a[1]) { status = cli_usage_error("eval: unknown option '%s'", a); goto out; }
-        else { inputs[ninputs++] = argv[i]; continue; }
-        if (!ok) { status = CLI_USAGE; goto out; }
-        i++;
-    }
-    if (ninputs == 0) { status = usage(); goto out; }
+    if (!(args.inputs = (char **)malloc((size_t)(argc > 0 ? argc : 1) * sizeof(*args.inputs))))
+        return cli_data_error("out of memory");
+    inputs = args.inputs;
+    if (!cli_parse(&cli_cmd_eval, argc, argv, targets, &args, &status)) goto out;
+    ninputs = args.ninputs;
+    csv = args.csv;
+    methods = args.methods;
+    jobs_flag = args.jobs;
+    shard_k = args.shard_k;
+    shard_n = args.shard_n;
+    merge = args.merge;
+    with_times = !args.no_times;
+    if (ninputs == 0) { status = cli_usage(&cli_cmd_eval); goto out; }
     if (merge) { status = eval_merge(inputs, ninputs, csv, with_times); goto out; }
 
-    if (!workers_given) base.workers = 1; /* files in parallel, not the threads of one file */
     if (methods) status = parse_configs(methods, &base, configs, &nconfigs);
     else {
         configs[0].desc = base;

@@ -2,17 +2,48 @@
    dense optical flow from A to B (A(x) ~ B(x + flow(x))), written as a
    Middlebury .flo file, optionally with a colour-wheel picture. */
 #include "cli.h"
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define FLOW_USAGE "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"
+typedef struct flow_args {
+    const char *in[2], *out, *vis;
+    int inputs;
+} flow_args;
+
+static int flow_image(void *user, const char *arg, int index) {
+    flow_args *a = (flow_args *)user;
+    (void)index;
+    if (a->inputs >= 2) return cli_usage_error("flow: more than two input images ('%s')", arg), 0;
+    a->in[a->inputs++] = arg;
+    return 1;
+}
+
+static const cli_option flow_options[] = {
+    {"-o", NULL, "FLOW.flo", "the flow written, a Middlebury .flo file", CLI_OPT_STRING, offsetof(flow_args, out), 0, 0, NULL,
+     NULL},
+    {"--vis", NULL, "FLOW.png", "a colour-wheel picture of the flow too", CLI_OPT_STRING, offsetof(flow_args, vis), 0, 0, NULL,
+     NULL},
+};
+static const cli_group flow_group = {"options", flow_options, CLI_COUNT(flow_options)};
+
+const cli_command cli_cmd_flow = {
+    "flow",
+    "A.png B.png -o FLOW.flo [--vis FLOW.png]",
+    "dense optical flow from A to B (A(x) ~ B(x + flow(x)))",
+    NULL,
+    {&flow_group, NULL},
+    flow_image,
+};
 
 int cmd_flow(int argc, char **argv) {
-    const char *in[2] = {NULL, NULL}, *out = NULL, *vis = NULL;
+    flow_args args;
+    void *targets[] = {&args};
+    const char **in = args.in, *out, *vis;
     float *a = NULL, *b = NULL, *u = NULL, *v = NULL;
     uint8_t *rgb = NULL, *flo = NULL;
-    int wa = 0, ha = 0, wb = 0, hb = 0, i, nin = 0, status = CLI_OK;
+    int wa = 0, ha = 0, wb = 0, hb = 0, status = CLI_OK;
     char err[512];
     size_t flo_size = 0;
     spkr_flow_desc d;
@@ -20,20 +51,11 @@ int cmd_flow(int argc, char **argv) {
     static cli_files files;
     static cli_out fo, vo;
     memset(&d, 0, sizeof(d));
-    for (i = 0; i < argc; i++) {
-        if (cli_parse_quiet_option(argv[i])) continue;
-        if (!strcmp(argv[i], "-o") || !strcmp(argv[i], "--vis")) {
-            if (i + 1 >= argc) return cli_usage_error("flow: %s needs a file name", argv[i]);
-            if (argv[i][1] == 'o') out = argv[++i];
-            else vis = argv[++i];
-        } else if (argv[i][0] == '-' && argv[i][1]) {
-            return cli_usage_error("flow: unknown option '%s' (usage: " FLOW_USAGE ")", argv[i]);
-        } else {
-            if (nin >= 2) return cli_usage_error("flow: more than two input images ('%s')", argv[i]);
-            in[nin++] = argv[i];
-        }
-    }
-    if (nin != 2 || !out) return cli_usage_error("usage: spikerecon " FLOW_USAGE);
+    memset(&args, 0, sizeof(args));
+    if (!cli_parse(&cli_cmd_flow, argc, argv, targets, &args, &status)) return status;
+    if (args.inputs != 2 || !args.out) return cli_usage(&cli_cmd_flow);
+    out = args.out;
+    vis = args.vis;
     /* nothing the user gave is replaced, and the two outputs are two files */
     cli_files_init(&files);
     cli_files_input(&files, "the first input image", in[0]);

@@ -7,6 +7,7 @@
 #define _POSIX_C_SOURCE 200809L
 #define _FILE_OFFSET_BITS 64
 #include "cli_dataset.h"
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -41,30 +42,50 @@ static int guess_size(const char *path) {
     return fflush(stdout) != 0 || ferror(stdout) ? cli_data_error("stdout: cannot write") : CLI_OK;
 }
 
+typedef struct info_args {
+    const char *path;
+    int guess;                  /* --guess-size */
+} info_args;
+
+static int info_file(void *user, const char *arg, int index) {
+    info_args *a = (info_args *)user;
+    (void)index;
+    if (a->path) return cli_usage_error("info: one FILE only ('%s' and '%s')", a->path, arg), 0;
+    a->path = arg;
+    return 1;
+}
+
+static const cli_option info_options[] = {
+    {"--guess-size", NULL, NULL, "the candidate frame sizes of FILE, most plausible first", CLI_OPT_FLAG,
+     offsetof(info_args, guess), 0, 0, NULL, NULL},
+};
+static const cli_group info_group = {"options", info_options, CLI_COUNT(info_options)};
+
+const cli_command cli_cmd_info = {
+    "info",
+    "FILE|- [options]\n--guess-size FILE",
+    "what a spike file holds: size, frames, mean rate, automatic white, hot and dead pixels",
+    "without -W/-H a data set's config.yaml may give the size; a size implausible for the data is warned about\n",
+    {&info_group, &cli_stream_format_group, &cli_stream_read_group, NULL},
+    info_file,
+};
+
 int cmd_info(int argc, char **argv) {
     cli_stream_options so;
-    const char *path = NULL;
+    info_args args = {NULL, 0};
+    void *targets[] = {&args, &so, &so};
+    const char *path;
     cli_input in;
     spkr_census census;
     spkr_census_summary sum;
     spkr_stream_desc sd;
     spkr_result r;
-    int i, status = CLI_OK, guess = 0;
+    int status = CLI_OK, guess;
     cli_stream_options_default(&so);
-    for (i = 0; i < argc; i++) {
-        if (cli_parse_quiet_option(argv[i])) continue;
-        if (cli_parse_stream_option(argc, argv, &i, &so, &status)) { if (status) return status; continue; }
-        if (!strcmp(argv[i], "--guess-size")) { guess = 1; continue; }
-        if (argv[i][0] == '-' && argv[i][1]) return cli_usage_error("info: unknown option '%s'", argv[i]);
-        if (path) return cli_usage_error("info: one FILE only ('%s' and '%s')", path, argv[i]);
-        path = argv[i];
-    }
-    if (!path) {
-        cli_usage_error("usage: spikerecon info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] "
-                        "[--keep-whole-frames] [--max-frames N]\n       spikerecon info --guess-size FILE");
-        fputs(cli_stream_flags_help, stderr);
-        return CLI_USAGE;
-    }
+    if (!cli_parse(&cli_cmd_info, argc, argv, targets, &args, &status)) return status;
+    if (!args.path) return cli_usage(&cli_cmd_info);
+    path = args.path;
+    guess = args.guess;
     if (guess) return guess_size(path);
     if ((status = cli_dataset_size(&so, path, 0)) != CLI_OK) return status;
     if ((status = cli_input_open(&in, path, &so)) != CLI_OK) return status;

@@ -15,6 +15,7 @@
 #define _FILE_OFFSET_BITS 64
 #include "cli_dataset.h"
 #include <errno.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -110,79 +111,89 @@ static int frame_progress(void *user, int done, int total) {
     return cli_interrupted() != 0;
 }
 
-static int usage(void) {
-    cli_usage_error("usage: spikerecon reconstruct FILE|- [-W 400 -H 250 --flip vertical|none|rot180 --row-tags BITS "
-                    "--keep-whole-frames --max-frames N]\n"
-                    "         --at T -o OUT.png|.pgm|.pfm|.y4m|- [--depth 8|16] [--gt TRUTH.png]\n"
-                    "       | --from A --to B [--step S] -o frame_%%05d.png|.pgm|.pfm|OUT.y4m|- [--number poll|seq] [--depth 8|16] [--fps N]");
-    fputs(cli_stream_flags_help, stderr);
-    fputs(cli_recon_flags_help, stderr);
-    fputs(cli_frame_formats_help, stderr);
-    fputs("  --at, --from, --to 0..2147483647 (below --max-frames), --step 1..2147483647\n"
-          "  -o frame_%05d.png  a range of at most 1000000 image files: one %d, %Nd or %0Nd (N: two digits at most),\n"
-          "                     %% for a literal %; the image of one frame follows the same rules (at most one %d)\n"
-          "  --number poll|seq  %d of an image takes the poll (default), or 0, 1, 2, ... in order (seq)\n"
-          "  --depth 8|16      bits of a gray level of .png and .pgm (8)\n"
-          "  --fps N           frame rate written in a .y4m header, 1..1000000 (25)\n"
-          "  A.dat B.dat ... -o out/%n_%05d.png [--gt gt/%n.png] [-j N]: several inputs, %n the input's name,\n"
-          "                    on N processes (default one per core)\n", stderr);
-    return CLI_USAGE;
+typedef struct recon_args {
+    const char *path;           /* the first input */
+    int inputs;                 /* inputs given: several make a batch */
+    int at, from, to, step, jobs;
+    const char *gt;
+} recon_args;
+
+static int recon_input(void *user, const char *arg, int index) {
+    recon_args *a = (recon_args *)user;
+    (void)index;
+    if (!a->path) a->path = arg;
+    a->inputs++;
+    return 1;
 }
 
+#define RECON_ARG(field) offsetof(recon_args, field)
+static const cli_option reconstruct_options[] = {
+    {"--at", NULL, "T", "the one poll reconstructed (below --max-frames)", CLI_OPT_INT, RECON_ARG(at), 0, CLI_MAX_POLL, NULL,
+     NULL},
+    {"--from", NULL, "A", "the first poll of a range", CLI_OPT_INT, RECON_ARG(from), 0, CLI_MAX_POLL, NULL, NULL},
+    {"--to", NULL, "B", "the last poll of a range (below --max-frames)", CLI_OPT_INT, RECON_ARG(to), 0, CLI_MAX_POLL, NULL,
+     NULL},
+    {"--step", NULL, "S", "polls between the frames of a range (1)", CLI_OPT_INT, RECON_ARG(step), 1, CLI_MAX_POLL, NULL, NULL},
+    {"--gt", NULL, "TRUTH.png", "the ground truth of --at: PSNR and SSIM printed", CLI_OPT_STRING, RECON_ARG(gt), 0, 0, NULL,
+     NULL},
+    {"-j", NULL, "N", "several inputs: on N processes (default one per core)", CLI_OPT_INT, RECON_ARG(jobs), 1, CLI_MAX_JOBS,
+     NULL, NULL},
+};
+static const cli_group reconstruct_group = {"options", reconstruct_options, CLI_COUNT(reconstruct_options)};
+
+const cli_command cli_cmd_reconstruct = {
+    "reconstruct",
+    "FILE|- --at T -o OUT.png|.pgm|.pfm|.y4m|- [--gt TRUTH.png] [options]\n"
+    "FILE|- --from A --to B [--step S] -o frame_%05d.png|.pgm|.pfm|OUT.y4m|- [options]\n"
+    "A.dat B.dat ... -o out/%n_%05d.png|out/%n.y4m [--gt gt/%n.png] [-j N] [options]",
+    "images from spikes: one poll, or a range as images or one video",
+    CLI_FRAME_FORMATS_HELP
+    "image names: a range writes at most 1000000 image files; a pattern has one %d, %Nd or %0Nd (N: two digits\n"
+    "  at most), %% for a literal %; the image of one frame follows the same rules (at most one %d)\n"
+    "several inputs: %n in -o and --gt is each input's name without .dat; each file runs on one worker\n"
+    "  thread unless --workers is given\n",
+    {&reconstruct_group, &cli_output_group, &cli_stream_format_group, &cli_stream_read_group, &cli_recon_group, NULL},
+    recon_input,
+};
+
 /* several inputs, -j, or %n in -o: cmd_reconstruct_batch.c, which runs this command once per input */
-int reconstruct_is_batch(int argc, char **argv);
-int cmd_reconstruct_batch(int argc, char **argv);
+int cmd_reconstruct_batch(int argc, char **argv, int jobs);
 
 int cmd_reconstruct(int argc, char **argv) {
     cli_stream_options so;
     spkr_recon_desc rd;
+    cli_output_options oo;
+    recon_args a;
+    void *targets[] = {&a, &oo, &so, &so, &rd};
     cli_input in;
     static job j;
     static cli_files files;
-    const char *path = NULL;
-    int i, status = CLI_OK, at = -1, from = -1, to = -1, step = 1, fps = 25, depth = 8, have_recon = 0;
+    const char *path;
+    int status = CLI_OK, at, from, to, step, have_recon = 0;
     int64_t first;
     size_t n;
     spkr_result rr;
-    if (reconstruct_is_batch(argc, argv)) return cmd_reconstruct_batch(argc, argv);
     cli_stream_options_default(&so);
     cli_recon_desc_default(&rd);
+    cli_output_options_default(&oo);
+    memset(&a, 0, sizeof(a));
+    a.at = a.from = a.to = -1;
+    a.step = 1;
+    if (!cli_parse(&cli_cmd_reconstruct, argc, argv, targets, &a, &status)) return status;
+    if (a.inputs > 1 || a.jobs > 0 || (oo.out && strstr(oo.out, "%n")))
+        return a.inputs == 0 || !oo.out ? cli_usage(&cli_cmd_reconstruct) : cmd_reconstruct_batch(argc, argv, a.jobs);
     memset(&j, 0, sizeof(j));
     memset(&in, 0, sizeof(in)); /* closed at done: also before it is opened */
-    for (i = 0; i < argc; i++) {
-        const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        int ok = 1;
-        if (cli_parse_quiet_option(a)) continue;
-        if (cli_parse_stream_option(argc, argv, &i, &so, &status) || cli_parse_recon_option(argc, argv, &i, &rd, &status)) {
-            if (status) return status;
-            continue;
-        }
-        if ((!strcmp(a, "-o") || !strcmp(a, "--gt") || !strcmp(a, "--number") || !strcmp(a, "--depth")) && !val)
-            return cli_usage_error("%s needs a value", a);
-        if (!strcmp(a, "-o")) j.out = val;
-        else if (!strcmp(a, "--number")) {
-            if (strcmp(val, "poll") && strcmp(val, "seq")) return cli_usage_error("--number: '%s' is not poll or seq", val);
-            j.number_seq = !strcmp(val, "seq");
-        } else if (!strcmp(a, "--depth")) {
-            if (strcmp(val, "8") && strcmp(val, "16")) return cli_usage_error("--depth: '%s' is not 8 or 16", val);
-            depth = atoi(val);
-        }
-        else if (!strcmp(a, "--gt")) j.gt_path = val;
-        else if (!strcmp(a, "--at")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &at);
-        else if (!strcmp(a, "--from")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &from);
-        else if (!strcmp(a, "--to")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &to);
-        else if (!strcmp(a, "--step")) ok = cli_parse_int(a, val, 1, CLI_MAX_POLL, &step);
-        else if (!strcmp(a, "--fps")) ok = cli_parse_int(a, val, 1, 1000000, &fps);
-        else if (a[0] == '-' && a[1]) return cli_usage_error("reconstruct: unknown option '%s'", a);
-        else {
-            if (path) return cli_usage_error("reconstruct: one FILE only ('%s' and '%s')", path, a);
-            path = a;
-            continue;
-        }
-        if (!ok) return CLI_USAGE;
-        i++;
-    }
-    if (!path || !j.out || (at < 0 && (from < 0 || to < 0)) || (at >= 0 && (from >= 0 || to >= 0))) return usage();
+    path = a.path;
+    at = a.at;
+    from = a.from;
+    to = a.to;
+    step = a.step;
+    j.out = oo.out;
+    j.number_seq = oo.number_seq;
+    j.gt_path = a.gt;
+    if (!path || !j.out || (at < 0 && (from < 0 || to < 0)) || (at >= 0 && (from >= 0 || to >= 0)))
+        return cli_usage(&cli_cmd_reconstruct);
     j.range = at < 0;
     if (at >= 0) from = to = at;
     if (from > to) return cli_usage_error("reconstruct: --from %d is after --to %d", from, to);
@@ -236,7 +247,7 @@ int cmd_reconstruct(int argc, char **argv) {
     if (j.range && !j.y4m) cli_files_output(&files, "-o", j.out, j.out_index, j.number_seq ? 1 : step, j.total);
     else cli_files_output(&files, "-o", j.out, j.out_index, 0, 1);
     if ((status = cli_files_check(&files)) != CLI_OK) goto done;
-    if ((status = cli_frame_out_init(&j.format, j.out, depth, so.format.width, so.format.height, fps)) != CLI_OK) goto done;
+    if ((status = cli_frame_out_init(&j.format, j.out, oo.depth, so.format.width, so.format.height, oo.fps)) != CLI_OK) goto done;
     n = (size_t)so.format.width * (size_t)so.format.height;
     if (j.gt_path) {
         char err[512];

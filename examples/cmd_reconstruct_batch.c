@@ -17,15 +17,17 @@
 #include <unistd.h>
 
 int cmd_reconstruct(int argc, char **argv);
+extern const cli_command cli_cmd_reconstruct;
 
-enum { BATCH_MAX_JOBS = 64 };
+enum { BATCH_MAX_JOBS = CLI_MAX_JOBS };
 
-/* The words of a reconstruct command line: every flag takes one value but
-   these (cli_parse_stream_option, cli_parse_recon_option, cli_parse_quiet_option), so the
-   inputs are the words that are neither a flag nor a flag's value. Values
-   are not checked here: the one-file command does that, with its messages. */
+/* The words of a reconstruct command line (already parsed, so every option
+   is known and its value valid): an option takes a value or not as its row
+   of the command's table says, and the inputs are the words that are
+   neither an option nor an option's value. */
 static int takes_no_value(const char *a) {
-    return !strcmp(a, "--keep-whole-frames") || !strcmp(a, "--no-shortcuts") || !strcmp(a, "-q") || !strcmp(a, "--quiet");
+    const cli_option *o = cli_find_option(&cli_cmd_reconstruct, a);
+    return o && !cli_option_takes_value(o);
 }
 
 typedef struct batch_args {
@@ -53,12 +55,6 @@ static void scan(int argc, char **argv, batch_args *b) {
         if (b->count < (int)(sizeof(b->inputs) / sizeof(b->inputs[0]))) b->inputs[b->count] = i;
         b->count++;
     }
-}
-
-int reconstruct_is_batch(int argc, char **argv) {
-    batch_args b;
-    scan(argc, argv, &b);
-    return b.count > 1 || b.jobs >= 0 || (b.out >= 0 && strstr(argv[b.out], "%n") != NULL);
 }
 
 /* pattern with every %n replaced by name. */
@@ -119,9 +115,9 @@ static int run_one(int argc, char **argv, const batch_args *b, int k, int add_wo
     return status;
 }
 
-int cmd_reconstruct_batch(int argc, char **argv) {
+int cmd_reconstruct_batch(int argc, char **argv, int jobs) {
     batch_args *b = (batch_args *)malloc(sizeof(*b));
-    int jobs = 0, k, status = CLI_OK, failed = 0, w, started = 0;
+    int k, status = CLI_OK, failed = 0, w, started = 0;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     pid_t pids[BATCH_MAX_JOBS];
     if (!b) return cli_data_error("out of memory");
@@ -130,8 +126,6 @@ int cmd_reconstruct_batch(int argc, char **argv) {
         free(b);
         return cli_usage_error("reconstruct: at most %d inputs in one call", (int)(sizeof(b->inputs) / sizeof(b->inputs[0])));
     }
-    if (b->jobs >= 0 && !cli_parse_int("-j", argv[b->jobs], 1, BATCH_MAX_JOBS, &jobs)) { free(b); return CLI_USAGE; }
-    if (b->count == 0 || b->out < 0) { free(b); return cmd_reconstruct(argc, argv); } /* its usage message */
     if (b->count > 1 && !strstr(argv[b->out], "%n")) {
         free(b);
         return cli_usage_error("-o: several inputs need %%n (the input's name) in the output pattern, like out/%%n_%%05d.png");

@@ -7,6 +7,7 @@
 #include "cli.h"
 #include <errno.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -49,8 +50,78 @@ static int write_ground_truth(const spkr_sim *sim, const char *pattern, const in
     return status;
 }
 
+typedef struct sim_args {
+    const char *image, *out, *gt_prefix;
+    spkr_sim_desc d;
+    spkr_orientation orientation;   /* --flip */
+    int frames;
+    int gt_polls[SIM_MAX_GT], gt_count;
+} sim_args;
+
+static int sim_image(void *user, const char *arg, int index) {
+    sim_args *a = (sim_args *)user;
+    (void)index;
+    if (a->image) return cli_usage_error("simulate: one IMAGE only ('%s' and '%s')", a->image, arg), 0;
+    a->image = arg;
+    return 1;
+}
+
+/* --rot: degrees on the command line, radians in the desc */
+static int sim_parse_rotation(const cli_option *opt, const char *value, void *target) {
+    double deg;
+    if (!cli_parse_double(opt->name, value, opt->lo, opt->hi, &deg)) return 0;
+    ((sim_args *)target)->d.motion.rotation = deg * 3.14159265358979323846 / 180.0;
+    return 1;
+}
+
+static int sim_parse_gt_at(const cli_option *opt, const char *value, void *target) {
+    sim_args *a = (sim_args *)target;
+    a->gt_count = cli_parse_int_list(opt->name, value, a->gt_polls, SIM_MAX_GT, (long)opt->hi);
+    return a->gt_count >= 0;
+}
+
+#define SIM(field) offsetof(sim_args, field)
+static const cli_option sim_options[] = {
+    {"-o", NULL, "OUT.dat", "the spike file written", CLI_OPT_STRING, SIM(out), 0, 0, NULL, NULL},
+    {"--frames", NULL, "N", "polls simulated (100)", CLI_OPT_INT, SIM(frames), 1, CLI_MAX_POLL, NULL, NULL},
+    {"-W", NULL, "W", "sensor width (the image's)", CLI_OPT_INT, SIM(d.width), 1, 16384, NULL, NULL},
+    {"-H", NULL, "H", "sensor height (the image's)", CLI_OPT_INT, SIM(d.height), 1, 16384, NULL, NULL},
+    {"--flip", NULL, NULL, "how the rows are stored (vertical, the default: the PKU layout)", CLI_OPT_CHOICE, SIM(orientation),
+     0, 0, cli_flip_choices, NULL},
+    {"--vx", NULL, "PX", "horizontal motion, pixels per poll (0)", CLI_OPT_DOUBLE, SIM(d.motion.vx), -1e4, 1e4, NULL, NULL},
+    {"--vy", NULL, "PX", "vertical motion, pixels per poll (0)", CLI_OPT_DOUBLE, SIM(d.motion.vy), -1e4, 1e4, NULL, NULL},
+    {"--rot", NULL, "DEG", "rotation, degrees per poll (0)", CLI_OPT_CALL, 0, -360, 360, NULL, sim_parse_rotation},
+    {"--zoom", NULL, "REL", "zoom, relative scale change per poll (0)", CLI_OPT_DOUBLE, SIM(d.motion.zoom), -0.5, 0.5, NULL,
+     NULL},
+    {"--rate", NULL, "R", "spikes per poll of white (0.6)", CLI_OPT_FLOAT, SIM(d.rate), 1e-6, 1, NULL, NULL},
+    {"--photons", NULL, "P", "photons per threshold: Poisson photon noise (0: none)", CLI_OPT_FLOAT, SIM(d.photons), 0, 1e6, NULL,
+     NULL},
+    {"--dark", NULL, "D", "dark current, thresholds per poll (0)", CLI_OPT_FLOAT, SIM(d.dark), 0, 1, NULL, NULL},
+    {"--gain-spread", NULL, "G", "per-pixel gain, relative standard deviation (0)", CLI_OPT_FLOAT, SIM(d.gain_spread), 0, 1, NULL, NULL},
+    {"--threshold-spread", NULL, "S", "per-pixel threshold, relative standard deviation (0)", CLI_OPT_FLOAT, SIM(d.threshold_spread), 0, 0.5,
+     NULL, NULL},
+    {"--hot", NULL, "F", "fraction of pixels that fire at every poll (0)", CLI_OPT_FLOAT, SIM(d.hot_fraction), 0, 1, NULL, NULL},
+    {"--seed", NULL, "S", "random seed, 0..18446744073709551615 (0)", CLI_OPT_U64, SIM(d.seed), 0, 0, NULL, NULL},
+    {"--gt-at", NULL, "LIST", "polls whose ground truth is written, like 10,20,30 (at most " CLI_NUMBER(SIM_MAX_GT)
+     ", none twice, below --frames)", CLI_OPT_CALL, 0, 0, CLI_MAX_POLL, NULL, sim_parse_gt_at},
+    {"--gt-prefix", NULL, "P", "names of the ground truth: P<poll>.png (gt_)", CLI_OPT_STRING, SIM(gt_prefix), 0, 0, NULL,
+     NULL},
+};
+static const cli_group sim_group = {"options", sim_options, CLI_COUNT(sim_options)};
+
+const cli_command cli_cmd_simulate = {
+    "simulate",
+    "IMAGE -o OUT.dat [options]",
+    "spikes of a still image moved under a simulated sensor, with ground-truth frames",
+    NULL,
+    {&sim_group, NULL},
+    sim_image,
+};
+
 int cmd_simulate(int argc, char **argv) {
-    const char *image = NULL, *out = NULL, *gt_prefix = "gt_";
+    static sim_args a;
+    void *targets[] = {&a};
+    const char *image, *out;
     spkr_sim_desc d;
     spkr_image im;
     spkr_sim sim;
@@ -58,54 +129,27 @@ int cmd_simulate(int argc, char **argv) {
     spkr_result r;
     static cli_out o;
     static cli_files files;
-    int frames = 100, i, status = CLI_OK, gt_polls[SIM_MAX_GT], gt_count = 0, w = 0, h = 0, t, have_sim = 0;
-    double v;
+    int frames, i, status = CLI_OK, *gt_polls = a.gt_polls, gt_count, w = 0, h = 0, t, have_sim = 0;
     char err[512], *gt_names = NULL;
     float *pixels = NULL;
     uint8_t *upright = NULL, *stored = NULL;
     size_t stored_bytes = 0;
-    memset(&d, 0, sizeof(d));
+    memset(&a, 0, sizeof(a));
+    a.gt_prefix = "gt_";
+    a.frames = 100;
+    a.orientation = SPKR_ORIENT_FLIP_VERTICAL;
+    if (!cli_parse(&cli_cmd_simulate, argc, argv, targets, &a, &status)) return status;
+    if (!a.image || !a.out) return cli_usage(&cli_cmd_simulate);
+    image = a.image;
+    out = a.out;
+    d = a.d;
+    frames = a.frames;
+    gt_count = a.gt_count;
     memset(&fmt, 0, sizeof(fmt));
-    fmt.orientation = SPKR_ORIENT_FLIP_VERTICAL;
-    for (i = 0; i < argc; i++) {
-        const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        int ok = 1, takes = 1;
-        if (cli_parse_quiet_option(a)) continue;
-        if ((!strcmp(a, "-o") || !strcmp(a, "--gt-prefix")) && !val) return cli_usage_error("%s needs a value", a);
-        if (!strcmp(a, "-o")) out = val;
-        else if (!strcmp(a, "--frames")) ok = cli_parse_int(a, val, 1, CLI_MAX_POLL, &frames);
-        else if (!strcmp(a, "-W")) ok = cli_parse_int(a, val, 1, 16384, &d.width);
-        else if (!strcmp(a, "-H")) ok = cli_parse_int(a, val, 1, 16384, &d.height);
-        else if (!strcmp(a, "--vx")) ok = cli_parse_double(a, val, -1e4, 1e4, &d.motion.vx);
-        else if (!strcmp(a, "--vy")) ok = cli_parse_double(a, val, -1e4, 1e4, &d.motion.vy);
-        else if (!strcmp(a, "--rot")) { ok = cli_parse_double(a, val, -360, 360, &v); d.motion.rotation = v * 3.14159265358979323846 / 180.0; }
-        else if (!strcmp(a, "--zoom")) ok = cli_parse_double(a, val, -0.5, 0.5, &d.motion.zoom);
-        else if (!strcmp(a, "--rate")) { ok = cli_parse_double(a, val, 1e-6, 1, &v); d.rate = (float)v; }
-        else if (!strcmp(a, "--photons")) { ok = cli_parse_double(a, val, 0, 1e6, &v); d.photons = (float)v; }
-        else if (!strcmp(a, "--dark")) { ok = cli_parse_double(a, val, 0, 1, &v); d.dark = (float)v; }
-        else if (!strcmp(a, "--gain-spread")) { ok = cli_parse_double(a, val, 0, 1, &v); d.gain_spread = (float)v; }
-        else if (!strcmp(a, "--threshold-spread")) { ok = cli_parse_double(a, val, 0, 0.5, &v); d.threshold_spread = (float)v; }
-        else if (!strcmp(a, "--hot")) { ok = cli_parse_double(a, val, 0, 1, &v); d.hot_fraction = (float)v; }
-        else if (!strcmp(a, "--seed")) ok = cli_parse_u64(a, val, &d.seed);
-        else if (!strcmp(a, "--gt-at")) { gt_count = cli_parse_int_list(a, val, gt_polls, SIM_MAX_GT, CLI_MAX_POLL); ok = gt_count >= 0; }
-        else if (!strcmp(a, "--gt-prefix")) gt_prefix = val;
-        else if (!strcmp(a, "--flip")) ok = cli_parse_flip(val, &fmt.orientation);
-        else if (a[0] == '-' && a[1]) return cli_usage_error("simulate: unknown option '%s'", a);
-        else {
-            takes = 0;
-            if (image) return cli_usage_error("simulate: one IMAGE only ('%s' and '%s')", image, a);
-            image = a;
-        }
-        if (!ok) return CLI_USAGE; /* the parser said why */
-        i += takes;
-    }
-    if (!image || !out)
-        return cli_usage_error("usage: spikerecon simulate IMAGE -o OUT.dat [--frames N --vx PX --vy PX --rot DEG "
-                               "--zoom REL --rate R --photons P --dark D --seed S --gt-at LIST --gt-prefix P] "
-                               "(--frames 1..2147483647, --gt-at at most %d polls, --seed 0..2^64-1)", SIM_MAX_GT);
+    fmt.orientation = a.orientation;
     for (i = 0; i < gt_count; i++)
         if (gt_polls[i] >= frames) return cli_usage_error("--gt-at: poll %d is not below --frames %d", gt_polls[i], frames);
-    if (!(gt_names = gt_pattern(gt_prefix))) return cli_data_error("simulate: out of memory");
+    if (!(gt_names = gt_pattern(a.gt_prefix))) return cli_data_error("simulate: out of memory");
     /* nothing the user gave is replaced, and no output is written twice */
     cli_files_init(&files);
     cli_files_input(&files, "the input image", image);

@@ -2,12 +2,10 @@
    Run `spikerecon help` for the list; each subcommand lives in cmd_<name>.c,
    what they share in cli.c and cli_image.c. This file also holds the one
    copy of the spikerecon implementation the tool links. */
-#define _POSIX_C_SOURCE 200809L /* dup2 */
 #define SPIKERECON_IMPLEMENTATION
 #include "cli.h"
 #include <stdio.h>
 #include <string.h>
-#include <unistd.h>
 
 int cmd_info(int argc, char **argv);
 int cmd_simulate(int argc, char **argv);
@@ -16,32 +14,39 @@ int cmd_flow(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_camera(int argc, char **argv);
+/* each command's options and usage (cmd_<name>.c) */
+extern const cli_command cli_cmd_info, cli_cmd_simulate, cli_cmd_reconstruct, cli_cmd_flow, cli_cmd_demo, cli_cmd_eval,
+    cli_cmd_camera;
 
-typedef struct command { const char *name; int (*run)(int argc, char **argv); const char *usage; } command;
+typedef struct command { int (*run)(int argc, char **argv); const cli_command *spec; } command;
 
 static const command commands[] = {
-    {"info", cmd_info, "info FILE|- [-W 400 -H 250] [--flip vertical|none|rot180] [--row-tags BITS] [--keep-whole-frames]\n"
-     "              [--max-frames N]\n"
-     "              info --guess-size FILE: the candidate frame sizes, most plausible first"},
-    {"simulate", cmd_simulate, "simulate IMAGE -o OUT.dat [--frames N --vx --vy --rot --zoom --rate --photons --dark --seed --gt-at LIST --gt-prefix P]"},
-    {"reconstruct", cmd_reconstruct, "reconstruct FILE|- [--method mahtf|stf|ltf|tfi|tfp] [--preset P] [--window L] [--rate R] [--workers N]\n"
-     "              --at T -o OUT.png|.pgm|.pfm|.y4m|- [--depth 8|16] [--gt TRUTH.png]\n"
-     "              (or --from A --to B [--step S] -o frame_%05d.png|.pgm|.pfm|OUT.y4m|- [--number poll|seq] [--fps N])\n"
-     "              (`spikerecon reconstruct` alone lists every reconstruction flag)\n"
-     "              reconstruct A.dat B.dat ... [-j N] ... -o out/%n_%05d.png|out/%n.y4m [--gt gt/%n.png]: several inputs"},
-    {"flow", cmd_flow, "flow A.png B.png -o FLOW.flo [--vis FLOW.png]"},
-    {"eval", cmd_eval, "eval DATASET|FILE.dat|LIST... [--methods mahtf:fast,tfp,...] [-j N] [--csv OUT.csv] [--shard K/N]\n"
-     "              eval --merge A.csv B.csv ... [--csv ALL.csv]: PSNR, SSIM and time per file, mean and spread"},
-    {"demo", cmd_demo, "demo [-o demo.png]: simulate a moving built-in scene, reconstruct it, compare"},
+    {cmd_info, &cli_cmd_info},
+    {cmd_simulate, &cli_cmd_simulate},
+    {cmd_reconstruct, &cli_cmd_reconstruct},
+    {cmd_flow, &cli_cmd_flow},
+    {cmd_eval, &cli_cmd_eval},
+    {cmd_demo, &cli_cmd_demo},
 #ifdef SPKR_CLI_CAMERA /* a build with hidapi (see the Makefile) */
-    {"camera", cmd_camera, "camera --list | --vid HEX --pid HEX [--serial S] [--record OUT.dat] [--seconds S] [--preview PREVIEW.png|.pgm|.pfm]"},
+    {cmd_camera, &cli_cmd_camera},
 #endif
 };
 
+/* The overview: each command's forms (the synopsis lines of its table) and what it does. */
 static void usage(FILE *f) {
     size_t i;
     fprintf(f, "spikerecon %s - spike camera reconstruction\nusage:\n", spkr_version());
-    for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++) fprintf(f, "  spikerecon %s\n", commands[i].usage);
+    for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++) {
+        const cli_command *c = commands[i].spec;
+        const char *line = c->synopsis;
+        while (*line) {
+            size_t len = strcspn(line, "\n");
+            fprintf(f, "  spikerecon %s %.*s\n", c->name, (int)len, line);
+            line += len;
+            if (*line) line++;
+        }
+        fprintf(f, "      %s\n", c->about);
+    }
     fprintf(f, "FILE - reads the spike stream from stdin; -o - writes a y4m video to stdout; the extension of -o\n"
                "  gives the format: .png (8 bit, --depth 16: 16 bit), .pgm (P5), .pfm (float spikes per poll), .y4m\n");
     fprintf(f, "limits, checked before any work:\n"
@@ -56,27 +61,8 @@ static void usage(FILE *f) {
                "outputs: written to a temporary beside the file and renamed when the command succeeded; a FIFO or\n"
                "  a device (/dev/null, /dev/stdout) is written in place, never replaced\n");
     fprintf(f, "every command: -q, --quiet  no progress, no notes (errors are still printed);\n"
-               "  CMD --help (or -h) alone: its usage on stdout\n");
+               "  CMD --help (or -h): its usage with every option on stdout; CMD --version: the version\n");
     fprintf(f, "exit status: 0 success, 1 bad usage, 2 bad input data or a failed write\n");
-}
-
-/* `spikerecon CMD --help` (or -h): the usage CMD prints when it is run
-   without arguments, on stdout, status 0. demo runs without arguments, so
-   it has its line of the table. */
-static int command_help(const command *c) {
-    static char *no_args[] = {NULL};
-    int status;
-    if (!strcmp(c->name, "demo")) {
-        printf("usage: spikerecon %s\n", c->usage);
-        return cli_finish(CLI_OK);
-    }
-    fflush(stdout);
-    fflush(stderr);
-    if (dup2(STDOUT_FILENO, STDERR_FILENO) < 0) return cli_data_error("--help: cannot write the usage to stdout");
-    cli_help_mode = 1;
-    status = c->run(0, no_args);
-    cli_help_mode = 0;
-    return cli_finish(status == CLI_USAGE ? CLI_OK : status);
 }
 
 int main(int argc, char **argv) {
@@ -85,9 +71,8 @@ int main(int argc, char **argv) {
     if (!strcmp(argv[1], "help") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) { usage(stdout); return cli_finish(CLI_OK); }
     if (!strcmp(argv[1], "--version")) { printf("spikerecon %s\n", spkr_version()); return cli_finish(CLI_OK); }
     for (i = 0; i < sizeof(commands) / sizeof(commands[0]); i++)
-        if (!strcmp(argv[1], commands[i].name)) {
+        if (!strcmp(argv[1], commands[i].spec->name)) {
             int status;
-            if (argc == 3 && (!strcmp(argv[2], "--help") || !strcmp(argv[2], "-h"))) return command_help(&commands[i]);
             cli_catch_signals(); /* a command stopped by a signal removes what it wrote, then dies of it */
             status = cli_finish(commands[i].run(argc - 2, argv + 2)); /* its outputs, kept or removed */
             cli_reraise();

@@ -100,10 +100,11 @@ row U39 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 1
 row U40 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u%s.png"
 row U41 1 "a range needs a pattern with one %d" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u%d%d.png"
 row U42 1 "--gt compares one frame: use it with --at" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u%d.png" --gt "$T/img.pgm"
-row U43 1 "usage: spikerecon demo" -- "$TOOL" demo --bogus
-row U50 1 "--preset: 'turbo' is not a valid choice" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --preset turbo
-row U51 1 "--interp: 'nearest' is not a valid choice" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --interp nearest
-row U52 1 "--prelim: 'raw' is not a valid choice" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --prelim raw
+row U43 1 "demo: unknown option '--bogus'" -- "$TOOL" demo --bogus
+row U97 1 "demo: unexpected argument 'extra'" -- "$TOOL" demo extra
+row U50 1 "--preset: 'turbo' is not one of fast, balanced, quality" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --preset turbo
+row U51 1 "--interp: 'nearest' is not bilinear or bicubic" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --interp nearest
+row U52 1 "--prelim: 'raw' is not tfi or spikes" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --prelim raw
 row U53 1 "--ridge: '0' is not a number in [1e-06, 1e+06]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ridge 0
 row U54 1 "--ltf-radius: '9' is not a whole number in [1, 8]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --ltf-radius 9
 row U55 1 "--local-window: '2' is not a whole number in [3, 255]" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --local-window 2
@@ -160,8 +161,8 @@ absent D17-24 "$T/d.dat" "$T/gt5.png"
 F1="$T/img.pgm"; F2="$T/img2.pgm"
 row U44 1 "usage: spikerecon flow A.png B.png -o FLOW.flo" -- "$TOOL" flow
 row U45 1 "usage: spikerecon flow A.png B.png -o FLOW.flo" -- "$TOOL" flow "$F1" "$F2"
-row U46 1 "flow: -o needs a file name" -- "$TOOL" flow "$F1" "$F2" -o
-row U47 1 "flow: --vis needs a file name" -- "$TOOL" flow "$F1" "$F2" -o "$T/v.flo" --vis
+row U46 1 "-o needs a value" -- "$TOOL" flow "$F1" "$F2" -o
+row U47 1 "--vis needs a value" -- "$TOOL" flow "$F1" "$F2" -o "$T/v.flo" --vis
 row U48 1 "flow: unknown option '--bogus'" -- "$TOOL" flow "$F1" "$F2" -o "$T/v.flo" --bogus
 row U49 1 "flow: more than two input images" -- "$TOOL" flow "$F1" "$F2" "$F1" -o "$T/v.flo"
 row D25 2 "nope.png: cannot read image" -- "$TOOL" flow "$F1" "$T/nope.png" -o "$T/v.flo"

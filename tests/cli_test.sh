@@ -183,7 +183,7 @@ expect 1 "unknown option" -- "$TOOL" info "$T/s.dat" --bogus
 expect 1 "is not a whole number" -- "$TOOL" info "$T/s.dat" -W abc
 expect 1 "is not one of" -- "$TOOL" info "$T/s.dat" --flip sideways
 expect 1 "is not one of" -- "$TOOL" reconstruct "$T/s.dat" --method magic --at 1 -o "$T/x.png"
-expect 1 "not a valid choice" -- "$TOOL" reconstruct "$T/s.dat" --preset turbo --at 1 -o "$T/x.png"
+expect 1 "is not one of fast, balanced, quality" -- "$TOOL" reconstruct "$T/s.dat" --preset turbo --at 1 -o "$T/x.png"
 expect 1 "is not a whole number" -- "$TOOL" reconstruct "$T/s.dat" --ltf-radius 99 --at 1 -o "$T/x.png"
 expect 1 "'65' is not a whole number in [0, 64]" -- "$TOOL" reconstruct "$T/s.dat" --workers 65 --at 1 -o "$T/x.png"
 expect 1 "pattern" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 1 --to 5 -o "$T/x.png"
