@@ -327,7 +327,7 @@ int cli_parse(const cli_command *c, int argc, char **argv, void *const *targets,
         const cli_option *o;
         if (a[0] != '-' || !a[1]) { /* an argument, not an option ("-" is stdin or stdout) */
             if (!c->positional) return cli_usage_error("%s: unexpected argument '%s'", c->name, a), 0;
-            if (!c->positional(user, a, i)) return 0;
+            if (!c->positional(user, a)) return 0;
             continue;
         }
         if (!(o = cli_command_find(c, a, &g)))
@@ -340,6 +340,12 @@ int cli_parse(const cli_command *c, int argc, char **argv, void *const *targets,
         if (cli_option_takes_value(o)) i++;
     }
     *status = CLI_OK;
+    return 1;
+}
+
+int cli_only_one(const char *command, const char *what, const char **slot, const char *arg) {
+    if (*slot) return cli_usage_error("%s: one %s only ('%s' and '%s')", command, what, *slot, arg), 0;
+    *slot = arg;
     return 1;
 }
 

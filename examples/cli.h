@@ -136,7 +136,7 @@ typedef struct cli_command {
     const cli_group *groups[CLI_MAX_GROUPS]; /* NULL after the last; cli_common_group is added */
     /* An argument that is not an option (a word not starting with '-', or
        "-" alone): 1, or 0 after a usage error. NULL: none is accepted. */
-    int (*positional)(void *user, const char *arg, int index);
+    int (*positional)(void *user, const char *arg);
 } cli_command;
 
 extern const cli_group cli_common_group;       /* -q/--quiet, -h/--help, --version */
@@ -153,6 +153,9 @@ int cli_option_takes_value(const cli_option *o);
 /* One option of a group given by name, as if it were on the command line
    (for values that come from elsewhere, e.g. eval's --methods list). */
 int cli_option_set(const cli_group *g, const char *name, const char *value, void *target);
+/* For a positional callback of a command that takes one argument: *slot
+   gets arg, or a usage error "COMMAND: one WHAT only" when it is taken. */
+int cli_only_one(const char *command, const char *what, const char **slot, const char *arg);
 /* The usage: the synopsis lines, what it does, every option of every group
    with its placeholder, bounds and help, then the notes. */
 void cli_usage_print(FILE *f, const cli_command *c);

@@ -277,7 +277,7 @@ static const cli_group camera_group = {"options", camera_options, CLI_COUNT(came
 const cli_command cli_cmd_camera = {
     "camera",
     "--list\n--vid HEX --pid HEX [--serial S] | --path P | --replay RAW [--record OUT.dat] [--preview PREVIEW.png] [options]",
-    "record a spike camera's frames to a .dat file while a live preview image is refreshed",
+    "record a spike camera's frames to a .dat file while a live preview image is refreshed (a build with hidapi)",
     "at least one of --record and --preview; a camera's raw rows have 16 tag bits (--row-tags 16 by default),\n"
     "  and the preview reconstructs with --method tfp by default\n",
     {&camera_group, &cli_stream_format_group, &cli_recon_group, NULL},

@@ -255,9 +255,8 @@ typedef struct eval_args {
     int jobs, shard_k, shard_n, merge, no_times;
 } eval_args;
 
-static int eval_input(void *user, const char *arg, int index) {
+static int eval_input(void *user, const char *arg) {
     eval_args *a = (eval_args *)user;
-    (void)index;
     a->inputs[a->ninputs++] = (char *)arg;
     return 1;
 }

@@ -12,9 +12,8 @@ typedef struct flow_args {
     int inputs;
 } flow_args;
 
-static int flow_image(void *user, const char *arg, int index) {
+static int flow_image(void *user, const char *arg) {
     flow_args *a = (flow_args *)user;
-    (void)index;
     if (a->inputs >= 2) return cli_usage_error("flow: more than two input images ('%s')", arg), 0;
     a->in[a->inputs++] = arg;
     return 1;

@@ -47,12 +47,8 @@ typedef struct info_args {
     int guess;                  /* --guess-size */
 } info_args;
 
-static int info_file(void *user, const char *arg, int index) {
-    info_args *a = (info_args *)user;
-    (void)index;
-    if (a->path) return cli_usage_error("info: one FILE only ('%s' and '%s')", a->path, arg), 0;
-    a->path = arg;
-    return 1;
+static int info_file(void *user, const char *arg) {
+    return cli_only_one("info", "FILE", &((info_args *)user)->path, arg);
 }
 
 static const cli_option info_options[] = {

@@ -118,9 +118,8 @@ typedef struct recon_args {
     const char *gt;
 } recon_args;
 
-static int recon_input(void *user, const char *arg, int index) {
+static int recon_input(void *user, const char *arg) {
     recon_args *a = (recon_args *)user;
-    (void)index;
     if (!a->path) a->path = arg;
     a->inputs++;
     return 1;

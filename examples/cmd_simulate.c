@@ -58,12 +58,8 @@ typedef struct sim_args {
     int gt_polls[SIM_MAX_GT], gt_count;
 } sim_args;
 
-static int sim_image(void *user, const char *arg, int index) {
-    sim_args *a = (sim_args *)user;
-    (void)index;
-    if (a->image) return cli_usage_error("simulate: one IMAGE only ('%s' and '%s')", a->image, arg), 0;
-    a->image = arg;
-    return 1;
+static int sim_image(void *user, const char *arg) {
+    return cli_only_one("simulate", "IMAGE", &((sim_args *)user)->image, arg);
 }
 
 /* --rot: degrees on the command line, radians in the desc */

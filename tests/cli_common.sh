@@ -3,6 +3,8 @@
 #   expect STATUS MESSAGE-SUBSTRING -- command...   (a fixed string; "" = any output)
 #   check DESCRIPTION test-expression...
 #   same FILE FILE                                  (byte-identical)
+#   usage_options FILE   the options a usage (`spikerecon CMD --help`) names, one a line, sorted:
+#                        the words starting with - at the start of its option lines ("  -q, --quiet ...")
 pass=0; fail=0
 expect() {
     want=$1; msg=$2; shift 3
@@ -12,3 +14,6 @@ expect() {
 }
 check() { d=$1; shift; if "$@"; then pass=$((pass+1)); else fail=$((fail+1)); echo "FAIL: $d"; fi; }
 same() { cmp -s "$1" "$2"; }
+usage_options() {
+    awk '/^  -/ { for (i = 1; i <= NF; i++) { t = $i; sub(/,$/, "", t); if (t ~ /^-/) print t; else break } }' "$1" | sort -u
+}

@@ -11,13 +11,12 @@
 TOOL=${1:-build/spikerecon}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-. "$(dirname "$0")/cli_common.sh" # pass, fail; expect, check, same
+. "$(dirname "$0")/cli_common.sh" # pass, fail; expect, check, same, usage_options
+README=$(dirname "$0")/../README.md
 HEADER=$(dirname "$0")/../spikerecon.h
 version=$(sed -n 's/^#define SPKR_VERSION_STRING "\(.*\)"$/\1/p' "$HEADER")
 MADE_UP=--zz-no-such-option
 
-# the options a usage names: the words starting with - at the start of its option lines ("  -q, --quiet ...")
-options_of() { awk '/^  -/ { for (i = 1; i <= NF; i++) { t = $i; sub(/,$/, "", t); if (t ~ /^-/) print t; else break } }' "$1" | sort -u; }
 
 check "--version: spikerecon $version" test "$("$TOOL" --version)" = "spikerecon $version"
 commands=$("$TOOL" help | sed -n 's/^  spikerecon \([a-z]*\).*/\1/p' | sort -u)
@@ -27,7 +26,7 @@ for c in $commands; do
     check "$c --help: status 0 ($st), stderr empty" test "$st" -eq 0 -a ! -s "$T/err"
     "$TOOL" "$c" -h >"$T/h" 2>&1
     check "$c -h prints what --help does" same "$T/$c.help" "$T/h"
-    options_of "$T/$c.help" >"$T/$c.options"
+    usage_options "$T/$c.help" >"$T/$c.options"
     check "$c --help names options" test -s "$T/$c.options"
     for o in --help -h --version -q --quiet; do
         check "$c --help names the common option $o" grep -qxF -- "$o" "$T/$c.options"
@@ -61,5 +60,10 @@ for c in $commands; do
     check "$c: a usage error (status $st) prints the usage of --help" test "$st" -eq 1
     check "$c: the usage error's text is --help's" same "$T/want" "$T/err"
 done
+# README shows the overview's forms of every command as `spikerecon help` prints them
+"$TOOL" help | grep '^  spikerecon \|^      ' >"$T/forms"
+while IFS= read -r line; do
+    check "README.md shows the line of spikerecon help:$line" grep -qxF -- "  $line" "$README"
+done <"$T/forms"
 echo "cli options: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

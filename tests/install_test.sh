@@ -8,6 +8,7 @@
 # `make uninstall` removes every file install put. Compilers not installed
 # are skipped (each language needs one); pkg-config is required.
 cd "$(dirname "$0")/.." || exit 1
+. tests/cli_common.sh # usage_options (its counters are reset below)
 MAKE=${MAKE:-make}
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
@@ -94,20 +95,33 @@ MAN=$ROOT$PREFIX/share/man/man1/spikerecon.1
 if have groff; then
     groff -man -ww -z "$MAN" 2>"$T/err" && [ ! -s "$T/err" ] && ok || { bad "groff warnings:"; cat "$T/err"; }
 else echo "install_test: groff not installed, man page formatting not checked"; fi
-for c in $(sed -n 's/^    {"\([a-z]*\)", cmd_.*/\1/p' examples/spikerecon.c); do
+# every command the installed tool lists, and every option its usage (CMD --help, printed from the
+# table the command parses with) names
+TOOL_INSTALLED=$ROOT$PREFIX/bin/spikerecon
+commands=$("$TOOL_INSTALLED" help | sed -n 's/^  spikerecon \([a-z]*\).*/\1/p' | sort -u)
+[ -n "$commands" ] && ok || bad "spikerecon help lists no command"
+: >"$T/tool_options"
+for c in $commands; do
     grep -q "^\.B $c\b\|^\.B spikerecon $c\b" "$MAN" && ok || bad "man page: no section for command '$c'"
+    "$TOOL_INSTALLED" "$c" --help >"$T/help" 2>&1 && ok || bad "$c --help failed"
+    usage_options "$T/help" >>"$T/tool_options"
 done
+sort -u -o "$T/tool_options" "$T/tool_options"
 # the options of the man page, unescaped (\-\-gt\-at is --gt-at), one a line
 grep -o '\\-[-a-zA-Z0-9\\]*' "$MAN" | sed 's/\\-/-/g' | sed 's/\\$//' | sort -u >"$T/man_options"
-grep -oh '"-[-a-zA-Z][-a-zA-Z0-9]*"' examples/spikerecon.c examples/cmd_*.c examples/cli.c | tr -d '"' | sort -u >"$T/tool_options"
 for o in $(cat "$T/tool_options"); do
     grep -qxF -- "$o" "$T/man_options" && ok || bad "man page: option $o is not described"
 done
-# and the other way: no option the tool does not have (but those of pkg-config, ffmpeg and the linker)
-for o in $(cat "$T/man_options"); do
-    case " - --cflags --libs -i -lm -pthread " in *" $o "*) continue ;; esac
-    grep -qxF -- "$o" "$T/tool_options" && ok || bad "man page: option $o is not an option of the tool"
-done
+# and the other way: no option the tool does not have (but those of pkg-config, ffmpeg and the linker);
+# a build without hidapi has no camera command, whose options the page describes too
+case " $(echo $commands) " in
+*" camera "*)
+    for o in $(cat "$T/man_options"); do
+        case " - --cflags --libs -i -lm -pthread " in *" $o "*) continue ;; esac
+        grep -qxF -- "$o" "$T/tool_options" && ok || bad "man page: option $o is not an option of the tool"
+    done ;;
+*) echo "install_test: the tool has no camera command (no hidapi): man page options not checked against the tool's" ;;
+esac
 
 if $MAKE -s --no-print-directory uninstall PREFIX=$PREFIX DESTDIR="$ROOT" >"$T/log" 2>&1; then ok
 else bad "make uninstall:"; cat "$T/log"; fi
