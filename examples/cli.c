@@ -1,8 +1,9 @@
 /* cli.c - shared helpers of the programs in examples/ (see cli.h): messages,
-   signals, option values, output names and the input/output aliasing check,
-   the checked output files, image files (reading with a bound; the codecs
-   are in cli_image.c), the streaming reader of spike files, and the
-   reconstruction flags. POSIX. */
+   signals, option values, the option tables' parser and usage printer,
+   output names and the input/output aliasing check, the checked output
+   files, image files (reading with a bound; the codecs are in cli_image.c),
+   the frame outputs and their options, the streaming reader of spike files
+   and its options, and the reconstruction options. POSIX. */
 #define _XOPEN_SOURCE 700 /* POSIX 2008 with realpath: fseeko, lstat, fsync, sigaction, clock_gettime */
 #define _FILE_OFFSET_BITS 64    /* 64-bit off_t: files beyond 2 GB */
 #include "cli.h"
