@@ -1044,8 +1044,8 @@ static const cli_choice cli_number_choices[] = {{"poll", 0}, {"seq", 1}, {NULL, 
 static const cli_option cli_output_options_rows[] = {
     {"-o", NULL, "OUT", "the image, pattern or video written (formats below)", CLI_OPT_STRING,
      offsetof(cli_output_options, out), 0, 0, NULL, NULL},
-    {"--depth", NULL, NULL, "bits of a gray level of .png and .pgm (8)", CLI_OPT_CHOICE, offsetof(cli_output_options, depth), 0,
-     0, cli_depth_choices, NULL},
+    {"--depth", NULL, NULL, "bits of a gray level of .png and .pgm (8)",
+     CLI_OPT_CHOICE, offsetof(cli_output_options, depth), 0, 0, cli_depth_choices, NULL},
     {"--number", NULL, NULL, "%d of an image name takes the poll (default), or 0, 1, 2, ... in order (seq)", CLI_OPT_CHOICE,
      offsetof(cli_output_options, number_seq), 0, 0, cli_number_choices, NULL},
     {"--fps", NULL, "N", "frame rate written in a .y4m header (25)", CLI_OPT_INT, offsetof(cli_output_options, fps), 1,
@@ -1185,7 +1185,8 @@ static const cli_option cli_stream_read_options[] = {
     {"--max-frames", NULL, "N", "frames of a stream read at most, default 16777216; a longer stream is an error",
      CLI_OPT_INT64, offsetof(cli_stream_options, max_frames), 1, CLI_MAX_POLL, NULL, NULL},
 };
-const cli_group cli_stream_read_group = {"reading a spike file", cli_stream_read_options, CLI_COUNT(cli_stream_read_options)};
+const cli_group cli_stream_read_group = {"reading a spike file", cli_stream_read_options,
+                                         CLI_COUNT(cli_stream_read_options)};
 
 /* --- the streaming reader ------------------------------------------------------ */
 
@@ -1384,7 +1385,8 @@ static const cli_choice cli_method_choices[] = {{"mahtf", SPKR_METHOD_MAHTF}, {"
                                                 {"tfp", SPKR_METHOD_TFP},     {NULL, 0}};
 static const cli_choice cli_preset_choices[] = {
     {"fast", SPKR_PRESET_FAST}, {"balanced", SPKR_PRESET_BALANCED}, {"quality", SPKR_PRESET_QUALITY}, {NULL, 0}};
-static const cli_choice cli_interp_choices[] = {{"bilinear", SPKR_INTERP_BILINEAR}, {"bicubic", SPKR_INTERP_BICUBIC}, {NULL, 0}};
+static const cli_choice cli_interp_choices[] = {
+    {"bilinear", SPKR_INTERP_BILINEAR}, {"bicubic", SPKR_INTERP_BICUBIC}, {NULL, 0}};
 static const cli_choice cli_prelim_choices[] = {{"tfi", SPKR_PRELIM_TFI}, {"spikes", SPKR_PRELIM_SPIKES}, {NULL, 0}};
 
 #define CLI_RECON(field) offsetof(spkr_recon_desc, field)
@@ -1392,8 +1394,8 @@ static const cli_choice cli_prelim_choices[] = {{"tfi", SPKR_PRELIM_TFI}, {"spik
 static const cli_option cli_recon_options[] = {
     {"--method", NULL, NULL, "the reconstruction method (default mahtf)", CLI_OPT_CHOICE, CLI_RECON(method), 0, 0,
      cli_method_choices, NULL},
-    {"--preset", NULL, NULL, "speed-quality preset of stf/ltf/mahtf (default balanced)", CLI_OPT_CHOICE, CLI_RECON(preset), 0,
-     0, cli_preset_choices, NULL},
+    {"--preset", NULL, NULL, "speed-quality preset of stf/ltf/mahtf (default balanced)",
+     CLI_OPT_CHOICE, CLI_RECON(preset), 0, 0, cli_preset_choices, NULL},
     {"--window", NULL, "L", "TFP window, or the temporal window of stf/ltf/mahtf, in polls (41 / 40)", CLI_OPT_CALL, 0, 1,
      65535, NULL, cli_parse_window},
     {"--tfi-m", NULL, "M", "TFI spikes on each side (1), also of the filters' preliminary TFI", CLI_OPT_INT,
@@ -1401,24 +1403,27 @@ static const cli_option cli_recon_options[] = {
     {"--search", NULL, "S", "TFI search radius in polls (40)", CLI_OPT_INT, CLI_RECON(tfi.search), 1, 32767, NULL, NULL},
     {"--stf-radius", NULL, "R", "STF radius r_s in polls (6)", CLI_OPT_INT, CLI_RECON(mahtf.stf_radius), 1,
      SPKR_MAHTF_MAX_STF_RADIUS, NULL, NULL},
-    {"--stf-sigma", NULL, "S", "STF Gaussian sigma in polls (stf-radius / 2)", CLI_OPT_FLOAT, CLI_RECON(mahtf.stf_sigma), 0.05, 100, NULL,
-     NULL},
-    {"--ltf-interval", NULL, "T", "polls between LTF taps (8); the filters reach T x R + stf-radius polls each side, at most "
-     CLI_NUMBER(SPKR_MAHTF_MAX_REACH), CLI_OPT_INT, CLI_RECON(mahtf.ltf_interval), 1, SPKR_MAHTF_MAX_LTF_INTERVAL, NULL, NULL},
+    {"--stf-sigma", NULL, "S", "STF Gaussian sigma in polls (stf-radius / 2)",
+     CLI_OPT_FLOAT, CLI_RECON(mahtf.stf_sigma), 0.05, 100, NULL, NULL},
+    {"--ltf-interval", NULL, "T",
+     "polls between LTF taps (8); the filters reach T x R + stf-radius polls each side, at most " CLI_NUMBER(SPKR_MAHTF_MAX_REACH),
+     CLI_OPT_INT, CLI_RECON(mahtf.ltf_interval), 1, SPKR_MAHTF_MAX_LTF_INTERVAL, NULL, NULL},
     {"--ltf-radius", NULL, "R", "LTF taps each side (from --window)", CLI_OPT_INT, CLI_RECON(mahtf.ltf_radius), 1,
      SPKR_MAHTF_MAX_LTF_RADIUS, NULL, NULL},
-    {"--local-window", NULL, "N", "side of the square fitting window in pixels (25)", CLI_OPT_INT, CLI_RECON(mahtf.local_window), 3,
-     SPKR_MAHTF_MAX_LOCAL_WINDOW, NULL, NULL},
-    {"--block", NULL, "B", "pixels between weight fits (8)", CLI_OPT_INT, CLI_RECON(mahtf.block), 1, SPKR_MAHTF_MAX_BLOCK, NULL, NULL},
-    {"--ridge", NULL, "X", "ridge of the weight fit, relative to the noise variance (10)", CLI_OPT_FLOAT, CLI_RECON(mahtf.ridge), 1e-6, 1e6, NULL, NULL},
-    {"--occlusion", NULL, "X", "noise deviations that drop a tap (3); 0 or negative: no occlusion check", CLI_OPT_CALL, 0, -1, 1e6, NULL,
-     cli_parse_occlusion},
-    {"--interp", NULL, NULL, "interpolation of the aligned frames (bilinear; bicubic with --preset quality)", CLI_OPT_CHOICE, CLI_RECON(mahtf.interp), 0, 0,
-     cli_interp_choices, NULL},
+    {"--local-window", NULL, "N", "side of the square fitting window in pixels (25)",
+     CLI_OPT_INT, CLI_RECON(mahtf.local_window), 3, SPKR_MAHTF_MAX_LOCAL_WINDOW, NULL, NULL},
+    {"--block", NULL, "B", "pixels between weight fits (8)",
+     CLI_OPT_INT, CLI_RECON(mahtf.block), 1, SPKR_MAHTF_MAX_BLOCK, NULL, NULL},
+    {"--ridge", NULL, "X", "ridge of the weight fit, relative to the noise variance (10)",
+     CLI_OPT_FLOAT, CLI_RECON(mahtf.ridge), 1e-6, 1e6, NULL, NULL},
+    {"--occlusion", NULL, "X", "noise deviations that drop a tap (3); 0 or negative: no occlusion check",
+     CLI_OPT_CALL, 0, -1, 1e6, NULL, cli_parse_occlusion},
+    {"--interp", NULL, NULL, "interpolation of the aligned frames (bilinear; bicubic with --preset quality)",
+     CLI_OPT_CHOICE, CLI_RECON(mahtf.interp), 0, 0, cli_interp_choices, NULL},
     {"--prelim", NULL, NULL, "the filters' preliminary frames (tfi)", CLI_OPT_CHOICE, CLI_RECON(mahtf.prelim), 0, 0,
      cli_prelim_choices, NULL},
-    {"--no-shortcuts", NULL, NULL, "no static-scene / small-motion shortcuts", CLI_OPT_FLAG, CLI_RECON(mahtf.force_full), 0, 0,
-     NULL, NULL},
+    {"--no-shortcuts", NULL, NULL, "no static-scene / small-motion shortcuts",
+     CLI_OPT_FLAG, CLI_RECON(mahtf.force_full), 0, 0, NULL, NULL},
     {"--rate", NULL, "R", "spikes per poll of white (default: estimated from the first frame's window)", CLI_OPT_FLOAT,
      CLI_RECON(white_rate), 1e-6, 1.0, NULL, NULL},
     {"--workers", NULL, "N", "threads: 0 = one per core (default), 1 = none", CLI_OPT_INT, CLI_RECON(workers), 0, 64, NULL,

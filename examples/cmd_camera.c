@@ -254,8 +254,8 @@ static const cli_option camera_options[] = {
     {"--serial", NULL, "S", "the camera's serial number, among several", CLI_OPT_STRING, CAM(cd.serial), 0, 0, NULL, NULL},
     {"--path", NULL, "P", "the camera's HID device path (instead of --vid/--pid)", CLI_OPT_STRING, CAM(cd.path), 0, 0, NULL,
      NULL},
-    {"--replay", NULL, "RAW", "a raw capture replayed as the camera (instead of a device)", CLI_OPT_STRING, CAM(replay), 0, 0,
-     NULL, NULL},
+    {"--replay", NULL, "RAW", "a raw capture replayed as the camera (instead of a device)",
+     CLI_OPT_STRING, CAM(replay), 0, 0, NULL, NULL},
     {"--record", NULL, "OUT.dat", "the frames recorded to a spike file", CLI_OPT_STRING, CAM(record), 0, 0, NULL, NULL},
     {"--seconds", NULL, "S", "record for S seconds (default: until Ctrl-C or the end of a replay)", CLI_OPT_DOUBLE,
      CAM(seconds), 0.001, 1e7, NULL, NULL},
@@ -270,13 +270,15 @@ static const cli_option camera_options[] = {
      CAM(hold), 0, 0, NULL, NULL},
     {"--report-skip", NULL, "N", "bytes skipped at the start of each HID report (0)", CLI_OPT_INT, CAM(skip), 0, 1023, NULL,
      NULL},
-    {"--strict", NULL, NULL, "also drop the first frame found after dropped bytes (it may hold garbage)", CLI_OPT_FLAG, CAM(cd.framer.strict), 0, 0, NULL, NULL},
+    {"--strict", NULL, NULL, "also drop the first frame found after dropped bytes (it may hold garbage)",
+     CLI_OPT_FLAG, CAM(cd.framer.strict), 0, 0, NULL, NULL},
 };
 static const cli_group camera_group = {"options", camera_options, CLI_COUNT(camera_options)};
 
 const cli_command cli_cmd_camera = {
     "camera",
-    "--list\n--vid HEX --pid HEX [--serial S] | --path P | --replay RAW [--record OUT.dat] [--preview PREVIEW.png] [options]",
+    "--list\n"
+    "--vid HEX --pid HEX [--serial S] | --path P | --replay RAW [--record OUT.dat] [--preview PREVIEW.png] [options]",
     "record a spike camera's frames to a .dat file while a live preview image is refreshed (a build with hidapi)",
     "at least one of --record and --preview; a camera's raw rows have 16 tag bits (--row-tags 16 by default),\n"
     "  and the preview reconstructs with --method tfp by default\n",

@@ -283,7 +283,8 @@ static int parse_shard(const cli_option *opt, const char *text, void *target) {
 static const cli_option eval_options[] = {
     {"--methods", NULL, "M[:PRESET],...", "the configurations compared, like mahtf:fast,tfp (default: --method, --preset)",
      CLI_OPT_STRING, EVAL(methods), 0, 0, NULL, NULL},
-    {"-j", NULL, "N", "files in parallel on N processes (default: one per core)", CLI_OPT_INT, EVAL(jobs), 1, EVAL_MAX_JOBS, NULL, NULL},
+    {"-j", NULL, "N", "files in parallel on N processes (default: one per core)",
+     CLI_OPT_INT, EVAL(jobs), 1, EVAL_MAX_JOBS, NULL, NULL},
     {"--csv", NULL, "OUT.csv", "every result as a CSV too", CLI_OPT_STRING, EVAL(csv), 0, 0, NULL, NULL},
     {"--shard", NULL, "K/N", "this run's share: files K, K + N, ... of the sorted list (0 <= K < N)", CLI_OPT_CALL, 0, 0, 0,
      NULL, parse_shard},

@@ -20,10 +20,10 @@ static int flow_image(void *user, const char *arg) {
 }
 
 static const cli_option flow_options[] = {
-    {"-o", NULL, "FLOW.flo", "the flow written, a Middlebury .flo file", CLI_OPT_STRING, offsetof(flow_args, out), 0, 0, NULL,
-     NULL},
-    {"--vis", NULL, "FLOW.png", "a colour-wheel picture of the flow too", CLI_OPT_STRING, offsetof(flow_args, vis), 0, 0, NULL,
-     NULL},
+    {"-o", NULL, "FLOW.flo", "the flow written, a Middlebury .flo file",
+     CLI_OPT_STRING, offsetof(flow_args, out), 0, 0, NULL, NULL},
+    {"--vis", NULL, "FLOW.png", "a colour-wheel picture of the flow too",
+     CLI_OPT_STRING, offsetof(flow_args, vis), 0, 0, NULL, NULL},
 };
 static const cli_group flow_group = {"options", flow_options, CLI_COUNT(flow_options)};
 

@@ -132,7 +132,8 @@ static const cli_option reconstruct_options[] = {
     {"--from", NULL, "A", "the first poll of a range", CLI_OPT_INT, RECON_ARG(from), 0, CLI_MAX_POLL, NULL, NULL},
     {"--to", NULL, "B", "the last poll of a range (below --max-frames)", CLI_OPT_INT, RECON_ARG(to), 0, CLI_MAX_POLL, NULL,
      NULL},
-    {"--step", NULL, "S", "polls between the frames of a range (1)", CLI_OPT_INT, RECON_ARG(step), 1, CLI_MAX_POLL, NULL, NULL},
+    {"--step", NULL, "S", "polls between the frames of a range (1)",
+     CLI_OPT_INT, RECON_ARG(step), 1, CLI_MAX_POLL, NULL, NULL},
     {"--gt", NULL, "TRUTH.png", "the ground truth of --at: PSNR and SSIM printed", CLI_OPT_STRING, RECON_ARG(gt), 0, 0, NULL,
      NULL},
     {"-j", NULL, "N", "several inputs: on N processes (default one per core)", CLI_OPT_INT, RECON_ARG(jobs), 1, CLI_MAX_JOBS,
@@ -246,7 +247,8 @@ int cmd_reconstruct(int argc, char **argv) {
     if (j.range && !j.y4m) cli_files_output(&files, "-o", j.out, j.out_index, j.number_seq ? 1 : step, j.total);
     else cli_files_output(&files, "-o", j.out, j.out_index, 0, 1);
     if ((status = cli_files_check(&files)) != CLI_OK) goto done;
-    if ((status = cli_frame_out_init(&j.format, j.out, oo.depth, so.format.width, so.format.height, oo.fps)) != CLI_OK) goto done;
+    if ((status = cli_frame_out_init(&j.format, j.out, oo.depth, so.format.width, so.format.height, oo.fps)) != CLI_OK)
+        goto done;
     n = (size_t)so.format.width * (size_t)so.format.height;
     if (j.gt_path) {
         char err[512];
