@@ -289,7 +289,6 @@ const cli_command cli_cmd_camera = {
 int cmd_camera(int argc, char **argv) {
     static camera_args a;
     cli_stream_options so;
-    spkr_camera_desc cd;
     spkr_camera cam;
     spkr_capture_stats st;
     spkr_recon_desc rd;
@@ -299,10 +298,8 @@ int cmd_camera(int argc, char **argv) {
     static cli_files files;
     camera_replay replay;
     pthread_t thread;
-    const char *replay_path, *preview_path;
-    int status = CLI_OK, list, vid, pid, skip, preview_ms, queue, hold;
-    int have_replay = 0, have_hid = 0, have_cam = 0, have_queue = 0, have_thread = 0, max_frames;
-    double seconds, t0, last_progress;
+    int status = CLI_OK, have_replay = 0, have_hid = 0, have_cam = 0, have_queue = 0, have_thread = 0;
+    double t0, last_progress;
     spkr_result r = SPKR_OK;
     char text[256];
 
@@ -317,55 +314,43 @@ int cmd_camera(int argc, char **argv) {
     a.preview_ms = 500;
     a.queue = 256;
     if (!cli_parse(&cli_cmd_camera, argc, argv, targets, NULL, &status)) return status;
-    cd = a.cd;
-    replay_path = a.replay;
-    preview_path = a.preview;
     rc.out_path = a.record;
-    list = a.list;
-    vid = a.vid;
-    pid = a.pid;
-    skip = a.skip;
-    preview_ms = a.preview_ms;
-    queue = a.queue;
-    hold = a.hold;
-    max_frames = a.max_frames;
-    seconds = a.seconds;
-    if (list) return list_devices();
-    if ((replay_path != NULL) + (cd.path != NULL) + (vid >= 0 || pid >= 0) != 1 || (vid >= 0) != (pid >= 0) ||
-        (!rc.out_path && !preview_path))
+    if (a.list) return list_devices();
+    if ((a.replay != NULL) + (a.cd.path != NULL) + (a.vid >= 0 || a.pid >= 0) != 1 || (a.vid >= 0) != (a.pid >= 0) ||
+        (!rc.out_path && !a.preview))
         return cli_usage(&cli_cmd_camera);
     /* nothing read is replaced, and the two outputs are two files */
     cli_files_init(&files);
-    if (replay_path) cli_files_input(&files, "the capture being replayed", replay_path);
+    if (a.replay) cli_files_input(&files, "the capture being replayed", a.replay);
     if (rc.out_path) cli_files_output(&files, "--record", rc.out_path, -1, 0, 1);
-    if (preview_path) cli_files_output(&files, "--preview", preview_path, -1, 0, 1);
+    if (a.preview) cli_files_output(&files, "--preview", a.preview, -1, 0, 1);
     if ((status = cli_files_check(&files)) != CLI_OK) return status;
-    if (preview_path) { /* the image format by the extension, as reconstruct's -o (the frame size is the stream's) */
-        if (cli_frame_is_video(preview_path))
-            return cli_usage_error("--preview: '%s': an image replaced in place: .png, .pgm or .pfm", preview_path);
-        if ((status = cli_frame_out_init(&pv.format, preview_path, 8, so.format.width, so.format.height, 0)) != CLI_OK)
+    if (a.preview) { /* the image format by the extension, as reconstruct's -o (the frame size is the stream's) */
+        if (cli_frame_is_video(a.preview))
+            return cli_usage_error("--preview: '%s': an image replaced in place: .png, .pgm or .pfm", a.preview);
+        if ((status = cli_frame_out_init(&pv.format, a.preview, 8, so.format.width, so.format.height, 0)) != CLI_OK)
             return status;
     }
-    cd.framer.format = so.format;
-    cd.vendor_id = (unsigned short)(vid < 0 ? 0 : vid);
-    cd.product_id = (unsigned short)(pid < 0 ? 0 : pid);
-    cd.report_skip_bytes = skip;
-    rc.max_frames = max_frames;
+    a.cd.framer.format = so.format;
+    a.cd.vendor_id = (unsigned short)(a.vid < 0 ? 0 : a.vid);
+    a.cd.product_id = (unsigned short)(a.pid < 0 ? 0 : a.pid);
+    a.cd.report_skip_bytes = a.skip;
+    rc.max_frames = a.max_frames;
 
     /* the source first: a missing device leaves nothing behind */
-    if (replay_path) {
-        if (camera_replay_open(&replay, replay_path) != 0) {
-            status = cli_data_error("%s: cannot read: %s", replay_path, strerror(errno));
+    if (a.replay) {
+        if (camera_replay_open(&replay, a.replay) != 0) {
+            status = cli_data_error("%s: cannot read: %s", a.replay, strerror(errno));
             goto done;
         }
         have_replay = 1;
-        cd.read_fn = camera_replay_read;
-        cd.read_user = &replay;
+        a.cd.read_fn = camera_replay_read;
+        a.cd.read_user = &replay;
     } else {
         if (hid_init() != 0) { status = cli_data_error("camera: hid_init failed"); goto done; }
         have_hid = 1;
     }
-    if ((r = spkr_camera_open(&cam, &cd)) != SPKR_OK) {
+    if ((r = spkr_camera_open(&cam, &a.cd)) != SPKR_OK) {
         if (r == SPKR_ERROR_DEVICE)
             status = cli_data_error("camera: no camera: %s (plugged in? readable by this user? `spikerecon camera --list` "
                                     "shows the devices)", spkr_camera_error(&cam));
@@ -377,18 +362,18 @@ int cmd_camera(int argc, char **argv) {
         status = cli_data_error("camera: out of memory");
         goto done;
     }
-    if (preview_path) {
-        pv.path = preview_path;
-        pv.interval_ms = preview_ms;
-        pv.hold = hold;
+    if (a.preview) {
+        pv.path = a.preview;
+        pv.interval_ms = a.preview_ms;
+        pv.hold = a.hold;
         pv.width = rc.out_format.width;
         pv.height = rc.out_format.height;
         pv.last_poll = -1;
         pv.desc = rd;
         pv.desc.width = pv.width;
         pv.desc.height = pv.height;
-        if (queue_init(&pv.queue, queue, cam.framer.dec.frame_bytes) != 0) {
-            status = cli_data_error("camera: out of memory (--queue %d)", queue);
+        if (queue_init(&pv.queue, a.queue, cam.framer.dec.frame_bytes) != 0) {
+            status = cli_data_error("camera: out of memory (--queue %d)", a.queue);
             goto done;
         }
         have_queue = 1;
@@ -416,8 +401,8 @@ int cmd_camera(int argc, char **argv) {
 
     /* record until --seconds, --frames, a signal, the end of a replay, or a failure */
     t0 = last_progress = cli_seconds();
-    while (!cli_interrupted() && !rc.failed && (seconds <= 0.0 || cli_seconds() - t0 < seconds) &&
-           (max_frames == 0 || rc.frames < max_frames) && !(have_replay && replay.ended)) {
+    while (!cli_interrupted() && !rc.failed && (a.seconds <= 0.0 || cli_seconds() - t0 < a.seconds) &&
+           (a.max_frames == 0 || rc.frames < a.max_frames) && !(have_replay && replay.ended)) {
         int got = 0;
         if ((r = spkr_camera_read(&cam, record_frame, &rc, 64, 100, &got)) != SPKR_OK) break;
         if (got > 0 && rc.out_path && !rc.failed && cli_out_flush(&rc.out) != CLI_OK) rc.failed = 1; /* on disk as it comes */
@@ -447,7 +432,7 @@ int cmd_camera(int argc, char **argv) {
             printf("camera: preview: %lld images (last: poll %lld) to %s; %lld of %lld frames dropped from the preview "
                    "(its queue holds %d), %lld restarts\n",
                    (long long)pv.images, (long long)pv.last_poll, pv.path, (long long)pv.queue.dropped,
-                   (long long)pv.queue.offered, queue, (long long)pv.restarts);
+                   (long long)pv.queue.offered, a.queue, (long long)pv.restarts);
             if (pv.error != SPKR_OK) status = cli_data_error("camera: preview: %s", spkr_result_string(pv.error));
             else if (pv.write_failed) status = CLI_DATA; /* cli_out said why */
         }

@@ -329,9 +329,7 @@ int cmd_eval(int argc, char **argv) {
     cli_eval_list list;
     eval_plan plan;
     cli_eval_row *rows = NULL;
-    char **inputs;
-    const char *csv, *methods;
-    int i, status = CLI_OK, ninputs, nconfigs = 0, jobs_flag, shard_k, shard_n, merge, with_times, nrows = 0;
+    int i, status = CLI_OK, nconfigs = 0, nrows = 0;
     long cores;
     cli_stream_options_default(&so);
     cli_recon_desc_default(&base);
@@ -342,20 +340,11 @@ int cmd_eval(int argc, char **argv) {
     memset(&plan, 0, sizeof(plan));
     if (!(args.inputs = (char **)malloc((size_t)(argc > 0 ? argc : 1) * sizeof(*args.inputs))))
         return cli_data_error("out of memory");
-    inputs = args.inputs;
     if (!cli_parse(&cli_cmd_eval, argc, argv, targets, &args, &status)) goto out;
-    ninputs = args.ninputs;
-    csv = args.csv;
-    methods = args.methods;
-    jobs_flag = args.jobs;
-    shard_k = args.shard_k;
-    shard_n = args.shard_n;
-    merge = args.merge;
-    with_times = !args.no_times;
-    if (ninputs == 0) { status = cli_usage(&cli_cmd_eval); goto out; }
-    if (merge) { status = eval_merge(inputs, ninputs, csv, with_times); goto out; }
+    if (args.ninputs == 0) { status = cli_usage(&cli_cmd_eval); goto out; }
+    if (args.merge) { status = eval_merge(args.inputs, args.ninputs, args.csv, !args.no_times); goto out; }
 
-    if (methods) status = parse_configs(methods, &base, configs, &nconfigs);
+    if (args.methods) status = parse_configs(args.methods, &base, configs, &nconfigs);
     else {
         configs[0].desc = base;
         snprintf(configs[0].label, sizeof(configs[0].label), "%s", spkr_method_name(base.method));
@@ -365,22 +354,22 @@ int cmd_eval(int argc, char **argv) {
         nconfigs = 1;
     }
     if (status != CLI_OK) goto out;
-    for (i = 0; i < ninputs && status == CLI_OK; i++) status = cli_eval_list_add(&list, inputs[i]);
+    for (i = 0; i < args.ninputs && status == CLI_OK; i++) status = cli_eval_list_add(&list, args.inputs[i]);
     if (status == CLI_OK) status = cli_eval_list_finish(&list);
     if (status != CLI_OK) goto out;
-    if (shard_n > 1) { /* this run's share: files K, K + N, ... of the sorted list */
+    if (args.shard_n > 1) { /* this run's share: files K, K + N, ... of the sorted list */
         int kept = 0;
         for (i = 0; i < list.count; i++) {
-            if (i % shard_n == shard_k) { list.items[kept++] = list.items[i]; continue; }
+            if (i % args.shard_n == args.shard_k) { list.items[kept++] = list.items[i]; continue; }
             free(list.items[i].spike); free(list.items[i].truth); free(list.items[i].name);
         }
         list.count = kept;
-        if (kept == 0) { status = cli_usage_error("eval: shard %d/%d has no files", shard_k, shard_n); goto out; }
+        if (kept == 0) { status = cli_usage_error("eval: shard %d/%d has no files", args.shard_k, args.shard_n); goto out; }
     }
-    if (csv)
+    if (args.csv)
         for (i = 0; i < list.count; i++)
-            if (cli_same_file(csv, list.items[i].spike) || cli_same_file(csv, list.items[i].truth)) {
-                status = cli_usage_error("--csv: %s is an input; not replaced", csv);
+            if (cli_same_file(args.csv, list.items[i].spike) || cli_same_file(args.csv, list.items[i].truth)) {
+                status = cli_usage_error("--csv: %s is an input; not replaced", args.csv);
                 goto out;
             }
 
@@ -393,9 +382,9 @@ int cmd_eval(int argc, char **argv) {
     rows = (cli_eval_row *)calloc((size_t)plan.jobs, sizeof(cli_eval_row));
     if (!plan.results || !rows) { status = cli_data_error("out of memory"); goto out; }
     cores = sysconf(_SC_NPROCESSORS_ONLN);
-    if (jobs_flag == 0) jobs_flag = cores > 0 ? (int)(cores < EVAL_MAX_JOBS ? cores : EVAL_MAX_JOBS) : 1;
-    if (jobs_flag > plan.jobs) jobs_flag = plan.jobs;
-    status = eval_run_jobs(&plan, jobs_flag);
+    if (args.jobs == 0) args.jobs = cores > 0 ? (int)(cores < EVAL_MAX_JOBS ? cores : EVAL_MAX_JOBS) : 1;
+    if (args.jobs > plan.jobs) args.jobs = plan.jobs;
+    status = eval_run_jobs(&plan, args.jobs);
     cli_progress_end();
     if (status == CLI_OK) {
         int failed = 0;
@@ -414,8 +403,8 @@ int cmd_eval(int argc, char **argv) {
             rows[nrows].white_rate = r->white_rate;
             nrows++;
         }
-        if (nrows > 0) status = cli_eval_print_table(rows, nrows, with_times);
-        if (status == CLI_OK && csv && nrows > 0) status = cli_eval_write_csv(csv, rows, nrows);
+        if (nrows > 0) status = cli_eval_print_table(rows, nrows, !args.no_times);
+        if (status == CLI_OK && args.csv && nrows > 0) status = cli_eval_write_csv(args.csv, rows, nrows);
         if (status == CLI_OK && failed) { /* a note under the messages of the failed runs, not another error */
             cli_note("eval: %d of %d runs (a file under a method) failed (messages above); the table leaves them out",
                      failed, plan.jobs);
@@ -426,6 +415,6 @@ out:
     free(rows); /* its strings belong to the list and the configurations */
     free(plan.results);
     cli_eval_list_free(&list);
-    free(inputs);
+    free(args.inputs);
     return status;
 }
