@@ -363,7 +363,8 @@ static void cli_option_usage(FILE *f, const cli_option *o) {
         if (!o->value) cli_choice_list(o->choices, "|", "|", names, sizeof(names));
         width += fprintf(f, " %s", o->value ? o->value : names);
     }
-    fprintf(f, "%*s%s", width < 26 ? 27 - width : 1, "", o->help); /* the help from column 27, or after a space */
+    if (width >= 26) width = fprintf(f, "\n") - 1; /* a long name and value: the help on a line of its own */
+    fprintf(f, "%*s%s", 27 - width, "", o->help); /* the help from column 27 */
     if (o->lo != 0.0 || o->hi != 0.0) {
         char lo[32], hi[32];
         cli_bound_text(lo, sizeof(lo), o->lo);
@@ -1168,7 +1169,7 @@ const cli_choice cli_flip_choices[] = {
     {"vertical", SPKR_ORIENT_FLIP_VERTICAL}, {"none", SPKR_ORIENT_NONE}, {"rot180", SPKR_ORIENT_ROTATE_180}, {NULL, 0}};
 
 static const cli_option cli_stream_format_options[] = {
-    {"-W", NULL, "W", "frame width, default 400; W*H a multiple of 8 of at most 67108864", CLI_OPT_CALL,
+    {"-W", NULL, "W", "frame width, default 400; W*H at most 67108864 (a frame is padded to whole bytes)", CLI_OPT_CALL,
      offsetof(cli_stream_options, format.width), 1, 16384, NULL, cli_parse_size},
     {"-H", NULL, "H", "frame height, default 250", CLI_OPT_CALL, offsetof(cli_stream_options, format.height), 1, 16384, NULL,
      cli_parse_size},
