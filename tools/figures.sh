@@ -3,9 +3,11 @@
 # tool (make figures): every method side by side on poll 151 of a REDS-based
 # file with its ground truth (white 0.6; PSNR / SSIM in the labels), and on
 # poll 100 of the real capture (248x250, the white rate `spikerecon info`
-# estimates for the whole file, the same for every method). Writes
-# OUTDIR/methods_reds.png, OUTDIR/methods_real.png and OUTDIR/figures.txt
-# (the commands and the figures in the labels).
+# estimates for the whole file, the same for every method); and the optical
+# flow between two MAHTF frames of the REDS-based file (polls 131 and 171) as
+# `spikerecon flow --vis` draws it (hue: direction, saturation: speed).
+# Writes OUTDIR/methods_reds.png, OUTDIR/methods_real.png, OUTDIR/flow_reds.png
+# and OUTDIR/figures.txt (the commands and the figures in the labels).
 set -u
 TOOL=$1; MONTAGE=$2; DATA=$3; OUT=$4
 REDS=$DATA/reds/200_part1_key_id151
@@ -58,9 +60,19 @@ white=$("$TOOL" info "$REAL" -W 248 | sed -n 's/^auto white *\([0-9.]*\) .*/\1/p
 log "# $(basename "$REAL"), -W 248, poll 100, white $white (spikerecon info's estimate for the file)"
 sheet "$T/methods_real.png" -- "$REAL" -W 248 --rate "$white" --at 100
 
+log "# $(basename "$REDS").dat: the flow from poll 131 to poll 171 (MAHTF frames, white 0.6)"
+for p in 131 171; do
+    cmd="$TOOL reconstruct $REDS.dat --rate 0.6 --at $p -q -o $T/flow_$p.png"
+    $cmd || { echo "figures: failed: $cmd"; exit 2; }
+    log "$(printf '%s' "$cmd" | sed "s|$T/|OUT/|")"
+done
+cmd="$TOOL flow $T/flow_131.png $T/flow_171.png -q -o $T/flow.flo --vis $T/flow_reds.png"
+$cmd || { echo "figures: failed: $cmd"; exit 2; }
+log "$(printf '%s' "$cmd" | sed "s|$T/|OUT/|g")"
+
 # all made: into place (a failure above leaves the previous pictures)
-for f in methods_reds.png methods_real.png figures.txt; do
+for f in methods_reds.png methods_real.png flow_reds.png figures.txt; do
     cp "$T/$f" "$OUT/$f.tmp" && mv "$OUT/$f.tmp" "$OUT/$f" || { echo "figures: cannot write $OUT/$f"; rm -f "$OUT/$f.tmp"; exit 2; }
 done
 cat "$OUT/figures.txt"
-echo "figures: wrote $OUT/methods_reds.png, $OUT/methods_real.png, $OUT/figures.txt"
+echo "figures: wrote $OUT/methods_reds.png, $OUT/methods_real.png, $OUT/flow_reds.png, $OUT/figures.txt"
