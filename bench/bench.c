@@ -8,7 +8,10 @@
    the Pareto front marked. Decoding throughput is `make bench-decode`. A
    progress line goes to stderr.
 
-   usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] */
+   --methods NAME,... runs only the rows named (e.g. tfi,mahtf-fast) for a
+   quick measurement.
+
+   usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] [--methods NAME,...] */
 #define _POSIX_C_SOURCE 199309L
 #define SPIKERECON_IMPLEMENTATION
 #include "../spikerecon.h"
@@ -43,6 +46,24 @@ static int add_method(bench_method *m, int n, const char *name, spkr_method meth
     if (method == SPKR_METHOD_TFI) m[n].desc.tfi.cycles = param;
     if (method == SPKR_METHOD_TFP) m[n].desc.tfp.window = param;
     return n + 1;
+}
+
+/* Keeps the methods named in the comma-separated list, in table order;
+   returns how many are left. */
+static int keep_methods(bench_method *m, int n, const char *list) {
+    int i, kept = 0;
+    for (i = 0; i < n; i++) {
+        size_t len = strlen(m[i].name);
+        const char *p = list;
+        int named = 0;
+        while (*p && !named) {
+            size_t field = strcspn(p, ",");
+            named = field == len && !strncmp(p, m[i].name, len);
+            p += field + (p[field] == ',');
+        }
+        if (named) m[kept++] = m[i];
+    }
+    return kept;
 }
 
 /* --- scenes ------------------------------------------------------------- */
@@ -440,7 +461,7 @@ static void describe_machine(char *out, size_t size) {
 
 /* --- main ---------------------------------------------------------------- */
 int main(int argc, char **argv) {
-    const char *data = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg", *png_path = NULL;
+    const char *data = NULL, *only = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg", *png_path = NULL;
     int smoke = 0, repeats = 2, a, nm = 0, ns = 0, i, j, done = 0, seq = 30, w;
     float ridge = 0.0f; /* --ridge: the LTF ridge of every MAHTF row (0 = the library default) */
     static bench_method methods[MAX_METHODS];
@@ -467,7 +488,8 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[a], "--png") && a + 1 < argc) png_path = argv[++a];
         else if (!strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--ridge") && a + 1 < argc) ridge = (float)atof(argv[++a]);
-        else { fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X]\n"); return 1; }
+        else if (!strcmp(argv[a], "--methods") && a + 1 < argc) only = argv[++a];
+        else { fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] [--methods NAME,...]\n"); return 1; }
     }
     if (repeats < 1 || repeats > 16) repeats = 2;
     describe_machine(machine, sizeof(machine));
@@ -486,6 +508,10 @@ int main(int argc, char **argv) {
     nm = add_method(methods, nm, "mahtf-balanced", SPKR_METHOD_MAHTF, SPKR_PRESET_BALANCED, 0);
     nm = add_method(methods, nm, "mahtf-quality", SPKR_METHOD_MAHTF, SPKR_PRESET_QUALITY, 0);
     for (i = 0; i < nm; i++) methods[i].desc.mahtf.ridge = ridge;
+    if (only && (nm = keep_methods(methods, nm, only)) == 0) {
+        fprintf(stderr, "bench: --methods %s names no method\n", only);
+        return 1;
+    }
     if (smoke) seq = 4;
     /* scenes: a sequence of seq polls each; ground truth of every 6th (sim) or of poll 151 (REDS) */
     for (i = 0; i < (int)(sizeof(suite) / sizeof(suite[0])) && ns < MAX_SCENES; i++) {
