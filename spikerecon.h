@@ -2789,12 +2789,18 @@ static inline uint64_t spkr__frame_word(const uint8_t *frame, size_t w, size_t n
     for (b = 0; b < nby; b++) v |= (uint64_t)p[b] << (8u * b);
     return v & (((uint64_t)1 << (n - k0)) - 1u);
 }
-/* Index of the single set bit of x (a power of two): de Bruijn multiplication. */
-static int spkr__bit_index(uint64_t x) {
+/* Index of the single set bit of x (a power of two): the compiler's
+   count of trailing zeros (one instruction) where there is one, else de
+   Bruijn multiplication. */
+static inline int spkr__bit_index(uint64_t x) {
+#if defined(__GNUC__) || defined(__clang__)
+    return __builtin_ctzll(x);
+#else
     static const unsigned char idx[64] = {
         0, 1, 48, 2, 57, 49, 28, 3, 61, 58, 50, 42, 38, 29, 17, 4, 62, 55, 59, 36, 53, 51, 43, 22, 45, 39, 33, 30, 24, 18, 12, 5,
         63, 47, 56, 27, 60, 41, 37, 16, 54, 35, 52, 21, 44, 32, 23, 11, 46, 26, 40, 15, 34, 20, 31, 10, 25, 14, 19, 9, 13, 8, 7, 6};
     return idx[(x * 0x03F79D71B4CB0A89ull) >> 58];
+#endif
 }
 static int32_t spkr__tfi_at(const spkr__tfi *s, int64_t poll) { return (int32_t)(poll - s->base); }
 
@@ -2962,23 +2968,32 @@ static void spkr__tfi_polls(const spkr__frames *f, int64_t t, int search, int64_
 #if defined(__SSE2__) && !defined(SPKR_NO_SIMD)
 #include <emmintrin.h>
 #define SPKR__SSE2_TFI 1
+/* Pixels k..k+3 of m = 1, lane by lane: *both = a spike before (at or
+   after lo) and one after, *either = one of them at least, *d = after -
+   before (the interval when both). */
+static inline void spkr__tfi_sides4_r1(const spkr__tfi *s, int32_t lo, size_t k, __m128i *both, __m128i *either, __m128i *d) {
+    const __m128i zero = _mm_setzero_si128();
+    __m128i before = _mm_loadu_si128((const __m128i *)(s->before + k)), after = _mm_loadu_si128((const __m128i *)(s->after + k));
+    uint32_t na4;
+    __m128i na, b, a;
+    memcpy(&na4, s->n_after + k, 4);
+    na = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)na4), zero), zero);
+    b = _mm_cmpgt_epi32(before, _mm_set1_epi32(lo - 1));                /* before >= lo */
+    a = _mm_xor_si128(_mm_cmpeq_epi32(na, zero), _mm_set1_epi32(-1)); /* n_after != 0 */
+    *both = _mm_and_si128(a, b);
+    *either = _mm_or_si128(a, b);
+    *d = _mm_sub_epi32(after, before);
+}
 /* The codes of m = 1 for pixels k0.. four at a time (the scalar loop's
    integer arithmetic, lane by lane); returns the first pixel left. */
 static size_t spkr__tfi_codes_r1_sse2(const spkr__tfi *s, int32_t lo, size_t k0, size_t k1, void *codes, int code_bytes) {
-    const __m128i vlo = _mm_set1_epi32(lo - 1), one = _mm_set1_epi32(1), zero = _mm_setzero_si128();
+    const __m128i one = _mm_set1_epi32(1);
     size_t k = k0;
     for (; k + 4 <= k1; k += 4) {
-        __m128i before = _mm_loadu_si128((const __m128i *)(s->before + k)), after = _mm_loadu_si128((const __m128i *)(s->after + k));
-        uint32_t na4;
-        __m128i na, b, a, both, code;
-        memcpy(&na4, s->n_after + k, 4);
-        na = _mm_unpacklo_epi16(_mm_unpacklo_epi8(_mm_cvtsi32_si128((int)na4), zero), zero);
-        b = _mm_cmpgt_epi32(before, vlo);                             /* before >= lo */
-        a = _mm_xor_si128(_mm_cmpeq_epi32(na, zero), _mm_set1_epi32(-1)); /* n_after != 0 */
-        both = _mm_and_si128(a, b);
+        __m128i both, either, d, code;
+        spkr__tfi_sides4_r1(s, lo, k, &both, &either, &d);
         /* both: 1 + d; one side: 1; none: 0 */
-        code = _mm_or_si128(_mm_and_si128(both, _mm_add_epi32(one, _mm_sub_epi32(after, before))),
-                            _mm_andnot_si128(both, _mm_and_si128(_mm_or_si128(a, b), one)));
+        code = _mm_or_si128(_mm_and_si128(both, _mm_add_epi32(one, d)), _mm_andnot_si128(both, _mm_and_si128(either, one)));
         if (code_bytes == 4) _mm_storeu_si128((__m128i *)((uint32_t *)codes + (k - k0)), code);
         else {
             int32_t c4[4];
@@ -2990,7 +3005,35 @@ static size_t spkr__tfi_codes_r1_sse2(const spkr__tfi *s, int32_t lo, size_t k0,
     }
     return k;
 }
+
+/* The rates of m = 1 for pixels k0.. four at a time, straight from the
+   state (no codes): what spkr__tfi_code_rate gives their codes when the
+   window is not cut by the stream's ends (both: 1 / d, as the float
+   division of code 1 + d; one side: a single spike, 1 / (2 search); none:
+   0). Returns the first pixel left. */
+static size_t spkr__tfi_rates_r1_sse2(const spkr__tfi *s, int32_t lo, size_t k0, size_t k1, float *rate) {
+    const __m128i one = _mm_set1_epi32(1);
+    const __m128 single = _mm_set1_ps(1.0f / (float)(2 * s->search)), fone = _mm_set1_ps(1.0f);
+    size_t k = k0;
+    for (; k + 4 <= k1; k += 4) {
+        __m128i both, either, d;
+        __m128 bothf, inv;
+        spkr__tfi_sides4_r1(s, lo, k, &both, &either, &d);
+        d = _mm_or_si128(_mm_and_si128(both, d), _mm_andnot_si128(both, one)); /* 1 where unused: no division by 0 */
+        bothf = _mm_castsi128_ps(both);
+        inv = _mm_div_ps(fone, _mm_cvtepi32_ps(d));
+        _mm_storeu_ps(rate + (k - k0), _mm_or_ps(_mm_and_ps(bothf, inv),
+                                                 _mm_andnot_ps(bothf, _mm_and_ps(_mm_castsi128_ps(either), single))));
+    }
+    return k;
+}
 #endif
+
+/* Whether the window of poll t is cut by the stream's ends (the codes are
+   then censored where a side is short). */
+static int spkr__tfi_window_cut(const spkr__tfi *s, const spkr__frames *f, int64_t t) {
+    return t - s->search < f->begin || t + s->search > f->end;
+}
 
 /* Stores code c of pixel k into codes of code_bytes (1, 2 or 4) bytes each. */
 static void spkr__put_code(void *codes, int code_bytes, size_t k, uint32_t c) {
@@ -3046,7 +3089,7 @@ static void spkr__tfi_codes(const spkr__tfi *s, const spkr__frames *f, int64_t t
 /* The counts the codes of poll t need at the stream ends (all pixels). */
 static void spkr__tfi_prepare_ends(spkr__tfi *s, const spkr__frames *f, int64_t t) {
     int64_t lo, hi;
-    if (!(t - s->search < f->begin || t + s->search > f->end)) return;
+    if (!spkr__tfi_window_cut(s, f, t)) return;
     spkr__tfi_polls(f, t, s->search, &lo, &hi);
     spkr__window_count_move(&s->window, f, lo, hi);
 }
@@ -3102,7 +3145,12 @@ static void spkr__tfi_task_run(void *ctx, int item, int worker) {
         spkr__tfi_codes(s, c->f, c->to, 64u * w0, k1, (uint8_t *)c->codes + 64u * w0 * (size_t)c->code_bytes, c->code_bytes);
         return;
     }
-    for (k = 64u * w0; k < k1; k += SPKR__TFI_CHUNK) {
+    k = 64u * w0;
+#ifdef SPKR__SSE2_TFI
+    if (s->R == 1 && !spkr__tfi_window_cut(s, c->f, c->to)) /* the rates without codes; the last pixels below */
+        k = spkr__tfi_rates_r1_sse2(s, spkr__tfi_at(s, c->to - s->search), k, k1, c->rate + k);
+#endif
+    for (; k < k1; k += SPKR__TFI_CHUNK) {
         uint32_t chunk[SPKR__TFI_CHUNK];
         size_t end = k + SPKR__TFI_CHUNK < k1 ? k + SPKR__TFI_CHUNK : k1;
         int64_t polls = c->table ? 0 : spkr__tfi_window_polls(s, c->f, c->to);
@@ -3523,7 +3571,7 @@ static void spkr__flow_build(struct spkr__flow_ws *W, int s, const float *img, c
 }
 
 /* Bilinear sample position: clamps (x, y) into the image, returns 1 when it was inside. */
-static int spkr__flow_bil_pos(float px, float py, int w, int h, int *i00, int *dx, int *dy, float *ax, float *ay) {
+static inline int spkr__flow_bil_pos(float px, float py, int w, int h, int *i00, int *dx, int *dy, float *ax, float *ay) {
     int inside = px >= 0 && px <= (float)(w - 1) && py >= 0 && py <= (float)(h - 1); /* NaN: outside */
     int x0, y0;
     if (!(px >= 0)) px = 0;
@@ -3542,7 +3590,7 @@ static int spkr__flow_bil_pos(float px, float py, int w, int h, int *i00, int *d
     return inside;
 }
 
-static float spkr__flow_bil(const float *im, int i00, int dx, int dy, float ax, float ay) {
+static inline float spkr__flow_bil(const float *im, int i00, int dx, int dy, float ax, float ay) {
     float a = im[i00] + ax * (im[i00 + dx] - im[i00]);
     float b = im[i00 + dy] + ax * (im[i00 + dy + dx] - im[i00 + dy]);
     return a + ay * (b - a);
@@ -4249,7 +4297,7 @@ typedef struct spkr__gather_poll {
     spkr__prelim_frame pf;            /* its preliminary frame */
     int ntaps, tap[SPKR__MAHTF_MAX_TAPS];
     float w[SPKR__MAHTF_MAX_TAPS];
-    const float *ua, *ub, *va, *vb;   /* knots at the segment's ends */
+    const float *ua, *ub, *va, *vb;   /* knots at the segment's ends (NULL: knot 0, no displacement) */
     float frac;                       /* position in the segment, 0..1 */
 } spkr__gather_poll;
 
@@ -4277,12 +4325,13 @@ typedef struct spkr__mahtf {
     /* coarse frames (TFP of coarse_window polls at the knots k + i T) */
     spkr__window_count coarse[SPKR__MAHTF_MAX_TAPS];
     /* per key */
-    float *ku[SPKR__MAHTF_MAX_TAPS], *kv[SPKR__MAHTF_MAX_TAPS]; /* knots: displacement key -> k + i T (knot 0: zeros) */
+    float *ku[SPKR__MAHTF_MAX_TAPS], *kv[SPKR__MAHTF_MAX_TAPS]; /* knots: displacement key -> k + i T (knot 0: NULL) */
     float *kc[SPKR__MAHTF_MAX_TAPS];   /* flow confidence of each knot in [0, 1], then the tap's LTF mask */
     float *acc[SPKR__MAHTF_MAX_TAPS];  /* aligned STF frames A_i (sums, then means) */
     float *wsum[SPKR__MAHTF_MAX_TAPS]; /* their STF weight sums */
-    float *zeros;                /* n zeros: knot 0 */
+    float *zero_row;             /* width zeros: the displacement of knot 0 along a row of the gather */
     float *key_gray;             /* n: the key's coarse frame in gray levels (a wsum plane: free until the gather) */
+    int key_ready;               /* key_gray and the key's pyramid are built for this key (see spkr__mahtf_key_reference) */
     float *refine_key;           /* n: the key's STF frame in gray levels (touched only when refining) */
     float *slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES]; /* per flow slot scratch */
     spkr_flow_workspace ws[SPKR__MAHTF_FLOW_SLOTS];
@@ -4334,7 +4383,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     spkr__layout l;
     spkr__tfi_layout tl;
     size_t n = (size_t)width * (size_t)height, at_codes, at_tables, at_polls, at_alpha, at_centres, at_ring,
-           at_col, at_zeros, at_key, at_fit, at_cx, at_plan, at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES],
+           at_col, at_zero_row, at_key, at_fit, at_cx, at_plan, at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES],
            at_static[4];
     size_t at_coarse[SPKR__MAHTF_MAX_TAPS], at_ku[SPKR__MAHTF_MAX_TAPS], at_kv[SPKR__MAHTF_MAX_TAPS],
            at_kc[SPKR__MAHTF_MAX_TAPS], at_acc[SPKR__MAHTF_MAX_TAPS], at_wsum[SPKR__MAHTF_MAX_TAPS];
@@ -4387,7 +4436,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
         at_acc[i] = spkr__layout_add(&l, n, sizeof(float));
         at_wsum[i] = spkr__layout_add(&l, n, sizeof(float));
     }
-    at_zeros = spkr__layout_add(&l, n, sizeof(float));
+    at_zero_row = spkr__layout_add(&l, (size_t)width, sizeof(float));
     at_key = spkr__layout_add(&l, n, sizeof(float));
     for (i = 0; i < m->flow_slots; i++)
         for (j = 0; j < SPKR__MAHTF_SLOT_PLANES; j++) at_slot[i][j] = spkr__layout_add(&l, n, sizeof(float));
@@ -4406,13 +4455,13 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     m->slot_poll = (int64_t *)(base + at_polls);
     for (i = 0; i < m->ring; i++) m->slot_poll[i] = -1;
     spkr__tfi_bind(&m->tfi, base, &tl, tfi->cycles, tfi->search, n);
-    m->zeros = (float *)(base + at_zeros);
-    memset(m->zeros, 0, n * sizeof(float));
+    m->zero_row = (float *)(base + at_zero_row);
+    memset(m->zero_row, 0, (size_t)width * sizeof(float));
     for (i = 0; i < m->taps; i++) {
         m->coarse[i].counts = (uint16_t *)(base + at_coarse[i]);
         m->coarse[i].lo = m->coarse[i].hi = 0;
-        m->ku[i] = i == m->kr ? m->zeros : (float *)(base + at_ku[i]);
-        m->kv[i] = i == m->kr ? m->zeros : (float *)(base + at_kv[i]);
+        m->ku[i] = i == m->kr ? NULL : (float *)(base + at_ku[i]);
+        m->kv[i] = i == m->kr ? NULL : (float *)(base + at_kv[i]);
         m->kc[i] = i == m->kr ? NULL : (float *)(base + at_kc[i]);
         m->acc[i] = (float *)(base + at_acc[i]);
         m->wsum[i] = (float *)(base + at_wsum[i]);
@@ -4591,6 +4640,43 @@ static void spkr__static_frames_run(void *ctx, int item, int worker) {
     if (m->static_f > 1 && !m->d.flow_fn) spkr__box_reduce(c->out[item], m->width, m->height, m->static_f, m->static_plane[item]);
 }
 
+/* The verdict on a flow between the static test's two frames a, b (w x h):
+   static when 98% of the pixels move less than lim px and 98% of them are
+   explained by the flow. */
+static int spkr__static_flow_verdict(const float *a, const float *b, const float *u, const float *v, int w, int h,
+                                     float lim, float q) {
+    size_t z, over = 0, n = (size_t)w * (size_t)h;
+    for (z = 0; z < n; z++) {
+        float m2 = u[z] * u[z] + v[z] * v[z];
+        if (!(m2 <= lim * lim)) over++; /* NaN counts as moving */
+    }
+    return over <= n / 50 && spkr__static_unexplained(a, b, u, v, w, h, q) <= n / 50;
+}
+
+static spkr_result spkr__mahtf_key_reference(spkr__mahtf *m, const spkr__frames *f, int64_t k);
+
+/* Item 0: the static test's flow at the reduced size (on its own workspace)
+   and its verdict; item 1: the key's reference for the coarse motion, which
+   reads and writes none of item 0's planes. */
+typedef struct spkr__static_verdict_task {
+    spkr__mahtf *m; const spkr__frames *f; int64_t k; float lim, q; int is_static; spkr_result r[2];
+} spkr__static_verdict_task;
+static void spkr__static_verdict_run(void *ctx, int item, int worker) {
+    spkr__static_verdict_task *c = (spkr__static_verdict_task *)ctx;
+    spkr__mahtf *m = c->m;
+    float *a = m->static_plane[0], *b = m->static_plane[1], *u = m->static_plane[2], *v = m->static_plane[3];
+    size_t n = (size_t)m->static_w * (size_t)m->static_h;
+    spkr_flow_desc fd = m->d.flow;
+    (void)worker;
+    if (item == 1) { c->r[1] = spkr__mahtf_key_reference(m, c->f, c->k); return; }
+    fd.finest_level = -1;
+    fd.use_initial = 1;
+    memset(u, 0, n * sizeof(float));
+    memset(v, 0, n * sizeof(float));
+    c->r[0] = spkr_flow_ws(&m->ws_static, a, b, &fd, u, v, NULL);
+    c->is_static = c->r[0] == SPKR_OK && spkr__static_flow_verdict(a, b, u, v, m->static_w, m->static_h, c->lim, c->q);
+}
+
 /* Static-scene shortcut: one flow between the first and the last knot's
    coarse frames gives the largest displacement over the whole window. The
    frames are first reduced to 1/4 resolution (box means: 1/16 of the pixels;
@@ -4604,7 +4690,7 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
     float *a = m->acc[0], *b = m->acc[1], *u = m->wsum[0], *v = m->wsum[1]; /* free until the gather */
     int fr = m->d.flow_fn ? 1 : m->static_f, w = m->width, h = m->height, i;
     float lim = m->d.static_threshold / (float)fr; /* px at the size the flow is solved */
-    size_t z, over = 0, n;
+    size_t n = m->n;
     spkr_flow_desc fd = m->d.flow;
     spkr_result r;
     int64_t lo, hi, shorter = m->d.coarse_window, p0 = k + (int64_t)klo * m->T, p1 = k + (int64_t)khi * m->T;
@@ -4622,30 +4708,20 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
     }
     m->stats->flows++;
     if (fr > 1) {
-        a = m->static_plane[0];
-        b = m->static_plane[1];
-        u = m->static_plane[2];
-        v = m->static_plane[3];
-        w = m->static_w;
-        h = m->static_h;
-        fd.finest_level = -1;
-        n = (size_t)w * (size_t)h;
-        memset(u, 0, n * sizeof(float));
-        memset(v, 0, n * sizeof(float));
-        fd.use_initial = 1;
-        r = spkr_flow_ws(&m->ws_static, a, b, &fd, u, v, NULL);
-    } else {
-        n = m->n;
-        memset(u, 0, n * sizeof(float));
-        memset(v, 0, n * sizeof(float));
-        r = spkr__mahtf_flow(m, 0, &fd, p0, p1, a, b, u, v, NULL, 0);
+        spkr__static_verdict_task task;
+        task.m = m; task.f = f; task.k = k; task.lim = lim; task.q = q;
+        /* with a second worker, the key's pyramid (needed when the scene moves) is built meanwhile */
+        spkr__pool_run(m->pool, m->pool->workers > 1 ? 2 : 1, spkr__static_verdict_run, &task);
+        if (task.r[0] != SPKR_OK) return task.r[0];
+        if (m->pool->workers > 1 && task.r[1] != SPKR_OK) return task.r[1];
+        *is_static = task.is_static;
+        return SPKR_OK;
     }
+    memset(u, 0, n * sizeof(float));
+    memset(v, 0, n * sizeof(float));
+    r = spkr__mahtf_flow(m, 0, &fd, p0, p1, a, b, u, v, NULL, 0);
     if (r != SPKR_OK) return r;
-    for (z = 0; z < n; z++) {
-        float m2 = u[z] * u[z] + v[z] * v[z];
-        if (!(m2 <= lim * lim)) over++; /* NaN counts as moving */
-    }
-    *is_static = over <= n / 50 && spkr__static_unexplained(a, b, u, v, w, h, q) <= n / 50;
+    *is_static = spkr__static_flow_verdict(a, b, u, v, w, h, lim, q);
     return SPKR_OK;
 }
 
@@ -4664,7 +4740,10 @@ static void spkr__motion_task_run(void *ctx, int item, int worker) {
     for (i = 1; i <= last && c->r[item] == SPKR_OK; i++) {
         int j = sgn * i;
         float *u = m->ku[j + m->kr], *v = m->kv[j + m->kr];
-        if (i >= 2) { /* the previous knot on this side, scaled to this one */
+        if (i == 1) { /* no motion known yet */
+            memset(u, 0, n * sizeof(float));
+            memset(v, 0, n * sizeof(float));
+        } else { /* the previous knot on this side, scaled to this one */
             const float *pu = m->ku[j - sgn + m->kr], *pv = m->kv[j - sgn + m->kr];
             float s = (float)i / (float)(i - 1);
             for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
@@ -4674,22 +4753,30 @@ static void spkr__motion_task_run(void *ctx, int item, int worker) {
                                       m->kc[j + m->kr], 1);
     }
 }
-static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames *f, int64_t k, int klo, int khi) {
-    spkr__motion_task task;
+/* The key's coarse frame and, for the built-in flow, its pyramid, built once
+   in slot 0 and lent to the other slot. */
+static spkr_result spkr__mahtf_key_reference(spkr__mahtf *m, const spkr__frames *f, int64_t k) {
     int i;
-    task.m = m;
-    task.f = f;
-    task.k = k;
-    task.klo = klo;
-    task.khi = khi;
     spkr__mahtf_coarse_gray(m, f, k, 0, m->key_gray); /* each side then moves its own knots' counts */
-    if (!m->d.flow_fn) { /* the key's pyramid, built once and lent to the other slot */
+    if (!m->d.flow_fn) {
         spkr_flow_desc fd = m->d.flow;
         spkr_result r;
         fd.use_initial = 1;
         if ((r = spkr_flow_set_reference(&m->ws[0], m->key_gray, &fd)) != SPKR_OK) return r;
         for (i = 1; i < m->flow_slots; i++) spkr__flow_borrow_reference(&m->ws[i], &m->ws[0]);
     }
+    m->key_ready = 1;
+    return SPKR_OK;
+}
+static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames *f, int64_t k, int klo, int khi) {
+    spkr__motion_task task;
+    spkr_result r;
+    task.m = m;
+    task.f = f;
+    task.k = k;
+    task.klo = klo;
+    task.khi = khi;
+    if (!m->key_ready && (r = spkr__mahtf_key_reference(m, f, k)) != SPKR_OK) return r;
     m->stats->flows += khi - klo;
     spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
     return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
@@ -4864,7 +4951,9 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
         for (q = 0; q < c->npolls; q++) {
             const spkr__gather_poll *gp = &c->polls[q];
             const spkr__prelim_frame *pf = &gp->pf;
-            const float *ua = gp->ua + row, *ub = gp->ub + row, *va = gp->va + row, *vb = gp->vb + row, *rate = pf->rate;
+            const float *zero = m->zero_row, *rate = pf->rate;
+            const float *ua = gp->ua ? gp->ua + row : zero, *ub = gp->ub ? gp->ub + row : zero;
+            const float *va = gp->va ? gp->va + row : zero, *vb = gp->vb ? gp->vb + row : zero;
             const uint8_t *c8 = pf->c8;
             const uint16_t *c16 = pf->c16;
             const float frac = gp->frac, w0 = gp->w[0], w1 = gp->ntaps > 1 ? gp->w[1] : 0.0f;
@@ -5137,31 +5226,60 @@ static spkr_result spkr__mahtf_refine(spkr__mahtf *m, int64_t k, int ilo, int ih
    sums (one per column, moved a row at a time) are done with it. Only the
    columns listed in xs (all when xs is NULL) are summed vertically and
    given out: the LTF needs its window means at the block centres only. */
+/* The horizontal means of one row: a running sum over [x - r, x + r]
+   clipped to [0, w), moved one column at a time (the entering value added
+   before the leaving one is subtracted), into out at the columns xs (all
+   when xs is NULL; xs ascending, repeats allowed). The columns where the
+   window is clipped and the interior ones run in separate loops, so the
+   interior loop has no test on the window. */
+static void spkr__box_row_means(const float *row, int w, int r, const int *xs, int nx, float *out) {
+    double s = 0.0, full = (double)(2 * r + 1);
+    int x, next = 0, x_in = r + 1, x_out = w - r; /* [x_in, x_out): both ends of the window move */
+    for (x = 0; x <= r && x < w; x++) s += row[x]; /* the window of column 0 */
+    if (x_out < x_in) x_out = x_in;
+    for (x = 0; x < w; x++) {
+        if (x >= x_in && x < x_out) { /* the interior, in one run */
+            if (!xs) {
+                for (; x < x_out; x++) {
+                    s += row[x + r];
+                    s -= row[x - r - 1];
+                    out[x] = (float)(s / full);
+                }
+            } else {
+                for (; x < x_out; x++) {
+                    s += row[x + r];
+                    s -= row[x - r - 1];
+                    if (next < nx && xs[next] == x) {
+                        out[x] = (float)(s / full);
+                        while (next < nx && xs[next] == x) next++;
+                    }
+                }
+            }
+            if (x >= w) break;
+        }
+        if (x > 0 && x + r < w) s += row[x + r];
+        if (x - r - 1 >= 0) s -= row[x - r - 1];
+        if (!xs || (next < nx && xs[next] == x)) {
+            int lo = x - r < 0 ? 0 : x - r, hi = x + r >= w ? w - 1 : x + r;
+            out[x] = (float)(s / (double)(hi - lo + 1));
+            while (xs && next < nx && xs[next] == x) next++;
+        }
+    }
+}
+
 typedef void (*spkr__row_fn)(void *ctx, int y, float *row);
 typedef void (*spkr__out_fn)(void *ctx, int y, const double *col_sum, double count, const int *xs, int nx);
 static void spkr__box_rows(int w, int h, int r, const int *xs, int nx, spkr__row_fn row_fn, spkr__out_fn out_fn,
                            void *ctx, float *ring, float *row, double *col) {
-    int x, y, lo = 0, hi = -1, j, slots = 2 * r + 2;
+    int y, lo = 0, hi = -1, j, slots = 2 * r + 2;
     if (!xs) nx = w;
     for (j = 0; j < nx; j++) col[j] = 0.0;
     for (y = 0; y < h; y++) {
         int nlo = y - r < 0 ? 0 : y - r, nhi = y + r >= h ? h - 1 : y + r;
         while (hi < nhi) { /* horizontal means of row hi + 1 into the ring, then into the column sums */
             float *out = ring + (size_t)((hi + 1) % slots) * w;
-            double s = 0.0;
-            int l = 0, u = -1, next = 0;
             row_fn(ctx, hi + 1, row);
-            for (x = 0; x < w; x++) {
-                int xlo = x - r < 0 ? 0 : x - r, xhi = x + r >= w ? w - 1 : x + r;
-                while (u < xhi) s += row[++u];
-                while (l < xlo) s -= row[l++];
-                /* the running sum moves at every column; the mean is taken where it is used */
-                if (!xs) out[x] = (float)(s / (double)(u - l + 1));
-                else if (next < nx && xs[next] == x) {
-                    out[x] = (float)(s / (double)(u - l + 1));
-                    while (next < nx && xs[next] == x) next++;
-                }
-            }
+            spkr__box_row_means(row, w, r, xs, nx, out);
             hi++;
             for (j = 0; j < nx; j++) col[j] += out[xs ? xs[j] : j];
         }
@@ -5187,19 +5305,19 @@ typedef struct spkr__ltf {
 
 /* Invalid tap samples (less than the valid share of the tap's largest STF
    weight: mostly outside the image) are replaced by the key's and masked
-   out; valid ones keep the knot's flow confidence as their mask. */
-static void spkr__ltf_validity(spkr__ltf *L) {
+   out; valid ones keep the knot's flow confidence as their mask. One item
+   per tap (list index item + 1): each writes its own tap's planes only. */
+static void spkr__ltf_validity_run(void *ctx, int item, int worker) {
+    spkr__ltf *L = (spkr__ltf *)ctx;
     spkr__mahtf *m = L->m;
     const float *a0 = m->acc[m->kr];
     size_t z, n = m->n;
-    int j;
-    for (j = 1; j < L->nt; j++) {
-        float *aj = m->acc[L->tap[j]], *mask = m->kc[L->tap[j]], wmax = 0.0f;
-        const float *ws = m->wsum[L->tap[j]];
-        for (z = 0; z < n; z++) if (ws[z] > wmax) wmax = ws[z];
-        for (z = 0; z < n; z++)
-            if (ws[z] < SPKR__MAHTF_VALID_SHARE * wmax) { aj[z] = a0[z]; mask[z] = 0.0f; }
-    }
+    float *aj = m->acc[L->tap[item + 1]], *mask = m->kc[L->tap[item + 1]], wmax = 0.0f;
+    const float *ws = m->wsum[L->tap[item + 1]];
+    (void)worker;
+    for (z = 0; z < n; z++) if (ws[z] > wmax) wmax = ws[z];
+    for (z = 0; z < n; z++)
+        if (ws[z] < SPKR__MAHTF_VALID_SHARE * wmax) { aj[z] = a0[z]; mask[z] = 0.0f; }
 }
 
 /* Occlusion check of tap j (per pixel): full weight up to kappa^2 times the
@@ -5441,7 +5559,7 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
     for (j = 1, p = 0; j <= nn; j++)
         for (i = j; i <= nn; i++, p++) { L.pair_j[p] = j; L.pair_i[p] = i; }
     L.npairs = p;
-    spkr__ltf_validity(&L);
+    spkr__pool_run(m->pool, nn, spkr__ltf_validity_run, &L);
     bt.L = &L;
     bt.occlusion_items = m->d.occlusion > 0.0f ? nn : 0;
     /* the occlusion masks first (they read the residuals only, as the centre means do) */
@@ -5489,6 +5607,7 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     float q;
     spkr_result r;
     m->stats->taps = tp.ihi - tp.ilo + 1;
+    m->key_ready = 0;
     if ((r = spkr__mahtf_stage(m, rd, 1)) != SPKR_OK) return r;
     /* 1-2: coarse frames and motion from the key to every knot */
     if (moving && !m->d.force_full) {
@@ -5496,11 +5615,11 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
         if ((r = spkr__mahtf_is_static(m, f, k, tp.klo, tp.khi, &st)) != SPKR_OK) return r;
         if (st) { moving = 0; m->stats->is_static = 1; }
     }
-    for (i = tp.klo; i <= tp.khi; i++) { /* no motion, full confidence; when moving, the flows' start at knots -1, 1 */
-        if (i == 0 || (moving && (i < -1 || i > 1))) continue;
+    for (i = tp.klo; i <= tp.khi && !moving; i++) { /* no motion, full confidence (moving: spkr__motion_task_run) */
+        if (i == 0) continue;
         memset(m->ku[i + m->kr], 0, n * sizeof(float));
         memset(m->kv[i + m->kr], 0, n * sizeof(float));
-        if (!moving) for (z = 0; z < n; z++) m->kc[i + m->kr][z] = 1.0f;
+        for (z = 0; z < n; z++) m->kc[i + m->kr][z] = 1.0f;
     }
     if (moving && (r = spkr__mahtf_coarse_motion(m, f, k, tp.klo, tp.khi)) != SPKR_OK) return r;
     if ((r = spkr__mahtf_stage(m, rd, 2)) != SPKR_OK) return r;
