@@ -1007,6 +1007,7 @@ SPKRDEF double spkr_ssim_alloc(const float *a, const float *b, int width, int he
 #include <windows.h>
 #else
 #include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
 #endif
 #endif
@@ -1140,12 +1141,26 @@ typedef struct spkr__pool {
 #define SPKR__UNLOCK(p) LeaveCriticalSection(&(p)->lock)
 #define SPKR__WAIT(p, c) SleepConditionVariableCS(&(p)->c, &(p)->lock, INFINITE)
 #define SPKR__WAKE_ALL(p, c) WakeAllConditionVariable(&(p)->c)
+#define SPKR__YIELD() SwitchToThread()
 #else
 #define SPKR__LOCK(p) pthread_mutex_lock(&(p)->lock)
 #define SPKR__UNLOCK(p) pthread_mutex_unlock(&(p)->lock)
 #define SPKR__WAIT(p, c) pthread_cond_wait(&(p)->c, &(p)->lock)
 #define SPKR__WAKE_ALL(p, c) pthread_cond_broadcast(&(p)->c)
+#define SPKR__YIELD() sched_yield()
 #endif
+
+/* A thread about to wait for the pool (a helper for the next task, the
+   caller for the helpers) first looks again up to SPKR__POOL_SPINS times,
+   giving the processor away in between: the next task of a frame usually
+   follows within microseconds, and a wake-up from sleep takes tens of them.
+   Called and returns with the lock held. */
+#define SPKR__POOL_SPINS 50
+static void spkr__pool_pause(spkr__pool *p) {
+    SPKR__UNLOCK(p);
+    SPKR__YIELD();
+    SPKR__LOCK(p);
+}
 
 /* Hands out items until none is left. */
 static void spkr__pool_work(spkr__pool *p, int worker) {
@@ -1163,7 +1178,9 @@ static void spkr__pool_helper(spkr__pool_arg *a) {
     spkr__pool *p = a->pool;
     unsigned seen = 0;
     for (;;) {
+        int spins;
         SPKR__LOCK(p);
+        for (spins = 0; p->generation == seen && !p->quit && spins < SPKR__POOL_SPINS; spins++) spkr__pool_pause(p);
         while (p->generation == seen && !p->quit) SPKR__WAIT(p, wake);
         if (p->quit) { SPKR__UNLOCK(p); return; }
         seen = p->generation;
@@ -1262,6 +1279,7 @@ static void spkr__pool_run(spkr__pool *p, int count, spkr__task_fn fn, void *ctx
         SPKR__UNLOCK(p);
         spkr__pool_work(p, 0);
         SPKR__LOCK(p);
+        for (i = 0; p->busy > 0 && i < SPKR__POOL_SPINS; i++) spkr__pool_pause(p);
         while (p->busy > 0) SPKR__WAIT(p, done);
         SPKR__UNLOCK(p);
         return;
@@ -4853,6 +4871,11 @@ typedef struct spkr__gather_task {
                                       c05), t);                                                                            \
         wt[3] = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(_mm_mul_ps(c05, t), c05), t), t);                                         \
     }
+/* The rates at offset d from the four lanes' pixels o[0..3], built in a
+   register (four values stored one by one and loaded as a vector would
+   wait for the stores to reach the cache). */
+#define SPKR__RATES4(CODE, o, d)                                                                                           \
+    _mm_setr_ps(rate[CODE((o)[0] + (d))], rate[CODE((o)[1] + (d))], rate[CODE((o)[2] + (d))], rate[CODE((o)[3] + (d))])
 #define SPKR__GATHER_SIMD(CODE, BICUBIC, NT)                                                                               \
     {                                                                                                                      \
         const __m128 v_frac = _mm_set1_ps(frac), v_fy0 = _mm_set1_ps(fy0), v_lo = _mm_set1_ps(BICUBIC ? 1.0f : 0.0f);      \
@@ -4881,38 +4904,26 @@ typedef struct spkr__gather_task {
             _mm_storeu_si128((__m128i *)ix, vxi);                                                                          \
             _mm_storeu_si128((__m128i *)iy, vyi);                                                                          \
             if (!BICUBIC) {                                                                                                \
-                float v00[4], v01[4], v10[4], v11[4];                                                                      \
+                size_t o[4];                                                                                               \
                 __m128 gx = _mm_sub_ps(v_one, vfx), gy = _mm_sub_ps(v_one, vfy), top, bottom;                              \
-                for (j = 0; j < 4; j++) {                                                                                  \
-                    size_t r0 = (size_t)iy[j] * w + (size_t)ix[j], r1 = r0 + w;                                            \
-                    v00[j] = rate[CODE(r0)];                                                                               \
-                    v01[j] = rate[CODE(r0 + 1)];                                                                           \
-                    v10[j] = rate[CODE(r1)];                                                                               \
-                    v11[j] = rate[CODE(r1 + 1)];                                                                           \
-                }                                                                                                          \
-                top = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(v00), gx), _mm_mul_ps(_mm_loadu_ps(v01), vfx));                   \
-                bottom = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(v10), gx), _mm_mul_ps(_mm_loadu_ps(v11), vfx));                \
+                for (j = 0; j < 4; j++) o[j] = (size_t)iy[j] * w + (size_t)ix[j];                                          \
+                top = _mm_add_ps(_mm_mul_ps(SPKR__RATES4(CODE, o, 0), gx), _mm_mul_ps(SPKR__RATES4(CODE, o, 1), vfx));     \
+                bottom = _mm_add_ps(_mm_mul_ps(SPKR__RATES4(CODE, o, (size_t)w), gx),                                      \
+                                    _mm_mul_ps(SPKR__RATES4(CODE, o, (size_t)w + 1), vfx));                                \
                 vsv = _mm_add_ps(_mm_mul_ps(top, gy), _mm_mul_ps(bottom, vfy));                                            \
             } else { /* spkr__prelim_bicubic: rows of 4 taps from 0, then the rows from 0 */                               \
-                float tv[4][4][4]; /* [row][column][lane] */                                                               \
+                size_t o[4];                                                                                               \
                 __m128 wx[4], wy[4];                                                                                       \
                 SPKR__CUBIC_WEIGHTS4(vfx, wx)                                                                              \
                 SPKR__CUBIC_WEIGHTS4(vfy, wy)                                                                              \
-                for (l = 0; l < 4; l++) {                                                                                  \
-                    size_t r0 = (size_t)(iy[l] - 1) * w + (size_t)(ix[l] - 1);                                             \
-                    for (j = 0; j < 4; j++, r0 += w) {                                                                     \
-                        tv[j][0][l] = rate[CODE(r0)];                                                                      \
-                        tv[j][1][l] = rate[CODE(r0 + 1)];                                                                  \
-                        tv[j][2][l] = rate[CODE(r0 + 2)];                                                                  \
-                        tv[j][3][l] = rate[CODE(r0 + 3)];                                                                  \
-                    }                                                                                                      \
-                }                                                                                                          \
+                for (l = 0; l < 4; l++) o[l] = (size_t)(iy[l] - 1) * w + (size_t)(ix[l] - 1);                              \
                 vsv = _mm_setzero_ps();                                                                                    \
                 for (j = 0; j < 4; j++) {                                                                                  \
-                    __m128 rsum = _mm_add_ps(_mm_setzero_ps(), _mm_mul_ps(wx[0], _mm_loadu_ps(tv[j][0])));                 \
-                    rsum = _mm_add_ps(rsum, _mm_mul_ps(wx[1], _mm_loadu_ps(tv[j][1])));                                    \
-                    rsum = _mm_add_ps(rsum, _mm_mul_ps(wx[2], _mm_loadu_ps(tv[j][2])));                                    \
-                    rsum = _mm_add_ps(rsum, _mm_mul_ps(wx[3], _mm_loadu_ps(tv[j][3])));                                    \
+                    size_t at = (size_t)j * w;                                                                             \
+                    __m128 rsum = _mm_add_ps(_mm_setzero_ps(), _mm_mul_ps(wx[0], SPKR__RATES4(CODE, o, at)));              \
+                    rsum = _mm_add_ps(rsum, _mm_mul_ps(wx[1], SPKR__RATES4(CODE, o, at + 1)));                             \
+                    rsum = _mm_add_ps(rsum, _mm_mul_ps(wx[2], SPKR__RATES4(CODE, o, at + 2)));                             \
+                    rsum = _mm_add_ps(rsum, _mm_mul_ps(wx[3], SPKR__RATES4(CODE, o, at + 3)));                             \
                     vsv = _mm_add_ps(vsv, _mm_mul_ps(wy[j], rsum));                                                        \
                 }                                                                                                          \
             }                                                                                                              \
