@@ -765,11 +765,14 @@ typedef struct spkr_recon_desc {
 typedef struct spkr_recon_stats {
     int flows;            /* flow computations */
     int is_static;        /* the static shortcut fired (no flow at all) */
-    int refine_skipped;   /* the small-motion shortcut skipped the refined motion */
+    int refine_skipped;   /* the refinement test skipped the refined motion */
+    int refined;          /* the refined motion (step 4) ran */
     int taps;             /* LTF taps used (fewer near the ends of the stream) */
     int prelim_computed;  /* preliminary frames computed (others came from the cache) */
     int prelim_cached;    /* preliminary frames reused from the previous key polls */
     int blocks_fallback;  /* blocks whose weight fit fell back to uniform weights */
+    int noise_bins;       /* gray-level bins of the noise model measured from the key's taps (of 32) */
+    float refine_ratio;   /* the refinement test: the largest tap residual energy over its noise (model) */
 } spkr_recon_stats;
 
 struct spkr__recon;
@@ -4190,6 +4193,9 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 #define SPKR__MAHTF_FLOW_SLOTS 2    /* flows solved at once: the two sides of the key */
 #define SPKR__MAHTF_SLOT_PLANES 5   /* scratch planes of a flow slot: neighbour gray, flow, old knot copy */
 #define SPKR__MAHTF_VALID_SHARE 0.3f /* a tap sample is valid with >= 30% of its STF weight in the image */
+#define SPKR__NOISE_BINS 32       /* gray-level bins of the noise model (8 gray levels each) */
+#define SPKR__NOISE_OCTAVES 48    /* squared residuals it tells apart: 2^-46 .. 1 rate^2 */
+#define SPKR__NOISE_LEVELS (SPKR__NOISE_OCTAVES * 8) /* 8 levels per octave */
 
 /* The filters' parameters with every default filled in (preset first). */
 static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc *in, spkr_mahtf_desc *out) {
@@ -4286,6 +4292,8 @@ typedef struct spkr__mahtf {
     float *refine_key;           /* n: the key's STF frame in gray levels (touched only when refining) */
     float *slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES]; /* per flow slot scratch */
     spkr_flow_workspace ws[SPKR__MAHTF_FLOW_SLOTS];
+    float noise_var[SPKR__NOISE_BINS];  /* the key's noise model: STF error variance per gray-level bin, rate^2 */
+    uint32_t noise_hist[SPKR__NOISE_BINS][SPKR__NOISE_LEVELS]; /* its squared residuals per bin and level */
     int static_f, static_w, static_h; /* the static test's reduction (1, 2 or 4) and image size */
     float *static_plane[4];           /* its two reduced coarse frames and flow (u, v) */
     spkr_flow_workspace ws_static;    /* its flows, at the reduced size (unused with static_f 1) */
@@ -5003,23 +5011,123 @@ static void spkr__mahtf_gather(spkr__mahtf *m, const spkr__frames *f, int64_t k,
     *q = sw > 0.0 ? (float)(sw2 / (sw * sw)) : 1.0f;
 }
 
-/* --- step 4: refined motion --------------------------------------------- */
+/* --- noise model: the error variance of an STF frame, by gray level ---- */
 
-/* Noise bound of an STF rate r (spikes per poll) with variance factor q:
-   Bernoulli r(1-r) q, plus 1e-6 rate^2 ((0.001 spikes/poll)^2, far below any
-   reachable noise) so black areas have a nonzero scale. */
+/* Bernoulli bound of an STF rate r (spikes per poll) with variance factor q:
+   r(1-r) q, plus 1e-6 rate^2 ((0.001 spikes/poll)^2, far below any reachable
+   noise) so black areas have a nonzero scale. The noise model's fallback. */
 static float spkr__stf_noise(float a, float q) {
     float r = a < 0.0f ? 0.0f : (a > 1.0f ? 1.0f : a);
     return r * (1.0f - r) * q + 1e-6f;
 }
 
-/* Small-motion test: every tap already matches the key within 1.2 times the
-   residual noise bound (2 var: key and tap noise): nothing to refine. */
+/* The model is measured per key from the spikes: in each gray-level bin
+   (SPKR__NOISE_BINS bins over 0..255), the mean over the key's pixels of
+   the squared residual between the key's STF frame and its nearest aligned
+   taps (A_0 - A_-1, A_0 - A_1), leaving out the largest 10% (edges the flow
+   misses), halved (key and tap noise add). A mean, not a median: where the
+   light is constant, most pixels fire at the same period in every tap and
+   their residual is exactly 0, a median then says "no noise" (static test
+   scene: the occlusion check dropped good taps, -3.3 dB). It predicts the
+   noise the taps disagree by, what the decisions compare residuals with;
+   the error against the truth adds what every tap shares (docs/mahtf.md,
+   "Noise model"). A bin with fewer than SPKR__NOISE_MIN_PIXELS pixels is
+   interpolated linearly between the nearest measured bins (the nearest one
+   past the last); with none measured (no neighbour tap), the Bernoulli
+   bound. Units: rate^2 (spikes per poll, squared). */
+#define SPKR__NOISE_KEEP 0.9
+#define SPKR__NOISE_MIN_PIXELS 32
+#define SPKR__NOISE_STEPS 8 /* levels per octave of squared residual: the median within 9% */
+
+/* The bin of rate a (spikes per poll); NaN and below 0: the first. */
+static int spkr__noise_bin(const spkr__mahtf *m, float a) {
+    float b = a * m->gs * (float)SPKR__NOISE_BINS / 256.0f;
+    return b > 0.0f ? (b < (float)(SPKR__NOISE_BINS - 1) ? (int)b : SPKR__NOISE_BINS - 1) : 0;
+}
+
+/* The level of squared residual e (rate^2, 0..1) in steps of 1/8 octave from
+   2^-(SPKR__NOISE_OCTAVES - 1) (smaller: level 0), and a level's centre. */
+static int spkr__noise_level(float e) {
+    int ex, l;
+    float mant;
+    if (!(e > 0.0f)) return 0;
+    mant = frexpf(e, &ex); /* e = mant 2^ex, mant in [0.5, 1) */
+    l = (ex + SPKR__NOISE_OCTAVES - 2) * SPKR__NOISE_STEPS + (int)((mant - 0.5f) * (float)(2 * SPKR__NOISE_STEPS));
+    return l < 0 ? 0 : (l >= SPKR__NOISE_LEVELS ? SPKR__NOISE_LEVELS - 1 : l);
+}
+static float spkr__noise_level_value(int l) {
+    return ldexpf(0.5f + ((float)(l % SPKR__NOISE_STEPS) + 0.5f) / (float)(2 * SPKR__NOISE_STEPS),
+                  l / SPKR__NOISE_STEPS - SPKR__NOISE_OCTAVES + 2);
+}
+
+/* Measures the model of key k from its gathered taps [ilo, ihi] (q: the key
+   tap's variance factor, for the fallback). */
+static void spkr__noise_measure(spkr__mahtf *m, int ilo, int ihi, float q) {
+    const float *a0 = m->acc[m->kr];
+    uint32_t count[SPKR__NOISE_BINS];
+    int measured[SPKR__NOISE_BINS], b, l, j, lo, hi;
+    size_t z;
+    memset(m->noise_hist, 0, sizeof(m->noise_hist));
+    memset(count, 0, sizeof(count));
+    for (j = -1; j <= 1; j += 2) {
+        const float *aj = m->acc[j + m->kr], *wj = m->wsum[j + m->kr];
+        if (j < ilo || j > ihi) continue;
+        for (z = 0; z < m->n; z++) {
+            float d = a0[z] - aj[z];
+            if (!(wj[z] > 0.0f)) continue; /* no sample of that tap here */
+            b = spkr__noise_bin(m, a0[z]);
+            m->noise_hist[b][spkr__noise_level(d * d)]++;
+            count[b]++;
+        }
+    }
+    m->stats->noise_bins = 0;
+    for (b = 0; b < SPKR__NOISE_BINS; b++) {
+        uint32_t seen = 0, keep = (uint32_t)((double)count[b] * SPKR__NOISE_KEEP);
+        double sum = 0.0;
+        measured[b] = count[b] >= SPKR__NOISE_MIN_PIXELS;
+        if (!measured[b]) continue;
+        for (l = 0; l < SPKR__NOISE_LEVELS && seen < keep; l++) { /* the smallest `keep` residuals */
+            uint32_t take = m->noise_hist[b][l] < keep - seen ? m->noise_hist[b][l] : keep - seen;
+            sum += (double)take * spkr__noise_level_value(l);
+            seen += take;
+        }
+        m->noise_var[b] = (float)(sum / (double)(seen > 0 ? seen : 1) / 2.0) + 1e-6f; /* floor: as the bound's */
+        m->stats->noise_bins++;
+    }
+    for (b = 0; b < SPKR__NOISE_BINS; b++) {
+        if (measured[b]) continue;
+        for (lo = b - 1; lo >= 0 && !measured[lo]; lo--) {}
+        for (hi = b + 1; hi < SPKR__NOISE_BINS && !measured[hi]; hi++) {}
+        if (lo >= 0 && hi < SPKR__NOISE_BINS)
+            m->noise_var[b] = m->noise_var[lo] + (m->noise_var[hi] - m->noise_var[lo]) * (float)(b - lo) / (float)(hi - lo);
+        else if (lo >= 0) m->noise_var[b] = m->noise_var[lo];
+        else if (hi < SPKR__NOISE_BINS) m->noise_var[b] = m->noise_var[hi];
+        else m->noise_var[b] = spkr__stf_noise(((float)b + 0.5f) * 256.0f / (float)SPKR__NOISE_BINS / m->gs, q);
+    }
+}
+
+/* The model's error variance of an STF rate a (spikes per poll), rate^2. */
+static float spkr__noise_var(const spkr__mahtf *m, float a) {
+    return m->noise_var[spkr__noise_bin(m, a)];
+}
+
+/* --- step 4: refined motion --------------------------------------------- */
+
+/* Refinement test: the residual energy of the worst tap against the key
+   over the noise the model predicts for it (2 var: key and tap noise,
+   summed over the frame). Below SPKR__REFINE_ALIGNED the taps are aligned
+   about as well as the noise lets a flow tell; above SPKR__REFINE_LOST the
+   coarse flow is off by more than a flow between two noisy STF frames
+   recovers (fast motion, textured or smooth scenes far from the flow's
+   model). Measured on 13 scenes (docs/mahtf.md, "Noise model"): REDS 5.5 to
+   6.7 (refinement +0.06 to +0.26 dB), zoom 10.4 (+0.06); it lost at 1.4 to
+   4.0 and at 15 to 32. */
+#define SPKR__REFINE_ALIGNED 5.0
+#define SPKR__REFINE_LOST 12.0
 #define SPKR__REFINE_BANDS 8 /* fixed, so the sums do not depend on the number of workers */
 typedef struct spkr__refine_test {
     const spkr__mahtf *m;
     int ilo, ihi;
-    float q;
     double vs[SPKR__REFINE_BANDS], e[SPKR__REFINE_BANDS][SPKR__MAHTF_MAX_TAPS]; /* per band */
 } spkr__refine_test;
 static void spkr__refine_test_band(void *ctx, int item, int worker) {
@@ -5032,7 +5140,7 @@ static void spkr__refine_test_band(void *ctx, int item, int worker) {
     z0 = (size_t)y0 * c->m->width;
     z1 = (size_t)y1 * c->m->width;
     c->vs[item] = 0.0;
-    for (z = z0; z < z1; z++) c->vs[item] += 2.0 * (double)spkr__stf_noise(a0[z], c->q);
+    for (z = z0; z < z1; z++) c->vs[item] += 2.0 * (double)spkr__noise_var(c->m, a0[z]);
     for (i = c->ilo; i <= c->ihi; i++) {
         const float *ai = c->m->acc[i + c->m->kr];
         double e = 0.0;
@@ -5041,23 +5149,23 @@ static void spkr__refine_test_band(void *ctx, int item, int worker) {
         c->e[item][i + c->m->kr] = e;
     }
 }
-static int spkr__mahtf_needs_refinement(const spkr__mahtf *m, int ilo, int ihi, float q) {
+static int spkr__mahtf_needs_refinement(const spkr__mahtf *m, int ilo, int ihi) {
     spkr__refine_test t;
-    double vs = 0.0;
+    double vs = 0.0, worst = 0.0;
     int i, b;
     t.m = m;
     t.ilo = ilo;
     t.ihi = ihi;
-    t.q = q;
     spkr__pool_run(m->pool, SPKR__REFINE_BANDS, spkr__refine_test_band, &t);
     for (b = 0; b < SPKR__REFINE_BANDS; b++) vs += t.vs[b];
     for (i = ilo; i <= ihi; i++) {
         double e = 0.0;
         if (i == 0) continue;
         for (b = 0; b < SPKR__REFINE_BANDS; b++) e += t.e[b][i + m->kr];
-        if (e > 1.2 * vs) return 1;
+        if (e > worst * vs) worst = e / vs; /* vs > 0: the model's floor */
     }
-    return 0;
+    m->stats->refine_ratio = (float)worst;
+    return worst > SPKR__REFINE_ALIGNED && worst < SPKR__REFINE_LOST;
 }
 
 /* Composition of flows: U(z) <- d(z) + U(z + d(z)); old holds a copy of U. */
@@ -5506,14 +5614,17 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     if ((r = spkr__mahtf_stage(m, rd, 2)) != SPKR_OK) return r;
     /* 3: aligned STF frames */
     spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
+    spkr__noise_measure(m, tp.ilo, tp.ihi, q);
     if ((r = spkr__mahtf_stage(m, rd, 3)) != SPKR_OK) return r;
     /* 4: refined motion on the STF frames */
     if (m->method == SPKR_METHOD_MAHTF && moving && !m->d.no_refine && tp.ihi > tp.ilo) {
-        if (!m->d.force_full && !spkr__mahtf_needs_refinement(m, tp.ilo, tp.ihi, q)) {
+        if (!m->d.force_full && !spkr__mahtf_needs_refinement(m, tp.ilo, tp.ihi)) {
             m->stats->refine_skipped = 1;
         } else {
             if ((r = spkr__mahtf_refine(m, k, tp.ilo, tp.ihi)) != SPKR_OK) return r;
+            m->stats->refined = 1;
             spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
+            spkr__noise_measure(m, tp.ilo, tp.ihi, q); /* of the better aligned taps */
         }
     }
     if ((r = spkr__mahtf_stage(m, rd, 4)) != SPKR_OK) return r;

@@ -141,6 +141,7 @@ typedef struct bench_result {
     double psnr, ssim;
     int history, latency;   /* the reconstructor's window: polls before and after a poll */
     double peak_mb;         /* its allocations' high-water mark over the run, MB */
+    int frames, is_static, refined; /* the first run's frames, and how many took the static shortcut / refined */
     int ok;
 } bench_result;
 
@@ -205,7 +206,12 @@ static bench_result run_one(const bench_method *m, const bench_scene *sc, int re
                 while (ok && k < sc->frames && spkr_recon_ready(&rc, sc->first + k) == SPKR_OK) {
                     ok = spkr_recon_frame(&rc, sc->first + k, rate) == SPKR_OK;
                     if (!ok) break;
-                    if (rep == 0 && w == 0) memcpy(first_run + (size_t)k * n, rate, n * sizeof(float));
+                    if (rep == 0 && w == 0) { /* what the adaptive decisions did */
+                        memcpy(first_run + (size_t)k * n, rate, n * sizeof(float));
+                        r.frames++;
+                        r.is_static += rc.stats.is_static;
+                        r.refined += rc.stats.refined;
+                    }
                     else if (memcmp(first_run + (size_t)k * n, rate, n * sizeof(float))) {
                         fprintf(stderr, "\nbench: %s on %s: %d workers gave other bytes at poll %d\n", m->name, sc->name,
                                 w + 1, sc->first + k);
@@ -485,6 +491,11 @@ int main(int argc, char **argv) {
     nm = add_method(methods, nm, "mahtf-fast", SPKR_METHOD_MAHTF, SPKR_PRESET_FAST, 0);
     nm = add_method(methods, nm, "mahtf-balanced", SPKR_METHOD_MAHTF, SPKR_PRESET_BALANCED, 0);
     nm = add_method(methods, nm, "mahtf-quality", SPKR_METHOD_MAHTF, SPKR_PRESET_QUALITY, 0);
+    /* the adaptive decisions' effect: the balanced preset without the refinement / without any shortcut */
+    nm = add_method(methods, nm, "mahtf-norefine", SPKR_METHOD_MAHTF, SPKR_PRESET_BALANCED, 0);
+    methods[nm - 1].desc.mahtf.no_refine = 1;
+    nm = add_method(methods, nm, "mahtf-full", SPKR_METHOD_MAHTF, SPKR_PRESET_BALANCED, 0);
+    methods[nm - 1].desc.mahtf.force_full = 1;
     for (i = 0; i < nm; i++) methods[i].desc.mahtf.ridge = ridge;
     if (smoke) seq = 4;
     /* scenes: a sequence of seq polls each; ground truth of every 6th (sim) or of poll 151 (REDS) */
@@ -538,6 +549,14 @@ int main(int argc, char **argv) {
             printf("  %-14s %9.1f frames/s = 1/%-6.0f of the poll rate  history %3d  latency %3d  peak %5.1f MB\n",
                    methods[i].name, 1000.0 / mean_ms[1][i], 40000.0 / (1000.0 / mean_ms[1][i]), res[i][0].history,
                    res[i][0].latency, res[i][0].peak_mb);
+    printf("\nadaptive decisions (first run): frames that took the static shortcut / that refined the motion, per scene\n");
+    for (i = 0; i < nm; i++) {
+        if (strcmp(methods[i].family, "mahtf") || methods[i].desc.method != SPKR_METHOD_MAHTF) continue;
+        printf("  %-14s", methods[i].name);
+        for (j = 0; j < ns; j++) printf(" %10.10s %2d/%2d/%2d", scenes[j].name, res[i][j].is_static, res[i][j].refined, res[i][j].frames);
+        printf("\n");
+    }
+    printf("(mahtf-norefine and mahtf-full against mahtf-balanced above: what refining and the shortcuts change in time and PSNR)\n");
     csv = fopen(csv_path, "w");
     if (csv) {
         fprintf(csv, "method,family,scene,ms_median,ms_min,ms_max,ms_median_2w,ms_min_2w,ms_max_2w,psnr,ssim\n");

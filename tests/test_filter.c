@@ -183,7 +183,9 @@ static int golden_in_table(const char *scene, const char *method, const uint8_t 
    and the preliminary TFI frames of polls whose search window reaches a
    stream end follow the new stream-end rule (static LTF/MAHTF: 5 pixels moved
    by one level). TFI and TFP goldens are unchanged (their key poll is
-   interior). Tolerances unchanged. */
+   interior). Tolerances unchanged. moving_mahtf was regenerated when the
+   refinement test moved to the measured noise model: it now refines there
+   (20.61 -> 24.56 dB against the ground truth). */
 static void golden(fs_scene sc, fs_method m) {
     static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
     static uint8_t gray[N_PIX];
@@ -903,7 +905,9 @@ static void ltf_fit_fallback(void) {
    30.52 dB; with the reconstructor's own estimate: 37.45, 35.27, 30.52). */
 static void data_floor(int f) {
     static const char *const files[3] = {"200_part1", "200_part3", "203_part2"};
-    static const double floors[3] = {36.9, 34.7, 30.0};
+    /* 203_part2: 30.52 dB without the refined motion, 30.78 with it (the
+       refinement test fires there): the floor says it still does */
+    static const double floors[3] = {36.9, 34.7, 30.65};
     char path[1024];
     spkr_stream s;
     spkr_decode_desc dd;
