@@ -643,7 +643,7 @@ typedef enum spkr_prelim {
 } spkr_prelim;
 
 typedef enum spkr_interp {
-    SPKR_INTERP_DEFAULT = 0, /* = SPKR_INTERP_BILINEAR */
+    SPKR_INTERP_DEFAULT = 0, /* = SPKR_INTERP_BICUBIC (SPKR_INTERP_BILINEAR in the fast preset) */
     SPKR_INTERP_BILINEAR,    /* 2x2 taps: never overshoots */
     SPKR_INTERP_BICUBIC      /* Catmull-Rom 4x4 taps: sharper, may overshoot (clamped at the end) */
 } spkr_interp;
@@ -682,13 +682,15 @@ typedef struct spkr_mahtf_desc {
     float ridge;         /* eta of eq. 19 relative to the estimated noise variance; 0 = 10 */
     float occlusion;     /* a tap whose local residual exceeds this many noise deviations is
                             dropped at that pixel; 0 = 3; negative = no occlusion check */
+    float denoise;       /* strength of the denoising stage after the LTF (MAHTF only), times the
+                            noise the model predicts; 0 = 1; negative = no denoising */
     spkr_prelim prelim;
     spkr_interp interp;
     int coarse_window;   /* TFP window of the frames used for the first motion estimate;
                             0 = 2*stf_radius+1 (at least ltf_interval+1) */
     int no_refine;       /* nonzero: skip step 4 (refined motion) */
-    int force_full;      /* nonzero: disable the shortcuts (static-scene and small-motion
-                            detection), so their effect can be measured */
+    int force_full;      /* nonzero: disable the shortcuts (static-scene detection and the
+                            refinement test: always refine), so their effect can be measured */
     float static_threshold; /* static when 98% of the pixels move less than this (px) between the
                             first and the last tap (one 1/4-resolution flow); 0 = 0.5 */
     spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults
@@ -727,8 +729,8 @@ typedef enum spkr_method {
    fields left at zero: explicit fields always win. */
 typedef enum spkr_preset {
     SPKR_PRESET_DEFAULT = 0, /* = SPKR_PRESET_BALANCED */
-    SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp */
-    SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25 */
+    SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp, bilinear */
+    SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25; bicubic */
     SPKR_PRESET_QUALITY,     /* window 64 (four LTF taps each side), bicubic sampling */
     SPKR_PRESET_COUNT
 } spkr_preset;
@@ -767,6 +769,7 @@ typedef struct spkr_recon_stats {
     int is_static;        /* the static shortcut fired (no flow at all) */
     int refine_skipped;   /* the refinement test skipped the refined motion */
     int refined;          /* the refined motion (step 4) ran */
+    int denoised;         /* the denoising stage ran */
     int taps;             /* LTF taps used (fewer near the ends of the stream) */
     int prelim_computed;  /* preliminary frames computed (others came from the cache) */
     int prelim_cached;    /* preliminary frames reused from the previous key polls */
@@ -4203,20 +4206,22 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (preset == SPKR_PRESET_FAST) {
         if (d.window == 0) d.window = 24;
         if (d.flow.iterations == 0) d.flow.iterations = 10;
+        if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR; /* half the gather's cost */
     } else if (preset == SPKR_PRESET_QUALITY) {
         if (d.window == 0) d.window = 64;
         if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BICUBIC;
     }
     if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;
     if (d.prelim < SPKR_PRELIM_TFI || d.prelim > SPKR_PRELIM_SPIKES) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR;
+    if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BICUBIC; /* measured: docs/mahtf.md, "Interpolation" */
     if (d.interp < SPKR_INTERP_BILINEAR || d.interp > SPKR_INTERP_BICUBIC) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.window < 0 || d.stf_radius < 0 || d.ltf_interval < 0 || d.ltf_radius < 0 || d.local_window < 0 ||
         d.block < 0 || d.coarse_window < 0)
         return SPKR_ERROR_INVALID_ARGUMENT;
-    /* finite only (NaN and Inf fail these comparisons); the occlusion gate may be negative (off) */
+    /* finite only (NaN and Inf fail these comparisons); the occlusion gate and the denoising strength may be negative (off) */
     if (!(d.stf_sigma >= 0.0f && d.stf_sigma <= 1e6f) || !(d.ridge >= 0.0f && d.ridge <= 1e6f) ||
-        !(d.static_threshold >= 0.0f && d.static_threshold <= 1e6f) || !(d.occlusion >= -1e6f && d.occlusion <= 1e6f))
+        !(d.static_threshold >= 0.0f && d.static_threshold <= 1e6f) || !(d.occlusion >= -1e6f && d.occlusion <= 1e6f) ||
+        !(d.denoise >= -1e6f && d.denoise <= 1e6f))
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.window == 0) d.window = 40;
     if (d.stf_radius == 0) d.stf_radius = 6;
@@ -4231,6 +4236,7 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (d.block == 0) d.block = 8;
     if (d.ridge == 0.0f) d.ridge = 10.0f; /* measured: docs/mahtf.md, "Ridge" */
     if (d.occlusion == 0.0f) d.occlusion = 3.0f;
+    if (d.denoise == 0.0f) d.denoise = 1.0f; /* measured: docs/mahtf.md, "Denoising" */
     if (d.coarse_window == 0) d.coarse_window = 2 * d.stf_radius + 1 > d.ltf_interval + 1 ? 2 * d.stf_radius + 1 : d.ltf_interval + 1;
     if (d.static_threshold == 0.0f) d.static_threshold = 0.5f;
     /* Bounds on the work and memory a desc can ask for (checked before any
@@ -5561,6 +5567,60 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
     spkr__pool_run(m->pool, L.bands, spkr__ltf_blend_band, &L);
 }
 
+/* --- step 6: denoising ------------------------------------------------- */
+
+/* A local Wiener (Lee) filter of the LTF output: with mu and v the mean and
+   variance over the 3x3 box around a pixel (clipped to the image) and s the
+   noise variance expected of the output there, the pixel becomes
+   mu + max(0, v - s) / v (x - mu): a box whose variance is all noise goes to
+   its mean, a textured one (v >> s) keeps its detail. s = the noise model's
+   variance of an STF frame at mu over the number of taps the LTF averaged
+   (their errors taken as independent), times the `denoise` strength. Units:
+   rates (spikes per poll) and rate^2. */
+#define SPKR__DENOISE_RADIUS 1 /* measured: 3x3 beat 5x5 and 7x7 (docs/mahtf.md, "Denoising") */
+typedef struct spkr__denoise_ctx { spkr__mahtf *m; const float *in; float *mean[2]; } spkr__denoise_ctx;
+typedef struct spkr__denoise_pass { spkr__denoise_ctx *c; int square; } spkr__denoise_pass;
+static void spkr__denoise_row(void *ctx, int y, float *row) {
+    spkr__denoise_pass *p = (spkr__denoise_pass *)ctx;
+    const float *in = p->c->in + (size_t)y * p->c->m->width;
+    int x;
+    for (x = 0; x < p->c->m->width; x++) row[x] = p->square ? in[x] * in[x] : in[x];
+}
+static void spkr__denoise_out(void *ctx, int y, const double *col, double count, const int *xs, int nx) {
+    spkr__denoise_pass *p = (spkr__denoise_pass *)ctx;
+    float *out = p->c->mean[p->square] + (size_t)y * p->c->m->width;
+    int x;
+    (void)xs;
+    for (x = 0; x < nx; x++) out[x] = (float)(col[x] / count);
+}
+/* Item 0: the box means of the values, item 1: of their squares. */
+static void spkr__denoise_pass_run(void *ctx, int item, int worker) {
+    spkr__denoise_ctx *c = (spkr__denoise_ctx *)ctx;
+    spkr__mahtf *m = c->m;
+    spkr__denoise_pass p;
+    float *ring = m->box_ring + (size_t)worker * m->box_ring_floats; /* 2 r + 3 rows: room for r = 1 */
+    p.c = c;
+    p.square = item;
+    spkr__box_rows(m->width, m->height, SPKR__DENOISE_RADIUS, NULL, 0, spkr__denoise_row, spkr__denoise_out, &p, ring,
+                   ring + (size_t)(2 * SPKR__DENOISE_RADIUS + 2) * m->width, m->box_col + (size_t)worker * m->width);
+}
+static void spkr__mahtf_denoise(spkr__mahtf *m, float *rate, int taps) {
+    spkr__denoise_ctx c;
+    size_t z;
+    float strength = m->d.denoise / (float)taps;
+    c.m = m;
+    c.in = rate;
+    c.mean[0] = m->slot[0][0]; /* flow scratch: free after step 4 */
+    c.mean[1] = m->slot[0][1];
+    spkr__pool_run(m->pool, 2, spkr__denoise_pass_run, &c);
+    for (z = 0; z < m->n; z++) {
+        float mu = c.mean[0][z], v = c.mean[1][z] - mu * mu, s = spkr__noise_var(m, mu) * strength;
+        float g = v > s ? (v - s) / v : 0.0f; /* v <= s (also v <= 0 from rounding): all noise */
+        rate[z] = mu + g * (rate[z] - mu);
+    }
+    m->stats->denoised = 1;
+}
+
 /* --- one key poll -------------------------------------------------------- */
 
 /* Taps whose centre lies in the stream (the window shrinks at the ends), and
@@ -5631,6 +5691,9 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     /* 5: long-term filtering */
     if (m->method != SPKR_METHOD_STF && tp.ihi > tp.ilo) spkr__mahtf_ltf(m, tp.ilo, tp.ihi, q, rate);
     else memcpy(rate, m->acc[m->kr], n * sizeof(float));
+    /* 6: denoising */
+    if (m->method == SPKR_METHOD_MAHTF && m->d.denoise > 0.0f && m->stats->noise_bins > 0) /* not on the bound */
+        spkr__mahtf_denoise(m, rate, tp.ihi - tp.ilo + 1);
     for (z = 0; z < n; z++) { /* spikes per poll: 0..1; NaN (cannot happen, but never leaves) -> 0 */
         float v = rate[z];
         rate[z] = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;

@@ -1200,6 +1200,7 @@ const char cli_recon_flags_help[] =
     "                    the filters reach T x R + stf-radius polls each side, at most " CLI_NUMBER(SPKR_MAHTF_MAX_REACH) "\n"
     "  --local-window N (3.." CLI_NUMBER(SPKR_MAHTF_MAX_LOCAL_WINDOW) ") --block B (1.." CLI_NUMBER(SPKR_MAHTF_MAX_BLOCK) ")\n"
     "  --ridge X --occlusion X (0 or negative: off) --interp bilinear|bicubic --prelim tfi|spikes\n"
+    "  --denoise X       strength of mahtf's denoising stage (1; 0 or negative: off)\n"
     "  --no-shortcuts    no static-scene / small-motion shortcuts\n"
     "  --rate R          spikes per poll of white (default: estimated from the first frame's window)\n"
     "  --workers N       threads: 0 = one per core (default), 1 = none\n";
@@ -1234,6 +1235,10 @@ int cli_parse_recon_option(int argc, char **argv, int *i, spkr_recon_desc *rd, i
     else if (!strcmp(a, "--workers")) ok = cli_parse_int(a, val, 0, 64, &rd->workers);
     else if (!strcmp(a, "--stf-sigma")) { ok = cli_parse_double(a, val, 0.05, 100, &x); d->stf_sigma = (float)x; }
     else if (!strcmp(a, "--ridge")) { ok = cli_parse_double(a, val, 1e-6, 1e6, &x); d->ridge = (float)x; }
+    else if (!strcmp(a, "--denoise")) { /* 0 or negative: no denoising stage (the library's 0 is its default, 1) */
+        ok = cli_parse_double(a, val, -1, 1e6, &x);
+        d->denoise = x <= 0.0 ? -1.0f : (float)x;
+    }
     else if (!strcmp(a, "--occlusion")) { /* 0 or negative: no occlusion check (the library's 0 is its default, 3) */
         ok = cli_parse_double(a, val, -1, 1e6, &x);
         d->occlusion = x <= 0.0 ? -1.0f : (float)x;

@@ -692,6 +692,36 @@ static void occlusion(void) {
     spkr_stream_free(&b);
 }
 
+/* The denoising stage (step 6): it runs in MAHTF by default (stats), brings
+   the constant scene closer to the truth (what is left there is noise), is
+   off with a negative strength,
+   and leaves the STF method alone (the same bits with or without it). */
+static void denoise_stage(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], on[N_PIX], off[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF), ds = fs_desc(FS_STF);
+    spkr_recon_stats st_on, st_off;
+    int key = FS_KEY;
+    double p_on, p_off;
+    REQUIRE_OK(fs_make(FS_CONSTANT, tex, &s, gt, &mo));
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st_on), spkr_stream_free(&s));
+    d.mahtf.denoise = -1.0f;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), spkr_stream_free(&s));
+    p_on = psnr_rate(on, gt);
+    p_off = psnr_rate(off, gt);
+    CHECKF(st_on.denoised == 1 && st_on.noise_bins > 0 && st_off.denoised == 0, "denoised %d (%d bins) / %d",
+           st_on.denoised, st_on.noise_bins, st_off.denoised);
+    /* measured 63.05 against 49.74 dB */
+    CHECKF(p_on > p_off + 5.0, "constant: denoised %.2f dB, not denoised %.2f dB", p_on, p_off);
+    CHECK(all_finite_unit(on, N_PIX));
+    CHECK_OK(fs_reconstruct_desc(&s, &ds, on, NULL));
+    ds.mahtf.denoise = -1.0f;
+    CHECK_OK(fs_reconstruct_desc(&s, &ds, off, NULL));
+    CHECK(memcmp(on, off, sizeof(on)) == 0);
+    spkr_stream_free(&s);
+}
+
 /* --- the gather's samplers ----------------------------------------------- */
 
 /* The gather (spkr__gather_band, with its inline interior paths and, in SSE2
@@ -977,6 +1007,7 @@ const test_case test_filter_cases[] = {
     {"filter/black_stream", black_stream, 0},
     {"filter/occlusion", occlusion, 0},
     {"filter/gather/samplers", gather_samplers, 0},
+    {"filter/denoise", denoise_stage, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
