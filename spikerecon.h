@@ -770,6 +770,9 @@ typedef struct spkr_recon_stats {
     int refine_skipped;   /* the refinement test skipped the refined motion */
     int refined;          /* the refined motion (step 4) ran */
     int denoised;         /* the denoising stage ran */
+    int pixels_smoothed;  /* pixels the denoising stage took to their box mean (gain under 0.5) */
+    int pixels_tap_dropped; /* pixels where the LTF dropped a tap (occlusion, outside the image) */
+    int blocks_adapted;   /* blocks whose fitted weights differ from uniform by more than 0.02 */
     int taps;             /* LTF taps used (fewer near the ends of the stream) */
     int prelim_computed;  /* preliminary frames computed (others came from the cache) */
     int prelim_cached;    /* preliminary frames reused from the previous key polls */
@@ -823,6 +826,16 @@ SPKRDEF spkr_result spkr_recon_ready(const spkr_recon *r, int64_t poll);
 SPKRDEF spkr_result spkr_recon_frame(spkr_recon *r, int64_t poll, float *rate);
 /* The same as gray levels (spkr_rate_to_gray with white_rate). */
 SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *gray);
+/* What the MAHTF method decided where in its last frame, as width*height RGB
+   pixels (3 bytes each): red, a tap dropped at the pixel (occlusion check,
+   or its sample outside the image); magenta, its block's weight fit fell
+   back to uniform weights; yellow, its block's fitted weights differ from
+   uniform (by more than 0.02); gray, a plain average. Bright: the denoising
+   stage smoothed the pixel (its box's variance mostly noise); dark: it kept
+   its detail. A 4-pixel frame: blue, the static shortcut fired; green, the
+   motion was refined. SPKR_ERROR_INVALID_ARGUMENT for another method or
+   before the first frame. */
+SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb);
 SPKRDEF void spkr_recon_free(spkr_recon *r);
 /* One poll of a stream in memory: a reconstructor fed just the frames it
    needs. desc width/height 0 = the stream's. */
@@ -4196,6 +4209,9 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 #define SPKR__MAHTF_FLOW_SLOTS 2    /* flows solved at once: the two sides of the key */
 #define SPKR__MAHTF_SLOT_PLANES 5   /* scratch planes of a flow slot: neighbour gray, flow, old knot copy */
 #define SPKR__MAHTF_VALID_SHARE 0.3f /* a tap sample is valid with >= 30% of its STF weight in the image */
+#define SPKR__DECIDED_TAP_DROPPED 1 /* decision bits: the LTF dropped a tap at the pixel */
+#define SPKR__DECIDED_SMOOTHED 2    /* the denoising stage took it (mostly) to its box mean */
+#define SPKR__ADAPTED_LIMIT 0.02f   /* a block's weights are "adapted" when one is this far from uniform */
 #define SPKR__NOISE_BINS 32       /* gray-level bins of the noise model (8 gray levels each) */
 #define SPKR__NOISE_OCTAVES 48    /* squared residuals it tells apart: 2^-46 .. 1 rate^2 */
 #define SPKR__NOISE_LEVELS (SPKR__NOISE_OCTAVES * 8) /* 8 levels per octave */
@@ -4309,6 +4325,10 @@ typedef struct spkr__mahtf {
     int bw, bh, pairs;
     float *alpha;                /* bw * bh * taps block weights */
     uint8_t *fit_ok;             /* bw * bh: the fit did not fall back to uniform weights */
+    uint8_t *adapted;            /* bw * bh: the fitted weights differ from uniform (> 0.02) */
+    uint8_t *decision;           /* n: SPKR__DECIDED_* bits of the last frame, per pixel */
+    int frame_done;              /* a frame was made: decision and the block flags are its */
+    int still;                   /* the frame has no motion (static shortcut, or a single knot) */
     int *centre_x;               /* bw: the centre column of each block column */
     struct spkr__gather_poll *gather_polls; /* 2 radius + 1: the gather's plan */
     float *at_centres;           /* (pairs + 1) * bw * bh: local means of the residual products and of the noise */
@@ -4348,7 +4368,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     spkr__layout l;
     spkr__tfi_layout tl;
     size_t n = (size_t)width * (size_t)height, at_codes, at_tables, at_polls, at_alpha, at_centres, at_ring,
-           at_col, at_zeros, at_key, at_fit, at_cx, at_plan, at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES],
+           at_col, at_zeros, at_key, at_fit, at_adapted, at_decision, at_cx, at_plan, at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES],
            at_static[4];
     size_t at_coarse[SPKR__MAHTF_MAX_TAPS], at_ku[SPKR__MAHTF_MAX_TAPS], at_kv[SPKR__MAHTF_MAX_TAPS],
            at_kc[SPKR__MAHTF_MAX_TAPS], at_acc[SPKR__MAHTF_MAX_TAPS], at_wsum[SPKR__MAHTF_MAX_TAPS];
@@ -4407,6 +4427,8 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
         for (j = 0; j < SPKR__MAHTF_SLOT_PLANES; j++) at_slot[i][j] = spkr__layout_add(&l, n, sizeof(float));
     at_alpha = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh * (size_t)m->taps, sizeof(float));
     at_fit = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh, 1);
+    at_adapted = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh, 1);
+    at_decision = spkr__layout_add(&l, n, 1);
     at_cx = spkr__layout_add(&l, (size_t)m->bw, sizeof(int));
     at_plan = spkr__layout_add(&l, (size_t)(2 * m->radius + 1), sizeof(struct spkr__gather_poll));
     at_centres = spkr__layout_add(&l, (size_t)(m->pairs + 1) * (size_t)m->bw * (size_t)m->bh, sizeof(float));
@@ -4437,6 +4459,8 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
         for (j = 0; j < SPKR__MAHTF_SLOT_PLANES; j++) m->slot[i][j] = (float *)(base + at_slot[i][j]);
     m->alpha = (float *)(base + at_alpha);
     m->fit_ok = base + at_fit;
+    m->adapted = base + at_adapted;
+    m->decision = base + at_decision;
     m->centre_x = (int *)(base + at_cx);
     for (i = 0; i < m->bw; i++) m->centre_x[i] = spkr__clampi(i * d->block + d->block / 2, 0, width - 1);
     m->gather_polls = (struct spkr__gather_poll *)(base + at_plan);
@@ -4863,7 +4887,9 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
     spkr__gather_task *c = (spkr__gather_task *)ctx;
     spkr__mahtf *m = c->m;
     int w = m->width, h = m->height, y0, y1, y, x, q, ti, i;
-    const int bicubic = m->d.interp == SPKR_INTERP_BICUBIC;
+    /* no motion: every sample is at a pixel centre, where bicubic and bilinear weights are
+       (0, 1, 0, 0) and (1, 0): the same value exactly, so the cheaper sampler */
+    const int bicubic = m->d.interp == SPKR_INTERP_BICUBIC && !m->still;
     const float wl = (float)(w - 1), hl = (float)(h - 1); /* below these, x0 + 1 and y0 + 1 are inside */
     const float wl2 = (float)(w - 2), hl2 = (float)(h - 2); /* below these (and from 1), x0 - 1 .. x0 + 2 are inside */
     (void)worker;
@@ -5528,6 +5554,7 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
             for (j = 0; j < nt; j++) {
                 float al = (a00[j] * (1.0f - wx) + a01[j] * wx) * (1.0f - wy) + (a10[j] * (1.0f - wx) + a11[j] * wx) * wy;
                 float mk = j == 0 ? 1.0f : m->kc[L->tap[j]][z];
+                if (mk < 0.5f) m->decision[z] |= SPKR__DECIDED_TAP_DROPPED;
                 num += al * mk * m->acc[L->tap[j]][z];
                 den += al * mk;
             }
@@ -5542,7 +5569,7 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
 static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *out) {
     spkr__ltf L;
     spkr__box_task bt;
-    int i, j, p, nn;
+    int i, j, p, nn, plain = m->stats->is_static;
     size_t b, blocks = (size_t)m->bw * m->bh;
     memset(&L, 0, sizeof(L));
     L.m = m;
@@ -5558,10 +5585,25 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
     spkr__ltf_validity(&L);
     bt.L = &L;
     bt.occlusion_items = m->d.occlusion > 0.0f ? nn : 0;
-    /* the occlusion masks first (they read the residuals only, as the centre means do) */
-    spkr__pool_run(m->pool, bt.occlusion_items + L.npairs + 1, spkr__box_task_run, &bt);
-    spkr__pool_run(m->pool, m->bh, spkr__ltf_fit_row, &L);
-    for (b = 0; b < blocks; b++) m->stats->blocks_fallback += !m->fit_ok[b];
+    /* the occlusion masks first (they read the residuals only, as the centre means do); a static
+       frame (the static shortcut) takes the long plain average, uniform weights without the fit
+       and its means: its taps are the same light, and fitted weights there follow the noise
+       (docs/mahtf.md, "Static frames") */
+    spkr__pool_run(m->pool, bt.occlusion_items + (plain ? 0 : L.npairs + 1), spkr__box_task_run, &bt);
+    if (plain) {
+        for (b = 0; b < blocks * (size_t)L.nt; b++) m->alpha[b] = 1.0f / (float)L.nt;
+        memset(m->fit_ok, 1, blocks);
+    } else {
+        spkr__pool_run(m->pool, m->bh, spkr__ltf_fit_row, &L);
+    }
+    for (b = 0; b < blocks; b++) {
+        const float *al = m->alpha + b * (size_t)L.nt;
+        m->adapted[b] = 0;
+        for (j = 0; j < L.nt; j++) /* a fallback is exactly uniform */
+            if (fabsf(al[j] - 1.0f / (float)L.nt) > SPKR__ADAPTED_LIMIT) m->adapted[b] = 1;
+        m->stats->blocks_fallback += !m->fit_ok[b];
+        m->stats->blocks_adapted += m->adapted[b];
+    }
     L.bands = m->pool->workers > 1 ? 4 * m->pool->workers : 1;
     if (L.bands > m->height) L.bands = m->height;
     spkr__pool_run(m->pool, L.bands, spkr__ltf_blend_band, &L);
@@ -5617,6 +5659,7 @@ static void spkr__mahtf_denoise(spkr__mahtf *m, float *rate, int taps) {
         float mu = c.mean[0][z], v = c.mean[1][z] - mu * mu, s = spkr__noise_var(m, mu) * strength;
         float g = v > s ? (v - s) / v : 0.0f; /* v <= s (also v <= 0 from rounding): all noise */
         rate[z] = mu + g * (rate[z] - mu);
+        if (g < 0.5f) { m->decision[z] |= SPKR__DECIDED_SMOOTHED; m->stats->pixels_smoothed++; }
     }
     m->stats->denoised = 1;
 }
@@ -5657,6 +5700,10 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     float q;
     spkr_result r;
     m->stats->taps = tp.ihi - tp.ilo + 1;
+    memset(m->decision, 0, n);
+    memset(m->fit_ok, 1, (size_t)m->bw * (size_t)m->bh); /* no fit (no LTF): nothing fell back */
+    memset(m->adapted, 0, (size_t)m->bw * (size_t)m->bh);
+    m->frame_done = 1;
     if ((r = spkr__mahtf_stage(m, rd, 1)) != SPKR_OK) return r;
     /* 1-2: coarse frames and motion from the key to every knot */
     if (moving && !m->d.force_full) {
@@ -5671,6 +5718,7 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
         if (!moving) for (z = 0; z < n; z++) m->kc[i + m->kr][z] = 1.0f;
     }
     if (moving && (r = spkr__mahtf_coarse_motion(m, f, k, tp.klo, tp.khi)) != SPKR_OK) return r;
+    m->still = !moving; /* every knot is zero: the gather samples at pixel centres */
     if ((r = spkr__mahtf_stage(m, rd, 2)) != SPKR_OK) return r;
     /* 3: aligned STF frames */
     spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
@@ -5696,6 +5744,7 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
         spkr__mahtf_denoise(m, rate, tp.ihi - tp.ilo + 1);
     for (z = 0; z < n; z++) { /* spikes per poll: 0..1; NaN (cannot happen, but never leaves) -> 0 */
         float v = rate[z];
+        m->stats->pixels_tap_dropped += (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) != 0;
         rate[z] = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
     }
     return spkr__mahtf_stage(m, rd, 5);
@@ -6001,6 +6050,30 @@ SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *
     if (!r || !r->impl || !gray) return SPKR_ERROR_INVALID_ARGUMENT;
     if ((res = spkr_recon_frame(r, poll, r->impl->rate)) != SPKR_OK) return res;
     spkr_rate_to_gray(r->impl->rate, r->impl->n, r->white_rate, gray);
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb) {
+    static const uint8_t colour[4][3] = {{110, 110, 110}, {235, 200, 20}, {210, 40, 210}, {230, 40, 40}}; /* see the declaration */
+    const spkr__mahtf *m;
+    int x, y, w, h, border;
+    if (!r || !r->impl || !rgb || !r->impl->has_mahtf || r->desc.method != SPKR_METHOD_MAHTF) return SPKR_ERROR_INVALID_ARGUMENT;
+    m = &r->impl->mahtf;
+    if (!m->frame_done) return SPKR_ERROR_INVALID_ARGUMENT;
+    w = m->width;
+    h = m->height;
+    border = r->stats.is_static ? 1 : (r->stats.refined ? 2 : 0);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            size_t z = (size_t)y * w + x, b = (size_t)(y / m->d.block) * m->bw + (size_t)(x / m->d.block);
+            int kind = (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) ? 3 : (!m->fit_ok[b] ? 2 : (m->adapted[b] ? 1 : 0));
+            int bright = (m->decision[z] & SPKR__DECIDED_SMOOTHED) != 0, c;
+            uint8_t *o = rgb + 3 * z;
+            for (c = 0; c < 3; c++) o[c] = (uint8_t)(bright ? colour[kind][c] : colour[kind][c] / 2);
+            if (border && (x < 4 || y < 4 || x >= w - 4 || y >= h - 4)) {
+                o[0] = 0; o[1] = border == 2 ? 200 : 0; o[2] = border == 1 ? 230 : 0;
+            }
+        }
     return SPKR_OK;
 }
 

@@ -30,6 +30,8 @@ typedef struct job {
     cli_frame_out format;       /* what -o names: the format of each frame */
     cli_out file;               /* the video, or the image being written */
     const char *gt_path;
+    const char *map_path;       /* --debug-map MAP.png: what MAHTF decided where (--at only) */
+    cli_out map;                /* its output, opened before the work */
     float *gt, *recf;           /* ground truth, and the result as gray levels in floats for PSNR / SSIM */
     float *rate;                /* the poll reconstructed, spikes per poll */
     uint8_t *gray;
@@ -57,6 +59,18 @@ static int write_frame(job *j, int64_t t) {
     return cli_frame_out_write(&j->format, &j->file, j->rate, j->r.white_rate);
 }
 
+/* --debug-map: the decisions of the frame just made, as an RGB PNG. */
+static int write_decision_map(job *j) {
+    size_t n = (size_t)j->r.width * (size_t)j->r.height;
+    uint8_t *rgb = (uint8_t *)malloc(3 * n);
+    int status;
+    if (!rgb) return cli_data_error("--debug-map: out of memory");
+    if (spkr_recon_decision_map(&j->r, rgb) != SPKR_OK) status = cli_data_error("--debug-map: no MAHTF frame");
+    else status = cli_write_png(&j->map, rgb, j->r.width, j->r.height, 3);
+    free(rgb);
+    return status;
+}
+
 /* Makes every wanted poll whose frames are all in. Returns nonzero when the
    reading should stop (all done, or failed). */
 static int make_ready(job *j) {
@@ -79,6 +93,7 @@ static int make_ready(job *j) {
                      "window; set --rate to fix it)", j->r.white_rate);
         if (j->gt) report_quality(j, j->next); /* before writing, as a failed write may follow */
         if ((j->status = write_frame(j, j->next)) != CLI_OK) break;
+        if (j->map_path && (j->status = write_decision_map(j)) != CLI_OK) break;
         j->done++;
         if (j->total > 1) cli_progress_bar(&j->progress, j->label, (double)j->done, j->total);
         j->next += j->step;
@@ -113,7 +128,7 @@ static int frame_progress(void *user, int done, int total) {
 static int usage(void) {
     cli_usage_error("usage: spikerecon reconstruct FILE|- [-W 400 -H 250 --flip vertical|none|rot180 --row-tags BITS "
                     "--keep-whole-frames --max-frames N]\n"
-                    "         --at T -o OUT.png|.pgm|.pfm|.y4m|- [--depth 8|16] [--gt TRUTH.png]\n"
+                    "         --at T -o OUT.png|.pgm|.pfm|.y4m|- [--depth 8|16] [--gt TRUTH.png] [--debug-map MAP.png]\n"
                     "       | --from A --to B [--step S] -o frame_%%05d.png|.pgm|.pfm|OUT.y4m|- [--number poll|seq] [--depth 8|16] [--fps N]");
     fputs(cli_stream_flags_help, stderr);
     fputs(cli_recon_flags_help, stderr);
@@ -123,6 +138,7 @@ static int usage(void) {
           "                     %% for a literal %; the image of one frame follows the same rules (at most one %d)\n"
           "  --number poll|seq  %d of an image takes the poll (default), or 0, 1, 2, ... in order (seq)\n"
           "  --depth 8|16      bits of a gray level of .png and .pgm (8)\n"
+          "  --debug-map MAP.png  what MAHTF decided where in the frame of --at, as an RGB picture\n"
           "  --fps N           frame rate written in a .y4m header, 1..1000000 (25)\n"
           "  A.dat B.dat ... -o out/%n_%05d.png [--gt gt/%n.png] [-j N]: several inputs, %n the input's name,\n"
           "                    on N processes (default one per core)\n", stderr);
@@ -157,7 +173,8 @@ int cmd_reconstruct(int argc, char **argv) {
             if (status) return status;
             continue;
         }
-        if ((!strcmp(a, "-o") || !strcmp(a, "--gt") || !strcmp(a, "--number") || !strcmp(a, "--depth")) && !val)
+        if ((!strcmp(a, "-o") || !strcmp(a, "--gt") || !strcmp(a, "--number") || !strcmp(a, "--depth") ||
+             !strcmp(a, "--debug-map")) && !val)
             return cli_usage_error("%s needs a value", a);
         if (!strcmp(a, "-o")) j.out = val;
         else if (!strcmp(a, "--number")) {
@@ -168,6 +185,7 @@ int cmd_reconstruct(int argc, char **argv) {
             depth = atoi(val);
         }
         else if (!strcmp(a, "--gt")) j.gt_path = val;
+        else if (!strcmp(a, "--debug-map")) j.map_path = val;
         else if (!strcmp(a, "--at")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &at);
         else if (!strcmp(a, "--from")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &from);
         else if (!strcmp(a, "--to")) ok = cli_parse_int(a, val, 0, CLI_MAX_POLL, &to);
@@ -209,6 +227,10 @@ int cmd_reconstruct(int argc, char **argv) {
         goto done;
     }
     if (j.gt_path && j.range) { status = cli_usage_error("--gt compares one frame: use it with --at"); goto done; }
+    if (j.map_path && (j.range || (rd.method != SPKR_METHOD_MAHTF && rd.method != SPKR_METHOD_DEFAULT))) {
+        status = cli_usage_error("--debug-map shows one MAHTF frame: use it with --at and the mahtf method");
+        goto done;
+    }
     if (j.gt_path && !strcmp(j.out, "-")) {
         status = cli_usage_error("--gt prints to stdout: it cannot be used with -o - (the video goes there)");
         goto done;
@@ -235,6 +257,7 @@ int cmd_reconstruct(int argc, char **argv) {
     cli_files_input(&files, "the ground truth", j.gt_path);
     if (j.range && !j.y4m) cli_files_output(&files, "-o", j.out, j.out_index, j.number_seq ? 1 : step, j.total);
     else cli_files_output(&files, "-o", j.out, j.out_index, 0, 1);
+    if (j.map_path) cli_files_output(&files, "--debug-map", j.map_path, -1, 0, 1);
     if ((status = cli_files_check(&files)) != CLI_OK) goto done;
     if ((status = cli_frame_out_init(&j.format, j.out, depth, so.format.width, so.format.height, fps)) != CLI_OK) goto done;
     n = (size_t)so.format.width * (size_t)so.format.height;
@@ -267,6 +290,7 @@ int cmd_reconstruct(int argc, char **argv) {
         if ((status = cli_out_open(&j.file, j.out, j.out_index)) != CLI_OK) goto done;
     }
     if (j.y4m && (status = cli_frame_out_begin(&j.format, &j.file)) != CLI_OK) goto done;
+    if (j.map_path && (status = cli_out_open(&j.map, j.map_path, -1)) != CLI_OK) goto done;
 
     snprintf(j.label, sizeof(j.label), "reconstruct (%s)", spkr_method_name(j.r.desc.method));
     j.progress.t0 = cli_seconds();

@@ -58,6 +58,14 @@ expect 0 "PSNR" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --stf-radius 4 -
     --block 6 --ridge 2 --occlusion 0 --stf-sigma 1.5 --interp bicubic --prelim spikes --no-shortcuts --search 30 --tfi-m 2 \
     --window 30 --rate 0.6 --at 30 -o "$T/m.png" --gt "$T/gt_30.png"
 
+# --debug-map: an RGB PNG of the frame's decisions; one MAHTF frame only; never replaces an input or the output
+expect 0 "" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --rate 0.6 --at 30 -o "$T/dm.png" --debug-map "$T/map.png"
+check "debug map: written, RGB" test "$(od -An -j25 -N1 -tu1 "$T/map.png" | tr -d ' ')" -eq 2
+expect 1 "--debug-map shows one MAHTF frame" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --method tfp --at 30 -o "$T/dm.png" --debug-map "$T/map2.png"
+expect 1 "--debug-map shows one MAHTF frame" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 20 --to 22 -o "$T/dm_%02d.png" --debug-map "$T/map2.png"
+expect 1 "not replaced" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 30 -o "$T/dm.png" --debug-map "$T/gt_30.png" --gt "$T/gt_30.png"
+check "debug map: nothing written when refused" test ! -e "$T/map2.png"
+
 # --- quality floors: 60 polls of a scene moving 0.5 px per poll, poll 30 ------
 # Measured (PSNR against the ground truth, dB): mahtf 27.27, fast 26.99,
 # balanced 27.27, quality 27.47, stf 26.22, ltf 25.28; tfi 22.16, tfp-13 21.94,

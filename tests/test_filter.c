@@ -722,6 +722,80 @@ static void denoise_stage(void) {
     spkr_stream_free(&s);
 }
 
+/* A frame without motion samples at pixel centres, where bicubic and
+   bilinear give the sample itself: the gather then uses the cheaper one, so
+   both settings must give the same bits on the static scene. */
+static void still_frame_sampler(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], cubic[N_PIX], linear[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st;
+    int key = FS_KEY;
+    REQUIRE_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
+    d.mahtf.interp = SPKR_INTERP_BICUBIC;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, cubic, &st), spkr_stream_free(&s));
+    CHECK(st.is_static == 1);
+    d.mahtf.interp = SPKR_INTERP_BILINEAR;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, linear, &st), spkr_stream_free(&s));
+    CHECK(memcmp(cubic, linear, sizeof(cubic)) == 0);
+    spkr_stream_free(&s);
+}
+
+/* The decision map (spkr_recon_decision_map) of poll FS_KEY: *before is
+   its result before any frame; returns the result after the frame. */
+static spkr_result map_of_key(const spkr_stream *s, fs_method method, uint8_t *rgb, spkr_recon_stats *st,
+                              spkr_result *before) {
+    static float rate[N_PIX];
+    spkr_recon r;
+    spkr_recon_desc d = fs_desc(method);
+    spkr_result res;
+    int t = 0;
+    d.width = s->width;
+    d.height = s->height;
+    if ((res = spkr_recon_init(&r, &d)) != SPKR_OK) return res;
+    *before = spkr_recon_decision_map(&r, rgb);
+    while (res == SPKR_OK && spkr_recon_ready(&r, FS_KEY) == SPKR_ERROR_NOT_READY)
+        res = t < s->frames ? spkr_recon_push(&r, s->bits + (size_t)t++ * s->frame_bytes) : spkr_recon_finish(&r);
+    if (res == SPKR_OK) res = spkr_recon_frame(&r, FS_KEY, rate);
+    *st = r.stats;
+    if (res == SPKR_OK) res = spkr_recon_decision_map(&r, rgb);
+    spkr_recon_free(&r);
+    return res;
+}
+
+/* Refused before a frame and for another method; on the constant scene most
+   pixels are smoothed (bright: every box there is noise), on the static
+   scene the border is blue (static shortcut) and no block has fitted
+   weights (a static frame takes the plain average); the bright pixels are
+   the stats' pixels_smoothed. */
+static void decision_map(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX];
+    static uint8_t rgb[3 * N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_stats st;
+    spkr_result before = SPKR_OK;
+    size_t z, bright = 0;
+    REQUIRE_OK(fs_make(FS_CONSTANT, tex, &s, gt, &mo));
+    CHECK(map_of_key(&s, FS_STF, rgb, &st, &before) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK_OK(map_of_key(&s, FS_MAHTF, rgb, &st, &before));
+    CHECK(before == SPKR_ERROR_INVALID_ARGUMENT);
+    for (z = 0; z < N_PIX; z++) { /* the full-intensity colours: smoothed */
+        const uint8_t *o = rgb + 3 * z;
+        bright += (o[0] == 110 && o[1] == 110 && o[2] == 110) || (o[0] == 235 && o[1] == 200 && o[2] == 20) ||
+                  (o[0] == 210 && o[1] == 40 && o[2] == 210) || (o[0] == 230 && o[1] == 40 && o[2] == 40);
+    }
+    CHECKF(bright > N_PIX / 2 && (int)bright <= st.pixels_smoothed, "constant scene: %zu bright pixels, %d smoothed",
+           bright, st.pixels_smoothed);
+    spkr_stream_free(&s);
+    REQUIRE_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
+    CHECK_OK(map_of_key(&s, FS_MAHTF, rgb, &st, &before));
+    CHECK(st.is_static == 1 && rgb[0] == 0 && rgb[1] == 0 && rgb[2] == 230);
+    CHECKF(st.blocks_adapted == 0, "static frame: %d blocks with fitted weights (the plain average has none)", st.blocks_adapted);
+    spkr_stream_free(&s);
+}
+
 /* --- the gather's samplers ----------------------------------------------- */
 
 /* The gather (spkr__gather_band, with its inline interior paths and, in SSE2
@@ -935,9 +1009,9 @@ static void ltf_fit_fallback(void) {
    30.52 dB; with the reconstructor's own estimate: 37.45, 35.27, 30.52). */
 static void data_floor(int f) {
     static const char *const files[3] = {"200_part1", "200_part3", "203_part2"};
-    /* 203_part2: 30.52 dB without the refined motion, 30.78 with it (the
+    /* 203_part2: 31.71 dB without the refined motion, 31.99 with it (the
        refinement test fires there): the floor says it still does */
-    static const double floors[3] = {36.9, 34.7, 30.65};
+    static const double floors[3] = {36.9, 34.7, 31.85};
     char path[1024];
     spkr_stream s;
     spkr_decode_desc dd;
@@ -1008,6 +1082,8 @@ const test_case test_filter_cases[] = {
     {"filter/occlusion", occlusion, 0},
     {"filter/gather/samplers", gather_samplers, 0},
     {"filter/denoise", denoise_stage, 0},
+    {"filter/decision_map", decision_map, 0},
+    {"filter/still_frame_sampler", still_frame_sampler, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
