@@ -694,8 +694,8 @@ static void occlusion(void) {
 
 /* The denoising stage (step 6): it runs in MAHTF by default (stats), brings
    the constant scene closer to the truth (what is left there is noise), is
-   off with a negative strength,
-   and leaves the STF method alone (the same bits with or without it). */
+   off with a negative strength, and leaves the STF method alone (the same
+   bits with or without it). */
 static void denoise_stage(void) {
     static float tex[FS_TEX * FS_TEX], gt[N_PIX], on[N_PIX], off[N_PIX];
     spkr_stream s;
