@@ -49,7 +49,7 @@ INSTALLED     = $(INCLUDEDIR)/spikerecon.h $(BINDIR)/spikerecon $(PKGCONFIGDIR)/
                 $(MANDIR)/man1/spikerecon.1
 
 .PHONY: all test test-data demo deps clean help help-check compile-matrix bench-decode bench bench-smoke bench-memory \
-        bench-eval bench-noise simd-check mutants install uninstall figures
+        bench-eval bench-noise bench-stages simd-check mutants install uninstall figures
 
 # Every target a user runs has a description after `##` on its rule line;
 # `make help` prints them (from every makefile read), and help-check (part of
@@ -190,6 +190,10 @@ bench: $(BUILD)/bench ## run time against error of every method and preset (DATA
 
 bench-smoke: $(BUILD)/bench ## the benchmark on a reduced suite (< 2 min)
 	$(BUILD)/bench --smoke $(BENCH_DATA) --csv $(BUILD)/bench-smoke.csv --svg $(BUILD)/bench-smoke.svg --png $(BUILD)/bench-smoke.png
+
+# Each adaptive stage of MAHTF alone and together, per preset: PSNR (docs/mahtf.md, "Defaults of the presets").
+bench-stages: $(BUILD)/bench ## PSNR of each adaptive MAHTF stage per preset (STAGES=fast|balanced|quality|all)
+	$(BUILD)/bench $(BENCH_DATA) --stages $(or $(STAGES),all)
 
 # The noise model of the filters against the ground truth (docs/mahtf.md, "Noise model").
 $(BUILD)/bench_noise: bench/bench_noise.c $(HDR)

@@ -683,16 +683,21 @@ typedef struct spkr_mahtf_desc {
     float occlusion;     /* a tap whose local residual exceeds this many noise deviations is
                             dropped at that pixel; 0 = 3; negative = no occlusion check */
     float denoise;       /* strength of the denoising stage after the LTF (MAHTF only), times the
-                            noise the model predicts; 0 = 1; negative = no denoising */
+                            noise the model predicts; 0 = the preset's (1, or off in the fast
+                            preset); negative = no denoising */
     spkr_prelim prelim;
     spkr_interp interp;
     int coarse_window;   /* TFP window of the frames used for the first motion estimate;
                             0 = 2*stf_radius+1 (at least ltf_interval+1) */
-    int no_refine;       /* nonzero: skip step 4 (refined motion) */
+    int no_refine;       /* nonzero: skip step 4 (refined motion); wins over `refine` */
+    int refine;          /* step 4 (refined motion, MAHTF only): 1 = where the noise model's test
+                            asks, -1 = never; 0 = the preset's (see spkr_preset) */
     int force_full;      /* nonzero: disable the shortcuts (static-scene detection and the
                             refinement test: always refine), so their effect can be measured */
     float static_threshold; /* static when 98% of the pixels move less than this (px) between the
                             first and the last tap (one 1/4-resolution flow); 0 = 0.5 */
+    int static_average;  /* a static frame's LTF: 1 = the plain average of its taps, -1 = fitted
+                            weights as for motion; 0 = the preset's (see spkr_preset) */
     spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults
                                       (its allocator is ignored: the reconstructor's is used) */
     spkr_flow_provider_fn flow_fn; /* NULL = spkr_flow of section 5; else every flow comes from here */
@@ -729,9 +734,12 @@ typedef enum spkr_method {
    fields left at zero: explicit fields always win. */
 typedef enum spkr_preset {
     SPKR_PRESET_DEFAULT = 0, /* = SPKR_PRESET_BALANCED */
-    SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp, bilinear */
-    SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25; bicubic */
-    SPKR_PRESET_QUALITY,     /* window 64 (four LTF taps each side), bicubic sampling */
+    SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp; bilinear,
+                                no denoising, no refinement, static frames fitted */
+    SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25; bilinear,
+                                denoising, no refinement, static frames averaged */
+    SPKR_PRESET_QUALITY,     /* window 64 (four LTF taps each side); bicubic, denoising, refinement
+                                where the noise model's test asks, static frames averaged */
     SPKR_PRESET_COUNT
 } spkr_preset;
 
@@ -4219,17 +4227,24 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 /* The filters' parameters with every default filled in (preset first). */
 static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc *in, spkr_mahtf_desc *out) {
     spkr_mahtf_desc d = *in;
+    /* the adaptive stages by preset, chosen by measurement (docs/mahtf.md, "Defaults of the
+       presets"): refinement and bicubic sampling cost fast and balanced far more than their
+       time budget, so only the quality preset has them */
     if (preset == SPKR_PRESET_FAST) {
         if (d.window == 0) d.window = 24;
         if (d.flow.iterations == 0) d.flow.iterations = 10;
-        if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR; /* half the gather's cost */
+        if (d.denoise == 0.0f) d.denoise = -1.0f;     /* +4.1% instructions per frame */
+        if (d.static_average == 0) d.static_average = -1; /* 3 taps: the fit beats the plain average */
     } else if (preset == SPKR_PRESET_QUALITY) {
         if (d.window == 0) d.window = 64;
         if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BICUBIC;
+        if (d.refine == 0) d.refine = 1;
     }
+    if (d.refine == 0) d.refine = -1;
+    if (d.static_average == 0) d.static_average = 1;
     if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;
     if (d.prelim < SPKR_PRELIM_TFI || d.prelim > SPKR_PRELIM_SPIKES) return SPKR_ERROR_INVALID_ARGUMENT;
-    if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BICUBIC; /* measured: docs/mahtf.md, "Interpolation" */
+    if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR;
     if (d.interp < SPKR_INTERP_BILINEAR || d.interp > SPKR_INTERP_BICUBIC) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.window < 0 || d.stf_radius < 0 || d.ltf_interval < 0 || d.ltf_radius < 0 || d.local_window < 0 ||
         d.block < 0 || d.coarse_window < 0)
@@ -4252,7 +4267,7 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (d.block == 0) d.block = 8;
     if (d.ridge == 0.0f) d.ridge = 10.0f; /* measured: docs/mahtf.md, "Ridge" */
     if (d.occlusion == 0.0f) d.occlusion = 3.0f;
-    if (d.denoise == 0.0f) d.denoise = 1.0f; /* measured: docs/mahtf.md, "Denoising" */
+    if (d.denoise == 0.0f) d.denoise = 1.0f; /* strength measured: docs/mahtf.md, "Denoising" */
     if (d.coarse_window == 0) d.coarse_window = 2 * d.stf_radius + 1 > d.ltf_interval + 1 ? 2 * d.stf_radius + 1 : d.ltf_interval + 1;
     if (d.static_threshold == 0.0f) d.static_threshold = 0.5f;
     /* Bounds on the work and memory a desc can ask for (checked before any
@@ -4315,7 +4330,7 @@ typedef struct spkr__mahtf {
     float *slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES]; /* per flow slot scratch */
     spkr_flow_workspace ws[SPKR__MAHTF_FLOW_SLOTS];
     float noise_var[SPKR__NOISE_BINS];  /* the key's noise model: STF error variance per gray-level bin, rate^2 */
-    uint32_t noise_hist[SPKR__NOISE_BINS][SPKR__NOISE_LEVELS]; /* its squared residuals per bin and level */
+    uint32_t noise_hist[2][SPKR__NOISE_BINS][SPKR__NOISE_LEVELS]; /* its squared residuals per bin and level, per nearest tap */
     int static_f, static_w, static_h; /* the static test's reduction (1, 2 or 4) and image size */
     float *static_plane[4];           /* its two reduced coarse frames and flow (u, v) */
     spkr_flow_workspace ws_static;    /* its flows, at the reduced size (unused with static_f 1) */
@@ -5080,11 +5095,13 @@ static int spkr__noise_bin(const spkr__mahtf *m, float a) {
 /* The level of squared residual e (rate^2, 0..1) in steps of 1/8 octave from
    2^-(SPKR__NOISE_OCTAVES - 1) (smaller: level 0), and a level's centre. */
 static int spkr__noise_level(float e) {
-    int ex, l;
-    float mant;
+    uint32_t bits;
+    int l;
     if (!(e > 0.0f)) return 0;
-    mant = frexpf(e, &ex); /* e = mant 2^ex, mant in [0.5, 1) */
-    l = (ex + SPKR__NOISE_OCTAVES - 2) * SPKR__NOISE_STEPS + (int)((mant - 0.5f) * (float)(2 * SPKR__NOISE_STEPS));
+    /* IEEE single: e = 1.f 2^(E - 127), E the 8 bits above the 23 of f; its top 3 bits of f are
+       the 1/8-octave step (SPKR__NOISE_STEPS = 8; what frexpf's mantissa gave, without the call) */
+    memcpy(&bits, &e, sizeof(bits));
+    l = (int)(bits >> (23 - 3)) - (127 - SPKR__NOISE_OCTAVES + 1) * SPKR__NOISE_STEPS;
     return l < 0 ? 0 : (l >= SPKR__NOISE_LEVELS ? SPKR__NOISE_LEVELS - 1 : l);
 }
 static float spkr__noise_level_value(int l) {
@@ -5092,24 +5109,39 @@ static float spkr__noise_level_value(int l) {
                   l / SPKR__NOISE_STEPS - SPKR__NOISE_OCTAVES + 2);
 }
 
+typedef struct spkr__noise_task { spkr__mahtf *m; int tap[2]; } spkr__noise_task;
+/* Item i: the histogram of nearest tap tap[i] (one per worker: integer counts, merged after). */
+static void spkr__noise_tap(void *ctx, int item, int worker) {
+    spkr__noise_task *t = (spkr__noise_task *)ctx;
+    spkr__mahtf *m = t->m;
+    const float *a0 = m->acc[m->kr], *aj = m->acc[t->tap[item]], *wj = m->wsum[t->tap[item]];
+    uint32_t(*hist)[SPKR__NOISE_LEVELS] = m->noise_hist[item];
+    size_t z;
+    (void)worker;
+    memset(hist, 0, sizeof(m->noise_hist[item]));
+    for (z = 0; z < m->n; z++) {
+        float d = a0[z] - aj[z];
+        if (!(wj[z] > 0.0f)) continue; /* no sample of that tap here */
+        hist[spkr__noise_bin(m, a0[z])][spkr__noise_level(d * d)]++;
+    }
+}
 /* Measures the model of key k from its gathered taps [ilo, ihi] (q: the key
    tap's variance factor, for the fallback). */
 static void spkr__noise_measure(spkr__mahtf *m, int ilo, int ihi, float q) {
-    const float *a0 = m->acc[m->kr];
+    spkr__noise_task t;
     uint32_t count[SPKR__NOISE_BINS];
-    int measured[SPKR__NOISE_BINS], b, l, j, lo, hi;
-    size_t z;
-    memset(m->noise_hist, 0, sizeof(m->noise_hist));
-    memset(count, 0, sizeof(count));
-    for (j = -1; j <= 1; j += 2) {
-        const float *aj = m->acc[j + m->kr], *wj = m->wsum[j + m->kr];
-        if (j < ilo || j > ihi) continue;
-        for (z = 0; z < m->n; z++) {
-            float d = a0[z] - aj[z];
-            if (!(wj[z] > 0.0f)) continue; /* no sample of that tap here */
-            b = spkr__noise_bin(m, a0[z]);
-            m->noise_hist[b][spkr__noise_level(d * d)]++;
-            count[b]++;
+    int measured[SPKR__NOISE_BINS], b, l, j, lo, hi, taps = 0;
+    t.m = m;
+    for (j = -1; j <= 1; j += 2) /* the nearest taps: both, one (a stream end) or none */
+        if (j >= ilo && j <= ihi) t.tap[taps++] = j + m->kr;
+    spkr__pool_run(m->pool, taps, spkr__noise_tap, &t);
+    if (taps < 2) memset(m->noise_hist[1], 0, sizeof(m->noise_hist[1]));
+    if (taps < 1) memset(m->noise_hist[0], 0, sizeof(m->noise_hist[0]));
+    for (b = 0; b < SPKR__NOISE_BINS; b++) { /* both taps' residuals in histogram 0 */
+        count[b] = 0;
+        for (l = 0; l < SPKR__NOISE_LEVELS; l++) {
+            m->noise_hist[0][b][l] += m->noise_hist[1][b][l];
+            count[b] += m->noise_hist[0][b][l];
         }
     }
     m->stats->noise_bins = 0;
@@ -5119,7 +5151,7 @@ static void spkr__noise_measure(spkr__mahtf *m, int ilo, int ihi, float q) {
         measured[b] = count[b] >= SPKR__NOISE_MIN_PIXELS;
         if (!measured[b]) continue;
         for (l = 0; l < SPKR__NOISE_LEVELS && seen < keep; l++) { /* the smallest `keep` residuals */
-            uint32_t take = m->noise_hist[b][l] < keep - seen ? m->noise_hist[b][l] : keep - seen;
+            uint32_t take = m->noise_hist[0][b][l] < keep - seen ? m->noise_hist[0][b][l] : keep - seen;
             sum += (double)take * spkr__noise_level_value(l);
             seen += take;
         }
@@ -5569,7 +5601,7 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
 static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *out) {
     spkr__ltf L;
     spkr__box_task bt;
-    int i, j, p, nn, plain = m->stats->is_static;
+    int i, j, p, nn, plain = m->stats->is_static && m->d.static_average > 0;
     size_t b, blocks = (size_t)m->bw * m->bh;
     memset(&L, 0, sizeof(L));
     L.m = m;
@@ -5620,47 +5652,84 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
    (their errors taken as independent), times the `denoise` strength. Units:
    rates (spikes per poll) and rate^2. */
 #define SPKR__DENOISE_RADIUS 1 /* measured: 3x3 beat 5x5 and 7x7 (docs/mahtf.md, "Denoising") */
-typedef struct spkr__denoise_ctx { spkr__mahtf *m; const float *in; float *mean[2]; } spkr__denoise_ctx;
-typedef struct spkr__denoise_pass { spkr__denoise_ctx *c; int square; } spkr__denoise_pass;
-static void spkr__denoise_row(void *ctx, int y, float *row) {
-    spkr__denoise_pass *p = (spkr__denoise_pass *)ctx;
-    const float *in = p->c->in + (size_t)y * p->c->m->width;
-    int x;
-    for (x = 0; x < p->c->m->width; x++) row[x] = p->square ? in[x] * in[x] : in[x];
+#define SPKR__DENOISE_BANDS 8 /* row bands on the workers (a pixel's result does not depend on them) */
+typedef struct spkr__denoise_ctx {
+    spkr__mahtf *m;
+    const float *in;
+    float *out;
+    float strength;                    /* times the model's STF variance: the output's noise, rate^2 */
+    int smoothed[SPKR__DENOISE_BANDS]; /* per band: pixels taken (mostly) to their box mean */
+} spkr__denoise_ctx;
+/* One pixel x from the sums of its box's values (s) and squares (q), inv = 1 / their count;
+   *smoothed: 1 when it went (mostly) to the box mean, else 0. */
+static float spkr__denoise_pixel(const spkr__denoise_ctx *c, float x, float s, float q, float inv, int *smoothed) {
+    float mu = s * inv, v = q * inv - mu * mu, noise = spkr__noise_var(c->m, mu) * c->strength;
+    float g = v > noise ? (v - noise) / v : 0.0f; /* v <= noise (also v <= 0 from rounding): all noise */
+    *smoothed = g < 0.5f;
+    return mu + g * (x - mu);
 }
-static void spkr__denoise_out(void *ctx, int y, const double *col, double count, const int *xs, int nx) {
-    spkr__denoise_pass *p = (spkr__denoise_pass *)ctx;
-    float *out = p->c->mean[p->square] + (size_t)y * p->c->m->width;
-    int x;
-    (void)xs;
-    for (x = 0; x < nx; x++) out[x] = (float)(col[x] / count);
-}
-/* Item 0: the box means of the values, item 1: of their squares. */
-static void spkr__denoise_pass_run(void *ctx, int item, int worker) {
+/* The rows of band `item` in one pass: the 3-row column sums of a row (values
+   and squares, floats: rates are 0..1, far from float's rounding at the
+   variances compared), then each pixel's 3x3 (clipped) sums from them. */
+static void spkr__denoise_band(void *ctx, int item, int worker) {
     spkr__denoise_ctx *c = (spkr__denoise_ctx *)ctx;
     spkr__mahtf *m = c->m;
-    spkr__denoise_pass p;
-    float *ring = m->box_ring + (size_t)worker * m->box_ring_floats; /* 2 r + 3 rows: room for r = 1 */
-    p.c = c;
-    p.square = item;
-    spkr__box_rows(m->width, m->height, SPKR__DENOISE_RADIUS, NULL, 0, spkr__denoise_row, spkr__denoise_out, &p, ring,
-                   ring + (size_t)(2 * SPKR__DENOISE_RADIUS + 2) * m->width, m->box_col + (size_t)worker * m->width);
+    const int w = m->width, h = m->height;
+    int y0 = (int)((int64_t)h * item / SPKR__DENOISE_BANDS), y1 = (int)((int64_t)h * (item + 1) / SPKR__DENOISE_BANDS), y, x;
+    float *cs = m->box_ring + (size_t)worker * m->box_ring_floats, *cq = cs + w; /* the ring has 2 r + 3 >= 3 rows */
+    int count = 0, sm;
+    for (y = y0; y < y1; y++) {
+        const int ya = y > 0 ? y - 1 : y, yb = y < h - 1 ? y + 1 : y;
+        const float *in = c->in + (size_t)y * w;
+        float *out = c->out + (size_t)y * w;
+        uint8_t *dec = m->decision + (size_t)y * w;
+        const float rows = (float)(yb - ya + 1), inv2 = 1.0f / (2.0f * rows), inv3 = 1.0f / (3.0f * rows);
+        int yy;
+        for (x = 0; x < w; x++) {
+            float sum = 0.0f, sq = 0.0f;
+            for (yy = ya; yy <= yb; yy++) {
+                float v = c->in[(size_t)yy * w + x];
+                sum += v;
+                sq += v * v;
+            }
+            cs[x] = sum;
+            cq[x] = sq;
+        }
+        if (w == 1) {
+            out[0] = spkr__denoise_pixel(c, in[0], cs[0], cq[0], 1.0f / rows, &sm);
+            dec[0] |= (uint8_t)(sm * SPKR__DECIDED_SMOOTHED);
+            count += sm;
+            continue;
+        }
+        for (x = 0; x < w; x++) { /* the box clipped at the first and last column */
+            float sum, sq, inv;
+            if (x > 0 && x < w - 1) {
+                sum = cs[x - 1] + cs[x] + cs[x + 1];
+                sq = cq[x - 1] + cq[x] + cq[x + 1];
+                inv = inv3;
+            } else {
+                sum = x > 0 ? cs[x - 1] + cs[x] : cs[x] + cs[x + 1];
+                sq = x > 0 ? cq[x - 1] + cq[x] : cq[x] + cq[x + 1];
+                inv = inv2;
+            }
+            out[x] = spkr__denoise_pixel(c, in[x], sum, sq, inv, &sm);
+            dec[x] |= (uint8_t)(sm * SPKR__DECIDED_SMOOTHED);
+            count += sm;
+        }
+    }
+    c->smoothed[item] = count;
 }
 static void spkr__mahtf_denoise(spkr__mahtf *m, float *rate, int taps) {
     spkr__denoise_ctx c;
-    size_t z;
+    int b;
     float strength = m->d.denoise / (float)taps;
     c.m = m;
     c.in = rate;
-    c.mean[0] = m->slot[0][0]; /* flow scratch: free after step 4 */
-    c.mean[1] = m->slot[0][1];
-    spkr__pool_run(m->pool, 2, spkr__denoise_pass_run, &c);
-    for (z = 0; z < m->n; z++) {
-        float mu = c.mean[0][z], v = c.mean[1][z] - mu * mu, s = spkr__noise_var(m, mu) * strength;
-        float g = v > s ? (v - s) / v : 0.0f; /* v <= s (also v <= 0 from rounding): all noise */
-        rate[z] = mu + g * (rate[z] - mu);
-        if (g < 0.5f) { m->decision[z] |= SPKR__DECIDED_SMOOTHED; m->stats->pixels_smoothed++; }
-    }
+    c.out = m->slot[0][0]; /* flow scratch: free after step 4 */
+    c.strength = strength;
+    spkr__pool_run(m->pool, SPKR__DENOISE_BANDS, spkr__denoise_band, &c);
+    memcpy(rate, c.out, m->n * sizeof(float));
+    for (b = 0; b < SPKR__DENOISE_BANDS; b++) m->stats->pixels_smoothed += c.smoothed[b];
     m->stats->denoised = 1;
 }
 
@@ -5695,11 +5764,13 @@ static spkr_result spkr__mahtf_stage(spkr__mahtf *m, const spkr_recon_desc *rd, 
 static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int64_t k, const spkr_recon_desc *rd,
                                      float *rate) {
     spkr__taps tp = spkr__mahtf_taps(m, f, k);
-    int i, moving = tp.klo != tp.khi;
+    int i, moving = tp.klo != tp.khi, refining, refine_tested, denoising;
     size_t n = m->n, z;
     float q;
     spkr_result r;
     m->stats->taps = tp.ihi - tp.ilo + 1;
+    /* the noise model is measured only for its consumers: the refinement test and the denoising */
+    denoising = m->method == SPKR_METHOD_MAHTF && m->d.denoise > 0.0f;
     memset(m->decision, 0, n);
     memset(m->fit_ok, 1, (size_t)m->bw * (size_t)m->bh); /* no fit (no LTF): nothing fell back */
     memset(m->adapted, 0, (size_t)m->bw * (size_t)m->bh);
@@ -5722,17 +5793,20 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     if ((r = spkr__mahtf_stage(m, rd, 2)) != SPKR_OK) return r;
     /* 3: aligned STF frames */
     spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
-    spkr__noise_measure(m, tp.ilo, tp.ihi, q);
+    refining = m->method == SPKR_METHOD_MAHTF && moving && !m->d.no_refine && (m->d.refine > 0 || m->d.force_full) &&
+               tp.ihi > tp.ilo;
+    refine_tested = refining && !m->d.force_full; /* force_full refines without the test */
+    if (denoising || refine_tested) spkr__noise_measure(m, tp.ilo, tp.ihi, q);
     if ((r = spkr__mahtf_stage(m, rd, 3)) != SPKR_OK) return r;
     /* 4: refined motion on the STF frames */
-    if (m->method == SPKR_METHOD_MAHTF && moving && !m->d.no_refine && tp.ihi > tp.ilo) {
-        if (!m->d.force_full && !spkr__mahtf_needs_refinement(m, tp.ilo, tp.ihi)) {
+    if (refining) {
+        if (refine_tested && !spkr__mahtf_needs_refinement(m, tp.ilo, tp.ihi)) {
             m->stats->refine_skipped = 1;
         } else {
             if ((r = spkr__mahtf_refine(m, k, tp.ilo, tp.ihi)) != SPKR_OK) return r;
             m->stats->refined = 1;
             spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
-            spkr__noise_measure(m, tp.ilo, tp.ihi, q); /* of the better aligned taps */
+            if (denoising) spkr__noise_measure(m, tp.ilo, tp.ihi, q); /* of the better aligned taps */
         }
     }
     if ((r = spkr__mahtf_stage(m, rd, 4)) != SPKR_OK) return r;
@@ -5740,7 +5814,7 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     if (m->method != SPKR_METHOD_STF && tp.ihi > tp.ilo) spkr__mahtf_ltf(m, tp.ilo, tp.ihi, q, rate);
     else memcpy(rate, m->acc[m->kr], n * sizeof(float));
     /* 6: denoising */
-    if (m->method == SPKR_METHOD_MAHTF && m->d.denoise > 0.0f && m->stats->noise_bins > 0) /* not on the bound */
+    if (denoising && m->stats->noise_bins > 0) /* not on the bound */
         spkr__mahtf_denoise(m, rate, tp.ihi - tp.ilo + 1);
     for (z = 0; z < n; z++) { /* spikes per poll: 0..1; NaN (cannot happen, but never leaves) -> 0 */
         float v = rate[z];

@@ -8,7 +8,15 @@
    the Pareto front marked. Decoding throughput is `make bench-decode`. A
    progress line goes to stderr.
 
-   usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] */
+   --stages fast|balanced|quality|all (make bench-stages): instead of every
+   method, the preset as on main (no denoising, no refinement, static frames
+   fitted; bilinear in fast and balanced) and with each adaptive stage added
+   alone, then all of them, then the preset's defaults (--defaults-only: the
+   first and the last): PSNR per scene and the frames each stage ran on, with 1 worker and
+   no wall time (their cost: instruction counts, docs/mahtf.md).
+
+   usage: bench [--data DIR] [--smoke] [--stages PRESET|all [--defaults-only]] [--csv FILE] [--svg FILE] [--png FILE]
+                [--repeats N] [--ridge X] */
 #define _POSIX_C_SOURCE 199309L
 #define SPIKERECON_IMPLEMENTATION
 #include "../spikerecon.h"
@@ -55,6 +63,7 @@ typedef struct bench_scene {
     int first, frames;
     float *gt[MAX_KEYS];  /* ground truth of poll first+i, gray 0..255, or NULL */
     float white;          /* white rate of the gray conversion */
+    int reds;             /* a REDS file (else simulated) */
 } bench_scene;
 
 /* A smooth scene: large blurred blobs and a gradient, little texture. */
@@ -97,6 +106,7 @@ static int make_scene(const scene_spec *sp, int w, int h, int frames, int first,
     out->first = first;
     out->frames = count;
     out->white = d.rate;
+    out->reds = 0;
     memset(out->gt, 0, sizeof(out->gt));
     for (k = 0; k < count; k += (count >= 12 ? 6 : 1)) { /* scored frames */
         out->gt[k] = (float *)malloc(sizeof(float) * (size_t)w * h);
@@ -127,6 +137,7 @@ static int load_reds(const char *dir, const char *name, int count, bench_scene *
     out->first = 151 - count / 2; /* the ground truth is poll 151, in the middle of the range */
     if (count > MAX_KEYS) { spkr_stream_free(&out->stream); stbi_image_free(px); return 0; }
     out->white = 0.6f;             /* the REDS-based files' white rate */
+    out->reds = 1;
     out->frames = count;
     memset(out->gt, 0, sizeof(out->gt));
     out->gt[count / 2] = (float *)malloc(sizeof(float) * (size_t)w * h);
@@ -142,8 +153,11 @@ typedef struct bench_result {
     int history, latency;   /* the reconstructor's window: polls before and after a poll */
     double peak_mb;         /* its allocations' high-water mark over the run, MB */
     int frames, is_static, refined; /* the first run's frames, and how many took the static shortcut / refined */
+    int denoised;           /* ... and how many were denoised */
     int ok;
 } bench_result;
+
+static int runs_workers = 2; /* 1 with --stages: PSNR, not time */
 
 /* A counting allocator: the reconstructor's high-water mark. */
 typedef struct alloc_count { size_t current, peak; } alloc_count;
@@ -180,7 +194,7 @@ static bench_result run_one(const bench_method *m, const bench_scene *sc, int re
     int k, rep, scored = 0, ok = rate && rec && g && first_run, w;
     memset(&r, 0, sizeof(r));
     if (repeats > 16) repeats = 16;
-    for (w = 0; w < 2 && ok; w++)
+    for (w = 0; w < runs_workers && ok; w++)
         for (rep = 0; rep < repeats && ok; rep++) {
             spkr_recon_desc d = m->desc;
             spkr_recon rc;
@@ -211,6 +225,7 @@ static bench_result run_one(const bench_method *m, const bench_scene *sc, int re
                         r.frames++;
                         r.is_static += rc.stats.is_static;
                         r.refined += rc.stats.refined;
+                        r.denoised += rc.stats.denoised;
                     }
                     else if (memcmp(first_run + (size_t)k * n, rate, n * sizeof(float))) {
                         fprintf(stderr, "\nbench: %s on %s: %d workers gave other bytes at poll %d\n", m->name, sc->name,
@@ -444,10 +459,68 @@ static void describe_machine(char *out, size_t size) {
     snprintf(out, size, "%s, %d logical cores", model, cores);
 }
 
+static void free_scenes(bench_scene *scenes, int ns) {
+    int j, k;
+    for (j = 0; j < ns; j++) {
+        spkr_stream_free(&scenes[j].stream);
+        for (k = 0; k < scenes[j].frames; k++) free(scenes[j].gt[k]);
+    }
+}
+
+/* --stages: the rows of one preset: as on main (bilinear in fast and balanced,
+   no denoising, no refinement, static frames fitted), with each adaptive
+   stage alone, all of them, and the preset's own defaults; defaults_only:
+   only the first and the last. */
+static int add_stage_rows(bench_method *m, int n, spkr_preset preset, int defaults) {
+    static const char *names[SPKR_PRESET_COUNT][7] = {
+        {0}, {"fast-main", "fast+static", "fast+denoise", "fast+refine", "fast+bicubic", "fast-all", "fast"},
+        {"balanced-main", "balanced+static", "balanced+denoise", "balanced+refine", "balanced+bicubic", "balanced-all",
+         "balanced"},
+        {"quality-main", "quality+static", "quality+denoise", "quality+refine", "quality+bicubic", "quality-all", "quality"}};
+    int s;
+    for (s = 0; s < 7; s++) {
+        spkr_mahtf_desc *d;
+        if ((preset == SPKR_PRESET_QUALITY && s == 4) || (defaults && s > 0 && s < 6)) continue; /* quality: bicubic on main */
+        n = add_method(m, n, names[preset][s], SPKR_METHOD_MAHTF, preset, 0);
+        if (s == 6) continue; /* the preset's own defaults */
+        d = &m[n - 1].desc.mahtf;
+        d->interp = preset == SPKR_PRESET_QUALITY || s >= 4 ? SPKR_INTERP_BICUBIC : SPKR_INTERP_BILINEAR;
+        d->static_average = s == 1 || s == 5 ? 1 : -1;
+        d->denoise = s == 2 || s == 5 ? 1.0f : -1.0f;
+        d->refine = s == 3 || s == 5 ? 1 : -1;
+    }
+    return n;
+}
+
+/* --stages: PSNR of each row, per scene, and the frames refined / denoised. */
+static void print_stages(const bench_method *methods, int nm, const bench_scene *scenes, int ns,
+                         bench_result res[][MAX_SCENES]) {
+    int i, j;
+    printf("\n%-17s %9s %9s", "row", "sim PSNR", "REDS PSNR");
+    for (j = 0; j < ns; j++) printf(" %10.10s", scenes[j].name);
+    printf("\n");
+    for (i = 0; i < nm; i++) {
+        double sim = 0, reds = 0;
+        int nsim = 0, nreds = 0;
+        for (j = 0; j < ns; j++) {
+            if (scenes[j].reds) { reds += res[i][j].psnr; nreds++; } else { sim += res[i][j].psnr; nsim++; }
+        }
+        printf("%-17s %9.2f %9.2f", methods[i].name, nsim ? sim / nsim : 0.0, nreds ? reds / nreds : 0.0);
+        for (j = 0; j < ns; j++) printf(" %10.2f", res[i][j].psnr);
+        printf("\n%-37s", "  frames refined / denoised:");
+        for (j = 0; j < ns; j++) printf("      %2d/%2d", res[i][j].refined, res[i][j].denoised);
+        printf("\n");
+    }
+    printf("(sim / REDS PSNR: the means over the simulated scenes / the REDS files)\n");
+}
+
 /* --- main ---------------------------------------------------------------- */
 int main(int argc, char **argv) {
     const char *data = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg", *png_path = NULL;
     int smoke = 0, repeats = 2, a, nm = 0, ns = 0, i, j, done = 0, seq = 30, w;
+    const char *stages = NULL; /* --stages PRESET|all */
+    spkr_preset stage_preset = SPKR_PRESET_DEFAULT;
+    int defaults_only = 0; /* --defaults-only: of the --stages rows, main's and the preset's defaults */
     float ridge = 0.0f; /* --ridge: the LTF ridge of every MAHTF row (0 = the library default) */
     static bench_method methods[MAX_METHODS];
     static bench_scene scenes[MAX_SCENES];
@@ -468,12 +541,23 @@ int main(int argc, char **argv) {
     for (a = 1; a < argc; a++) {
         if (!strcmp(argv[a], "--data") && a + 1 < argc) data = argv[++a];
         else if (!strcmp(argv[a], "--smoke")) smoke = 1;
+        else if (!strcmp(argv[a], "--stages") && a + 1 < argc) stages = argv[++a];
+        else if (!strcmp(argv[a], "--defaults-only")) defaults_only = 1;
         else if (!strcmp(argv[a], "--csv") && a + 1 < argc) csv_path = argv[++a];
         else if (!strcmp(argv[a], "--svg") && a + 1 < argc) svg_path = argv[++a];
         else if (!strcmp(argv[a], "--png") && a + 1 < argc) png_path = argv[++a];
         else if (!strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--ridge") && a + 1 < argc) ridge = (float)atof(argv[++a]);
-        else { fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X]\n"); return 1; }
+        else {
+            fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--stages fast|balanced|quality|all [--defaults-only]]\n"
+                            "             [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X]\n");
+            return 1;
+        }
+    }
+    if (stages && strcmp(stages, "all") && (spkr_preset_parse(stages, &stage_preset) != SPKR_OK ||
+                                             stage_preset == SPKR_PRESET_DEFAULT)) {
+        fprintf(stderr, "bench: --stages %s: not fast, balanced, quality or all\n", stages);
+        return 1;
     }
     if (repeats < 1 || repeats > 16) repeats = 2;
     describe_machine(machine, sizeof(machine));
@@ -496,6 +580,14 @@ int main(int argc, char **argv) {
     methods[nm - 1].desc.mahtf.no_refine = 1;
     nm = add_method(methods, nm, "mahtf-full", SPKR_METHOD_MAHTF, SPKR_PRESET_BALANCED, 0);
     methods[nm - 1].desc.mahtf.force_full = 1;
+    if (stages) { /* instead of the methods above */
+        spkr_preset p;
+        nm = 0;
+        runs_workers = 1;
+        repeats = 1;
+        for (p = SPKR_PRESET_FAST; p < SPKR_PRESET_COUNT; p++)
+            if (!strcmp(stages, "all") || stage_preset == p) nm = add_stage_rows(methods, nm, p, defaults_only);
+    }
     for (i = 0; i < nm; i++) methods[i].desc.mahtf.ridge = ridge;
     if (smoke) seq = 4;
     /* scenes: a sequence of seq polls each; ground truth of every 6th (sim) or of poll 151 (REDS) */
@@ -519,6 +611,11 @@ int main(int argc, char **argv) {
         }
     }
     fputc('\n', stderr);
+    if (stages) { /* no time table, CSV or plot */
+        print_stages(methods, nm, scenes, ns, res);
+        free_scenes(scenes, ns);
+        return 0;
+    }
     /* table: per method, each scene's PSNR, then means */
     printf("\n%-14s %8s %8s %6s %8s %7s", "method", "ms 1w", "ms 2w", "x", "PSNR", "SSIM");
     for (j = 0; j < ns; j++) printf(" %10.10s", scenes[j].name);
@@ -571,10 +668,6 @@ int main(int argc, char **argv) {
         fprintf(stderr, "bench: cannot write %s\n", csv_path);
     }
     write_plots(svg_path, png_path, "spikerecon: quality against run time", machine, nm, methods, mean_ms[1], mean_psnr);
-    for (j = 0; j < ns; j++) {
-        int k;
-        spkr_stream_free(&scenes[j].stream);
-        for (k = 0; k < scenes[j].frames; k++) free(scenes[j].gt[k]);
-    }
+    free_scenes(scenes, ns);
     return 0;
 }

@@ -79,6 +79,7 @@ int main(int argc, char **argv) {
         if (spkr_simulate(&d, 201, &s) != SPKR_OK || spkr_sim_init(&sim, &d) != SPKR_OK) return 2;
         memset(&rd, 0, sizeof(rd));
         rd.width = W; rd.height = H; rd.white_rate = sc->rate; rd.workers = 1;
+        rd.mahtf.denoise = 1.0f; /* the model is measured for its consumers: the denoising uses it */
         if (spkr_recon_init(&r, &rd) != SPKR_OK) return 2;
         memset(sum_e2, 0, sizeof(sum_e2)); memset(sum_pred, 0, sizeof(sum_pred)); memset(sum_bound, 0, sizeof(sum_bound));
         memset(cnt, 0, sizeof(cnt));

@@ -1200,8 +1200,8 @@ const char cli_recon_flags_help[] =
     "                    the filters reach T x R + stf-radius polls each side, at most " CLI_NUMBER(SPKR_MAHTF_MAX_REACH) "\n"
     "  --local-window N (3.." CLI_NUMBER(SPKR_MAHTF_MAX_LOCAL_WINDOW) ") --block B (1.." CLI_NUMBER(SPKR_MAHTF_MAX_BLOCK) ")\n"
     "  --ridge X --occlusion X (0 or negative: off) --interp bilinear|bicubic --prelim tfi|spikes\n"
-    "  --denoise X       strength of mahtf's denoising stage (1; 0 or negative: off)\n"
-    "  --no-shortcuts    no static-scene / small-motion shortcuts\n"
+    "  --denoise X       strength of mahtf's denoising stage (1, off in fast; 0 or negative: off)\n"
+    "  --no-shortcuts    no static-scene shortcut, no refinement test (always refine)\n"
     "  --rate R          spikes per poll of white (default: estimated from the first frame's window)\n"
     "  --workers N       threads: 0 = one per core (default), 1 = none\n";
 

@@ -126,9 +126,17 @@ static void resolve_presets(void) {
     d.preset = SPKR_PRESET_FAST;
     CHECK_OK(spkr_recon_resolve(&d, &rd));
     CHECK(rd.mahtf.window == 24 && rd.mahtf.ltf_radius == 1 && rd.mahtf.flow.iterations == 10);
+    /* the adaptive stages (docs/mahtf.md, "Defaults of the presets"): none in fast */
+    CHECK(rd.mahtf.interp == SPKR_INTERP_BILINEAR && rd.mahtf.denoise < 0.0f && rd.mahtf.refine < 0 &&
+          rd.mahtf.static_average < 0);
+    d.preset = SPKR_PRESET_BALANCED;
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+    CHECK(rd.mahtf.interp == SPKR_INTERP_BILINEAR && rd.mahtf.denoise == 1.0f && rd.mahtf.refine < 0 &&
+          rd.mahtf.static_average > 0);
     d.preset = SPKR_PRESET_QUALITY;
     CHECK_OK(spkr_recon_resolve(&d, &rd));
     CHECK(rd.mahtf.window == 64 && rd.mahtf.ltf_radius == 4 && rd.mahtf.interp == SPKR_INTERP_BICUBIC);
+    CHECK(rd.mahtf.denoise == 1.0f && rd.mahtf.refine > 0 && rd.mahtf.static_average > 0);
     d.mahtf.window = 32; d.mahtf.interp = SPKR_INTERP_BILINEAR; /* explicit fields win */
     CHECK_OK(spkr_recon_resolve(&d, &rd));
     CHECK(rd.mahtf.window == 32 && rd.mahtf.interp == SPKR_INTERP_BILINEAR);
@@ -183,9 +191,11 @@ static int golden_in_table(const char *scene, const char *method, const uint8_t 
    and the preliminary TFI frames of polls whose search window reaches a
    stream end follow the new stream-end rule (static LTF/MAHTF: 5 pixels moved
    by one level). TFI and TFP goldens are unchanged (their key poll is
-   interior). Tolerances unchanged. moving_mahtf was regenerated when the
-   refinement test moved to the measured noise model: it now refines there
-   (20.61 -> 24.56 dB against the ground truth). */
+   interior). Tolerances unchanged. The three MAHTF goldens and static_ltf
+   were regenerated when the balanced preset (the goldens' desc) took the
+   denoising stage and static frames the plain average of their taps
+   (docs/mahtf.md, "Defaults of the presets"); the STF goldens and the
+   moving LTF ones did not change. */
 static void golden(fs_scene sc, fs_method m) {
     static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
     static uint8_t gray[N_PIX];
@@ -692,7 +702,8 @@ static void occlusion(void) {
     spkr_stream_free(&b);
 }
 
-/* The denoising stage (step 6): it runs in MAHTF by default (stats), brings
+/* The denoising stage (step 6): it runs in MAHTF's balanced preset, the
+   default (stats; fast has it off: filter/resolve/presets), brings
    the constant scene closer to the truth (what is left there is noise), is
    off with a negative strength, and leaves the STF method alone (the same
    bits with or without it). */
@@ -719,6 +730,35 @@ static void denoise_stage(void) {
     ds.mahtf.denoise = -1.0f;
     CHECK_OK(fs_reconstruct_desc(&s, &ds, off, NULL));
     CHECK(memcmp(on, off, sizeof(on)) == 0);
+    spkr_stream_free(&s);
+}
+
+/* The refinement test (refine = 1): on the moving scene the coarse flow
+   leaves residuals above the noise the model measured, so it refines, and
+   that brings the frame closer to the truth; refine = -1 never refines and,
+   with the denoising off too, measures no noise model (nothing uses it). */
+static void refine_test(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], on[N_PIX], off[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st_on, st_off;
+    int key = FS_KEY;
+    double p_on, p_off;
+    REQUIRE_OK(fs_make(FS_MOVING, tex, &s, gt, &mo));
+    d.mahtf.denoise = -1.0f;
+    d.mahtf.interp = SPKR_INTERP_BILINEAR;
+    d.mahtf.refine = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st_on), spkr_stream_free(&s));
+    d.mahtf.refine = -1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), spkr_stream_free(&s));
+    p_on = psnr_rate(on, gt);
+    p_off = psnr_rate(off, gt);
+    CHECKF(st_on.refined == 1 && st_on.noise_bins > 0 && st_on.refine_ratio > 0.0f, "refine 1: refined %d, %d bins, ratio %.2f",
+           st_on.refined, st_on.noise_bins, st_on.refine_ratio);
+    CHECKF(st_off.refined == 0 && st_off.noise_bins == 0, "refine -1: refined %d, %d bins", st_off.refined, st_off.noise_bins);
+    /* measured 24.56 against 20.61 dB */
+    CHECKF(p_on > p_off + 2.0, "moving: refined %.2f dB, not refined %.2f dB", p_on, p_off);
     spkr_stream_free(&s);
 }
 
@@ -1009,9 +1049,7 @@ static void ltf_fit_fallback(void) {
    30.52 dB; with the reconstructor's own estimate: 37.45, 35.27, 30.52). */
 static void data_floor(int f) {
     static const char *const files[3] = {"200_part1", "200_part3", "203_part2"};
-    /* 203_part2: 31.71 dB without the refined motion, 31.99 with it (the
-       refinement test fires there): the floor says it still does */
-    static const double floors[3] = {36.9, 34.7, 31.85};
+    static const double floors[3] = {36.9, 34.7, 30.0};
     char path[1024];
     spkr_stream s;
     spkr_decode_desc dd;
@@ -1082,6 +1120,7 @@ const test_case test_filter_cases[] = {
     {"filter/occlusion", occlusion, 0},
     {"filter/gather/samplers", gather_samplers, 0},
     {"filter/denoise", denoise_stage, 0},
+    {"filter/refine_test", refine_test, 0},
     {"filter/decision_map", decision_map, 0},
     {"filter/still_frame_sampler", still_frame_sampler, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
