@@ -67,8 +67,9 @@ expect 1 "not replaced" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 30 
 check "debug map: nothing written when refused" test ! -e "$T/map2.png"
 
 # --- quality floors: 60 polls of a scene moving 0.5 px per poll, poll 30 ------
-# Measured (PSNR against the ground truth, dB): mahtf 27.27, fast 26.99,
-# balanced 27.27, quality 27.47, stf 26.22, ltf 25.28; tfi 22.16, tfp-13 21.94,
+# Measured (PSNR against the ground truth, dB): mahtf 27.29, fast 26.99,
+# balanced 27.29, quality 27.37 (27.27 and 27.47 before the presets' adaptive
+# stages), stf 26.22, ltf 25.28; tfi 22.16, tfp-13 21.94,
 # tfp-41 18.73. Each floor is about 1 dB below its method, and above every
 # baseline, so a floor tells the motion-aligned filters from the window average.
 psnr() { # psnr ARGS...: the PSNR reconstruct prints for poll 30 (empty on failure)
