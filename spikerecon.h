@@ -643,7 +643,7 @@ typedef enum spkr_prelim {
 } spkr_prelim;
 
 typedef enum spkr_interp {
-    SPKR_INTERP_DEFAULT = 0, /* = SPKR_INTERP_BILINEAR */
+    SPKR_INTERP_DEFAULT = 0, /* = SPKR_INTERP_BICUBIC (SPKR_INTERP_BILINEAR in the fast preset) */
     SPKR_INTERP_BILINEAR,    /* 2x2 taps: never overshoots */
     SPKR_INTERP_BICUBIC      /* Catmull-Rom 4x4 taps: sharper, may overshoot (clamped at the end) */
 } spkr_interp;
@@ -682,15 +682,22 @@ typedef struct spkr_mahtf_desc {
     float ridge;         /* eta of eq. 19 relative to the estimated noise variance; 0 = 10 */
     float occlusion;     /* a tap whose local residual exceeds this many noise deviations is
                             dropped at that pixel; 0 = 3; negative = no occlusion check */
+    float denoise;       /* strength of the denoising stage after the LTF (MAHTF only), times the
+                            noise the model predicts; 0 = the preset's (1, or off in the fast
+                            preset); negative = no denoising */
     spkr_prelim prelim;
     spkr_interp interp;
     int coarse_window;   /* TFP window of the frames used for the first motion estimate;
                             0 = 2*stf_radius+1 (at least ltf_interval+1) */
-    int no_refine;       /* nonzero: skip step 4 (refined motion) */
-    int force_full;      /* nonzero: disable the shortcuts (static-scene and small-motion
-                            detection), so their effect can be measured */
+    int no_refine;       /* nonzero: skip step 4 (refined motion); wins over `refine` */
+    int refine;          /* step 4 (refined motion, MAHTF only): 1 = where the noise model's test
+                            asks, -1 = never; 0 = the preset's (see spkr_preset) */
+    int force_full;      /* nonzero: disable the shortcuts (static-scene detection and the
+                            refinement test: always refine), so their effect can be measured */
     float static_threshold; /* static when 98% of the pixels move less than this (px) between the
                             first and the last tap (one 1/4-resolution flow); 0 = 0.5 */
+    int static_average;  /* a static frame's LTF: 1 = the plain average of its taps, -1 = fitted
+                            weights as for motion; 0 = the preset's (see spkr_preset) */
     spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults
                                       (its allocator is ignored: the reconstructor's is used) */
     spkr_flow_provider_fn flow_fn; /* NULL = spkr_flow of section 5; else every flow comes from here */
@@ -727,9 +734,12 @@ typedef enum spkr_method {
    fields left at zero: explicit fields always win. */
 typedef enum spkr_preset {
     SPKR_PRESET_DEFAULT = 0, /* = SPKR_PRESET_BALANCED */
-    SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp */
-    SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25 */
-    SPKR_PRESET_QUALITY,     /* window 64 (four LTF taps each side), bicubic sampling */
+    SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp; bilinear,
+                                no denoising, no refinement, static frames fitted */
+    SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25; bilinear,
+                                denoising, no refinement, static frames averaged */
+    SPKR_PRESET_QUALITY,     /* window 64 (four LTF taps each side); bicubic, denoising, refinement
+                                where the noise model's test asks, static frames averaged */
     SPKR_PRESET_COUNT
 } spkr_preset;
 
@@ -765,11 +775,18 @@ typedef struct spkr_recon_desc {
 typedef struct spkr_recon_stats {
     int flows;            /* flow computations */
     int is_static;        /* the static shortcut fired (no flow at all) */
-    int refine_skipped;   /* the small-motion shortcut skipped the refined motion */
+    int refine_skipped;   /* the refinement test skipped the refined motion */
+    int refined;          /* the refined motion (step 4) ran */
+    int denoised;         /* the denoising stage ran */
+    int pixels_smoothed;  /* pixels the denoising stage took to their box mean (gain under 0.5) */
+    int pixels_tap_dropped; /* pixels where the LTF dropped a tap (occlusion, outside the image) */
+    int blocks_adapted;   /* blocks whose fitted weights differ from uniform by more than 0.02 */
     int taps;             /* LTF taps used (fewer near the ends of the stream) */
     int prelim_computed;  /* preliminary frames computed (others came from the cache) */
     int prelim_cached;    /* preliminary frames reused from the previous key polls */
     int blocks_fallback;  /* blocks whose weight fit fell back to uniform weights */
+    int noise_bins;       /* gray-level bins of the noise model measured from the key's taps (of 32) */
+    float refine_ratio;   /* the refinement test: the largest tap residual energy over its noise (model) */
 } spkr_recon_stats;
 
 struct spkr__recon;
@@ -817,6 +834,16 @@ SPKRDEF spkr_result spkr_recon_ready(const spkr_recon *r, int64_t poll);
 SPKRDEF spkr_result spkr_recon_frame(spkr_recon *r, int64_t poll, float *rate);
 /* The same as gray levels (spkr_rate_to_gray with white_rate). */
 SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *gray);
+/* What the MAHTF method decided where in its last frame, as width*height RGB
+   pixels (3 bytes each): red, a tap dropped at the pixel (occlusion check,
+   or its sample outside the image); magenta, its block's weight fit fell
+   back to uniform weights; yellow, its block's fitted weights differ from
+   uniform (by more than 0.02); gray, a plain average. Bright: the denoising
+   stage smoothed the pixel (its box's variance mostly noise); dark: it kept
+   its detail. A 4-pixel frame: blue, the static shortcut fired; green, the
+   motion was refined. SPKR_ERROR_INVALID_ARGUMENT for another method or
+   before the first frame. */
+SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb);
 SPKRDEF void spkr_recon_free(spkr_recon *r);
 /* One poll of a stream in memory: a reconstructor fed just the frames it
    needs. desc width/height 0 = the stream's. */
@@ -4256,17 +4283,31 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 #define SPKR__MAHTF_FLOW_SLOTS 2    /* flows solved at once: the two sides of the key */
 #define SPKR__MAHTF_SLOT_PLANES 5   /* scratch planes of a flow slot: neighbour gray, flow, old knot copy */
 #define SPKR__MAHTF_VALID_SHARE 0.3f /* a tap sample is valid with >= 30% of its STF weight in the image */
+#define SPKR__DECIDED_TAP_DROPPED 1 /* decision bits: the LTF dropped a tap at the pixel */
+#define SPKR__DECIDED_SMOOTHED 2    /* the denoising stage took it (mostly) to its box mean */
+#define SPKR__ADAPTED_LIMIT 0.02f   /* a block's weights are "adapted" when one is this far from uniform */
+#define SPKR__NOISE_BINS 32       /* gray-level bins of the noise model (8 gray levels each) */
+#define SPKR__NOISE_OCTAVES 48    /* squared residuals it tells apart: 2^-46 .. 1 rate^2 */
+#define SPKR__NOISE_LEVELS (SPKR__NOISE_OCTAVES * 8) /* 8 levels per octave */
 
 /* The filters' parameters with every default filled in (preset first). */
 static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc *in, spkr_mahtf_desc *out) {
     spkr_mahtf_desc d = *in;
+    /* the adaptive stages by preset, chosen by measurement (docs/mahtf.md, "Defaults of the
+       presets"): refinement and bicubic sampling cost fast and balanced far more than their
+       time budget, so only the quality preset has them */
     if (preset == SPKR_PRESET_FAST) {
         if (d.window == 0) d.window = 24;
         if (d.flow.iterations == 0) d.flow.iterations = 10;
+        if (d.denoise == 0.0f) d.denoise = -1.0f;     /* +4.1% instructions per frame */
+        if (d.static_average == 0) d.static_average = -1; /* 3 taps: the fit beats the plain average */
     } else if (preset == SPKR_PRESET_QUALITY) {
         if (d.window == 0) d.window = 64;
         if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BICUBIC;
+        if (d.refine == 0) d.refine = 1;
     }
+    if (d.refine == 0) d.refine = -1;
+    if (d.static_average == 0) d.static_average = 1;
     if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;
     if (d.prelim < SPKR_PRELIM_TFI || d.prelim > SPKR_PRELIM_SPIKES) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR;
@@ -4274,9 +4315,10 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (d.window < 0 || d.stf_radius < 0 || d.ltf_interval < 0 || d.ltf_radius < 0 || d.local_window < 0 ||
         d.block < 0 || d.coarse_window < 0)
         return SPKR_ERROR_INVALID_ARGUMENT;
-    /* finite only (NaN and Inf fail these comparisons); the occlusion gate may be negative (off) */
+    /* finite only (NaN and Inf fail these comparisons); the occlusion gate and the denoising strength may be negative (off) */
     if (!(d.stf_sigma >= 0.0f && d.stf_sigma <= 1e6f) || !(d.ridge >= 0.0f && d.ridge <= 1e6f) ||
-        !(d.static_threshold >= 0.0f && d.static_threshold <= 1e6f) || !(d.occlusion >= -1e6f && d.occlusion <= 1e6f))
+        !(d.static_threshold >= 0.0f && d.static_threshold <= 1e6f) || !(d.occlusion >= -1e6f && d.occlusion <= 1e6f) ||
+        !(d.denoise >= -1e6f && d.denoise <= 1e6f))
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.window == 0) d.window = 40;
     if (d.stf_radius == 0) d.stf_radius = 6;
@@ -4291,6 +4333,7 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (d.block == 0) d.block = 8;
     if (d.ridge == 0.0f) d.ridge = 10.0f; /* measured: docs/mahtf.md, "Ridge" */
     if (d.occlusion == 0.0f) d.occlusion = 3.0f;
+    if (d.denoise == 0.0f) d.denoise = 1.0f; /* strength measured: docs/mahtf.md, "Denoising" */
     if (d.coarse_window == 0) d.coarse_window = 2 * d.stf_radius + 1 > d.ltf_interval + 1 ? 2 * d.stf_radius + 1 : d.ltf_interval + 1;
     if (d.static_threshold == 0.0f) d.static_threshold = 0.5f;
     /* Bounds on the work and memory a desc can ask for (checked before any
@@ -4353,6 +4396,8 @@ typedef struct spkr__mahtf {
     float *refine_key;           /* n: the key's STF frame in gray levels (touched only when refining) */
     float *slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES]; /* per flow slot scratch */
     spkr_flow_workspace ws[SPKR__MAHTF_FLOW_SLOTS];
+    float noise_var[SPKR__NOISE_BINS];  /* the key's noise model: STF error variance per gray-level bin, rate^2 */
+    uint32_t noise_hist[2][SPKR__NOISE_BINS][SPKR__NOISE_LEVELS]; /* its squared residuals per bin and level, per nearest tap */
     int static_f, static_w, static_h; /* the static test's reduction (1, 2 or 4) and image size */
     float *static_plane[4];           /* its two reduced coarse frames and flow (u, v) */
     spkr_flow_workspace ws_static;    /* its flows, at the reduced size (unused with static_f 1) */
@@ -4362,6 +4407,10 @@ typedef struct spkr__mahtf {
     int bw, bh, pairs;
     float *alpha;                /* bw * bh * taps block weights */
     uint8_t *fit_ok;             /* bw * bh: the fit did not fall back to uniform weights */
+    uint8_t *adapted;            /* bw * bh: the fitted weights differ from uniform (> 0.02) */
+    uint8_t *decision;           /* n: SPKR__DECIDED_* bits of the last frame, per pixel */
+    int frame_done;              /* a frame was made: decision and the block flags are its */
+    int still;                   /* the frame has no motion (static shortcut, or a single knot) */
     int *centre_x;               /* bw: the centre column of each block column */
     struct spkr__gather_poll *gather_polls; /* 2 radius + 1: the gather's plan */
     float *at_centres;           /* (pairs + 1) * bw * bh: local means of the residual products and of the noise */
@@ -4401,7 +4450,8 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     spkr__layout l;
     spkr__tfi_layout tl;
     size_t n = (size_t)width * (size_t)height, at_codes, at_tables, at_polls, at_alpha, at_centres, at_ring,
-           at_col, at_zero_row, at_key, at_fit, at_cx, at_plan, at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES],
+           at_col, at_zero_row, at_key, at_fit, at_adapted, at_decision, at_cx, at_plan,
+           at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES],
            at_static[4];
     size_t at_coarse[SPKR__MAHTF_MAX_TAPS], at_ku[SPKR__MAHTF_MAX_TAPS], at_kv[SPKR__MAHTF_MAX_TAPS],
            at_kc[SPKR__MAHTF_MAX_TAPS], at_acc[SPKR__MAHTF_MAX_TAPS], at_wsum[SPKR__MAHTF_MAX_TAPS];
@@ -4460,6 +4510,8 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
         for (j = 0; j < SPKR__MAHTF_SLOT_PLANES; j++) at_slot[i][j] = spkr__layout_add(&l, n, sizeof(float));
     at_alpha = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh * (size_t)m->taps, sizeof(float));
     at_fit = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh, 1);
+    at_adapted = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh, 1);
+    at_decision = spkr__layout_add(&l, n, 1);
     at_cx = spkr__layout_add(&l, (size_t)m->bw, sizeof(int));
     at_plan = spkr__layout_add(&l, (size_t)(2 * m->radius + 1), sizeof(struct spkr__gather_poll));
     at_centres = spkr__layout_add(&l, (size_t)(m->pairs + 1) * (size_t)m->bw * (size_t)m->bh, sizeof(float));
@@ -4490,6 +4542,8 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
         for (j = 0; j < SPKR__MAHTF_SLOT_PLANES; j++) m->slot[i][j] = (float *)(base + at_slot[i][j]);
     m->alpha = (float *)(base + at_alpha);
     m->fit_ok = base + at_fit;
+    m->adapted = base + at_adapted;
+    m->decision = base + at_decision;
     m->centre_x = (int *)(base + at_cx);
     for (i = 0; i < m->bw; i++) m->centre_x[i] = spkr__clampi(i * d->block + d->block / 2, 0, width - 1);
     m->gather_polls = (struct spkr__gather_poll *)(base + at_plan);
@@ -4947,7 +5001,9 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
     spkr__gather_task *c = (spkr__gather_task *)ctx;
     spkr__mahtf *m = c->m;
     int w = m->width, h = m->height, y0, y1, y, x, q, ti, i;
-    const int bicubic = m->d.interp == SPKR_INTERP_BICUBIC;
+    /* no motion: every sample is at a pixel centre, where bicubic and bilinear weights are
+       (0, 1, 0, 0) and (1, 0): the same value exactly, so the cheaper sampler */
+    const int bicubic = m->d.interp == SPKR_INTERP_BICUBIC && !m->still;
     const float wl = (float)(w - 1), hl = (float)(h - 1); /* below these, x0 + 1 and y0 + 1 are inside */
     const float wl2 = (float)(w - 2), hl2 = (float)(h - 2); /* below these (and from 1), x0 - 1 .. x0 + 2 are inside */
     (void)worker;
@@ -5103,23 +5159,140 @@ static void spkr__mahtf_gather(spkr__mahtf *m, const spkr__frames *f, int64_t k,
     *q = sw > 0.0 ? (float)(sw2 / (sw * sw)) : 1.0f;
 }
 
-/* --- step 4: refined motion --------------------------------------------- */
+/* --- noise model: the error variance of an STF frame, by gray level ---- */
 
-/* Noise bound of an STF rate r (spikes per poll) with variance factor q:
-   Bernoulli r(1-r) q, plus 1e-6 rate^2 ((0.001 spikes/poll)^2, far below any
-   reachable noise) so black areas have a nonzero scale. */
+/* Bernoulli bound of an STF rate r (spikes per poll) with variance factor q:
+   r(1-r) q, plus 1e-6 rate^2 ((0.001 spikes/poll)^2, far below any reachable
+   noise) so black areas have a nonzero scale. The noise model's fallback. */
 static float spkr__stf_noise(float a, float q) {
     float r = a < 0.0f ? 0.0f : (a > 1.0f ? 1.0f : a);
     return r * (1.0f - r) * q + 1e-6f;
 }
 
-/* Small-motion test: every tap already matches the key within 1.2 times the
-   residual noise bound (2 var: key and tap noise): nothing to refine. */
+/* The model is measured per key from the spikes: in each gray-level bin
+   (SPKR__NOISE_BINS bins over 0..255), the mean over the key's pixels of
+   the squared residual between the key's STF frame and its nearest aligned
+   taps (A_0 - A_-1, A_0 - A_1), leaving out the largest 10% (edges the flow
+   misses), halved (key and tap noise add). A mean, not a median: where the
+   light is constant, most pixels fire at the same period in every tap and
+   their residual is exactly 0, a median then says "no noise" (static test
+   scene: the occlusion check dropped good taps, -3.3 dB). It predicts the
+   noise the taps disagree by, what the decisions compare residuals with;
+   the error against the truth adds what every tap shares (docs/mahtf.md,
+   "Noise model"). A bin with fewer than SPKR__NOISE_MIN_PIXELS pixels is
+   interpolated linearly between the nearest measured bins (the nearest one
+   past the last); with none measured (no neighbour tap), the Bernoulli
+   bound. Units: rate^2 (spikes per poll, squared). */
+#define SPKR__NOISE_KEEP 0.9
+#define SPKR__NOISE_MIN_PIXELS 32
+#define SPKR__NOISE_STEPS 8 /* levels per octave of squared residual: the median within 9% */
+
+/* The bin of rate a (spikes per poll); NaN and below 0: the first. */
+static int spkr__noise_bin(const spkr__mahtf *m, float a) {
+    float b = a * m->gs * (float)SPKR__NOISE_BINS / 256.0f;
+    return b > 0.0f ? (b < (float)(SPKR__NOISE_BINS - 1) ? (int)b : SPKR__NOISE_BINS - 1) : 0;
+}
+
+/* The level of squared residual e (rate^2, 0..1) in steps of 1/8 octave from
+   2^-(SPKR__NOISE_OCTAVES - 1) (smaller: level 0), and a level's centre. */
+static int spkr__noise_level(float e) {
+    uint32_t bits;
+    int l;
+    if (!(e > 0.0f)) return 0;
+    /* IEEE single: e = 1.f 2^(E - 127), E the 8 bits above the 23 of f; its top 3 bits of f are
+       the 1/8-octave step (SPKR__NOISE_STEPS = 8; what frexpf's mantissa gave, without the call) */
+    memcpy(&bits, &e, sizeof(bits));
+    l = (int)(bits >> (23 - 3)) - (127 - SPKR__NOISE_OCTAVES + 1) * SPKR__NOISE_STEPS;
+    return l < 0 ? 0 : (l >= SPKR__NOISE_LEVELS ? SPKR__NOISE_LEVELS - 1 : l);
+}
+static float spkr__noise_level_value(int l) {
+    return ldexpf(0.5f + ((float)(l % SPKR__NOISE_STEPS) + 0.5f) / (float)(2 * SPKR__NOISE_STEPS),
+                  l / SPKR__NOISE_STEPS - SPKR__NOISE_OCTAVES + 2);
+}
+
+typedef struct spkr__noise_task { spkr__mahtf *m; int tap[2]; } spkr__noise_task;
+/* Item i: the histogram of nearest tap tap[i] (one per worker: integer counts, merged after). */
+static void spkr__noise_tap(void *ctx, int item, int worker) {
+    spkr__noise_task *t = (spkr__noise_task *)ctx;
+    spkr__mahtf *m = t->m;
+    const float *a0 = m->acc[m->kr], *aj = m->acc[t->tap[item]], *wj = m->wsum[t->tap[item]];
+    uint32_t(*hist)[SPKR__NOISE_LEVELS] = m->noise_hist[item];
+    size_t z;
+    (void)worker;
+    memset(hist, 0, sizeof(m->noise_hist[item]));
+    for (z = 0; z < m->n; z++) {
+        float d = a0[z] - aj[z];
+        if (!(wj[z] > 0.0f)) continue; /* no sample of that tap here */
+        hist[spkr__noise_bin(m, a0[z])][spkr__noise_level(d * d)]++;
+    }
+}
+/* Measures the model of key k from its gathered taps [ilo, ihi] (q: the key
+   tap's variance factor, for the fallback). */
+static void spkr__noise_measure(spkr__mahtf *m, int ilo, int ihi, float q) {
+    spkr__noise_task t;
+    uint32_t count[SPKR__NOISE_BINS];
+    int measured[SPKR__NOISE_BINS], b, l, j, lo, hi, taps = 0;
+    t.m = m;
+    for (j = -1; j <= 1; j += 2) /* the nearest taps: both, one (a stream end) or none */
+        if (j >= ilo && j <= ihi) t.tap[taps++] = j + m->kr;
+    spkr__pool_run(m->pool, taps, spkr__noise_tap, &t);
+    if (taps < 2) memset(m->noise_hist[1], 0, sizeof(m->noise_hist[1]));
+    if (taps < 1) memset(m->noise_hist[0], 0, sizeof(m->noise_hist[0]));
+    for (b = 0; b < SPKR__NOISE_BINS; b++) { /* both taps' residuals in histogram 0 */
+        count[b] = 0;
+        for (l = 0; l < SPKR__NOISE_LEVELS; l++) {
+            m->noise_hist[0][b][l] += m->noise_hist[1][b][l];
+            count[b] += m->noise_hist[0][b][l];
+        }
+    }
+    m->stats->noise_bins = 0;
+    for (b = 0; b < SPKR__NOISE_BINS; b++) {
+        uint32_t seen = 0, keep = (uint32_t)((double)count[b] * SPKR__NOISE_KEEP);
+        double sum = 0.0;
+        measured[b] = count[b] >= SPKR__NOISE_MIN_PIXELS;
+        if (!measured[b]) continue;
+        for (l = 0; l < SPKR__NOISE_LEVELS && seen < keep; l++) { /* the smallest `keep` residuals */
+            uint32_t take = m->noise_hist[0][b][l] < keep - seen ? m->noise_hist[0][b][l] : keep - seen;
+            sum += (double)take * spkr__noise_level_value(l);
+            seen += take;
+        }
+        m->noise_var[b] = (float)(sum / (double)(seen > 0 ? seen : 1) / 2.0) + 1e-6f; /* floor: as the bound's */
+        m->stats->noise_bins++;
+    }
+    for (b = 0; b < SPKR__NOISE_BINS; b++) {
+        if (measured[b]) continue;
+        for (lo = b - 1; lo >= 0 && !measured[lo]; lo--) {}
+        for (hi = b + 1; hi < SPKR__NOISE_BINS && !measured[hi]; hi++) {}
+        if (lo >= 0 && hi < SPKR__NOISE_BINS)
+            m->noise_var[b] = m->noise_var[lo] + (m->noise_var[hi] - m->noise_var[lo]) * (float)(b - lo) / (float)(hi - lo);
+        else if (lo >= 0) m->noise_var[b] = m->noise_var[lo];
+        else if (hi < SPKR__NOISE_BINS) m->noise_var[b] = m->noise_var[hi];
+        else m->noise_var[b] = spkr__stf_noise(((float)b + 0.5f) * 256.0f / (float)SPKR__NOISE_BINS / m->gs, q);
+    }
+}
+
+/* The model's error variance of an STF rate a (spikes per poll), rate^2. */
+static float spkr__noise_var(const spkr__mahtf *m, float a) {
+    return m->noise_var[spkr__noise_bin(m, a)];
+}
+
+/* --- step 4: refined motion --------------------------------------------- */
+
+/* Refinement test: the residual energy of the worst tap against the key
+   over the noise the model predicts for it (2 var: key and tap noise,
+   summed over the frame). Below SPKR__REFINE_ALIGNED the taps are aligned
+   about as well as the noise lets a flow tell; above SPKR__REFINE_LOST the
+   coarse flow is off by more than a flow between two noisy STF frames
+   recovers (fast motion, textured or smooth scenes far from the flow's
+   model). Measured on 13 scenes (docs/mahtf.md, "Noise model"): REDS 5.5 to
+   6.7 (refinement +0.06 to +0.26 dB), zoom 10.4 (+0.06); it lost at 1.4 to
+   4.0 and at 15 to 32. */
+#define SPKR__REFINE_ALIGNED 5.0
+#define SPKR__REFINE_LOST 12.0
 #define SPKR__REFINE_BANDS 8 /* fixed, so the sums do not depend on the number of workers */
 typedef struct spkr__refine_test {
     const spkr__mahtf *m;
     int ilo, ihi;
-    float q;
     double vs[SPKR__REFINE_BANDS], e[SPKR__REFINE_BANDS][SPKR__MAHTF_MAX_TAPS]; /* per band */
 } spkr__refine_test;
 static void spkr__refine_test_band(void *ctx, int item, int worker) {
@@ -5132,7 +5305,7 @@ static void spkr__refine_test_band(void *ctx, int item, int worker) {
     z0 = (size_t)y0 * c->m->width;
     z1 = (size_t)y1 * c->m->width;
     c->vs[item] = 0.0;
-    for (z = z0; z < z1; z++) c->vs[item] += 2.0 * (double)spkr__stf_noise(a0[z], c->q);
+    for (z = z0; z < z1; z++) c->vs[item] += 2.0 * (double)spkr__noise_var(c->m, a0[z]);
     for (i = c->ilo; i <= c->ihi; i++) {
         const float *ai = c->m->acc[i + c->m->kr];
         double e = 0.0;
@@ -5141,23 +5314,23 @@ static void spkr__refine_test_band(void *ctx, int item, int worker) {
         c->e[item][i + c->m->kr] = e;
     }
 }
-static int spkr__mahtf_needs_refinement(const spkr__mahtf *m, int ilo, int ihi, float q) {
+static int spkr__mahtf_needs_refinement(const spkr__mahtf *m, int ilo, int ihi) {
     spkr__refine_test t;
-    double vs = 0.0;
+    double vs = 0.0, worst = 0.0;
     int i, b;
     t.m = m;
     t.ilo = ilo;
     t.ihi = ihi;
-    t.q = q;
     spkr__pool_run(m->pool, SPKR__REFINE_BANDS, spkr__refine_test_band, &t);
     for (b = 0; b < SPKR__REFINE_BANDS; b++) vs += t.vs[b];
     for (i = ilo; i <= ihi; i++) {
         double e = 0.0;
         if (i == 0) continue;
         for (b = 0; b < SPKR__REFINE_BANDS; b++) e += t.e[b][i + m->kr];
-        if (e > 1.2 * vs) return 1;
+        if (e > worst * vs) worst = e / vs; /* vs > 0: the model's floor */
     }
-    return 0;
+    m->stats->refine_ratio = (float)worst;
+    return worst > SPKR__REFINE_ALIGNED && worst < SPKR__REFINE_LOST;
 }
 
 /* Composition of flows: U(z) <- d(z) + U(z + d(z)); old holds a copy of U. */
@@ -5543,6 +5716,7 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
             for (j = 0; j < nt; j++) {
                 float al = (a00[j] * (1.0f - wx) + a01[j] * wx) * (1.0f - wy) + (a10[j] * (1.0f - wx) + a11[j] * wx) * wy;
                 float mk = j == 0 ? 1.0f : m->kc[L->tap[j]][z];
+                if (mk < 0.5f) m->decision[z] |= SPKR__DECIDED_TAP_DROPPED;
                 num += al * mk * m->acc[L->tap[j]][z];
                 den += al * mk;
             }
@@ -5557,7 +5731,7 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
 static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *out) {
     spkr__ltf L;
     spkr__box_task bt;
-    int i, j, p, nn;
+    int i, j, p, nn, plain = m->stats->is_static && m->d.static_average > 0;
     size_t b, blocks = (size_t)m->bw * m->bh;
     memset(&L, 0, sizeof(L));
     L.m = m;
@@ -5573,13 +5747,120 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
     spkr__pool_run(m->pool, nn, spkr__ltf_validity_run, &L);
     bt.L = &L;
     bt.occlusion_items = m->d.occlusion > 0.0f ? nn : 0;
-    /* the occlusion masks first (they read the residuals only, as the centre means do) */
-    spkr__pool_run(m->pool, bt.occlusion_items + L.npairs + 1, spkr__box_task_run, &bt);
-    spkr__pool_run(m->pool, m->bh, spkr__ltf_fit_row, &L);
-    for (b = 0; b < blocks; b++) m->stats->blocks_fallback += !m->fit_ok[b];
+    /* the occlusion masks first (they read the residuals only, as the centre means do); a static
+       frame (the static shortcut) takes the long plain average, uniform weights without the fit
+       and its means: its taps are the same light, and fitted weights there follow the noise
+       (docs/mahtf.md, "Static frames") */
+    spkr__pool_run(m->pool, bt.occlusion_items + (plain ? 0 : L.npairs + 1), spkr__box_task_run, &bt);
+    if (plain) {
+        for (b = 0; b < blocks * (size_t)L.nt; b++) m->alpha[b] = 1.0f / (float)L.nt;
+        memset(m->fit_ok, 1, blocks);
+    } else {
+        spkr__pool_run(m->pool, m->bh, spkr__ltf_fit_row, &L);
+    }
+    for (b = 0; b < blocks; b++) {
+        const float *al = m->alpha + b * (size_t)L.nt;
+        m->adapted[b] = 0;
+        for (j = 0; j < L.nt; j++) /* a fallback is exactly uniform */
+            if (fabsf(al[j] - 1.0f / (float)L.nt) > SPKR__ADAPTED_LIMIT) m->adapted[b] = 1;
+        m->stats->blocks_fallback += !m->fit_ok[b];
+        m->stats->blocks_adapted += m->adapted[b];
+    }
     L.bands = m->pool->workers > 1 ? 4 * m->pool->workers : 1;
     if (L.bands > m->height) L.bands = m->height;
     spkr__pool_run(m->pool, L.bands, spkr__ltf_blend_band, &L);
+}
+
+/* --- step 6: denoising ------------------------------------------------- */
+
+/* A local Wiener (Lee) filter of the LTF output: with mu and v the mean and
+   variance over the 3x3 box around a pixel (clipped to the image) and s the
+   noise variance expected of the output there, the pixel becomes
+   mu + max(0, v - s) / v (x - mu): a box whose variance is all noise goes to
+   its mean, a textured one (v >> s) keeps its detail. s = the noise model's
+   variance of an STF frame at mu over the number of taps the LTF averaged
+   (their errors taken as independent), times the `denoise` strength. Units:
+   rates (spikes per poll) and rate^2. */
+#define SPKR__DENOISE_RADIUS 1 /* measured: 3x3 beat 5x5 and 7x7 (docs/mahtf.md, "Denoising") */
+#define SPKR__DENOISE_BANDS 8 /* row bands on the workers (a pixel's result does not depend on them) */
+typedef struct spkr__denoise_ctx {
+    spkr__mahtf *m;
+    const float *in;
+    float *out;
+    float strength;                    /* times the model's STF variance: the output's noise, rate^2 */
+    int smoothed[SPKR__DENOISE_BANDS]; /* per band: pixels taken (mostly) to their box mean */
+} spkr__denoise_ctx;
+/* One pixel x from the sums of its box's values (s) and squares (q), inv = 1 / their count;
+   *smoothed: 1 when it went (mostly) to the box mean, else 0. */
+static float spkr__denoise_pixel(const spkr__denoise_ctx *c, float x, float s, float q, float inv, int *smoothed) {
+    float mu = s * inv, v = q * inv - mu * mu, noise = spkr__noise_var(c->m, mu) * c->strength;
+    float g = v > noise ? (v - noise) / v : 0.0f; /* v <= noise (also v <= 0 from rounding): all noise */
+    *smoothed = g < 0.5f;
+    return mu + g * (x - mu);
+}
+/* The rows of band `item` in one pass: the 3-row column sums of a row (values
+   and squares, floats: rates are 0..1, far from float's rounding at the
+   variances compared), then each pixel's 3x3 (clipped) sums from them. */
+static void spkr__denoise_band(void *ctx, int item, int worker) {
+    spkr__denoise_ctx *c = (spkr__denoise_ctx *)ctx;
+    spkr__mahtf *m = c->m;
+    const int w = m->width, h = m->height;
+    int y0 = (int)((int64_t)h * item / SPKR__DENOISE_BANDS), y1 = (int)((int64_t)h * (item + 1) / SPKR__DENOISE_BANDS), y, x;
+    float *cs = m->box_ring + (size_t)worker * m->box_ring_floats, *cq = cs + w; /* the ring has 2 r + 3 >= 3 rows */
+    int count = 0, sm;
+    for (y = y0; y < y1; y++) {
+        const int ya = y > 0 ? y - 1 : y, yb = y < h - 1 ? y + 1 : y;
+        const float *in = c->in + (size_t)y * w;
+        float *out = c->out + (size_t)y * w;
+        uint8_t *dec = m->decision + (size_t)y * w;
+        const float rows = (float)(yb - ya + 1), inv2 = 1.0f / (2.0f * rows), inv3 = 1.0f / (3.0f * rows);
+        int yy;
+        for (x = 0; x < w; x++) {
+            float sum = 0.0f, sq = 0.0f;
+            for (yy = ya; yy <= yb; yy++) {
+                float v = c->in[(size_t)yy * w + x];
+                sum += v;
+                sq += v * v;
+            }
+            cs[x] = sum;
+            cq[x] = sq;
+        }
+        if (w == 1) {
+            out[0] = spkr__denoise_pixel(c, in[0], cs[0], cq[0], 1.0f / rows, &sm);
+            dec[0] |= (uint8_t)(sm * SPKR__DECIDED_SMOOTHED);
+            count += sm;
+            continue;
+        }
+        for (x = 0; x < w; x++) { /* the box clipped at the first and last column */
+            float sum, sq, inv;
+            if (x > 0 && x < w - 1) {
+                sum = cs[x - 1] + cs[x] + cs[x + 1];
+                sq = cq[x - 1] + cq[x] + cq[x + 1];
+                inv = inv3;
+            } else {
+                sum = x > 0 ? cs[x - 1] + cs[x] : cs[x] + cs[x + 1];
+                sq = x > 0 ? cq[x - 1] + cq[x] : cq[x] + cq[x + 1];
+                inv = inv2;
+            }
+            out[x] = spkr__denoise_pixel(c, in[x], sum, sq, inv, &sm);
+            dec[x] |= (uint8_t)(sm * SPKR__DECIDED_SMOOTHED);
+            count += sm;
+        }
+    }
+    c->smoothed[item] = count;
+}
+static void spkr__mahtf_denoise(spkr__mahtf *m, float *rate, int taps) {
+    spkr__denoise_ctx c;
+    int b;
+    float strength = m->d.denoise / (float)taps;
+    c.m = m;
+    c.in = rate;
+    c.out = m->slot[0][0]; /* flow scratch: free after step 4 */
+    c.strength = strength;
+    spkr__pool_run(m->pool, SPKR__DENOISE_BANDS, spkr__denoise_band, &c);
+    memcpy(rate, c.out, m->n * sizeof(float));
+    for (b = 0; b < SPKR__DENOISE_BANDS; b++) m->stats->pixels_smoothed += c.smoothed[b];
+    m->stats->denoised = 1;
 }
 
 /* --- one key poll -------------------------------------------------------- */
@@ -5613,12 +5894,18 @@ static spkr_result spkr__mahtf_stage(spkr__mahtf *m, const spkr_recon_desc *rd, 
 static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int64_t k, const spkr_recon_desc *rd,
                                      float *rate) {
     spkr__taps tp = spkr__mahtf_taps(m, f, k);
-    int i, moving = tp.klo != tp.khi;
+    int i, moving = tp.klo != tp.khi, refining, refine_tested, denoising;
     size_t n = m->n, z;
     float q;
     spkr_result r;
     m->stats->taps = tp.ihi - tp.ilo + 1;
     m->key_ready = 0;
+    /* the noise model is measured only for its consumers: the refinement test and the denoising */
+    denoising = m->method == SPKR_METHOD_MAHTF && m->d.denoise > 0.0f;
+    memset(m->decision, 0, n);
+    memset(m->fit_ok, 1, (size_t)m->bw * (size_t)m->bh); /* no fit (no LTF): nothing fell back */
+    memset(m->adapted, 0, (size_t)m->bw * (size_t)m->bh);
+    m->frame_done = 1;
     if ((r = spkr__mahtf_stage(m, rd, 1)) != SPKR_OK) return r;
     /* 1-2: coarse frames and motion from the key to every knot */
     if (moving && !m->d.force_full) {
@@ -5633,25 +5920,36 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
         for (z = 0; z < n; z++) m->kc[i + m->kr][z] = 1.0f;
     }
     if (moving && (r = spkr__mahtf_coarse_motion(m, f, k, tp.klo, tp.khi)) != SPKR_OK) return r;
+    m->still = !moving; /* every knot is zero: the gather samples at pixel centres */
     if ((r = spkr__mahtf_stage(m, rd, 2)) != SPKR_OK) return r;
     /* 3: aligned STF frames */
     spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
+    refining = m->method == SPKR_METHOD_MAHTF && moving && !m->d.no_refine && (m->d.refine > 0 || m->d.force_full) &&
+               tp.ihi > tp.ilo;
+    refine_tested = refining && !m->d.force_full; /* force_full refines without the test */
+    if (denoising || refine_tested) spkr__noise_measure(m, tp.ilo, tp.ihi, q);
     if ((r = spkr__mahtf_stage(m, rd, 3)) != SPKR_OK) return r;
     /* 4: refined motion on the STF frames */
-    if (m->method == SPKR_METHOD_MAHTF && moving && !m->d.no_refine && tp.ihi > tp.ilo) {
-        if (!m->d.force_full && !spkr__mahtf_needs_refinement(m, tp.ilo, tp.ihi, q)) {
+    if (refining) {
+        if (refine_tested && !spkr__mahtf_needs_refinement(m, tp.ilo, tp.ihi)) {
             m->stats->refine_skipped = 1;
         } else {
             if ((r = spkr__mahtf_refine(m, k, tp.ilo, tp.ihi)) != SPKR_OK) return r;
+            m->stats->refined = 1;
             spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
+            if (denoising) spkr__noise_measure(m, tp.ilo, tp.ihi, q); /* of the better aligned taps */
         }
     }
     if ((r = spkr__mahtf_stage(m, rd, 4)) != SPKR_OK) return r;
     /* 5: long-term filtering */
     if (m->method != SPKR_METHOD_STF && tp.ihi > tp.ilo) spkr__mahtf_ltf(m, tp.ilo, tp.ihi, q, rate);
     else memcpy(rate, m->acc[m->kr], n * sizeof(float));
+    /* 6: denoising */
+    if (denoising && m->stats->noise_bins > 0) /* not on the bound */
+        spkr__mahtf_denoise(m, rate, tp.ihi - tp.ilo + 1);
     for (z = 0; z < n; z++) { /* spikes per poll: 0..1; NaN (cannot happen, but never leaves) -> 0 */
         float v = rate[z];
+        m->stats->pixels_tap_dropped += (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) != 0;
         rate[z] = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
     }
     return spkr__mahtf_stage(m, rd, 5);
@@ -5957,6 +6255,30 @@ SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *
     if (!r || !r->impl || !gray) return SPKR_ERROR_INVALID_ARGUMENT;
     if ((res = spkr_recon_frame(r, poll, r->impl->rate)) != SPKR_OK) return res;
     spkr_rate_to_gray(r->impl->rate, r->impl->n, r->white_rate, gray);
+    return SPKR_OK;
+}
+
+SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb) {
+    static const uint8_t colour[4][3] = {{110, 110, 110}, {235, 200, 20}, {210, 40, 210}, {230, 40, 40}}; /* see the declaration */
+    const spkr__mahtf *m;
+    int x, y, w, h, border;
+    if (!r || !r->impl || !rgb || !r->impl->has_mahtf || r->desc.method != SPKR_METHOD_MAHTF) return SPKR_ERROR_INVALID_ARGUMENT;
+    m = &r->impl->mahtf;
+    if (!m->frame_done) return SPKR_ERROR_INVALID_ARGUMENT;
+    w = m->width;
+    h = m->height;
+    border = r->stats.is_static ? 1 : (r->stats.refined ? 2 : 0);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            size_t z = (size_t)y * w + x, b = (size_t)(y / m->d.block) * m->bw + (size_t)(x / m->d.block);
+            int kind = (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) ? 3 : (!m->fit_ok[b] ? 2 : (m->adapted[b] ? 1 : 0));
+            int bright = (m->decision[z] & SPKR__DECIDED_SMOOTHED) != 0, c;
+            uint8_t *o = rgb + 3 * z;
+            for (c = 0; c < 3; c++) o[c] = (uint8_t)(bright ? colour[kind][c] : colour[kind][c] / 2);
+            if (border && (x < 4 || y < 4 || x >= w - 4 || y >= h - 4)) {
+                o[0] = 0; o[1] = border == 2 ? 200 : 0; o[2] = border == 1 ? 230 : 0;
+            }
+        }
     return SPKR_OK;
 }
 

@@ -1372,12 +1372,13 @@ static int cli_parse_window(const cli_option *opt, const char *value, void *targ
     return 1;
 }
 
-/* --occlusion: 0 or negative is no occlusion check (the library's 0 is its default, 3) */
-static int cli_parse_occlusion(const cli_option *opt, const char *value, void *target) {
-    spkr_recon_desc *rd = (spkr_recon_desc *)target;
+/* --occlusion, --denoise: a strength where 0 or negative switches the stage
+   off (-1 to the library, whose 0 means the preset's default) */
+static int cli_parse_strength(const cli_option *opt, const char *value, void *target) {
+    float *strength = (float *)((char *)target + opt->offset);
     double x;
     if (!cli_parse_double(opt->name, value, opt->lo, opt->hi, &x)) return 0;
-    rd->mahtf.occlusion = x <= 0.0 ? -1.0f : (float)x;
+    *strength = x <= 0.0 ? -1.0f : (float)x;
     return 1;
 }
 
@@ -1418,12 +1419,14 @@ static const cli_option cli_recon_options[] = {
     {"--ridge", NULL, "X", "ridge of the weight fit, relative to the noise variance (10)",
      CLI_OPT_FLOAT, CLI_RECON(mahtf.ridge), 1e-6, 1e6, NULL, NULL},
     {"--occlusion", NULL, "X", "noise deviations that drop a tap (3); 0 or negative: no occlusion check",
-     CLI_OPT_CALL, 0, -1, 1e6, NULL, cli_parse_occlusion},
+     CLI_OPT_CALL, CLI_RECON(mahtf.occlusion), -1, 1e6, NULL, cli_parse_strength},
+    {"--denoise", NULL, "X", "strength of mahtf's denoising stage (1; off in fast); 0 or negative: off",
+     CLI_OPT_CALL, CLI_RECON(mahtf.denoise), -1, 1e6, NULL, cli_parse_strength},
     {"--interp", NULL, NULL, "interpolation of the aligned frames (bilinear; bicubic with --preset quality)",
      CLI_OPT_CHOICE, CLI_RECON(mahtf.interp), 0, 0, cli_interp_choices, NULL},
     {"--prelim", NULL, NULL, "the filters' preliminary frames (tfi)", CLI_OPT_CHOICE, CLI_RECON(mahtf.prelim), 0, 0,
      cli_prelim_choices, NULL},
-    {"--no-shortcuts", NULL, NULL, "no static-scene / small-motion shortcuts",
+    {"--no-shortcuts", NULL, NULL, "no static-scene / small-motion shortcuts, no refinement test (always refine)",
      CLI_OPT_FLAG, CLI_RECON(mahtf.force_full), 0, 0, NULL, NULL},
     {"--rate", NULL, "R", "spikes per poll of white (default: estimated from the first frame's window)", CLI_OPT_FLOAT,
      CLI_RECON(white_rate), 1e-6, 1.0, NULL, NULL},

@@ -31,6 +31,8 @@ typedef struct job {
     cli_frame_out format;       /* what -o names: the format of each frame */
     cli_out file;               /* the video, or the image being written */
     const char *gt_path;
+    const char *map_path;       /* --debug-map MAP.png: what MAHTF decided where (--at only) */
+    cli_out map;                /* its output, opened before the work */
     float *gt, *recf;           /* ground truth, and the result as gray levels in floats for PSNR / SSIM */
     float *rate;                /* the poll reconstructed, spikes per poll */
     uint8_t *gray;
@@ -58,6 +60,18 @@ static int write_frame(job *j, int64_t t) {
     return cli_frame_out_write(&j->format, &j->file, j->rate, j->r.white_rate);
 }
 
+/* --debug-map: the decisions of the frame just made, as an RGB PNG. */
+static int write_decision_map(job *j) {
+    size_t n = (size_t)j->r.width * (size_t)j->r.height;
+    uint8_t *rgb = (uint8_t *)malloc(3 * n);
+    int status;
+    if (!rgb) return cli_data_error("--debug-map: out of memory");
+    if (spkr_recon_decision_map(&j->r, rgb) != SPKR_OK) status = cli_data_error("--debug-map: no MAHTF frame");
+    else status = cli_write_png(&j->map, rgb, j->r.width, j->r.height, 3);
+    free(rgb);
+    return status;
+}
+
 /* Makes every wanted poll whose frames are all in. Returns nonzero when the
    reading should stop (all done, or failed). */
 static int make_ready(job *j) {
@@ -80,6 +94,7 @@ static int make_ready(job *j) {
                      "window; set --rate to fix it)", j->r.white_rate);
         if (j->gt) report_quality(j, j->next); /* before writing, as a failed write may follow */
         if ((j->status = write_frame(j, j->next)) != CLI_OK) break;
+        if (j->map_path && (j->status = write_decision_map(j)) != CLI_OK) break;
         j->done++;
         if (j->total > 1) cli_progress_bar(&j->progress, j->label, (double)j->done, j->total);
         j->next += j->step;
@@ -116,6 +131,7 @@ typedef struct recon_args {
     int inputs;                 /* inputs given: several make a batch */
     int at, from, to, step, jobs;
     const char *gt;
+    const char *debug_map;      /* --debug-map MAP.png */
 } recon_args;
 
 static int recon_input(void *user, const char *arg) {
@@ -136,6 +152,8 @@ static const cli_option reconstruct_options[] = {
      CLI_OPT_INT, RECON_ARG(step), 1, CLI_MAX_POLL, NULL, NULL},
     {"--gt", NULL, "TRUTH.png", "the ground truth of --at: PSNR and SSIM printed", CLI_OPT_STRING, RECON_ARG(gt), 0, 0, NULL,
      NULL},
+    {"--debug-map", NULL, "MAP.png", "what MAHTF decided where in the frame of --at, as an RGB picture", CLI_OPT_STRING,
+     RECON_ARG(debug_map), 0, 0, NULL, NULL},
     {"-j", NULL, "N", "several inputs: on N processes (default one per core)", CLI_OPT_INT, RECON_ARG(jobs), 1, CLI_MAX_JOBS,
      NULL, NULL},
 };
@@ -180,8 +198,10 @@ int cmd_reconstruct(int argc, char **argv) {
     a.at = a.from = a.to = -1;
     a.step = 1;
     if (!cli_parse(&cli_cmd_reconstruct, argc, argv, targets, &a, &status)) return status;
-    if (a.inputs > 1 || a.jobs > 0 || (oo.out && strstr(oo.out, "%n")))
+    if (a.inputs > 1 || a.jobs > 0 || (oo.out && strstr(oo.out, "%n"))) {
+        if (a.debug_map) return cli_usage_error("--debug-map shows one frame of one input: it cannot be used with several inputs");
         return a.inputs == 0 || !oo.out ? cli_usage(&cli_cmd_reconstruct) : cmd_reconstruct_batch(argc, argv, a.jobs);
+    }
     memset(&j, 0, sizeof(j));
     memset(&in, 0, sizeof(in)); /* closed at done: also before it is opened */
     path = a.path;
@@ -192,6 +212,7 @@ int cmd_reconstruct(int argc, char **argv) {
     j.out = oo.out;
     j.number_seq = oo.number_seq;
     j.gt_path = a.gt;
+    j.map_path = a.debug_map;
     if (!path || !j.out || (at < 0 && (from < 0 || to < 0)) || (at >= 0 && (from >= 0 || to >= 0)))
         return cli_usage(&cli_cmd_reconstruct);
     j.range = at < 0;
@@ -220,6 +241,10 @@ int cmd_reconstruct(int argc, char **argv) {
         goto done;
     }
     if (j.gt_path && j.range) { status = cli_usage_error("--gt compares one frame: use it with --at"); goto done; }
+    if (j.map_path && (j.range || (rd.method != SPKR_METHOD_MAHTF && rd.method != SPKR_METHOD_DEFAULT))) {
+        status = cli_usage_error("--debug-map shows one MAHTF frame: use it with --at and the mahtf method");
+        goto done;
+    }
     if (j.gt_path && !strcmp(j.out, "-")) {
         status = cli_usage_error("--gt prints to stdout: it cannot be used with -o - (the video goes there)");
         goto done;
@@ -246,6 +271,7 @@ int cmd_reconstruct(int argc, char **argv) {
     cli_files_input(&files, "the ground truth", j.gt_path);
     if (j.range && !j.y4m) cli_files_output(&files, "-o", j.out, j.out_index, j.number_seq ? 1 : step, j.total);
     else cli_files_output(&files, "-o", j.out, j.out_index, 0, 1);
+    if (j.map_path) cli_files_output(&files, "--debug-map", j.map_path, -1, 0, 1);
     if ((status = cli_files_check(&files)) != CLI_OK) goto done;
     if ((status = cli_frame_out_init(&j.format, j.out, oo.depth, so.format.width, so.format.height, oo.fps)) != CLI_OK)
         goto done;
@@ -279,6 +305,7 @@ int cmd_reconstruct(int argc, char **argv) {
         if ((status = cli_out_open(&j.file, j.out, j.out_index)) != CLI_OK) goto done;
     }
     if (j.y4m && (status = cli_frame_out_begin(&j.format, &j.file)) != CLI_OK) goto done;
+    if (j.map_path && (status = cli_out_open(&j.map, j.map_path, -1)) != CLI_OK) goto done;
 
     snprintf(j.label, sizeof(j.label), "reconstruct (%s)", spkr_method_name(j.r.desc.method));
     j.progress.t0 = cli_seconds();

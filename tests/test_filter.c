@@ -126,9 +126,17 @@ static void resolve_presets(void) {
     d.preset = SPKR_PRESET_FAST;
     CHECK_OK(spkr_recon_resolve(&d, &rd));
     CHECK(rd.mahtf.window == 24 && rd.mahtf.ltf_radius == 1 && rd.mahtf.flow.iterations == 10);
+    /* the adaptive stages (docs/mahtf.md, "Defaults of the presets"): none in fast */
+    CHECK(rd.mahtf.interp == SPKR_INTERP_BILINEAR && rd.mahtf.denoise < 0.0f && rd.mahtf.refine < 0 &&
+          rd.mahtf.static_average < 0);
+    d.preset = SPKR_PRESET_BALANCED;
+    CHECK_OK(spkr_recon_resolve(&d, &rd));
+    CHECK(rd.mahtf.interp == SPKR_INTERP_BILINEAR && rd.mahtf.denoise == 1.0f && rd.mahtf.refine < 0 &&
+          rd.mahtf.static_average > 0);
     d.preset = SPKR_PRESET_QUALITY;
     CHECK_OK(spkr_recon_resolve(&d, &rd));
     CHECK(rd.mahtf.window == 64 && rd.mahtf.ltf_radius == 4 && rd.mahtf.interp == SPKR_INTERP_BICUBIC);
+    CHECK(rd.mahtf.denoise == 1.0f && rd.mahtf.refine > 0 && rd.mahtf.static_average > 0);
     d.mahtf.window = 32; d.mahtf.interp = SPKR_INTERP_BILINEAR; /* explicit fields win */
     CHECK_OK(spkr_recon_resolve(&d, &rd));
     CHECK(rd.mahtf.window == 32 && rd.mahtf.interp == SPKR_INTERP_BILINEAR);
@@ -183,7 +191,11 @@ static int golden_in_table(const char *scene, const char *method, const uint8_t 
    and the preliminary TFI frames of polls whose search window reaches a
    stream end follow the new stream-end rule (static LTF/MAHTF: 5 pixels moved
    by one level). TFI and TFP goldens are unchanged (their key poll is
-   interior). Tolerances unchanged. */
+   interior). Tolerances unchanged. The three MAHTF goldens and static_ltf
+   were regenerated when the balanced preset (the goldens' desc) took the
+   denoising stage and static frames the plain average of their taps
+   (docs/mahtf.md, "Defaults of the presets"); the STF goldens and the
+   moving LTF ones did not change. */
 static void golden(fs_scene sc, fs_method m) {
     static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
     static uint8_t gray[N_PIX];
@@ -690,6 +702,140 @@ static void occlusion(void) {
     spkr_stream_free(&b);
 }
 
+/* The denoising stage (step 6): it runs in MAHTF's balanced preset, the
+   default (stats; fast has it off: filter/resolve/presets), brings
+   the constant scene closer to the truth (what is left there is noise), is
+   off with a negative strength, and leaves the STF method alone (the same
+   bits with or without it). */
+static void denoise_stage(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], on[N_PIX], off[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF), ds = fs_desc(FS_STF);
+    spkr_recon_stats st_on, st_off;
+    int key = FS_KEY;
+    double p_on, p_off;
+    REQUIRE_OK(fs_make(FS_CONSTANT, tex, &s, gt, &mo));
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st_on), spkr_stream_free(&s));
+    d.mahtf.denoise = -1.0f;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), spkr_stream_free(&s));
+    p_on = psnr_rate(on, gt);
+    p_off = psnr_rate(off, gt);
+    CHECKF(st_on.denoised == 1 && st_on.noise_bins > 0 && st_off.denoised == 0, "denoised %d (%d bins) / %d",
+           st_on.denoised, st_on.noise_bins, st_off.denoised);
+    /* measured 63.05 against 49.74 dB */
+    CHECKF(p_on > p_off + 5.0, "constant: denoised %.2f dB, not denoised %.2f dB", p_on, p_off);
+    CHECK(all_finite_unit(on, N_PIX));
+    CHECK_OK(fs_reconstruct_desc(&s, &ds, on, NULL));
+    ds.mahtf.denoise = -1.0f;
+    CHECK_OK(fs_reconstruct_desc(&s, &ds, off, NULL));
+    CHECK(memcmp(on, off, sizeof(on)) == 0);
+    spkr_stream_free(&s);
+}
+
+/* The refinement test (refine = 1): on the moving scene the coarse flow
+   leaves residuals above the noise the model measured, so it refines, and
+   that brings the frame closer to the truth; refine = -1 never refines and,
+   with the denoising off too, measures no noise model (nothing uses it). */
+static void refine_test(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], on[N_PIX], off[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st_on, st_off;
+    int key = FS_KEY;
+    double p_on, p_off;
+    REQUIRE_OK(fs_make(FS_MOVING, tex, &s, gt, &mo));
+    d.mahtf.denoise = -1.0f;
+    d.mahtf.interp = SPKR_INTERP_BILINEAR;
+    d.mahtf.refine = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st_on), spkr_stream_free(&s));
+    d.mahtf.refine = -1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), spkr_stream_free(&s));
+    p_on = psnr_rate(on, gt);
+    p_off = psnr_rate(off, gt);
+    CHECKF(st_on.refined == 1 && st_on.noise_bins > 0 && st_on.refine_ratio > 0.0f, "refine 1: refined %d, %d bins, ratio %.2f",
+           st_on.refined, st_on.noise_bins, st_on.refine_ratio);
+    CHECKF(st_off.refined == 0 && st_off.noise_bins == 0, "refine -1: refined %d, %d bins", st_off.refined, st_off.noise_bins);
+    /* measured 24.56 against 20.61 dB */
+    CHECKF(p_on > p_off + 2.0, "moving: refined %.2f dB, not refined %.2f dB", p_on, p_off);
+    spkr_stream_free(&s);
+}
+
+/* A frame without motion samples at pixel centres, where bicubic and
+   bilinear give the sample itself: the gather then uses the cheaper one, so
+   both settings must give the same bits on the static scene. */
+static void still_frame_sampler(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], cubic[N_PIX], linear[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st;
+    int key = FS_KEY;
+    REQUIRE_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
+    d.mahtf.interp = SPKR_INTERP_BICUBIC;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, cubic, &st), spkr_stream_free(&s));
+    CHECK(st.is_static == 1);
+    d.mahtf.interp = SPKR_INTERP_BILINEAR;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, linear, &st), spkr_stream_free(&s));
+    CHECK(memcmp(cubic, linear, sizeof(cubic)) == 0);
+    spkr_stream_free(&s);
+}
+
+/* The decision map (spkr_recon_decision_map) of poll FS_KEY: *before is
+   its result before any frame; returns the result after the frame. */
+static spkr_result map_of_key(const spkr_stream *s, fs_method method, uint8_t *rgb, spkr_recon_stats *st,
+                              spkr_result *before) {
+    static float rate[N_PIX];
+    spkr_recon r;
+    spkr_recon_desc d = fs_desc(method);
+    spkr_result res;
+    int t = 0;
+    d.width = s->width;
+    d.height = s->height;
+    if ((res = spkr_recon_init(&r, &d)) != SPKR_OK) return res;
+    *before = spkr_recon_decision_map(&r, rgb);
+    while (res == SPKR_OK && spkr_recon_ready(&r, FS_KEY) == SPKR_ERROR_NOT_READY)
+        res = t < s->frames ? spkr_recon_push(&r, s->bits + (size_t)t++ * s->frame_bytes) : spkr_recon_finish(&r);
+    if (res == SPKR_OK) res = spkr_recon_frame(&r, FS_KEY, rate);
+    *st = r.stats;
+    if (res == SPKR_OK) res = spkr_recon_decision_map(&r, rgb);
+    spkr_recon_free(&r);
+    return res;
+}
+
+/* Refused before a frame and for another method; on the constant scene most
+   pixels are smoothed (bright: every box there is noise), on the static
+   scene the border is blue (static shortcut) and no block has fitted
+   weights (a static frame takes the plain average); the bright pixels are
+   the stats' pixels_smoothed. */
+static void decision_map(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX];
+    static uint8_t rgb[3 * N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_stats st;
+    spkr_result before = SPKR_OK;
+    size_t z, bright = 0;
+    REQUIRE_OK(fs_make(FS_CONSTANT, tex, &s, gt, &mo));
+    CHECK(map_of_key(&s, FS_STF, rgb, &st, &before) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK_OK(map_of_key(&s, FS_MAHTF, rgb, &st, &before));
+    CHECK(before == SPKR_ERROR_INVALID_ARGUMENT);
+    for (z = 0; z < N_PIX; z++) { /* the full-intensity colours: smoothed */
+        const uint8_t *o = rgb + 3 * z;
+        bright += (o[0] == 110 && o[1] == 110 && o[2] == 110) || (o[0] == 235 && o[1] == 200 && o[2] == 20) ||
+                  (o[0] == 210 && o[1] == 40 && o[2] == 210) || (o[0] == 230 && o[1] == 40 && o[2] == 40);
+    }
+    CHECKF(bright > N_PIX / 2 && (int)bright <= st.pixels_smoothed, "constant scene: %zu bright pixels, %d smoothed",
+           bright, st.pixels_smoothed);
+    spkr_stream_free(&s);
+    REQUIRE_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
+    CHECK_OK(map_of_key(&s, FS_MAHTF, rgb, &st, &before));
+    CHECK(st.is_static == 1 && rgb[0] == 0 && rgb[1] == 0 && rgb[2] == 230);
+    CHECKF(st.blocks_adapted == 0, "static frame: %d blocks with fitted weights (the plain average has none)", st.blocks_adapted);
+    spkr_stream_free(&s);
+}
+
 /* --- the gather's samplers ----------------------------------------------- */
 
 /* The gather (spkr__gather_band, with its inline interior paths and, in SSE2
@@ -973,6 +1119,10 @@ const test_case test_filter_cases[] = {
     {"filter/black_stream", black_stream, 0},
     {"filter/occlusion", occlusion, 0},
     {"filter/gather/samplers", gather_samplers, 0},
+    {"filter/denoise", denoise_stage, 0},
+    {"filter/refine_test", refine_test, 0},
+    {"filter/decision_map", decision_map, 0},
+    {"filter/still_frame_sampler", still_frame_sampler, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
