@@ -104,6 +104,8 @@ row U43 1 "demo: unknown option '--bogus'" -- "$TOOL" demo --bogus
 row U97 1 "demo: unexpected argument 'extra'" -- "$TOOL" demo extra
 row U98 1 "usage: spikerecon reconstruct" -- "$TOOL" reconstruct -j 2 -o "$T/u.png"
 row U99 1 "usage: spikerecon reconstruct" -- "$TOOL" reconstruct "$S" "$S"
+row U100 1 "--debug-map shows one frame of one input" -- "$TOOL" reconstruct "$S" "$S" -W 16 -H 16 --at 5 -o "$T/u_%n.png" --debug-map "$T/m.png"
+row U101 1 "--debug-map shows one MAHTF frame: use it with --at" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --from 1 --to 3 -o "$T/u%d.png" --debug-map "$T/m.png"
 row U50 1 "--preset: 'turbo' is not one of fast, balanced, quality" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --preset turbo
 row U51 1 "--interp: 'nearest' is not bilinear or bicubic" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --interp nearest
 row U52 1 "--prelim: 'raw' is not tfi or spikes" -- "$TOOL" reconstruct "$S" -W 16 -H 16 --at 5 -o "$T/u.png" --prelim raw
