@@ -207,8 +207,8 @@ bench-memory: $(BUILD)/spikerecon ## peak memory and time on 20,000-poll recordi
 	sh bench/memory.sh $(BUILD)/spikerecon $(BUILD)/memory
 
 # eval -j 2 against -j 1 on 8 simulated files (docs/datasets.md); about a minute.
-bench-eval: $(BUILD)/spikerecon ## eval -j 2 against -j 1 on 8 simulated files (about a minute)
-	sh bench/eval_jobs.sh $(BUILD)/spikerecon $(BUILD)/bench-eval
+bench-eval: $(BUILD)/spikerecon ## eval -j 2 against -j 1 on 8 simulated files (about a minute; EVAL_METHODS=mahtf:quality)
+	sh bench/eval_jobs.sh $(BUILD)/spikerecon $(BUILD)/bench-eval $(EVAL_METHODS)
 
 # Mutation run: every mutant of tests/mutants.txt alone, then the suite (about 1-2 minutes each).
 mutants: ## apply each bug of tests/mutants.txt, report survivors (about an hour)

@@ -5855,7 +5855,7 @@ static void spkr__mahtf_denoise(spkr__mahtf *m, float *rate, int taps) {
     float strength = m->d.denoise / (float)taps;
     c.m = m;
     c.in = rate;
-    c.out = m->slot[0][0]; /* flow scratch: free after step 4 */
+    c.out = m->wsum[0]; /* a plane every frame touches (key_gray, the gather), dead after the LTF until the next frame */
     c.strength = strength;
     spkr__pool_run(m->pool, SPKR__DENOISE_BANDS, spkr__denoise_band, &c);
     memcpy(rate, c.out, m->n * sizeof(float));
