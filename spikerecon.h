@@ -1022,8 +1022,14 @@ SPKRDEF double spkr_ssim_alloc(const float *a, const float *b, int width, int he
    with SPKR_DEBUG (the test, sanitizer and fuzz builds define it). */
 #ifdef SPKR_DEBUG
 #define SPKR__HOT_ASSERT(x) SPKR_ASSERT(x)
+/* Tests only: 1 = the gather of a frame without motion takes the general path,
+   2 = so does the blend of a static frame's plain average (the shortcuts are
+   checked against the paths they skip). */
+static int spkr__debug_general_paths = 0;
+#define SPKR__SHORTCUT(bit) (!(spkr__debug_general_paths & (bit)))
 #else
 #define SPKR__HOT_ASSERT(x) ((void)0)
+#define SPKR__SHORTCUT(bit) 1
 #endif
 #include <stdlib.h>
 #ifndef SPKR_NO_THREADS
@@ -4989,8 +4995,20 @@ typedef struct spkr__gather_task {
             }                                                                                                              \
         }                                                                                                                  \
     }
+/* The still gather (below) four pixels at once: the same products and sums per lane. */
+#define SPKR__GATHER_STILL_SIMD(CODE, NT)                                                                                  \
+    {                                                                                                                      \
+        const __m128 v_w0 = _mm_set1_ps(w0), v_w1 = _mm_set1_ps(w1);                                                       \
+        for (; x + 4 <= w; x += 4) {                                                                                       \
+            __m128 sv = _mm_setr_ps(rate[CODE(row + x)], rate[CODE(row + x + 1)], rate[CODE(row + x + 2)],                \
+                                    rate[CODE(row + x + 3)]);                                                              \
+            _mm_storeu_ps(a0 + x, _mm_add_ps(_mm_loadu_ps(a0 + x), _mm_mul_ps(v_w0, sv)));                                 \
+            if (NT == 2) _mm_storeu_ps(a1 + x, _mm_add_ps(_mm_loadu_ps(a1 + x), _mm_mul_ps(v_w1, sv)));                    \
+        }                                                                                                                  \
+    }
 #else
 #define SPKR__GATHER_SIMD(CODE, BICUBIC, NT) {}
+#define SPKR__GATHER_STILL_SIMD(CODE, NT) {}
 #endif
 
 /* Rows of one band: every sample of every poll along the trajectory of each
@@ -5004,13 +5022,14 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
     /* no motion: every sample is at a pixel centre, where bicubic and bilinear weights are
        (0, 1, 0, 0) and (1, 0): the same value exactly, so the cheaper sampler */
     const int bicubic = m->d.interp == SPKR_INTERP_BICUBIC && !m->still;
+    const int still = m->still && SPKR__SHORTCUT(1); /* the still path below */
     const float wl = (float)(w - 1), hl = (float)(h - 1); /* below these, x0 + 1 and y0 + 1 are inside */
     const float wl2 = (float)(w - 2), hl2 = (float)(h - 2); /* below these (and from 1), x0 - 1 .. x0 + 2 are inside */
     (void)worker;
     spkr__band(item, c->bands, h, &y0, &y1);
     for (i = c->ilo; i <= c->ihi; i++) {
         memset(m->acc[i + m->kr] + (size_t)y0 * w, 0, (size_t)(y1 - y0) * w * sizeof(float));
-        memset(m->wsum[i + m->kr] + (size_t)y0 * w, 0, (size_t)(y1 - y0) * w * sizeof(float));
+        if (!still) memset(m->wsum[i + m->kr] + (size_t)y0 * w, 0, (size_t)(y1 - y0) * w * sizeof(float));
     }
     for (y = y0; y < y1; y++) {
         size_t row = (size_t)y * w;
@@ -5089,15 +5108,45 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
             if (nt == 1) { SPKR__GATHER_ROW(CODE, BICUBIC, 1) }                                                            \
             else if (nt == 2) { SPKR__GATHER_ROW(CODE, BICUBIC, 2) }                                                       \
             else { SPKR__GATHER_ROW(CODE, BICUBIC, 0) }
-            if (c8 && !bicubic) { SPKR__GATHER_TAPS(SPKR__CODE8, 0) }
+            /* No motion (m->still): every sample is at its pixel centre, where the bilinear
+               sample is the pixel's own rate exactly (weights 1 and 0, x + 0 = x), so the rate
+               is read directly: the same bits, a quarter of the loads and no position math. The
+               weight sums are then the same at every pixel: summed once below, in poll order. */
+#define SPKR__GATHER_STILL(CODE)                                                                                           \
+            if (nt == 1) {                                                                                                 \
+                x = 0;                                                                                                     \
+                SPKR__GATHER_STILL_SIMD(CODE, 1)                                                                           \
+                for (; x < w; x++) a0[x] += w0 * rate[CODE(row + x)];                                                      \
+            } else if (nt == 2) {                                                                                          \
+                x = 0;                                                                                                     \
+                SPKR__GATHER_STILL_SIMD(CODE, 2)                                                                           \
+                for (; x < w; x++) { float sv = rate[CODE(row + x)]; a0[x] += w0 * sv; a1[x] += w1 * sv; }                 \
+            } else {                                                                                                       \
+                for (x = 0; x < w; x++)                                                                                    \
+                    for (ti = 0; ti < nt; ti++) m->acc[gp->tap[ti]][row + (size_t)x] += gp->w[ti] * rate[CODE(row + x)];   \
+            }
+            if (still && c8) { SPKR__GATHER_STILL(SPKR__CODE8) }
+            else if (still) { SPKR__GATHER_STILL(SPKR__CODE16) }
+            else if (c8 && !bicubic) { SPKR__GATHER_TAPS(SPKR__CODE8, 0) }
             else if (c8) { SPKR__GATHER_TAPS(SPKR__CODE8, 1) }
             else if (!bicubic) { SPKR__GATHER_TAPS(SPKR__CODE16, 0) }
             else { SPKR__GATHER_TAPS(SPKR__CODE16, 1) }
+#undef SPKR__GATHER_STILL
 #undef SPKR__GATHER_TAPS
 #undef SPKR__CODE16
 #undef SPKR__CODE8
 #undef SPKR__GATHER_ROW
 #undef SPKR__GATHER_PIXEL
+        }
+    }
+    if (still) { /* each tap's weight sum, as every pixel would sum it (in poll order, from 0) */
+        float sum[SPKR__MAHTF_MAX_TAPS] = {0};
+        size_t z, cnt = (size_t)(y1 - y0) * w;
+        for (q = 0; q < c->npolls; q++)
+            for (ti = 0; ti < c->polls[q].ntaps; ti++) sum[c->polls[q].tap[ti]] += c->polls[q].w[ti];
+        for (i = c->ilo; i <= c->ihi; i++) {
+            float *ws = m->wsum[i + m->kr] + (size_t)y0 * w;
+            for (z = 0; z < cnt; z++) ws[z] = sum[i + m->kr];
         }
     }
     for (i = c->ilo; i <= c->ihi; i++) {
@@ -5485,6 +5534,7 @@ typedef struct spkr__ltf {
     float q, kappa2;
     float *out;
     int bands;
+    int plain;                           /* uniform weights 1/nt (a static frame's plain average) */
 } spkr__ltf;
 
 /* Invalid tap samples (less than the valid share of the tap's largest STF
@@ -5705,6 +5755,20 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
         size_t z = (size_t)y * w;
         fy = fy < 0.0f ? 0.0f : (fy > (float)(bh - 1) ? (float)(bh - 1) : fy);
         by0 = (int)fy; by1 = by0 + 1 < bh ? by0 + 1 : by0; wy = fy - (float)by0;
+        if (L->plain) { /* the same sums with the uniform weight, no blending between blocks */
+            const float al = 1.0f / (float)nt;
+            for (x = 0; x < w; x++, z++) {
+                float num = al * m->acc[L->tap[0]][z], den = al;
+                for (j = 1; j < nt; j++) {
+                    float mk = m->kc[L->tap[j]][z];
+                    if (mk < 0.5f) m->decision[z] |= SPKR__DECIDED_TAP_DROPPED;
+                    num += al * mk * m->acc[L->tap[j]][z];
+                    den += al * mk;
+                }
+                L->out[z] = den > 1e-3f ? num / den : a0[z];
+            }
+            continue;
+        }
         for (x = 0; x < w; x++, z++) {
             float fx = ((float)x - (float)(B / 2)) / (float)B, wx, num = 0.0f, den = 0.0f, v;
             int bx0, bx1;
@@ -5768,6 +5832,7 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
     }
     L.bands = m->pool->workers > 1 ? 4 * m->pool->workers : 1;
     if (L.bands > m->height) L.bands = m->height;
+    L.plain = plain && SPKR__SHORTCUT(2);
     spkr__pool_run(m->pool, L.bands, spkr__ltf_blend_band, &L);
 }
 

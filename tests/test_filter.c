@@ -782,6 +782,37 @@ static void still_frame_sampler(void) {
     spkr_stream_free(&s);
 }
 
+/* The shortcuts of a frame without motion against the paths they skip, on
+   the static scene (MAHTF, plain average): the gather at pixel centres reads
+   each rate directly and sums the weights once (the same bits as sampling
+   bilinearly); the plain average skips the blend between blocks of equal
+   weights (equal up to the blend's rounding of 1/nt). */
+static void still_frame_shortcuts(void) {
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], fast[N_PIX], general[N_PIX];
+    spkr_stream s;
+    spkr_motion mo;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st;
+    int key = FS_KEY, mode;
+    REQUIRE_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
+    d.mahtf.static_average = 1;
+    spkr__debug_general_paths = 0;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, fast, &st), spkr_stream_free(&s));
+    CHECK(st.is_static == 1);
+    for (mode = 1; mode <= 3; mode++) {
+        float worst = 0.0f;
+        size_t z;
+        spkr__debug_general_paths = mode;
+        REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, general, &st),
+                        (spkr__debug_general_paths = 0, spkr_stream_free(&s)));
+        for (z = 0; z < N_PIX; z++) worst = fabsf(fast[z] - general[z]) > worst ? fabsf(fast[z] - general[z]) : worst;
+        if (mode == 1) CHECKF(memcmp(fast, general, sizeof(fast)) == 0, "still gather: largest change %g", worst);
+        else CHECKF(worst <= 1e-6f, "mode %d: largest change %g spikes per poll", mode, worst); /* 1 gray ~ 2e-3 */
+    }
+    spkr__debug_general_paths = 0;
+    spkr_stream_free(&s);
+}
+
 /* The decision map (spkr_recon_decision_map) of poll FS_KEY: *before is
    its result before any frame; returns the result after the frame. */
 static spkr_result map_of_key(const spkr_stream *s, fs_method method, uint8_t *rgb, spkr_recon_stats *st,
@@ -1123,6 +1154,7 @@ const test_case test_filter_cases[] = {
     {"filter/refine_test", refine_test, 0},
     {"filter/decision_map", decision_map, 0},
     {"filter/still_frame_sampler", still_frame_sampler, 0},
+    {"filter/still_frame_shortcuts", still_frame_shortcuts, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
