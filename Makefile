@@ -114,10 +114,12 @@ $(BUILD)/test_runner: $(TEST_SRC) tests/test.h $(HDR) $(BUILD)/stb_impl.o
 
 # make help reads a target's description from its rule line: the prerequisites go in a variable
 TEST_PREREQS = $(BUILD)/test_runner $(BUILD)/spikerecon $(BUILD)/minimal $(BUILD)/spikerecon_hooked $(BUILD)/cli_image_check \
+               $(BUILD)/cli_jobs_check \
                compile-matrix simd-check help-check
 test: $(TEST_PREREQS) ## build and run the test suite (needs only this repo)
 	$(BUILD)/test_runner
 	$(BUILD)/cli_image_check
+	$(BUILD)/cli_jobs_check $(BUILD)
 	sh tests/cli_test.sh $(BUILD)/spikerecon
 	sh tests/write_fail_test.sh $(BUILD)/spikerecon_hooked
 	sh tests/doc_code_test.sh
@@ -127,6 +129,10 @@ test: $(TEST_PREREQS) ## build and run the test suite (needs only this repo)
 # The tool's image files, case by case (tests/cli_image_check.c).
 $(BUILD)/cli_image_check: tests/cli_image_check.c examples/cli_image.c examples/cli.h $(HDR) $(BUILD)/stb_impl.o
 	$(CC) $(ALL_CFLAGS) $(STB_INC) tests/cli_image_check.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
+
+# The job runner of -j N (tests/cli_jobs_check.c).
+$(BUILD)/cli_jobs_check: tests/cli_jobs_check.c examples/cli.c examples/cli_image.c examples/cli.h $(HDR) $(BUILD)/stb_impl.o
+	$(CC) $(ALL_CFLAGS) $(STB_INC) tests/cli_jobs_check.c examples/cli.c examples/cli_image.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS)
 
 # The tool with tests/write_hook.c: its output module's system calls fail on
 # request (SPKR_TEST_IO), for tests/write_fail_test.sh.

@@ -20,6 +20,7 @@
 #include <time.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #ifndef O_CLOEXEC
@@ -148,6 +149,129 @@ void cli_reraise(void) {
     if (!sig) return;
     signal(sig, SIG_DFL);
     raise(sig);
+}
+
+/* --- jobs on worker processes (cli_run_jobs) -------------------------------- */
+
+/* All `size` bytes of buf through fd; 0 on any failure (EINTR retried). */
+static int cli_pipe_write(int fd, const void *buf, size_t size) {
+    const char *p = (const char *)buf;
+    while (size > 0) {
+        ssize_t n = write(fd, p, size);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return 0;
+        p += n;
+        size -= (size_t)n;
+    }
+    return 1;
+}
+/* One record of `size` bytes from fd: 1, 0 at the end of the pipe, -1 on a
+   failure or a part of a record. */
+static int cli_pipe_read(int fd, void *buf, size_t size) {
+    ssize_t n;
+    do n = read(fd, buf, size); while (n < 0 && errno == EINTR);
+    return n == 0 ? 0 : (n == (ssize_t)size ? 1 : -1);
+}
+
+/* A job's result, aligned for any type the caller keeps in it. */
+typedef union cli_job_result {
+    long double ld;
+    double d;
+    void *p;
+    unsigned char bytes[PIPE_BUF];
+} cli_job_result;
+
+/* A worker: the next job number from `tickets`, its result (after the job
+   number) to `results`, until the tickets end. */
+static void cli_job_worker(int tickets, int results, size_t result_size, cli_job_run run, void *ctx) {
+    static cli_job_result result;
+    unsigned char record[PIPE_BUF];
+    int job, got;
+    while ((got = cli_pipe_read(tickets, &job, sizeof(job))) == 1 && !cli_interrupted()) {
+        memset(result.bytes, 0, result_size);
+        run(ctx, job, result.bytes);
+        memcpy(record, &job, sizeof(job));
+        memcpy(record + sizeof(job), result.bytes, result_size);
+        if (!cli_pipe_write(results, record, sizeof(job) + result_size)) _exit(3);
+    }
+    _exit(got < 0 ? 3 : 0);
+}
+
+int cli_run_jobs(int count, int workers, size_t result_size, cli_job_run run, cli_job_done done, void *ctx,
+                 const char *what) {
+    static cli_job_result result;
+    unsigned char record[PIPE_BUF];
+    int tickets[2], results[2], w, started = 0, handed = 0, received = 0, status = CLI_OK, job, got;
+    pid_t pids[CLI_MAX_JOBS];
+    struct sigaction ignore, old_pipe;
+    if (result_size + sizeof(int) > PIPE_BUF) return cli_data_error("%s: a job's result is too big for a pipe", what);
+    if (workers > count) workers = count;
+    if (workers > CLI_MAX_JOBS) workers = CLI_MAX_JOBS;
+    if (workers <= 1) {
+        for (job = 0; job < count && !cli_interrupted(); job++) {
+            memset(result.bytes, 0, result_size);
+            run(ctx, job, result.bytes);
+            done(ctx, job, result.bytes);
+        }
+        return CLI_OK;
+    }
+    if (pipe(tickets) != 0) return cli_data_error("%s: cannot make a pipe: %s", what, strerror(errno));
+    if (pipe(results) != 0) {
+        close(tickets[0]);
+        close(tickets[1]);
+        return cli_data_error("%s: cannot make a pipe: %s", what, strerror(errno));
+    }
+    /* a worker that died leaves the ticket pipe without a reader: an error from write, not SIGPIPE */
+    memset(&ignore, 0, sizeof(ignore));
+    ignore.sa_handler = SIG_IGN;
+    sigaction(SIGPIPE, &ignore, &old_pipe);
+    fflush(stdout);
+    fflush(stderr);
+    for (w = 0; w < workers; w++) {
+        pid_t pid = fork();
+        if (pid < 0) { status = cli_data_error("%s: cannot start a worker process: %s", what, strerror(errno)); break; }
+        if (pid == 0) {
+            sigaction(SIGPIPE, &old_pipe, NULL);
+            close(tickets[1]);
+            close(results[0]);
+            cli_job_worker(tickets[0], results[1], result_size, run, ctx);
+        }
+        pids[started++] = pid;
+    }
+    close(tickets[0]);
+    close(results[1]);
+    /* one job for each worker, then one more for each result that comes back */
+    for (w = 0; w < started && handed < count && status == CLI_OK; w++, handed++)
+        if (!cli_pipe_write(tickets[1], &handed, sizeof(handed))) status = cli_data_error("%s: a worker process is gone", what);
+    if (handed == count || status != CLI_OK) { close(tickets[1]); tickets[1] = -1; }
+    while ((got = cli_pipe_read(results[0], record, sizeof(int) + result_size)) == 1) {
+        memcpy(&job, record, sizeof(job));
+        if (job < 0 || job >= handed) { status = cli_data_error("%s: a worker sent a broken result", what); break; }
+        memcpy(result.bytes, record + sizeof(job), result_size);
+        done(ctx, job, result.bytes);
+        received++;
+        if (tickets[1] >= 0 && handed < count && !cli_interrupted()) {
+            if (!cli_pipe_write(tickets[1], &handed, sizeof(handed))) status = cli_data_error("%s: a worker process is gone", what);
+            else handed++;
+        }
+        if (tickets[1] >= 0 && (handed == count || cli_interrupted() || status != CLI_OK)) {
+            close(tickets[1]);
+            tickets[1] = -1;
+        }
+    }
+    if (got < 0 && status == CLI_OK) status = cli_data_error("%s: a worker sent a broken result", what);
+    if (tickets[1] >= 0) close(tickets[1]);
+    close(results[0]);
+    for (w = 0; w < started; w++) {
+        int st;
+        while (waitpid(pids[w], &st, 0) < 0 && errno == EINTR) {}
+        if (status == CLI_OK && !(WIFEXITED(st) && WEXITSTATUS(st) == 0) && !cli_interrupted())
+            status = cli_data_error("%s: worker process %d failed", what, w + 1);
+    }
+    sigaction(SIGPIPE, &old_pipe, NULL);
+    if (status == CLI_OK && received != handed && !cli_interrupted())
+        status = cli_data_error("%s: %d jobs got no result", what, handed - received);
+    return status;
 }
 
 /* --- option values -------------------------------------------------------- */

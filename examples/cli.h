@@ -67,6 +67,21 @@ void cli_catch_signals(void);
 int cli_interrupted(void);      /* the signal caught, 0 when none */
 void cli_reraise(void);         /* dies of the caught signal, if any */
 
+/* --- jobs on worker processes ---------------------------------------------- */
+/* Runs jobs 0..count-1 on `workers` forked processes (1 or fewer: in this
+   one, in order). A worker is handed the next job whenever it is free, so
+   long jobs do not hold up the others: job numbers go out on one pipe, one
+   per free worker, and results come back on another. run(ctx, job, result)
+   fills result_size bytes (at most PIPE_BUF, so results never interleave);
+   done(ctx, job, result) gets them in this process, as they arrive. After a
+   signal (cli_interrupted) no new job is handed out. Returns CLI_OK, or a
+   data error when a worker dies or sends a broken result, or a pipe or fork
+   fails; `what` names the command in those messages. */
+typedef void (*cli_job_run)(void *ctx, int job, void *result);
+typedef void (*cli_job_done)(void *ctx, int job, const void *result);
+int cli_run_jobs(int count, int workers, size_t result_size, cli_job_run run, cli_job_done done, void *ctx,
+                 const char *what);
+
 /* --- option values ---------------------------------------------------------- */
 /* Each returns 1, or 0 after a usage error when `text` is missing or not a
    whole number (decimal digits, an optional leading '-') in [lo, hi]. */

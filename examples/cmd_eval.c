@@ -7,8 +7,9 @@
    `reconstruct FILE --at K --gt TRUTH` does (frames read from the first one
    the window of poll K needs, the white level estimated from that window
    unless --rate is given), so the figures are the same. -j N runs N worker
-   processes, each taking every N-th (file, configuration) job and sending
-   its results back over a pipe; the results do not depend on N. */
+   processes, each handed the next (file, configuration) job when it is free
+   and sending its results back over a pipe (cli_run_jobs); the results do
+   not depend on N. */
 #define _POSIX_C_SOURCE 200809L
 #define _FILE_OFFSET_BITS 64
 #include "cli_dataset.h"
@@ -18,7 +19,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/types.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 enum { EVAL_MAX_CONFIGS = 32, EVAL_MAX_JOBS = CLI_MAX_JOBS };
@@ -158,69 +158,26 @@ static void eval_progress(eval_plan *p) {
     cli_progress_bar(&p->progress, "eval", (double)p->done, p->jobs);
 }
 
-/* Runs every job on `workers` processes (1: in this one). */
+static void eval_job_run(void *ctx, int job, void *result) { eval_job((const eval_plan *)ctx, job, (eval_result *)result); }
+static void eval_job_done(void *ctx, int job, const void *result) {
+    eval_plan *p = (eval_plan *)ctx;
+    p->results[job] = *(const eval_result *)result;
+    p->results[job].job = -1 - job; /* arrived */
+    eval_progress(p);
+}
+
+/* Runs every job on `workers` processes (1: in this one), each handed the
+   next job when it is free (cli_run_jobs). */
 static int eval_run_jobs(eval_plan *p, int workers) {
-    int fds[2], w, status = CLI_OK, started = 0;
-    pid_t pids[EVAL_MAX_JOBS];
+    int status, j;
     memset(&p->progress, 0, sizeof(p->progress));
     p->progress.t0 = cli_seconds();
     p->progress.unit = "runs";
-    if (workers <= 1) {
-        int j;
-        for (j = 0; j < p->jobs && !cli_interrupted(); j++) {
-            eval_job(p, j, &p->results[j]);
-            eval_progress(p);
-        }
-        return cli_interrupted() ? cli_data_error("eval: interrupted") : CLI_OK;
-    }
-    if (pipe(fds) != 0) return cli_data_error("eval: cannot make a pipe: %s", strerror(errno));
-    fflush(stdout);
-    fflush(stderr);
-    for (w = 0; w < workers; w++) {
-        pid_t pid = fork();
-        if (pid < 0) { status = cli_data_error("eval: cannot start a worker process: %s", strerror(errno)); break; }
-        if (pid == 0) { /* a worker: jobs w, w + workers, ... */
-            int j, failed = 0;
-            close(fds[0]);
-            for (j = w; j < p->jobs && !cli_interrupted(); j += workers) {
-                eval_result res;
-                eval_job(p, j, &res);
-                if (write(fds[1], &res, sizeof(res)) != (ssize_t)sizeof(res)) { failed = 1; break; }
-            }
-            close(fds[1]);
-            fflush(stderr);
-            _exit(failed ? 3 : 0);
-        }
-        pids[started++] = pid;
-    }
-    close(fds[1]);
-    for (;;) {
-        eval_result res;
-        ssize_t got = read(fds[0], &res, sizeof(res));
-        if (got < 0 && errno == EINTR) continue;
-        if (got <= 0) break;
-        if (got != (ssize_t)sizeof(res) || res.job < 0 || res.job >= p->jobs) {
-            status = cli_data_error("eval: a worker sent a broken result");
-            break;
-        }
-        p->results[res.job] = res;
-        p->results[res.job].job = -1 - res.job; /* arrived */
-        eval_progress(p);
-    }
-    close(fds[0]);
-    for (w = 0; w < started; w++) {
-        int st;
-        while (waitpid(pids[w], &st, 0) < 0 && errno == EINTR) {}
-        if (status == CLI_OK && !(WIFEXITED(st) && WEXITSTATUS(st) == 0) && !cli_interrupted())
-            status = cli_data_error("eval: worker process %d failed", w + 1);
-    }
+    status = cli_run_jobs(p->jobs, workers, sizeof(eval_result), eval_job_run, eval_job_done, p, "eval");
     if (status == CLI_OK && cli_interrupted()) status = cli_data_error("eval: interrupted");
-    if (status == CLI_OK) {
-        int j;
-        for (j = 0; j < p->jobs; j++) {
-            if (p->results[j].job != -1 - j) return cli_data_error("eval: job %d got no result", j);
-            p->results[j].job = j;
-        }
+    for (j = 0; j < p->jobs && status == CLI_OK; j++) {
+        if (p->results[j].job != -1 - j) return cli_data_error("eval: job %d got no result", j);
+        p->results[j].job = j;
     }
     return status;
 }

@@ -2,8 +2,9 @@
    out/%n_%05d.png [-j N]`: several inputs in one call. %n in -o (and in
    --gt) stands for each input's name without .dat; each input then runs
    the one-file `reconstruct` with its own -o and --gt, in this process
-   (-j 1) or on N worker processes (default: one per core; each file on one
-   worker thread unless --workers is given). A file that fails is reported
+   (-j 1) or on N worker processes, each handed the next input when it is
+   free (cli_run_jobs; default: one per core; each file on one worker thread
+   unless --workers is given). A file that fails is reported
    and leaves nothing behind, the others go on; the exit status is the
    worst one. */
 #define _POSIX_C_SOURCE 200809L
@@ -13,7 +14,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/types.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 int cmd_reconstruct(int argc, char **argv);
@@ -115,11 +115,32 @@ static int run_one(int argc, char **argv, const batch_args *b, int k, int add_wo
     return status;
 }
 
+/* The inputs as jobs of cli_run_jobs: a job's result is its status. */
+typedef struct batch_run {
+    int argc;
+    char **argv;
+    const batch_args *b;
+    int one_thread; /* --workers 1 added: files in parallel, not the threads of one file */
+    int worst, failed;
+} batch_run;
+static void batch_job_run(void *ctx, int job, void *result) {
+    batch_run *br = (batch_run *)ctx;
+    int s = run_one(br->argc, br->argv, br->b, job, br->one_thread);
+    fflush(stdout);
+    memcpy(result, &s, sizeof(s));
+}
+static void batch_job_done(void *ctx, int job, const void *result) {
+    batch_run *br = (batch_run *)ctx;
+    int s;
+    (void)job;
+    memcpy(&s, result, sizeof(s));
+    if (s != CLI_OK) { br->failed++; if (s > br->worst) br->worst = s; }
+}
+
 int cmd_reconstruct_batch(int argc, char **argv, int jobs) {
     batch_args *b = (batch_args *)malloc(sizeof(*b));
-    int k, status = CLI_OK, failed = 0, w, started = 0;
+    int k, status = CLI_OK, failed = 0;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    pid_t pids[BATCH_MAX_JOBS];
     if (!b) return cli_data_error("out of memory");
     scan(argc, argv, b);
     if (b->count > (int)(sizeof(b->inputs) / sizeof(b->inputs[0]))) {
@@ -148,37 +169,19 @@ int cmd_reconstruct_batch(int argc, char **argv, int jobs) {
     if (status != CLI_OK) { free(b); return status; }
     if (jobs == 0) jobs = cores > 0 ? (int)(cores < BATCH_MAX_JOBS ? cores : BATCH_MAX_JOBS) : 1;
     if (jobs > b->count) jobs = b->count;
-    if (jobs == 1) {
-        for (k = 0; k < b->count && !cli_interrupted(); k++) {
-            int s = run_one(argc, argv, b, k, 0);
-            if (s != CLI_OK) { failed++; if (s > status) status = s; }
-        }
-    } else {
-        fflush(stdout);
-        fflush(stderr);
-        for (w = 0; w < jobs; w++) {
-            pid_t pid = fork();
-            if (pid < 0) { status = cli_data_error("reconstruct: cannot start a worker process: %s", strerror(errno)); break; }
-            if (pid == 0) { /* a worker: inputs w, w + jobs, ...; exit code: worst status | failed files << 2 */
-                int worst = CLI_OK, fails = 0;
-                setvbuf(stdout, NULL, _IOLBF, 0); /* whole lines, not mixed with the other workers' */
-                for (k = w; k < b->count && !cli_interrupted(); k += jobs) {
-                    int s = run_one(argc, argv, b, k, !b->workers_given);
-                    if (s != CLI_OK) { fails++; if (s > worst) worst = s; }
-                }
-                fflush(stdout);
-                _exit(worst | (fails < 63 ? fails : 63) << 2);
-            }
-            pids[started++] = pid;
-        }
-        for (w = 0; w < started; w++) {
-            int st, code;
-            while (waitpid(pids[w], &st, 0) < 0 && errno == EINTR) {}
-            code = WIFEXITED(st) ? WEXITSTATUS(st) : (CLI_DATA | 1 << 2); /* killed: one failed file at least */
-            failed += code >> 2;
-            code &= 3;
-            if (code > status) status = code;
-        }
+    {
+        batch_run br;
+        int s;
+        br.argc = argc;
+        br.argv = argv;
+        br.b = b;
+        br.one_thread = jobs > 1 && !b->workers_given;
+        br.worst = CLI_OK;
+        br.failed = 0;
+        if (jobs > 1) setvbuf(stdout, NULL, _IOLBF, 0); /* whole lines, not mixed with the other workers' */
+        s = cli_run_jobs(b->count, jobs, sizeof(int), batch_job_run, batch_job_done, &br, "reconstruct");
+        status = br.worst > s ? br.worst : s;
+        failed = br.failed;
     }
     if (cli_interrupted() && status == CLI_OK) status = cli_data_error("reconstruct: interrupted");
     if (failed) cli_note("reconstruct: %d of %d inputs failed (messages above)", failed, b->count);
