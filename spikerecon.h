@@ -698,6 +698,9 @@ typedef struct spkr_mahtf_desc {
                             first and the last tap (one 1/4-resolution flow); 0 = 0.5 */
     int static_average;  /* a static frame's LTF: 1 = the plain average of its taps, -1 = fitted
                             weights as for motion; 0 = the preset's (see spkr_preset) */
+    int static_regions;  /* a moving frame whose motion stays in part of the image (at most half
+                            of it, found by the static test): 1 = flows and trajectories on that
+                            part only, the rest static; -1 = the whole frame; 0 = 1 */
     spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults
                                       (its allocator is ignored: the reconstructor's is used) */
     spkr_flow_provider_fn flow_fn; /* NULL = spkr_flow of section 5; else every flow comes from here */
@@ -786,6 +789,8 @@ typedef struct spkr_recon_stats {
     int prelim_cached;    /* preliminary frames reused from the previous key polls */
     int blocks_fallback;  /* blocks whose weight fit fell back to uniform weights */
     int noise_bins;       /* gray-level bins of the noise model measured from the key's taps (of 32) */
+    int pixels_static;    /* pixels of a moving frame outside its moving part: no flow, no motion
+                             sampled, the plain average (0: the whole frame moves, or is static) */
     float refine_ratio;   /* the refinement test: the largest tap residual energy over its noise (model) */
 } spkr_recon_stats;
 
@@ -841,8 +846,9 @@ SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *
    uniform (by more than 0.02); gray, a plain average. Bright: the denoising
    stage smoothed the pixel (its box's variance mostly noise); dark: it kept
    its detail. A 4-pixel frame: blue, the static shortcut fired; green, the
-   motion was refined. SPKR_ERROR_INVALID_ARGUMENT for another method or
-   before the first frame. */
+   motion was refined. A 2-pixel cyan outline: the moving part of a frame
+   that moved in part only (stats.pixels_static; outside it, no motion).
+   SPKR_ERROR_INVALID_ARGUMENT for another method or before the first frame. */
 SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb);
 SPKRDEF void spkr_recon_free(spkr_recon *r);
 /* One poll of a stream in memory: a reconstructor fed just the frames it
@@ -1022,9 +1028,10 @@ SPKRDEF double spkr_ssim_alloc(const float *a, const float *b, int width, int he
    with SPKR_DEBUG (the test, sanitizer and fuzz builds define it). */
 #ifdef SPKR_DEBUG
 #define SPKR__HOT_ASSERT(x) SPKR_ASSERT(x)
-/* Tests only: 1 = the gather of a frame without motion takes the general path,
-   2 = so does the blend of a static frame's plain average (the shortcuts are
-   checked against the paths they skip). */
+/* Tests only: 1 = the gather of a frame without motion (or of the static
+   part of a frame) takes the general path, 2 = so does the blend of a static
+   frame's plain average (the shortcuts are checked against the paths they
+   skip). */
 static int spkr__debug_general_paths = 0;
 #define SPKR__SHORTCUT(bit) (!(spkr__debug_general_paths & (bit)))
 #else
@@ -3360,6 +3367,7 @@ struct spkr__flow_ws {
     float *rows;                               /* row ring of the separable filters: 2*32+1 rows */
     void *up_tab;                              /* column tables of spkr__flow_up2: 3 * width */
     int finest_cap, fb_cap;                    /* what the arrays were sized for */
+    int cap_w, cap_h;                          /* the size at init: spkr__flow_ws_resize goes no larger */
     int ref_ready;                             /* slot 0 holds a reference pyramid */
     int ref_levels, ref_finest;
     float ref_presmooth;
@@ -3465,6 +3473,8 @@ SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width,
     W->rows = (float *)W->block + off;
     off += 65u * (size_t)width;
     W->up_tab = (float *)W->block + off; /* ints and floats are both 4 bytes here, and 4-byte aligned */
+    W->cap_w = width;
+    W->cap_h = height;
     ws->width = width;
     ws->height = height;
     ws->impl = W;
@@ -3478,6 +3488,27 @@ SPKRDEF void spkr_flow_workspace_free(spkr_flow_workspace *ws) {
     spkr__free(&al, ws->impl->block);
     spkr__free(&al, ws->impl);
     ws->impl = NULL;
+}
+
+/* The workspace for images of w x h within the size it was made for (MAHTF's
+   flows on the part of a frame that moves): every level is smaller than or
+   as large as at init, so each level's buffers still hold it; the kept
+   reference pyramid no longer applies. */
+static void spkr__flow_ws_resize(spkr_flow_workspace *ws, int w, int h) {
+    struct spkr__flow_ws *W = ws->impl;
+    SPKR_ASSERT(w >= 1 && h >= 1 && w <= W->cap_w && h <= W->cap_h);
+    if (w == ws->width && h == ws->height) return;
+    W->w[0] = w;
+    W->h[0] = h;
+    W->nlev = 1;
+    while (W->nlev < SPKR__FLOW_MAX_LEVELS && (W->w[W->nlev - 1] > 1 || W->h[W->nlev - 1] > 1)) {
+        W->w[W->nlev] = (W->w[W->nlev - 1] + 1) / 2;
+        W->h[W->nlev] = (W->h[W->nlev - 1] + 1) / 2;
+        W->nlev++;
+    }
+    W->ref_ready = 0;
+    ws->width = w;
+    ws->height = h;
 }
 
 /* Separable Gaussian blur of img in place, borders clamped. The horizontal
@@ -4314,6 +4345,7 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     }
     if (d.refine == 0) d.refine = -1;
     if (d.static_average == 0) d.static_average = 1;
+    if (d.static_regions == 0) d.static_regions = 1;
     if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;
     if (d.prelim < SPKR_PRELIM_TFI || d.prelim > SPKR_PRELIM_SPIKES) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR;
@@ -4417,6 +4449,9 @@ typedef struct spkr__mahtf {
     uint8_t *decision;           /* n: SPKR__DECIDED_* bits of the last frame, per pixel */
     int frame_done;              /* a frame was made: decision and the block flags are its */
     int still;                   /* the frame has no motion (static shortcut, or a single knot) */
+    int partial;                 /* only part of the frame moves: its flows are solved on part_* alone */
+    int part_x0, part_y0, part_x1, part_y1; /* that part, [x0, x1) x [y0, y1) (spkr__moving_part) */
+    int flow_x0, flow_y0, flow_x1, flow_y1; /* the part grown by a tile: where its flows are solved */
     int *centre_x;               /* bw: the centre column of each block column */
     struct spkr__gather_poll *gather_polls; /* 2 radius + 1: the gather's plan */
     float *at_centres;           /* (pairs + 1) * bw * bh: local means of the residual products and of the noise */
@@ -4664,15 +4699,16 @@ static float spkr__static_residual(const float *a, const float *b, const float *
 }
 
 /* Pixels the flow between the first and the last coarse frame does not
-   explain: residuals above max(6 sigma, 2 q), with sigma = 1.4826 times the
+   explain (spkr__static_unexplained counts them; spkr__static_threshold
+   gives the bound): residuals above max(6 sigma, 2 q), with sigma = 1.4826 times the
    median residual (robust: in a scene that is mostly static, most residuals
    are noise) and q = one spike of the shorter coarse window in gray levels
    (the counts' quantisation: two frames of a static pixel can differ by one
    spike, and a median of 0 then says nothing). */
-static size_t spkr__static_unexplained(const float *a, const float *b, const float *u, const float *v, int w, int h,
-                                       float q) {
+static float spkr__static_threshold(const float *a, const float *b, const float *u, const float *v, int w, int h,
+                                    float q) {
     enum { BINS = 1024 };           /* histogram of residuals in steps of q/64, up to 16 q */
-    size_t hist[BINS], z, n = (size_t)w * (size_t)h, seen = 0, over = 0;
+    size_t hist[BINS], z, n = (size_t)w * (size_t)h, seen = 0;
     float step = q / 64.0f, thr, median = 0.0f;
     int i;
     memset(hist, 0, sizeof(hist));
@@ -4685,7 +4721,12 @@ static size_t spkr__static_unexplained(const float *a, const float *b, const flo
         if (2 * seen >= n) { median = ((float)i + 0.5f) * step; break; }
     }
     thr = 6.0f * 1.4826f * median;
-    if (thr < 2.0f * q) thr = 2.0f * q;
+    return thr < 2.0f * q ? 2.0f * q : thr;
+}
+static size_t spkr__static_unexplained(const float *a, const float *b, const float *u, const float *v, int w, int h,
+                                       float q) {
+    float thr = spkr__static_threshold(a, b, u, v, w, h, q);
+    size_t z, n = (size_t)w * (size_t)h, over = 0;
     for (z = 0; z < n; z++)
         if (!(spkr__static_residual(a, b, u, v, w, h, z) <= thr)) over++;
     return over;
@@ -4755,6 +4796,66 @@ static void spkr__static_verdict_run(void *ctx, int item, int worker) {
     c->is_static = c->r[0] == SPKR_OK && spkr__static_flow_verdict(a, b, u, v, m->static_w, m->static_h, c->lim, c->q);
 }
 
+/* Tiles of a moving frame where nothing moves, when its motion stays in
+   part of the image (a small moving object on a still background): on the
+   static test's two frames and flow (w x h, 1/fr of full resolution), a
+   pixel moves when the flow moves it by lim px or more or does not explain
+   it (spkr__static_threshold); a SPKR__TILE-pixel tile (full resolution)
+   moves when 2 of its pixels do (one alone is noise). The moving part is
+   the bounding box of the moving tiles, grown by one tile on each side (the
+   margin the flow solved on it needs; the tiles hold the motion's two ends
+   over the tested span, so the box holds the path between) and clipped to
+   the frame. Returns 1 when that part is at most SPKR__PART_MAX_SHARE of the
+   frame: then only it is flowed, sampled along trajectories and fitted;
+   the rest is static (zero motion, the plain average). */
+#ifndef SPKR__TILE
+#define SPKR__TILE 16               /* px: tiles of the per-region static test */
+#endif
+#define SPKR__PART_MAX_SHARE 0.5    /* a larger moving part: the frame is treated as moving everywhere */
+#ifndef SPKR__FLOW_MARGIN
+#define SPKR__FLOW_MARGIN 16        /* px the flows are solved beyond the part (a flow is least sure at its edges) */
+#endif
+#ifndef SPKR__PART_MARGIN
+#define SPKR__PART_MARGIN 1         /* tiles added on each side of the moving tiles */
+#endif
+static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, const float *u, const float *v, int w,
+                             int h, int fr, float lim, float q) {
+    int t = SPKR__TILE / fr, tw = (w + t - 1) / t, th = (h + t - 1) / t, x, y, tx0 = tw, ty0 = th, tx1 = -1, ty1 = -1;
+    float thr = spkr__static_threshold(a, b, u, v, w, h, q);
+    uint8_t *count = m->decision; /* free until the LTF: moving pixels per tile (capped) */
+    size_t area;
+    if ((size_t)tw * (size_t)th > m->n) return 0;
+    memset(count, 0, (size_t)tw * (size_t)th);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            size_t z = (size_t)y * w + x;
+            uint8_t *c = &count[(size_t)(y / t) * tw + (size_t)(x / t)];
+            float m2 = u[z] * u[z] + v[z] * v[z];
+            if ((!(m2 < lim * lim) || !(spkr__static_residual(a, b, u, v, w, h, z) <= thr)) && *c < 2) (*c)++;
+        }
+    for (y = 0; y < th; y++)
+        for (x = 0; x < tw; x++)
+            if (count[(size_t)y * tw + x] >= 2) {
+                tx0 = x < tx0 ? x : tx0; tx1 = x > tx1 ? x : tx1;
+                ty0 = y < ty0 ? y : ty0; ty1 = y > ty1 ? y : ty1;
+            }
+    memset(count, 0, (size_t)tw * (size_t)th);
+    if (tx1 < 0) return 0; /* nothing moves in a tile of its own: moving everywhere (the global test said so) */
+    m->part_x0 = spkr__clampi((tx0 - SPKR__PART_MARGIN) * SPKR__TILE, 0, m->width);
+    m->part_y0 = spkr__clampi((ty0 - SPKR__PART_MARGIN) * SPKR__TILE, 0, m->height);
+    m->part_x1 = spkr__clampi((tx1 + 1 + SPKR__PART_MARGIN) * SPKR__TILE, 0, m->width);
+    m->part_y1 = spkr__clampi((ty1 + 1 + SPKR__PART_MARGIN) * SPKR__TILE, 0, m->height);
+    if (tx1 + 1 >= tw) m->part_x1 = m->width;  /* the columns the reduction left out */
+    if (ty1 + 1 >= th) m->part_y1 = m->height;
+    /* the flows are solved a tile further out: a flow is least sure near its image's edges */
+    m->flow_x0 = spkr__clampi(m->part_x0 - SPKR__FLOW_MARGIN, 0, m->width);
+    m->flow_y0 = spkr__clampi(m->part_y0 - SPKR__FLOW_MARGIN, 0, m->height);
+    m->flow_x1 = spkr__clampi(m->part_x1 + SPKR__FLOW_MARGIN, 0, m->width);
+    m->flow_y1 = spkr__clampi(m->part_y1 + SPKR__FLOW_MARGIN, 0, m->height);
+    area = (size_t)(m->flow_x1 - m->flow_x0) * (size_t)(m->flow_y1 - m->flow_y0);
+    return (double)area <= SPKR__PART_MAX_SHARE * (double)m->n;
+}
+
 /* Static-scene shortcut: one flow between the first and the last knot's
    coarse frames gives the largest displacement over the whole window. The
    frames are first reduced to 1/4 resolution (box means: 1/16 of the pixels;
@@ -4793,6 +4894,10 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
         if (task.r[0] != SPKR_OK) return task.r[0];
         if (m->pool->workers > 1 && task.r[1] != SPKR_OK) return task.r[1];
         *is_static = task.is_static;
+        m->partial = !m->d.flow_fn && m->d.static_regions > 0 &&
+                     spkr__moving_part(m, m->static_plane[0], m->static_plane[1], m->static_plane[2], m->static_plane[3],
+                                       m->static_w, m->static_h, fr, lim, q);
+        if (m->partial) *is_static = 0; /* a small moving object the 2% of the global test let pass */
         return SPKR_OK;
     }
     memset(u, 0, n * sizeof(float));
@@ -4800,13 +4905,72 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
     r = spkr__mahtf_flow(m, 0, &fd, p0, p1, a, b, u, v, NULL, 0);
     if (r != SPKR_OK) return r;
     *is_static = spkr__static_flow_verdict(a, b, u, v, w, h, lim, q);
+    m->partial = !m->d.flow_fn && m->d.static_regions > 0 && spkr__moving_part(m, a, b, u, v, w, h, 1, lim, q);
+    if (m->partial) *is_static = 0; /* a small moving object the 2% of the global test let pass */
     return SPKR_OK;
 }
 
 /* Coarse motion: the flow from the key's coarse frame to each knot's, on
    the two sides of the key (one flow slot each). Knot i >= 2 starts from a
    constant-velocity extrapolation of knot i - 1 on its side. */
-typedef struct spkr__motion_task { spkr__mahtf *m; const spkr__frames *f; int64_t k; int klo, khi; spkr_result r[2]; } spkr__motion_task;
+typedef struct spkr__motion_task {
+    spkr__mahtf *m; const spkr__frames *f; int64_t k; int klo, khi; spkr_result r[2];
+    spkr_flow_desc part_fd; /* a partly static frame's flows (spkr__motion_part) */
+} spkr__motion_task;
+/* A w x h plane's part [x0, x0 + pw) x [y0, y0 + ph) into `part` (pw x ph), times s; in
+   place (part == full) too, as every row moves to an earlier place. */
+static void spkr__part_copy(const float *full, int w, int x0, int y0, int pw, int ph, float s, float *part) {
+    int y, x;
+    for (y = 0; y < ph; y++) {
+        const float *src = full + (size_t)(y0 + y) * w + x0;
+        float *dst = part + (size_t)y * pw;
+        if (s == 1.0f) memmove(dst, src, (size_t)pw * sizeof(float));
+        else for (x = 0; x < pw; x++) dst[x] = src[x] * s;
+    }
+}
+/* The moving part [x0, x1) x [y0, y1) of `part` (the pw-wide plane of the
+   flow rectangle from (fx0, fy0)) into the full w x h plane, `outside`
+   everywhere else. */
+static void spkr__part_paste(const float *part, int pw, int fx0, int fy0, const spkr__mahtf *m, float outside, float *full) {
+    int y, x, w = m->width;
+    for (y = 0; y < m->height; y++) {
+        float *row = full + (size_t)y * w;
+        if (y < m->part_y0 || y >= m->part_y1) { for (x = 0; x < w; x++) row[x] = outside; continue; }
+        for (x = 0; x < m->part_x0; x++) row[x] = outside;
+        memcpy(row + m->part_x0, part + (size_t)(y - fy0) * pw + (m->part_x0 - fx0),
+               (size_t)(m->part_x1 - m->part_x0) * sizeof(float));
+        for (x = m->part_x1; x < w; x++) row[x] = outside;
+    }
+}
+/* The flow of knot j (side `item`) of a partly static frame on its moving
+   part only: solved on the flow rectangle (the part and a tile around it:
+   the key's in acc[2], spkr__mahtf_coarse_motion put it there; the knot's
+   coarse frame `gray` cut to it in place; its flow and confidence in wsum
+   planes, as it is at most half a plane), warm-started from the previous
+   knot on this side (prev, times s; NULL: none); then the part is pasted
+   into the knot's planes, with zero motion and full confidence outside.
+   fd: the flow's options, its levels and finest level fixed. */
+static spkr_result spkr__motion_part(spkr__mahtf *m, int item, int j, float *gray, const float *prev_u,
+                                     const float *prev_v, float s, const spkr_flow_desc *fd) {
+    int w = m->width, x0 = m->flow_x0, y0 = m->flow_y0, pw = m->flow_x1 - x0, ph = m->flow_y1 - y0;
+    size_t a = (size_t)pw * (size_t)ph;
+    float *pu = m->wsum[item], *pv = m->wsum[item] + a, *pc = m->wsum[2] + (size_t)item * a;
+    spkr_flow_workspace *ws = &m->ws[item % m->flow_slots];
+    spkr_result r;
+    if (prev_u) {
+        spkr__part_copy(prev_u, w, x0, y0, pw, ph, s, pu);
+        spkr__part_copy(prev_v, w, x0, y0, pw, ph, s, pv);
+    } else {
+        memset(pu, 0, 2 * a * sizeof(float));
+    }
+    spkr__part_copy(gray, w, x0, y0, pw, ph, 1.0f, gray);
+    spkr__flow_ws_resize(ws, pw, ph);
+    if ((r = spkr_flow_ws(ws, m->acc[2], gray, fd, pu, pv, pc)) != SPKR_OK) return r;
+    spkr__part_paste(pu, pw, x0, y0, m, 0.0f, m->ku[j + m->kr]);
+    spkr__part_paste(pv, pw, x0, y0, m, 0.0f, m->kv[j + m->kr]);
+    spkr__part_paste(pc, pw, x0, y0, m, 1.0f, m->kc[j + m->kr]);
+    return SPKR_OK;
+}
 static void spkr__motion_task_run(void *ctx, int item, int worker) {
     spkr__motion_task *c = (spkr__motion_task *)ctx;
     spkr__mahtf *m = c->m;
@@ -4818,6 +4982,12 @@ static void spkr__motion_task_run(void *ctx, int item, int worker) {
     for (i = 1; i <= last && c->r[item] == SPKR_OK; i++) {
         int j = sgn * i;
         float *u = m->ku[j + m->kr], *v = m->kv[j + m->kr];
+        if (m->partial) { /* its moving part only */
+            const float *pu = i == 1 ? NULL : m->ku[j - sgn + m->kr], *pv = i == 1 ? NULL : m->kv[j - sgn + m->kr];
+            spkr__mahtf_coarse_gray(m, c->f, c->k, j, gray);
+            c->r[item] = spkr__motion_part(m, item, j, gray, pu, pv, i == 1 ? 1.0f : (float)i / (float)(i - 1), &c->part_fd);
+            continue;
+        }
         if (i == 1) { /* no motion known yet */
             memset(u, 0, n * sizeof(float));
             memset(v, 0, n * sizeof(float));
@@ -4854,8 +5024,26 @@ static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames 
     task.k = k;
     task.klo = klo;
     task.khi = khi;
-    if (!m->key_ready && (r = spkr__mahtf_key_reference(m, f, k)) != SPKR_OK) return r;
     m->stats->flows += khi - klo;
+    if (m->partial) { /* the key's part (its pyramid, if built meanwhile, is not needed) */
+        spkr__flow_params p;
+        int pw = m->flow_x1 - m->flow_x0, ph = m->flow_y1 - m->flow_y0, i;
+        if (!m->key_ready) spkr__mahtf_coarse_gray(m, f, k, 0, m->key_gray);
+        spkr__part_copy(m->key_gray, m->width, m->flow_x0, m->flow_y0, pw, ph, 1.0f, m->acc[2]);
+        /* the finest level the whole frame's flow would solve (the workspaces are sized for it) */
+        task.part_fd = m->d.flow;
+        task.part_fd.use_initial = 1;
+        for (i = 0; i < m->flow_slots; i++) spkr__flow_ws_resize(&m->ws[i], m->width, m->height);
+        if ((r = spkr__flow_resolve(m->ws[0].impl, &task.part_fd, &p)) != SPKR_OK) return r;
+        task.part_fd.finest_level = p.finest == 0 ? -1 : p.finest;
+        task.part_fd.levels = p.levels; /* as deep a pyramid as the whole frame's */
+        spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
+        for (i = 0; i < m->flow_slots; i++) spkr__flow_ws_resize(&m->ws[i], m->width, m->height);
+        m->key_ready = 0; /* the pyramid in slot 0 (if any) was cut */
+        m->stats->pixels_static = (int)(m->n - (size_t)(m->part_x1 - m->part_x0) * (size_t)(m->part_y1 - m->part_y0));
+        return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
+    }
+    if (!m->key_ready && (r = spkr__mahtf_key_reference(m, f, k)) != SPKR_OK) return r;
     spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
     return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
 }
@@ -4907,6 +5095,7 @@ static float spkr__prelim_bicubic(const spkr__prelim_frame *pf, int w, int h, fl
     return s;
 }
 
+enum { SPKR__SPAN_MOVING, SPKR__SPAN_STILL, SPKR__SPAN_STILL_SUMS }; /* spans of a row of the gather */
 typedef struct spkr__gather_task {
     spkr__mahtf *m;
     int npolls, ilo, ihi, bands;
@@ -4941,8 +5130,8 @@ typedef struct spkr__gather_task {
         const __m128 v_frac = _mm_set1_ps(frac), v_fy0 = _mm_set1_ps(fy0), v_lo = _mm_set1_ps(BICUBIC ? 1.0f : 0.0f);      \
         const __m128 v_wl = _mm_set1_ps(BICUBIC ? wl2 : wl), v_hl = _mm_set1_ps(BICUBIC ? hl2 : hl);                       \
         const __m128 v_one = _mm_set1_ps(1.0f), v_w0 = _mm_set1_ps(w0), v_w1 = _mm_set1_ps(w1);                            \
-        __m128 v_x = _mm_set_ps(3.0f, 2.0f, 1.0f, 0.0f);                                                                   \
-        for (; x + 4 <= w; x += 4, v_x = _mm_add_ps(v_x, _mm_set1_ps(4.0f))) {                                             \
+        __m128 v_x = _mm_add_ps(_mm_set_ps(3.0f, 2.0f, 1.0f, 0.0f), _mm_set1_ps((float)x));                                \
+        for (; x + 4 <= xe; x += 4, v_x = _mm_add_ps(v_x, _mm_set1_ps(4.0f))) {                                            \
             __m128 ua4 = _mm_loadu_ps(ua + x), va4 = _mm_loadu_ps(va + x);                                                 \
             __m128 vpx = _mm_add_ps(_mm_add_ps(v_x, ua4), _mm_mul_ps(v_frac, _mm_sub_ps(_mm_loadu_ps(ub + x), ua4)));      \
             __m128 vpy = _mm_add_ps(_mm_add_ps(v_fy0, va4), _mm_mul_ps(v_frac, _mm_sub_ps(_mm_loadu_ps(vb + x), va4)));    \
@@ -4996,19 +5185,21 @@ typedef struct spkr__gather_task {
         }                                                                                                                  \
     }
 /* The still gather (below) four pixels at once: the same products and sums per lane. */
-#define SPKR__GATHER_STILL_SIMD(CODE, NT)                                                                                  \
+#define SPKR__GATHER_STILL_SIMD(CODE, NT, SUMS)                                                                            \
     {                                                                                                                      \
         const __m128 v_w0 = _mm_set1_ps(w0), v_w1 = _mm_set1_ps(w1);                                                       \
-        for (; x + 4 <= w; x += 4) {                                                                                       \
+        for (; x + 4 <= xe; x += 4) {                                                                                      \
             __m128 sv = _mm_setr_ps(rate[CODE(row + x)], rate[CODE(row + x + 1)], rate[CODE(row + x + 2)],                \
                                     rate[CODE(row + x + 3)]);                                                              \
             _mm_storeu_ps(a0 + x, _mm_add_ps(_mm_loadu_ps(a0 + x), _mm_mul_ps(v_w0, sv)));                                 \
+            if (SUMS) _mm_storeu_ps(s0 + x, _mm_add_ps(_mm_loadu_ps(s0 + x), v_w0));                                       \
             if (NT == 2) _mm_storeu_ps(a1 + x, _mm_add_ps(_mm_loadu_ps(a1 + x), _mm_mul_ps(v_w1, sv)));                    \
+            if (NT == 2 && SUMS) _mm_storeu_ps(s1 + x, _mm_add_ps(_mm_loadu_ps(s1 + x), v_w1));                            \
         }                                                                                                                  \
     }
 #else
 #define SPKR__GATHER_SIMD(CODE, BICUBIC, NT) {}
-#define SPKR__GATHER_STILL_SIMD(CODE, NT) {}
+#define SPKR__GATHER_STILL_SIMD(CODE, NT, SUMS) {}
 #endif
 
 /* Rows of one band: every sample of every poll along the trajectory of each
@@ -5022,7 +5213,8 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
     /* no motion: every sample is at a pixel centre, where bicubic and bilinear weights are
        (0, 1, 0, 0) and (1, 0): the same value exactly, so the cheaper sampler */
     const int bicubic = m->d.interp == SPKR_INTERP_BICUBIC && !m->still;
-    const int still = m->still && SPKR__SHORTCUT(1); /* the still path below */
+    const int still = m->still && SPKR__SHORTCUT(1);                    /* the still path below */
+    const int partial = !m->still && m->partial && SPKR__SHORTCUT(1); /* still spans outside the part */
     const float wl = (float)(w - 1), hl = (float)(h - 1); /* below these, x0 + 1 and y0 + 1 are inside */
     const float wl2 = (float)(w - 2), hl2 = (float)(h - 2); /* below these (and from 1), x0 - 1 .. x0 + 2 are inside */
     (void)worker;
@@ -5034,6 +5226,27 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
     for (y = y0; y < y1; y++) {
         size_t row = (size_t)y * w;
         const float fy0 = (float)y, xmax = (float)w - 0.5f, ymax = (float)h - 0.5f;
+        /* the row's spans: still or sampled along the trajectories (a partly static frame's
+           part, spkr__moving_part: outside it every knot is exactly zero) */
+        int span_b[3], span_e[3], span_kind[3], nspans = 0, sp, xb, xe;
+        const int in_part = y >= m->part_y0 && y < m->part_y1;
+        if (still) {
+            span_b[0] = 0; span_e[0] = w; span_kind[0] = SPKR__SPAN_STILL; nspans = 1;
+        } else if (!partial) {
+            span_b[0] = 0; span_e[0] = w; span_kind[0] = SPKR__SPAN_MOVING; nspans = 1;
+        } else {
+            int bounds[4], k;
+            bounds[0] = 0;
+            bounds[1] = in_part ? m->part_x0 : w;
+            bounds[2] = in_part ? m->part_x1 : w;
+            bounds[3] = w;
+            for (k = 0; k < 3; k++)
+                if (bounds[k + 1] > bounds[k]) {
+                    span_b[nspans] = bounds[k];
+                    span_e[nspans] = bounds[k + 1];
+                    span_kind[nspans++] = k == 1 ? SPKR__SPAN_MOVING : SPKR__SPAN_STILL_SUMS;
+                }
+        }
         for (q = 0; q < c->npolls; q++) {
             const spkr__gather_poll *gp = &c->polls[q];
             const spkr__prelim_frame *pf = &gp->pf;
@@ -5099,38 +5312,52 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
                 }                                                                                                          \
             }
 #define SPKR__GATHER_ROW(CODE, BICUBIC, NT)                                                                                \
-            x = 0;                                                                                                         \
+            x = xb;                                                                                                        \
             if (NT != 0) { SPKR__GATHER_SIMD(CODE, BICUBIC, NT) }                                                          \
-            for (; x < w; x++) SPKR__GATHER_PIXEL(CODE, BICUBIC, NT)
+            for (; x < xe; x++) SPKR__GATHER_PIXEL(CODE, BICUBIC, NT)
 #define SPKR__CODE8(i) c8[i]
 #define SPKR__CODE16(i) c16[i]
 #define SPKR__GATHER_TAPS(CODE, BICUBIC)                                                                                   \
             if (nt == 1) { SPKR__GATHER_ROW(CODE, BICUBIC, 1) }                                                            \
             else if (nt == 2) { SPKR__GATHER_ROW(CODE, BICUBIC, 2) }                                                       \
             else { SPKR__GATHER_ROW(CODE, BICUBIC, 0) }
-            /* No motion (m->still): every sample is at its pixel centre, where the bilinear
+            /* No motion in the span (a still frame, or the static part of a partly static
+               one): every sample is at its pixel centre, where the bilinear (and the bicubic)
                sample is the pixel's own rate exactly (weights 1 and 0, x + 0 = x), so the rate
-               is read directly: the same bits, a quarter of the loads and no position math. The
-               weight sums are then the same at every pixel: summed once below, in poll order. */
-#define SPKR__GATHER_STILL(CODE)                                                                                           \
+               is read directly: the same bits, a quarter of the loads and no position math. In a
+               still frame the weight sums are the same at every pixel: summed once below, in
+               poll order (SUMS 0); in a span they are summed per pixel (SUMS 1). */
+#define SPKR__GATHER_STILL(CODE, SUMS)                                                                                     \
+            x = xb;                                                                                                        \
             if (nt == 1) {                                                                                                 \
-                x = 0;                                                                                                     \
-                SPKR__GATHER_STILL_SIMD(CODE, 1)                                                                           \
-                for (; x < w; x++) a0[x] += w0 * rate[CODE(row + x)];                                                      \
+                SPKR__GATHER_STILL_SIMD(CODE, 1, SUMS)                                                                     \
+                for (; x < xe; x++) { a0[x] += w0 * rate[CODE(row + x)]; if (SUMS) s0[x] += w0; }                          \
             } else if (nt == 2) {                                                                                          \
-                x = 0;                                                                                                     \
-                SPKR__GATHER_STILL_SIMD(CODE, 2)                                                                           \
-                for (; x < w; x++) { float sv = rate[CODE(row + x)]; a0[x] += w0 * sv; a1[x] += w1 * sv; }                 \
+                SPKR__GATHER_STILL_SIMD(CODE, 2, SUMS)                                                                     \
+                for (; x < xe; x++) {                                                                                      \
+                    float sv = rate[CODE(row + x)];                                                                        \
+                    a0[x] += w0 * sv; a1[x] += w1 * sv;                                                                    \
+                    if (SUMS) { s0[x] += w0; s1[x] += w1; }                                                                \
+                }                                                                                                          \
             } else {                                                                                                       \
-                for (x = 0; x < w; x++)                                                                                    \
-                    for (ti = 0; ti < nt; ti++) m->acc[gp->tap[ti]][row + (size_t)x] += gp->w[ti] * rate[CODE(row + x)];   \
+                for (; x < xe; x++)                                                                                        \
+                    for (ti = 0; ti < nt; ti++) {                                                                          \
+                        m->acc[gp->tap[ti]][row + (size_t)x] += gp->w[ti] * rate[CODE(row + x)];                           \
+                        if (SUMS) m->wsum[gp->tap[ti]][row + (size_t)x] += gp->w[ti];                                      \
+                    }                                                                                                      \
             }
-            if (still && c8) { SPKR__GATHER_STILL(SPKR__CODE8) }
-            else if (still) { SPKR__GATHER_STILL(SPKR__CODE16) }
-            else if (c8 && !bicubic) { SPKR__GATHER_TAPS(SPKR__CODE8, 0) }
-            else if (c8) { SPKR__GATHER_TAPS(SPKR__CODE8, 1) }
-            else if (!bicubic) { SPKR__GATHER_TAPS(SPKR__CODE16, 0) }
-            else { SPKR__GATHER_TAPS(SPKR__CODE16, 1) }
+            for (sp = 0; sp < nspans; sp++) {
+                xb = span_b[sp];
+                xe = span_e[sp];
+                if (span_kind[sp] == SPKR__SPAN_STILL && c8) { SPKR__GATHER_STILL(SPKR__CODE8, 0) }
+                else if (span_kind[sp] == SPKR__SPAN_STILL) { SPKR__GATHER_STILL(SPKR__CODE16, 0) }
+                else if (span_kind[sp] == SPKR__SPAN_STILL_SUMS && c8) { SPKR__GATHER_STILL(SPKR__CODE8, 1) }
+                else if (span_kind[sp] == SPKR__SPAN_STILL_SUMS) { SPKR__GATHER_STILL(SPKR__CODE16, 1) }
+                else if (c8 && !bicubic) { SPKR__GATHER_TAPS(SPKR__CODE8, 0) }
+                else if (c8) { SPKR__GATHER_TAPS(SPKR__CODE8, 1) }
+                else if (!bicubic) { SPKR__GATHER_TAPS(SPKR__CODE16, 0) }
+                else { SPKR__GATHER_TAPS(SPKR__CODE16, 1) }
+            }
 #undef SPKR__GATHER_STILL
 #undef SPKR__GATHER_TAPS
 #undef SPKR__CODE16
@@ -5965,6 +6192,7 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     spkr_result r;
     m->stats->taps = tp.ihi - tp.ilo + 1;
     m->key_ready = 0;
+    m->partial = 0;
     /* the noise model is measured only for its consumers: the refinement test and the denoising */
     denoising = m->method == SPKR_METHOD_MAHTF && m->d.denoise > 0.0f;
     memset(m->decision, 0, n);
@@ -6001,6 +6229,7 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
         } else {
             if ((r = spkr__mahtf_refine(m, k, tp.ilo, tp.ihi)) != SPKR_OK) return r;
             m->stats->refined = 1;
+            m->partial = 0; /* the refined knots move outside the part too: sampled everywhere */
             spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
             if (denoising) spkr__noise_measure(m, tp.ilo, tp.ihi, q); /* of the better aligned taps */
         }
@@ -6342,6 +6571,10 @@ SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb) {
             for (c = 0; c < 3; c++) o[c] = (uint8_t)(bright ? colour[kind][c] : colour[kind][c] / 2);
             if (border && (x < 4 || y < 4 || x >= w - 4 || y >= h - 4)) {
                 o[0] = 0; o[1] = border == 2 ? 200 : 0; o[2] = border == 1 ? 230 : 0;
+            }
+            if (r->stats.pixels_static > 0 && x >= m->part_x0 && x < m->part_x1 && y >= m->part_y0 && y < m->part_y1 &&
+                (x < m->part_x0 + 2 || x >= m->part_x1 - 2 || y < m->part_y0 + 2 || y >= m->part_y1 - 2)) {
+                o[0] = 0; o[1] = 200; o[2] = 230;
             }
         }
     return SPKR_OK;

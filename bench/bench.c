@@ -138,6 +138,70 @@ static int make_scene(const scene_spec *sp, int w, int h, int frames, int first,
     return 1;
 }
 
+/* Bilinear sample of a w x h image at (x, y), clamped to it. */
+static float sample(const float *img, int w, int h, double x, double y) {
+    int x0, y0, x1, y1;
+    double fx, fy;
+    x = x < 0 ? 0 : (x > w - 1 ? w - 1 : x);
+    y = y < 0 ? 0 : (y > h - 1 ? h - 1 : y);
+    x0 = (int)x; y0 = (int)y; fx = x - x0; fy = y - y0;
+    x1 = x0 + 1 < w ? x0 + 1 : x0; y1 = y0 + 1 < h ? y0 + 1 : y0;
+    return (float)((img[(size_t)y0 * w + x0] * (1 - fx) + img[(size_t)y0 * w + x1] * fx) * (1 - fy) +
+                   (img[(size_t)y1 * w + x0] * (1 - fx) + img[(size_t)y1 * w + x1] * fx) * fy);
+}
+
+/* --regions: a 64x64 object (the test scene, inverted) moving (0.5, 0.25)
+   px per poll over the test scene, which stands still (pan 0) or moves
+   (0.3, 0.15) px per poll itself (pan 1: the same scene, moving everywhere).
+   One image per poll (the simulator's image sequence), so the ground truth
+   of each poll is exact. */
+static int make_object_scene(int pan, int w, int h, int frames, int first, int count, bench_scene *out) {
+    enum { S = 64 };
+    int sw = w + 160, sh = h + 120, p, x, y, k;
+    float *bg = (float *)malloc(sizeof(float) * (size_t)sw * sh), *obj = (float *)malloc(sizeof(float) * S * S);
+    float *seq = (float *)malloc(sizeof(float) * (size_t)w * h * (size_t)frames);
+    spkr_image *ims = (spkr_image *)malloc(sizeof(spkr_image) * (size_t)frames);
+    spkr_sim_desc d;
+    spkr_sim sim;
+    int ok = bg && obj && seq && ims;
+    if (ok) {
+        spkr_sim_test_scene(sw, sh, bg);
+        spkr_sim_test_scene(S, S, obj);
+        for (k = 0; k < S * S; k++) obj[k] = 255.0f - obj[k];
+        for (p = 0; p < frames; p++) {
+            float *im = seq + (size_t)p * w * h;
+            double bx = 80 + (pan ? 0.3 * p : 0), by = 60 + (pan ? 0.15 * p : 0);
+            double ox = 60 + 0.5 * p, oy = 80 + 0.25 * p;
+            for (y = 0; y < h; y++)
+                for (x = 0; x < w; x++) {
+                    double lx = x - ox, ly = y - oy;
+                    im[(size_t)y * w + x] = lx >= 0 && ly >= 0 && lx < S - 1 && ly < S - 1 ? sample(obj, S, S, lx, ly)
+                                                                                        : sample(bg, sw, sh, x + bx, y + by);
+                }
+            ims[p].width = w; ims[p].height = h; ims[p].pixels = im;
+        }
+        memset(&d, 0, sizeof(d));
+        d.images = ims; d.image_count = frames; d.polls_per_image = 1; d.width = w; d.height = h;
+        d.rate = 0.6f; d.seed = 2026;
+        ok = spkr_simulate(&d, frames, &out->stream) == SPKR_OK && spkr_sim_init(&sim, &d) == SPKR_OK;
+    }
+    if (ok) {
+        out->name = pan ? "object-pan" : "object";
+        out->first = first;
+        out->frames = count;
+        out->white = d.rate;
+        out->reds = 0;
+        memset(out->gt, 0, sizeof(out->gt));
+        for (k = 0; k < count; k += (count >= 12 ? 6 : 1)) {
+            out->gt[k] = (float *)malloc(sizeof(float) * (size_t)w * h);
+            if (out->gt[k]) spkr_sim_ground_truth(&sim, first + k, out->gt[k]);
+        }
+        spkr_sim_free(&sim);
+    }
+    free(bg); free(obj); free(seq); free(ims);
+    return ok;
+}
+
 static int load_reds(const char *dir, const char *name, int count, bench_scene *out) {
     char path[1024];
     spkr_decode_desc dd;
@@ -175,6 +239,7 @@ typedef struct bench_result {
     double peak_mb;         /* its allocations' high-water mark over the run, MB */
     int frames, is_static, refined; /* the first run's frames, and how many took the static shortcut / refined */
     int denoised;           /* ... and how many were denoised */
+    int partial;            /* ... and how many moved in part of the frame only (stats.pixels_static) */
     int ok;
 } bench_result;
 
@@ -247,6 +312,7 @@ static bench_result run_one(const bench_method *m, const bench_scene *sc, int re
                         r.is_static += rc.stats.is_static;
                         r.refined += rc.stats.refined;
                         r.denoised += rc.stats.denoised;
+                        r.partial += rc.stats.pixels_static > 0;
                     }
                     else if (memcmp(first_run + (size_t)k * n, rate, n * sizeof(float))) {
                         fprintf(stderr, "\nbench: %s on %s: %d workers gave other bytes at poll %d\n", m->name, sc->name,
@@ -513,6 +579,50 @@ static int add_stage_rows(bench_method *m, int n, spkr_preset preset, int defaul
     return n;
 }
 
+/* --regions: the per-region static decision (spkr_mahtf_desc.static_regions)
+   on a small moving object over a still background, against the same scene
+   with the regions off and against it moving everywhere (object-pan): ms per
+   frame with 1 and 2 workers, PSNR, and the frames that moved in part only. */
+static int bench_regions(int repeats) {
+    static bench_scene scenes[2];
+    static const spkr_preset presets[] = {SPKR_PRESET_FAST, SPKR_PRESET_BALANCED, SPKR_PRESET_QUALITY};
+    int i, j, seq = 30;
+    char machine[400];
+    describe_machine(machine, sizeof(machine));
+    printf("machine: %s\n", machine);
+    for (j = 0; j < 2; j++)
+        if (!make_object_scene(j, 400, 250, 201, 100 - seq / 2, seq, &scenes[j])) {
+            fprintf(stderr, "bench: cannot make the object scenes\n");
+            return 1;
+        }
+    printf("a 64x64 object moving over a still scene (object) and the same scene moving everywhere (object-pan),\n"
+           "400x250, %d frames each, %d repeat(s); ms per frame, median (1 / 2 workers); static_regions on / off\n\n", seq, repeats);
+    printf("%-9s %-22s %9s %9s %8s %8s\n", "preset", "scene", "ms 1w", "ms 2w", "PSNR", "partial");
+    for (i = 0; i < 3; i++) {
+        bench_result r[3];
+        for (j = 0; j < 3; j++) {
+            bench_method m;
+            memset(&m, 0, sizeof(m));
+            m.name = spkr_preset_name(presets[i]);
+            m.family = "mahtf";
+            m.desc.method = SPKR_METHOD_MAHTF;
+            m.desc.preset = presets[i];
+            if (j == 1) m.desc.mahtf.static_regions = -1;
+            fprintf(stderr, "bench: %s %d / 3\r", m.name, j + 1);
+            r[j] = run_one(&m, &scenes[j == 2 ? 1 : 0], repeats);
+            if (!r[j].ok) { fprintf(stderr, "\nbench: a run failed\n"); free_scenes(scenes, 2); return 1; }
+            printf("%-9s %-22s %9.2f %9.2f %8.2f %5d/%2d\n", m.name,
+                   j == 0 ? "object" : (j == 1 ? "object, regions off" : "object-pan"), r[j].ms_median[0],
+                   r[j].ms_median[1], r[j].psnr, r[j].partial, r[j].frames);
+        }
+        printf("%-9s object against object-pan: %.2fx / %.2fx faster; regions on - off: %+.2f dB, %.2fx / %.2fx faster\n\n",
+               spkr_preset_name(presets[i]), r[2].ms_median[0] / r[0].ms_median[0], r[2].ms_median[1] / r[0].ms_median[1],
+               r[0].psnr - r[1].psnr, r[1].ms_median[0] / r[0].ms_median[0], r[1].ms_median[1] / r[0].ms_median[1]);
+    }
+    free_scenes(scenes, 2);
+    return 0;
+}
+
 /* --stages: PSNR of each row, per scene, and the frames refined / denoised. */
 static void print_stages(const bench_method *methods, int nm, const bench_scene *scenes, int ns,
                          bench_result res[][MAX_SCENES]) {
@@ -570,9 +680,11 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--ridge") && a + 1 < argc) ridge = (float)atof(argv[++a]);
         else if (!strcmp(argv[a], "--methods") && a + 1 < argc) only = argv[++a];
+        else if (!strcmp(argv[a], "--regions")) return bench_regions(repeats);
         else {
             fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--stages fast|balanced|quality|all [--defaults-only]]\n"
-                            "             [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] [--methods NAME,...]\n");
+                            "             [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] [--methods NAME,...]\n"
+                            "       bench [--repeats N] --regions\n");
             return 1;
         }
     }

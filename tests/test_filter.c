@@ -813,6 +813,89 @@ static void still_frame_shortcuts(void) {
     spkr_stream_free(&s);
 }
 
+/* A frame that moves in part only (spkr_mahtf_desc.static_regions): a
+   24x24 checkerboard moving (0.4, 0.2) px per poll over a still 256x160 scene
+   (one image per poll, so the truth is exact). With the regions on, poll 60
+   flows and samples its moving part only (stats.pixels_static > 0), the
+   same for 1 and 2 workers, its still part the same bits as sampling it
+   along its (zero) trajectories; its PSNR is at least 1 dB above the regions
+   off (then the global static test takes the whole frame as static) and
+   within 0.1 dB of the whole frame's every flow (no shortcuts). */
+enum { PS_W = 256, PS_H = 160, PS_POLLS = 121, PS_KEY = 60, PS_OBJ = 24 };
+static float ps_sample(const float *img, int w, int h, double x, double y) {
+    int x0 = (int)x, y0 = (int)y, x1 = x0 + 1 < w ? x0 + 1 : x0, y1 = y0 + 1 < h ? y0 + 1 : y0;
+    double fx = x - x0, fy = y - y0;
+    return (float)((img[(size_t)y0 * w + x0] * (1 - fx) + img[(size_t)y0 * w + x1] * fx) * (1 - fy) +
+                   (img[(size_t)y1 * w + x0] * (1 - fx) + img[(size_t)y1 * w + x1] * fx) * fy);
+}
+static double ps_psnr(const float *rate, const float *gt) {
+    static uint8_t g8[PS_W * PS_H];
+    static float g[PS_W * PS_H];
+    size_t k;
+    spkr_rate_to_gray(rate, (size_t)PS_W * PS_H, 0.6f, g8);
+    for (k = 0; k < (size_t)PS_W * PS_H; k++) g[k] = g8[k];
+    return spkr_psnr(g, gt, (size_t)PS_W * PS_H);
+}
+static void partly_static_frame(void) {
+    static float bg[PS_W * PS_H], obj[PS_OBJ * PS_OBJ], on[PS_W * PS_H], off[PS_W * PS_H], other[PS_W * PS_H];
+    static float gt[PS_W * PS_H];
+    static spkr_image ims[PS_POLLS];
+    float *seq = (float *)malloc(sizeof(float) * PS_W * PS_H * PS_POLLS);
+    spkr_sim_desc sd;
+    spkr_sim sim;
+    spkr_stream s;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st_on, st_off, st;
+    int key = PS_KEY, p, x, y, k;
+    double p_on, p_off;
+    REQUIRE(seq != NULL);
+    spkr_sim_test_scene(PS_W, PS_H, bg);
+    for (k = 0; k < PS_OBJ * PS_OBJ; k++) obj[k] = ((k % PS_OBJ) / 6 + (k / PS_OBJ) / 6) % 2 ? 225.0f : 30.0f; /* a checkerboard */
+    for (p = 0; p < PS_POLLS; p++) {
+        float *im = seq + (size_t)p * PS_W * PS_H;
+        double ox = 70 + 0.4 * p, oy = 50 + 0.2 * p;
+        for (y = 0; y < PS_H; y++)
+            for (x = 0; x < PS_W; x++) {
+                double lx = x - ox, ly = y - oy;
+                im[(size_t)y * PS_W + x] = lx >= 0 && ly >= 0 && lx < PS_OBJ - 1 && ly < PS_OBJ - 1
+                                               ? ps_sample(obj, PS_OBJ, PS_OBJ, lx, ly) : bg[(size_t)y * PS_W + x];
+            }
+        ims[p].width = PS_W; ims[p].height = PS_H; ims[p].pixels = im;
+    }
+    memset(&sd, 0, sizeof(sd));
+    sd.images = ims; sd.image_count = PS_POLLS; sd.polls_per_image = 1; sd.rate = 0.6f; sd.seed = 7;
+    REQUIRE_OK_ELSE(spkr_simulate(&sd, PS_POLLS, &s), free(seq));
+    REQUIRE_OK_ELSE(spkr_sim_init(&sim, &sd), (spkr_stream_free(&s), free(seq)));
+    spkr_sim_ground_truth(&sim, PS_KEY, gt);
+    spkr_sim_free(&sim);
+    free(seq);
+    d.workers = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st_on), spkr_stream_free(&s));
+    CHECKF(st_on.pixels_static > 0 && st_on.pixels_static < PS_W * PS_H, "pixels_static %d", st_on.pixels_static);
+    CHECK(st_on.is_static == 0);
+    d.workers = 2;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
+    CHECK(memcmp(on, other, sizeof(on)) == 0 && st.pixels_static == st_on.pixels_static);
+    spkr__debug_general_paths = 1; /* the still part sampled along its trajectories, which are zero there */
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), (spkr__debug_general_paths = 0, spkr_stream_free(&s)));
+    spkr__debug_general_paths = 0;
+    CHECK(memcmp(on, other, sizeof(on)) == 0);
+    d.mahtf.static_regions = -1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), spkr_stream_free(&s));
+    CHECK(st_off.pixels_static == 0);
+    p_on = ps_psnr(on, gt);
+    p_off = ps_psnr(off, gt);
+    d.mahtf.static_regions = 0;
+    d.mahtf.force_full = 1;
+    d.mahtf.no_refine = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
+    /* measured: 31.53 dB on, 28.02 off (the object is 1.4% of the frame: the global test calls the frame
+       static), 31.40 with every flow of the whole frame (no shortcut, no refinement) */
+    CHECKF(p_on >= p_off + 1.0, "regions on %.2f dB, off %.2f dB", p_on, p_off);
+    CHECKF(p_on >= ps_psnr(other, gt) - 0.1, "regions on %.2f dB, whole frame %.2f dB", p_on, ps_psnr(other, gt));
+    spkr_stream_free(&s);
+}
+
 /* The decision map (spkr_recon_decision_map) of poll FS_KEY: *before is
    its result before any frame; returns the result after the frame. */
 static spkr_result map_of_key(const spkr_stream *s, fs_method method, uint8_t *rgb, spkr_recon_stats *st,
@@ -1155,6 +1238,7 @@ const test_case test_filter_cases[] = {
     {"filter/decision_map", decision_map, 0},
     {"filter/still_frame_sampler", still_frame_sampler, 0},
     {"filter/still_frame_shortcuts", still_frame_shortcuts, 0},
+    {"filter/partly_static_frame", partly_static_frame, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
