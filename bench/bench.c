@@ -648,7 +648,7 @@ static void print_stages(const bench_method *methods, int nm, const bench_scene 
 /* --- main ---------------------------------------------------------------- */
 int main(int argc, char **argv) {
     const char *data = NULL, *only = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg", *png_path = NULL;
-    int smoke = 0, repeats = 2, a, nm = 0, ns = 0, i, j, done = 0, seq = 30, w;
+    int smoke = 0, regions = 0, repeats = 2, a, nm = 0, ns = 0, i, j, done = 0, seq = 30, w;
     const char *stages = NULL; /* --stages PRESET|all */
     spkr_preset stage_preset = SPKR_PRESET_DEFAULT;
     int defaults_only = 0; /* --defaults-only: of the --stages rows, the first (no adaptive stage) and the preset's defaults */
@@ -680,7 +680,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[a], "--repeats") && a + 1 < argc) repeats = atoi(argv[++a]);
         else if (!strcmp(argv[a], "--ridge") && a + 1 < argc) ridge = (float)atof(argv[++a]);
         else if (!strcmp(argv[a], "--methods") && a + 1 < argc) only = argv[++a];
-        else if (!strcmp(argv[a], "--regions")) return bench_regions(repeats);
+        else if (!strcmp(argv[a], "--regions")) regions = 1;
         else {
             fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--stages fast|balanced|quality|all [--defaults-only]]\n"
                             "             [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] [--methods NAME,...]\n"
@@ -694,6 +694,7 @@ int main(int argc, char **argv) {
         return 1;
     }
     if (repeats < 1 || repeats > 16) repeats = 2;
+    if (regions) return bench_regions(repeats);
     describe_machine(machine, sizeof(machine));
     printf("machine: %s\n", machine);
     if (smoke) repeats = 1;
