@@ -3420,6 +3420,18 @@ static spkr_result spkr__flow_resolve(const struct spkr__flow_ws *W, const spkr_
     return SPKR_OK;
 }
 
+/* The pyramid's level sizes for a w x h image: halved (rounding up) down to 1 x 1. */
+static void spkr__flow_set_levels(struct spkr__flow_ws *W, int w, int h) {
+    W->w[0] = w;
+    W->h[0] = h;
+    W->nlev = 1;
+    while (W->nlev < SPKR__FLOW_MAX_LEVELS && (W->w[W->nlev - 1] > 1 || W->h[W->nlev - 1] > 1)) {
+        W->w[W->nlev] = (W->w[W->nlev - 1] + 1) / 2;
+        W->h[W->nlev] = (W->h[W->nlev - 1] + 1) / 2;
+        W->nlev++;
+    }
+}
+
 SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width, int height, const spkr_flow_desc *desc) {
     struct spkr__flow_ws *W;
     spkr_flow_desc zero;
@@ -3436,14 +3448,7 @@ SPKRDEF spkr_result spkr_flow_workspace_init(spkr_flow_workspace *ws, int width,
     W = (struct spkr__flow_ws *)spkr__calloc(&desc->allocator, 1, sizeof(*W));
     if (!W) return SPKR_ERROR_OUT_OF_MEMORY;
     W->allocator = desc->allocator;
-    W->w[0] = width;
-    W->h[0] = height;
-    W->nlev = 1;
-    while (W->nlev < SPKR__FLOW_MAX_LEVELS && (W->w[W->nlev - 1] > 1 || W->h[W->nlev - 1] > 1)) {
-        W->w[W->nlev] = (W->w[W->nlev - 1] + 1) / 2;
-        W->h[W->nlev] = (W->h[W->nlev - 1] + 1) / 2;
-        W->nlev++;
-    }
+    spkr__flow_set_levels(W, width, height);
     r = spkr__flow_resolve(W, desc, &p);
     if (r != SPKR_OK) { spkr__free(&desc->allocator, W); return r; }
     W->finest_cap = p.finest;
@@ -3498,14 +3503,7 @@ static void spkr__flow_ws_resize(spkr_flow_workspace *ws, int w, int h) {
     struct spkr__flow_ws *W = ws->impl;
     SPKR_ASSERT(w >= 1 && h >= 1 && w <= W->cap_w && h <= W->cap_h);
     if (w == ws->width && h == ws->height) return;
-    W->w[0] = w;
-    W->h[0] = h;
-    W->nlev = 1;
-    while (W->nlev < SPKR__FLOW_MAX_LEVELS && (W->w[W->nlev - 1] > 1 || W->h[W->nlev - 1] > 1)) {
-        W->w[W->nlev] = (W->w[W->nlev - 1] + 1) / 2;
-        W->h[W->nlev] = (W->h[W->nlev - 1] + 1) / 2;
-        W->nlev++;
-    }
+    spkr__flow_set_levels(W, w, h);
     W->ref_ready = 0;
     ws->width = w;
     ws->height = h;
