@@ -789,8 +789,9 @@ typedef struct spkr_recon_stats {
     int prelim_cached;    /* preliminary frames reused from the previous key polls */
     int blocks_fallback;  /* blocks whose weight fit fell back to uniform weights */
     int noise_bins;       /* gray-level bins of the noise model measured from the key's taps (of 32) */
-    int pixels_static;    /* pixels of a moving frame outside its moving part: no flow, no motion
-                             sampled, the plain average (0: the whole frame moves, or is static) */
+    int pixels_static;    /* pixels of a moving frame outside its moving part: no coarse flow
+                             there, and no trajectory sampled unless the motion was refined
+                             (0: the whole frame moves, or is static) */
     float refine_ratio;   /* the refinement test: the largest tap residual energy over its noise (model) */
 } spkr_recon_stats;
 
@@ -4803,19 +4804,14 @@ static void spkr__static_verdict_run(void *ctx, int item, int worker) {
    the bounding box of the moving tiles, grown by one tile on each side (the
    margin the flow solved on it needs; the tiles hold the motion's two ends
    over the tested span, so the box holds the path between) and clipped to
-   the frame. Returns 1 when that part is at most SPKR__PART_MAX_SHARE of the
-   frame: then only it is flowed, sampled along trajectories and fitted;
-   the rest is static (zero motion, the plain average). */
-#ifndef SPKR__TILE
+   the frame. Returns 1 when that part, grown by SPKR__FLOW_MARGIN (where its
+   flows are solved), is at most SPKR__PART_MAX_SHARE of the frame: then only
+   the part has coarse flows and is sampled along trajectories, and the rest
+   has zero motion (the LTF is the same everywhere). */
 #define SPKR__TILE 16               /* px: tiles of the per-region static test */
-#endif
-#define SPKR__PART_MAX_SHARE 0.5    /* a larger moving part: the frame is treated as moving everywhere */
-#ifndef SPKR__FLOW_MARGIN
-#define SPKR__FLOW_MARGIN 16        /* px the flows are solved beyond the part (a flow is least sure at its edges) */
-#endif
-#ifndef SPKR__PART_MARGIN
 #define SPKR__PART_MARGIN 1         /* tiles added on each side of the moving tiles */
-#endif
+#define SPKR__FLOW_MARGIN 16        /* px the flows are solved beyond the part (a flow is least sure at its edges) */
+#define SPKR__PART_MAX_SHARE 0.5    /* a larger part: the frame moves everywhere (its planes hold two parts) */
 static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, const float *u, const float *v, int w,
                              int h, int fr, float lim, float q) {
     int t = SPKR__TILE / fr, tw = (w + t - 1) / t, th = (h + t - 1) / t, x, y, tx0 = tw, ty0 = th, tx1 = -1, ty1 = -1;
