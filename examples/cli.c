@@ -1514,6 +1514,7 @@ static const cli_choice cli_preset_choices[] = {
 static const cli_choice cli_interp_choices[] = {
     {"bilinear", SPKR_INTERP_BILINEAR}, {"bicubic", SPKR_INTERP_BICUBIC}, {NULL, 0}};
 static const cli_choice cli_prelim_choices[] = {{"tfi", SPKR_PRELIM_TFI}, {"spikes", SPKR_PRELIM_SPIKES}, {NULL, 0}};
+static const cli_choice cli_on_off_choices[] = {{"on", 1}, {"off", -1}, {NULL, 0}};
 
 #define CLI_RECON(field) offsetof(spkr_recon_desc, field)
 /* the filters' bounds are the library's (spkr_recon_init also bounds their reach) */
@@ -1550,6 +1551,8 @@ static const cli_option cli_recon_options[] = {
      CLI_OPT_CHOICE, CLI_RECON(mahtf.interp), 0, 0, cli_interp_choices, NULL},
     {"--prelim", NULL, NULL, "the filters' preliminary frames (tfi)", CLI_OPT_CHOICE, CLI_RECON(mahtf.prelim), 0, 0,
      cli_prelim_choices, NULL},
+    {"--static-regions", NULL, NULL, "a frame that moves in part only: flows and trajectories there alone (on)",
+     CLI_OPT_CHOICE, CLI_RECON(mahtf.static_regions), 0, 0, cli_on_off_choices, NULL},
     {"--no-shortcuts", NULL, NULL, "no static-scene / small-motion shortcuts, no refinement test (always refine)",
      CLI_OPT_FLAG, CLI_RECON(mahtf.force_full), 0, 0, NULL, NULL},
     {"--rate", NULL, "R", "spikes per poll of white (default: estimated from the first frame's window)", CLI_OPT_FLOAT,
