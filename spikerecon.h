@@ -4888,18 +4888,17 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
         if (task.r[0] != SPKR_OK) return task.r[0];
         if (m->pool->workers > 1 && task.r[1] != SPKR_OK) return task.r[1];
         *is_static = task.is_static;
-        m->partial = !m->d.flow_fn && m->d.static_regions > 0 &&
-                     spkr__moving_part(m, m->static_plane[0], m->static_plane[1], m->static_plane[2], m->static_plane[3],
-                                       m->static_w, m->static_h, fr, lim, q);
-        if (m->partial) *is_static = 0; /* a small moving object the 2% of the global test let pass */
-        return SPKR_OK;
+        a = m->static_plane[0]; b = m->static_plane[1]; u = m->static_plane[2]; v = m->static_plane[3];
+        w = m->static_w; h = m->static_h;
+    } else {
+        memset(u, 0, n * sizeof(float));
+        memset(v, 0, n * sizeof(float));
+        r = spkr__mahtf_flow(m, 0, &fd, p0, p1, a, b, u, v, NULL, 0);
+        if (r != SPKR_OK) return r;
+        *is_static = spkr__static_flow_verdict(a, b, u, v, w, h, lim, q);
     }
-    memset(u, 0, n * sizeof(float));
-    memset(v, 0, n * sizeof(float));
-    r = spkr__mahtf_flow(m, 0, &fd, p0, p1, a, b, u, v, NULL, 0);
-    if (r != SPKR_OK) return r;
-    *is_static = spkr__static_flow_verdict(a, b, u, v, w, h, lim, q);
-    m->partial = !m->d.flow_fn && m->d.static_regions > 0 && spkr__moving_part(m, a, b, u, v, w, h, 1, lim, q);
+    /* the same frames and flow (w x h) tell whether the motion stays in part of the frame */
+    m->partial = !m->d.flow_fn && m->d.static_regions > 0 && spkr__moving_part(m, a, b, u, v, w, h, fr, lim, q);
     if (m->partial) *is_static = 0; /* a small moving object the 2% of the global test let pass */
     return SPKR_OK;
 }
@@ -5976,30 +5975,20 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
         size_t z = (size_t)y * w;
         fy = fy < 0.0f ? 0.0f : (fy > (float)(bh - 1) ? (float)(bh - 1) : fy);
         by0 = (int)fy; by1 = by0 + 1 < bh ? by0 + 1 : by0; wy = fy - (float)by0;
-        if (L->plain) { /* the same sums with the uniform weight, no blending between blocks */
-            const float al = 1.0f / (float)nt;
-            for (x = 0; x < w; x++, z++) {
-                float num = al * m->acc[L->tap[0]][z], den = al;
-                for (j = 1; j < nt; j++) {
-                    float mk = m->kc[L->tap[j]][z];
-                    if (mk < 0.5f) m->decision[z] |= SPKR__DECIDED_TAP_DROPPED;
-                    num += al * mk * m->acc[L->tap[j]][z];
-                    den += al * mk;
-                }
-                L->out[z] = den > 1e-3f ? num / den : a0[z];
-            }
-            continue;
-        }
         for (x = 0; x < w; x++, z++) {
-            float fx = ((float)x - (float)(B / 2)) / (float)B, wx, num = 0.0f, den = 0.0f, v;
-            int bx0, bx1;
-            const float *a00, *a01, *a10, *a11;
-            fx = fx < 0.0f ? 0.0f : (fx > (float)(bw - 1) ? (float)(bw - 1) : fx);
-            bx0 = (int)fx; bx1 = bx0 + 1 < bw ? bx0 + 1 : bx0; wx = fx - (float)bx0;
-            a00 = m->alpha + ((size_t)by0 * bw + bx0) * nt; a01 = m->alpha + ((size_t)by0 * bw + bx1) * nt;
-            a10 = m->alpha + ((size_t)by1 * bw + bx0) * nt; a11 = m->alpha + ((size_t)by1 * bw + bx1) * nt;
+            float wx = 0.0f, num = 0.0f, den = 0.0f, v;
+            const float *a00 = NULL, *a01 = NULL, *a10 = NULL, *a11 = NULL;
+            if (!L->plain) { /* the weights blended between the four block centres around the pixel */
+                float fx = ((float)x - (float)(B / 2)) / (float)B;
+                int bx0, bx1;
+                fx = fx < 0.0f ? 0.0f : (fx > (float)(bw - 1) ? (float)(bw - 1) : fx);
+                bx0 = (int)fx; bx1 = bx0 + 1 < bw ? bx0 + 1 : bx0; wx = fx - (float)bx0;
+                a00 = m->alpha + ((size_t)by0 * bw + bx0) * nt; a01 = m->alpha + ((size_t)by0 * bw + bx1) * nt;
+                a10 = m->alpha + ((size_t)by1 * bw + bx0) * nt; a11 = m->alpha + ((size_t)by1 * bw + bx1) * nt;
+            }
             for (j = 0; j < nt; j++) {
-                float al = (a00[j] * (1.0f - wx) + a01[j] * wx) * (1.0f - wy) + (a10[j] * (1.0f - wx) + a11[j] * wx) * wy;
+                float al = L->plain ? 1.0f / (float)nt /* the plain average: no blending between blocks */
+                                    : (a00[j] * (1.0f - wx) + a01[j] * wx) * (1.0f - wy) + (a10[j] * (1.0f - wx) + a11[j] * wx) * wy;
                 float mk = j == 0 ? 1.0f : m->kc[L->tap[j]][z];
                 if (mk < 0.5f) m->decision[z] |= SPKR__DECIDED_TAP_DROPPED;
                 num += al * mk * m->acc[L->tap[j]][z];
