@@ -28,22 +28,21 @@ $(BUILD)/bench_flow_cv.o: bench/bench_flow_opencv.cpp
 	@mkdir -p $(BUILD)
 	$(CXX) -O2 -std=c++11 $(OPENCV_CFLAGS) -c $< -o $@
 
-$(BUILD)/bench_flow: bench/bench_flow.c tests/flow_cases.h bench/bench_util.h $(HDR)
-	@mkdir -p $(BUILD)
+$(BUILD)/bench_flow: bench/bench_flow.c tests/flow_cases.h bench/bench_util.h $(HDR) $(BUILD)/stb_impl.o
 	@if $(OPENCV_FOUND); then \
 	  $(MAKE) --no-print-directory $(BUILD)/bench_flow_cv.o && \
-	  echo "$(CC) $(ALL_CFLAGS) -DBENCH_WITH_OPENCV bench/bench_flow.c $(BUILD)/bench_flow_cv.o -o $@" && \
-	  $(CC) $(ALL_CFLAGS) -DBENCH_WITH_OPENCV bench/bench_flow.c $(BUILD)/bench_flow_cv.o -o $@ \
+	  echo "$(CC) $(ALL_CFLAGS) $(STB_INC) -DBENCH_WITH_OPENCV bench/bench_flow.c $(BUILD)/stb_impl.o $(BUILD)/bench_flow_cv.o -o $@" && \
+	  $(CC) $(ALL_CFLAGS) $(STB_INC) -DBENCH_WITH_OPENCV bench/bench_flow.c $(BUILD)/stb_impl.o $(BUILD)/bench_flow_cv.o -o $@ \
 	    $(OPENCV_LIBS) -lstdc++ $(LDLIBS); \
 	else \
-	  echo "$(CC) $(ALL_CFLAGS) bench/bench_flow.c -o $@"; \
-	  $(CC) $(ALL_CFLAGS) bench/bench_flow.c -o $@ $(LDLIBS); \
+	  echo "$(CC) $(ALL_CFLAGS) $(STB_INC) bench/bench_flow.c $(BUILD)/stb_impl.o -o $@"; \
+	  $(CC) $(ALL_CFLAGS) $(STB_INC) bench/bench_flow.c $(BUILD)/stb_impl.o -o $@ $(LDLIBS); \
 	fi
 
 bench-flow: opencv-deps ## flow timing and end-point errors (with OpenCV side by side)
 	@rm -f $(BUILD)/bench_flow
 	@$(MAKE) --no-print-directory $(BUILD)/bench_flow
-	$(BUILD)/bench_flow
+	$(BUILD)/bench_flow $(if $(wildcard $(DATA)/reds),--data $(DATA))
 
 # The flow tests alone.
 test-flow: $(BUILD)/test_runner $(BUILD)/spikerecon ## the flow tests alone

@@ -52,22 +52,64 @@ static void fc_inverse(const fc_motion *m, int w, int h, double x, double y, dou
     *y0 = cy + (sin(a) * dx + cos(a) * dy) / s;
 }
 
-/* Frame 0 (frame == 0) or frame 1 of the moving scene, plus Gaussian noise. */
-static void fc_render(const fc_motion *m, int w, int h, int frame, double noise_sigma, uint64_t seed, float *out) {
-    int x, y;
+/* A scene with flat regions, as man-made scenes have (walls, sky, signs):
+   constant-gray ellipses and bars on a constant background, edges blended
+   over about 1.5 px (a smoothstep of the distance, so any warp is exact),
+   and one textured disc (fc_scene inside it). Positions in pixels, gray
+   levels 40..220; the shapes are laid out for images up to 512x512. */
+static double fc_smooth_edge(double d) { /* 0 inside (d < -0.75), 1 outside (d > 0.75) */
+    double t = (d + 0.75) / 1.5;
+    t = t < 0 ? 0 : (t > 1 ? 1 : t);
+    return t * t * (3 - 2 * t);
+}
+static double fc_scene_flat(double x, double y) {
+    static const double ellipses[5][5] = { /* centre x, y, radii rx, ry, gray */
+        {120, 110, 80, 55, 200}, {330, 150, 95, 70, 70}, {200, 360, 120, 60, 160}, {420, 400, 60, 90, 110},
+        {90, 300, 40, 40, 220}};
+    double g = 100.0, d;
+    int i;
+    for (i = 0; i < 5; i++) { /* approximate distance to the ellipse: (radial ratio - 1) * mean radius */
+        const double *e = ellipses[i];
+        double dx = (x - e[0]) / e[2], dy = (y - e[1]) / e[3];
+        d = (sqrt(dx * dx + dy * dy) - 1.0) * 0.5 * (e[2] + e[3]);
+        g += (e[4] - g) * (1.0 - fc_smooth_edge(d));
+    }
+    d = fabs(y - 240.0) - 12.0; /* a horizontal bar */
+    g += (40.0 - g) * (1.0 - fc_smooth_edge(d > fabs(x - 256.0) - 230.0 ? d : fabs(x - 256.0) - 230.0));
+    d = sqrt((x - 300.0) * (x - 300.0) + (y - 60.0) * (y - 60.0)) - 45.0; /* the textured disc */
+    g += (fc_scene(x, y) - g) * (1.0 - fc_smooth_edge(d));
+    return g;
+}
+
+/* Gaussian noise of deviation sigma (gray levels) added to n pixels, from
+   the stream of seed and frame (Box-Muller). */
+static void fc_add_noise(float *img, size_t n, double sigma, uint64_t seed, int frame) {
     uint64_t s = seed * 2654435761u + (uint64_t)frame + 1u;
+    size_t i;
+    if (!(sigma > 0)) return;
+    for (i = 0; i < n; i++) {
+        double u1 = fc_uniform(&s), u2 = fc_uniform(&s);
+        if (u1 < 1e-300) u1 = 1e-300;
+        img[i] = (float)((double)img[i] + sigma * sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2));
+    }
+}
+
+/* Frame 0 (frame == 0) or frame 1 of a moving scene, plus Gaussian noise. */
+typedef double (*fc_scene_fn)(double x, double y);
+static void fc_render_scene(fc_scene_fn scene, const fc_motion *m, int w, int h, int frame, double noise_sigma,
+                            uint64_t seed, float *out) {
+    int x, y;
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {
-            double px = x, py = y, g;
+            double px = x, py = y;
             if (frame) fc_inverse(m, w, h, x, y, &px, &py);
-            g = fc_scene(px, py);
-            if (noise_sigma > 0) { /* Box-Muller */
-                double u1 = fc_uniform(&s), u2 = fc_uniform(&s);
-                if (u1 < 1e-300) u1 = 1e-300;
-                g += noise_sigma * sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2);
-            }
-            out[(size_t)y * w + x] = (float)g;
+            out[(size_t)y * w + x] = (float)scene(px, py);
         }
+    fc_add_noise(out, (size_t)w * h, noise_sigma, seed, frame);
+}
+/* The textured scene (fc_scene). */
+static void fc_render(const fc_motion *m, int w, int h, int frame, double noise_sigma, uint64_t seed, float *out) {
+    fc_render_scene(fc_scene, m, w, h, frame, noise_sigma, seed, out);
 }
 
 /* Exact flow of frame 0 pixels: (u, v)(p) = motion(p) - p. */

@@ -73,6 +73,43 @@ static void flow_accuracy_rotation(void) { flow_accuracy(&accuracy_cases[1]); }
 static void flow_accuracy_zoom(void) { flow_accuracy(&accuracy_cases[2]); }
 static void flow_accuracy_zero(void) { flow_accuracy(&accuracy_cases[3]); }
 
+/* Harder motions and scenes (the cases of bench/bench_flow.c), noise sigma 4,
+   default settings: a large affine motion of the textured scene, translation
+   (5, -2.5) + 2.5 degrees + 2% zoom (up to 17 px at 400x250), and a 512x512
+   scene of flat regions (tests/flow_cases.h) under the anchor motion A and
+   under that large motion. The flat areas reaching the borders carry no
+   texture, so their flow comes from the smoothness term alone: the bounds
+   are about 1.3 times the measured EPE (SPKR_FLOW_VERBOSE=1 prints it:
+   0.091, 1.57 and 4.38 px) and each EPE must stay under half of a zero
+   flow's (7.53, 4.51 and 10.25 px). */
+typedef struct hard_case { const char *name; fc_scene_fn scene; fc_motion m; int w, h; double bound; } hard_case;
+static const hard_case hard_cases[] = {
+    {"large affine", fc_scene, {5, -2.5, 2.5, 0.02}, 400, 250, 0.12},
+    {"flat regions, motion A", fc_scene_flat, {3, 1.5, 1, 0.005}, 512, 512, 2.0},
+    {"flat regions, large affine", fc_scene_flat, {5, -2.5, 2.5, 0.02}, 512, 512, 5.6},
+};
+static void flow_accuracy_hard(const hard_case *hc) {
+    flow_pair p;
+    spkr_flow_desc d;
+    double epe, zero_epe;
+    memset(&d, 0, sizeof(d));
+    REQUIRE_ELSE(pair_alloc(&p, hc->w, hc->h), pair_free(&p));
+    fc_truth(&hc->m, p.w, p.h, p.gu, p.gv);
+    fc_render_scene(hc->scene, &hc->m, p.w, p.h, 0, 4.0, 21, p.a);
+    fc_render_scene(hc->scene, &hc->m, p.w, p.h, 1, 4.0, 21, p.b);
+    CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, NULL));
+    epe = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
+    zero_epe = fc_epe(p.c, p.c, p.gu, p.gv, p.w, p.h, 10); /* p.c is all zeros */
+    if (getenv("SPKR_FLOW_VERBOSE")) fprintf(stderr, "  %-26s EPE %.4f (zero flow %.4f)\n", hc->name, epe, zero_epe);
+    CHECKF(epe <= hc->bound, "%s: EPE %.4f > %.3f", hc->name, epe, hc->bound);
+    CHECKF(epe < zero_epe / 2.0, "%s: EPE %.4f vs zero flow %.4f", hc->name, epe, zero_epe);
+    pair_free(&p);
+}
+static void flow_accuracy_large_affine(void) { flow_accuracy_hard(&hard_cases[0]); }
+static void flow_accuracy_flat_regions(void) { flow_accuracy_hard(&hard_cases[1]); }
+static void flow_accuracy_flat_regions_large(void) { flow_accuracy_hard(&hard_cases[2]); }
+
+
 /* Full resolution and more warps must also hold the bound. */
 static void flow_accuracy_full_resolution(void) {
     flow_pair p;
@@ -491,6 +528,9 @@ const test_case test_flow_cases[] = {
     {"flow/accuracy/zoom", flow_accuracy_zoom, 0},
     {"flow/accuracy/zero", flow_accuracy_zero, 0},
     {"flow/accuracy/full_resolution", flow_accuracy_full_resolution, 0},
+    {"flow/accuracy/large_affine", flow_accuracy_large_affine, 0},
+    {"flow/accuracy/flat_regions", flow_accuracy_flat_regions, 0},
+    {"flow/accuracy/flat_regions_large", flow_accuracy_flat_regions_large, 0},
     {"flow/workspace/deterministic", flow_workspace_deterministic, 0},
     {"flow/workspace/reference", flow_workspace_reference, 0},
     {"flow/workspace/warm_start", flow_workspace_warm_start, 0},
