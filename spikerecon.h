@@ -3382,11 +3382,19 @@ typedef struct spkr__flow_params {
 
 static int spkr__flow_finite(float x) { return x == x && x - x == 0.0f; }
 
-static int spkr__flow_auto_levels(const struct spkr__flow_ws *W) {
+/* The automatic pyramid depth of a w x h image: halve (rounding up, as
+   spkr__flow_set_levels does) while the smaller side stays >= 16 px, at
+   most 6 levels. */
+static int spkr__flow_auto_levels_of(int w, int h) {
     int l = 1;
-    while (l < 6 && l < W->nlev && (W->w[l] < W->h[l] ? W->w[l] : W->h[l]) >= 16) l++;
-    return l;
+    for (;;) {
+        w = (w + 1) / 2;
+        h = (h + 1) / 2;
+        if (l >= 6 || (w < h ? w : h) < 16) return l;
+        l++;
+    }
 }
+static int spkr__flow_auto_levels(const struct spkr__flow_ws *W) { return spkr__flow_auto_levels_of(W->w[0], W->h[0]); }
 
 /* The options' ranges (NaN fails every comparison; a presmooth of -Inf is "none"). */
 static spkr_result spkr__flow_desc_check(const spkr_flow_desc *d) {
@@ -5029,7 +5037,14 @@ static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames 
         for (i = 0; i < m->flow_slots; i++) spkr__flow_ws_resize(&m->ws[i], m->width, m->height);
         if ((r = spkr__flow_resolve(m->ws[0].impl, &task.part_fd, &p)) != SPKR_OK) return r;
         task.part_fd.finest_level = p.finest == 0 ? -1 : p.finest;
-        task.part_fd.levels = p.levels; /* as deep a pyramid as the whole frame's */
+        /* the pyramid the part's own size allows (the automatic rule), never deeper than the whole
+           frame's nor shallower than its finest level. As deep as the whole frame's, the coarse
+           levels of a small part are a few pixels that its borders dominate (a 10 px object in a
+           corner of 400x250: 3.2 dB lost); down to 8 px instead of 16, an object entering at the
+           first poll lost 2.9 dB (docs/mahtf.md, "Shortcuts") */
+        task.part_fd.levels = spkr__flow_auto_levels_of(pw, ph);
+        if (task.part_fd.levels > p.levels) task.part_fd.levels = p.levels;
+        if (task.part_fd.levels < p.finest + 1) task.part_fd.levels = p.finest + 1;
         spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
         for (i = 0; i < m->flow_slots; i++) spkr__flow_ws_resize(&m->ws[i], m->width, m->height);
         m->key_ready = 0; /* the pyramid in slot 0 (if any) was cut */

@@ -828,14 +828,22 @@ static float ps_sample(const float *img, int w, int h, double x, double y) {
     return (float)((img[(size_t)y0 * w + x0] * (1 - fx) + img[(size_t)y0 * w + x1] * fx) * (1 - fy) +
                    (img[(size_t)y1 * w + x0] * (1 - fx) + img[(size_t)y1 * w + x1] * fx) * fy);
 }
-static double ps_psnr(const float *rate, const float *gt) {
-    static uint8_t g8[PS_W * PS_H];
-    static float g[PS_W * PS_H];
+/* PSNR of n rates (white 0.6) against gray levels, as the tool writes them (8 bits). */
+static double rates_psnr(const float *rate, const float *gt, size_t n) {
+    uint8_t *g8 = (uint8_t *)malloc(n);
+    float *g = (float *)malloc(n * sizeof(float));
+    double r = -1.0;
     size_t k;
-    spkr_rate_to_gray(rate, (size_t)PS_W * PS_H, 0.6f, g8);
-    for (k = 0; k < (size_t)PS_W * PS_H; k++) g[k] = g8[k];
-    return spkr_psnr(g, gt, (size_t)PS_W * PS_H);
+    if (g8 && g) {
+        spkr_rate_to_gray(rate, n, 0.6f, g8);
+        for (k = 0; k < n; k++) g[k] = g8[k];
+        r = spkr_psnr(g, gt, n);
+    }
+    free(g8);
+    free(g);
+    return r;
 }
+static double ps_psnr(const float *rate, const float *gt) { return rates_psnr(rate, gt, (size_t)PS_W * PS_H); }
 static void partly_static_frame(void) {
     static float bg[PS_W * PS_H], obj[PS_OBJ * PS_OBJ], on[PS_W * PS_H], off[PS_W * PS_H], other[PS_W * PS_H];
     static float gt[PS_W * PS_H];
@@ -889,11 +897,93 @@ static void partly_static_frame(void) {
     d.mahtf.force_full = 1;
     d.mahtf.no_refine = 1;
     REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
+    if (getenv("SPKR_TEST_VERBOSE"))
+        fprintf(stderr, "  regions on %.2f dB, off %.2f, whole frame %.2f\n", p_on, p_off, ps_psnr(other, gt));
     /* measured: 31.53 dB on, 28.02 off (the object is 1.4% of the frame: the global test calls the frame
        static), 31.40 with every flow of the whole frame (no shortcut, no refinement) */
     CHECKF(p_on >= p_off + 1.0, "regions on %.2f dB, off %.2f dB", p_on, p_off);
     CHECKF(p_on >= ps_psnr(other, gt) - 0.1, "regions on %.2f dB, whole frame %.2f dB", p_on, ps_psnr(other, gt));
     spkr_stream_free(&s);
+}
+
+/* Partly static frames at the edges of the image and at odd sizes: a 10x10
+   checkerboard moving slowly over the still test scene (one image per poll),
+   starting in a corner or at an edge, in frames from 17x250 to 400x250;
+   poll 60, balanced preset. Every frame gives the same bytes with 1 and 2
+   workers and with the still parts sampled along their zero trajectories;
+   a frame that moved in part only is within 0.5 dB of the whole frame's
+   every flow (force_full, no_refine). Before the part's pyramid followed
+   its own size, the object in the bottom-right corner of 400x250 lost 3 dB
+   (the coarse levels of a 48x42 part are a few pixels). */
+static void partly_static_edges(void) {
+    typedef struct { int w, h; double x, y, vx, vy; } edge_case;
+    static const edge_case cases[] = {
+        {400, 250, 390, 240, -0.1, -0.05}, {400, 250, 0, 0, 0.1, 0.05},  {400, 250, 388, 125, 0.15, 0.0},
+        {400, 250, 200, -10, 0.0, 0.2},     {131, 67, 119, 33, 0.15, 0.0}, {17, 250, 7, 240, -0.1, -0.05},
+        {200, 33, 1, 22, 0.5, -0.2},        {100, 31, 0, 0, 0.1, 0.05},
+    };
+    enum { POLLS = 121, KEY = 60, OBJ = 10 };
+    int ci, partial = 0, key = KEY;
+    for (ci = 0; ci < (int)(sizeof(cases) / sizeof(cases[0])); ci++) {
+        const edge_case *e = &cases[ci];
+        size_t n = (size_t)e->w * (size_t)e->h;
+        float *bg = (float *)malloc(n * sizeof(float)), *seq = (float *)malloc(n * sizeof(float) * POLLS);
+        float *gt = (float *)malloc(n * sizeof(float)), *out = (float *)malloc(4 * n * sizeof(float));
+        spkr_image *ims = (spkr_image *)malloc(sizeof(spkr_image) * POLLS);
+        spkr_recon_desc d = fs_desc(FS_MAHTF);
+        spkr_recon_stats st[4];
+        spkr_sim_desc sd;
+        spkr_sim sim;
+        spkr_stream s;
+        int p, x, y, ok;
+        REQUIRE_ELSE(bg && seq && gt && out && ims, (free(bg), free(seq), free(gt), free(out), free(ims)));
+        spkr_sim_test_scene(e->w, e->h, bg);
+        for (p = 0; p < POLLS; p++) {
+            float *im = seq + (size_t)p * n;
+            double ox = e->x + e->vx * (p - KEY), oy = e->y + e->vy * (p - KEY);
+            for (y = 0; y < e->h; y++)
+                for (x = 0; x < e->w; x++) {
+                    double lx = x - ox, ly = y - oy;
+                    im[(size_t)y * e->w + x] = lx >= 0 && ly >= 0 && lx < OBJ && ly < OBJ
+                                                   ? ((((int)lx / 3 + (int)ly / 3) % 2) ? 230.0f : 20.0f)
+                                                   : bg[(size_t)y * e->w + x];
+                }
+            ims[p].width = e->w; ims[p].height = e->h; ims[p].pixels = im;
+        }
+        memset(&sd, 0, sizeof(sd));
+        sd.images = ims; sd.image_count = POLLS; sd.polls_per_image = 1; sd.rate = 0.6f; sd.seed = 11u + (uint64_t)ci;
+        ok = spkr_simulate(&sd, POLLS, &s) == SPKR_OK;
+        ok = ok && spkr_sim_init(&sim, &sd) == SPKR_OK;
+        if (ok) { spkr_sim_ground_truth(&sim, KEY, gt); spkr_sim_free(&sim); }
+        free(bg); free(seq); free(ims);
+        if (!ok) { free(gt); free(out); CHECKF(0, "%dx%d: simulation", e->w, e->h); return; }
+        d.workers = 1;
+        ok = stream_polls(&s, &d, &key, 1, out, &st[0]) == SPKR_OK;
+        d.workers = 2;
+        ok = ok && stream_polls(&s, &d, &key, 1, out + n, &st[1]) == SPKR_OK;
+        spkr__debug_general_paths = 1;
+        ok = ok && stream_polls(&s, &d, &key, 1, out + 2 * n, &st[2]) == SPKR_OK;
+        spkr__debug_general_paths = 0;
+        d.mahtf.force_full = 1;
+        d.mahtf.no_refine = 1;
+        ok = ok && stream_polls(&s, &d, &key, 1, out + 3 * n, &st[3]) == SPKR_OK;
+        CHECKF(ok, "case %d (%dx%d): reconstruction failed", ci, e->w, e->h);
+        if (ok) {
+            CHECKF(memcmp(out, out + n, n * sizeof(float)) == 0, "case %d: 1 and 2 workers differ", ci);
+            CHECKF(memcmp(out + n, out + 2 * n, n * sizeof(float)) == 0, "case %d: still parts differ", ci);
+            if (st[0].pixels_static > 0 && !st[0].is_static) {
+                double on = rates_psnr(out, gt, n), full = rates_psnr(out + 3 * n, gt, n);
+                if (getenv("SPKR_TEST_VERBOSE"))
+                    fprintf(stderr, "  %dx%d object at (%.0f, %.0f): %.2f dB, whole frame %.2f\n", e->w, e->h, e->x, e->y, on, full);
+                CHECKF(on >= full - 0.5, "case %d (%dx%d): %.2f dB in part, %.2f whole frame", ci, e->w, e->h, on, full);
+                partial++;
+            }
+        }
+        spkr_stream_free(&s);
+        free(gt);
+        free(out);
+    }
+    CHECKF(partial >= 6, "only %d of the frames moved in part", partial); /* measured: 7 of 8 */
 }
 
 /* The decision map (spkr_recon_decision_map) of poll FS_KEY: *before is
@@ -1239,6 +1329,7 @@ const test_case test_filter_cases[] = {
     {"filter/still_frame_sampler", still_frame_sampler, 0},
     {"filter/still_frame_shortcuts", still_frame_shortcuts, 0},
     {"filter/partly_static_frame", partly_static_frame, 0},
+    {"filter/partly_static_edges", partly_static_edges, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
