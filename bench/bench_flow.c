@@ -90,6 +90,12 @@ done:
     return r;
 }
 
+static void free_case(bcase *c) {
+    free(c->a); free(c->b); free(c->gu); free(c->gv);
+    c->a = c->b = c->gu = c->gv = NULL;
+}
+
+/* A case's four planes (on failure none is left allocated). */
 static int make_case(bcase *c, const char *name, int w, int h) {
     size_t n = (size_t)w * h;
     snprintf(c->name, sizeof(c->name), "%s", name);
@@ -97,7 +103,9 @@ static int make_case(bcase *c, const char *name, int w, int h) {
     c->h = h;
     c->a = (float *)malloc(n * sizeof(float)); c->b = (float *)malloc(n * sizeof(float));
     c->gu = (float *)malloc(n * sizeof(float)); c->gv = (float *)malloc(n * sizeof(float));
-    return c->a && c->b && c->gu && c->gv;
+    if (c->a && c->b && c->gu && c->gv) return 1;
+    free_case(c);
+    return 0;
 }
 
 /* A pair of a drawn scene (flow_cases.h) under motion m. */
@@ -122,10 +130,10 @@ static int make_spike_case(bcase *c, int win, int dt) {
     spkr_stream s;
     spkr_tfp_desc td;
     const double vx = 0.05, vy = -0.025; /* px per poll */
-    int t0 = win, ok;
+    int t0 = win, ok, simulated;
     char name[40];
     snprintf(name, sizeof(name), "spike TFP%d dt=%d", win, dt);
-    if (!scene || !rate || !make_case(c, name, w, h)) return 0;
+    if (!scene || !rate || !make_case(c, name, w, h)) { free(scene); free(rate); return 0; }
     fc_render(&motion_z, w, h, 0, 0, 0, scene);
     img.width = w; img.height = h; img.pixels = scene;
     memset(&sd, 0, sizeof(sd));
@@ -134,7 +142,7 @@ static int make_spike_case(bcase *c, int win, int dt) {
     sd.motion.vx = vx;
     sd.motion.vy = vy;
     sd.seed = 1;
-    ok = spkr_simulate(&sd, t0 + dt + win, &s) == SPKR_OK;
+    ok = simulated = spkr_simulate(&sd, t0 + dt + win, &s) == SPKR_OK;
     memset(&td, 0, sizeof(td));
     td.window = win;
     ok = ok && spkr_tfp(&s, t0, &td, rate) == SPKR_OK;
@@ -142,7 +150,8 @@ static int make_spike_case(bcase *c, int win, int dt) {
     ok = ok && spkr_tfp(&s, t0 + dt, &td, rate) == SPKR_OK;
     for (i = 0; ok && i < n; i++) c->b[i] = 255.0f * rate[i] / 0.6f;
     for (i = 0; i < n; i++) { c->gu[i] = (float)(vx * dt); c->gv[i] = (float)(vy * dt); }
-    if (ok) spkr_stream_free(&s);
+    if (simulated) spkr_stream_free(&s);
+    if (!ok) free_case(c);
     free(scene);
     free(rate);
     return ok;
@@ -161,7 +170,6 @@ static int make_natural_case(bcase *c, const char *name, const char *path, const
     unsigned char *png = stbi_load(path, &w, &h, &comp, 1);
     float *src = NULL, *canvas = (float *)malloc(cn * sizeof(float)), *moved = (float *)malloc(cn * sizeof(float));
     float *du = (float *)malloc(cn * sizeof(float)), *dv = (float *)malloc(cn * sizeof(float));
-    fc_motion back = *m;
     if (!png || w < 250 || h < 250 || !canvas || !moved || !du || !dv || !make_case(c, name, BIG, BIG)) goto done;
     src = (float *)malloc((size_t)250 * 250 * sizeof(float));
     if (!src) goto done;
@@ -172,7 +180,7 @@ static int make_natural_case(bcase *c, const char *name, const char *path, const
     for (y = 0; y < cw; y++)
         for (x = 0; x < cw; x++) {
             double px, py;
-            fc_inverse(&back, cw, cw, x, y, &px, &py);
+            fc_inverse(m, cw, cw, x, y, &px, &py);
             du[(size_t)y * cw + x] = (float)(px - x);
             dv[(size_t)y * cw + x] = (float)(py - y);
         }
@@ -188,6 +196,7 @@ static int make_natural_case(bcase *c, const char *name, const char *path, const
     fc_truth(m, BIG, BIG, c->gu, c->gv);
     ok = 1;
 done:
+    if (!ok) free_case(c); /* a no-op when make_case was not reached or failed */
     if (png) stbi_image_free(png);
     free(src); free(canvas); free(moved); free(du); free(dv);
     return ok;
@@ -222,6 +231,7 @@ int main(int argc, char **argv) {
         else { fprintf(stderr, "usage: bench_flow [--data DIR]\n"); return 2; }
     }
     if (!u || !v) return 1;
+    memset(cases, 0, sizeof(cases)); /* free_case on a case never made is a no-op */
     if (!make_drawn_case(&cases[nc++], "T", fc_scene, &motion_t, 400, 250, 100)) return 1;
     if (!make_drawn_case(&cases[nc++], "A", fc_scene, &motion_a, 400, 250, 101)) return 1;
     if (!make_drawn_case(&cases[nc++], "Z", fc_scene, &motion_z, 400, 250, 102)) return 1;
@@ -288,7 +298,7 @@ int main(int argc, char **argv) {
         }
         printf("\n");
     }
-    for (j = 0; j < nc; j++) { free(cases[j].a); free(cases[j].b); free(cases[j].gu); free(cases[j].gv); }
+    for (j = 0; j < nc; j++) free_case(&cases[j]);
     free(u);
     free(v);
     return 0;

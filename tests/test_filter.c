@@ -828,6 +828,29 @@ static float ps_sample(const float *img, int w, int h, double x, double y) {
     return (float)((img[(size_t)y0 * w + x0] * (1 - fx) + img[(size_t)y0 * w + x1] * fx) * (1 - fy) +
                    (img[(size_t)y1 * w + x0] * (1 - fx) + img[(size_t)y1 * w + x1] * fx) * fy);
 }
+/* The spikes of a sequence of w x h images, one per poll (so the truth is
+   exact), white rate 0.6, and the truth at poll `key` into gt. On failure
+   nothing is left allocated. */
+static spkr_result simulate_per_poll(const float *seq, int w, int h, int polls, uint64_t seed, int key, spkr_stream *s,
+                                     float *gt) {
+    spkr_image *ims = (spkr_image *)malloc(sizeof(spkr_image) * (size_t)polls);
+    spkr_sim_desc sd;
+    spkr_sim sim;
+    spkr_result r;
+    int p;
+    if (!ims) return SPKR_ERROR_OUT_OF_MEMORY;
+    for (p = 0; p < polls; p++) { ims[p].width = w; ims[p].height = h; ims[p].pixels = seq + (size_t)p * w * h; }
+    memset(&sd, 0, sizeof(sd));
+    sd.images = ims; sd.image_count = polls; sd.polls_per_image = 1; sd.rate = 0.6f; sd.seed = seed;
+    r = spkr_simulate(&sd, polls, s);
+    if (r == SPKR_OK && (r = spkr_sim_init(&sim, &sd)) != SPKR_OK) spkr_stream_free(s);
+    if (r == SPKR_OK) {
+        spkr_sim_ground_truth(&sim, key, gt);
+        spkr_sim_free(&sim);
+    }
+    free(ims);
+    return r;
+}
 /* PSNR of n rates (white 0.6) against gray levels, as the tool writes them (8 bits). */
 static double rates_psnr(const float *rate, const float *gt, size_t n) {
     uint8_t *g8 = (uint8_t *)malloc(n);
@@ -847,10 +870,7 @@ static double ps_psnr(const float *rate, const float *gt) { return rates_psnr(ra
 static void partly_static_frame(void) {
     static float bg[PS_W * PS_H], obj[PS_OBJ * PS_OBJ], on[PS_W * PS_H], off[PS_W * PS_H], other[PS_W * PS_H];
     static float gt[PS_W * PS_H];
-    static spkr_image ims[PS_POLLS];
     float *seq = (float *)malloc(sizeof(float) * PS_W * PS_H * PS_POLLS);
-    spkr_sim_desc sd;
-    spkr_sim sim;
     spkr_stream s;
     spkr_recon_desc d = fs_desc(FS_MAHTF);
     spkr_recon_stats st_on, st_off, st;
@@ -868,14 +888,8 @@ static void partly_static_frame(void) {
                 im[(size_t)y * PS_W + x] = lx >= 0 && ly >= 0 && lx < PS_OBJ - 1 && ly < PS_OBJ - 1
                                                ? ps_sample(obj, PS_OBJ, PS_OBJ, lx, ly) : bg[(size_t)y * PS_W + x];
             }
-        ims[p].width = PS_W; ims[p].height = PS_H; ims[p].pixels = im;
     }
-    memset(&sd, 0, sizeof(sd));
-    sd.images = ims; sd.image_count = PS_POLLS; sd.polls_per_image = 1; sd.rate = 0.6f; sd.seed = 7;
-    REQUIRE_OK_ELSE(spkr_simulate(&sd, PS_POLLS, &s), free(seq));
-    REQUIRE_OK_ELSE(spkr_sim_init(&sim, &sd), (spkr_stream_free(&s), free(seq)));
-    spkr_sim_ground_truth(&sim, PS_KEY, gt);
-    spkr_sim_free(&sim);
+    REQUIRE_OK_ELSE(simulate_per_poll(seq, PS_W, PS_H, PS_POLLS, 7, PS_KEY, &s, gt), free(seq));
     free(seq);
     d.workers = 1;
     REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st_on), spkr_stream_free(&s));
@@ -929,14 +943,11 @@ static void partly_static_edges(void) {
         size_t n = (size_t)e->w * (size_t)e->h;
         float *bg = (float *)malloc(n * sizeof(float)), *seq = (float *)malloc(n * sizeof(float) * POLLS);
         float *gt = (float *)malloc(n * sizeof(float)), *out = (float *)malloc(4 * n * sizeof(float));
-        spkr_image *ims = (spkr_image *)malloc(sizeof(spkr_image) * POLLS);
         spkr_recon_desc d = fs_desc(FS_MAHTF);
         spkr_recon_stats st[4];
-        spkr_sim_desc sd;
-        spkr_sim sim;
         spkr_stream s;
         int p, x, y, ok;
-        REQUIRE_ELSE(bg && seq && gt && out && ims, (free(bg), free(seq), free(gt), free(out), free(ims)));
+        REQUIRE_ELSE(bg && seq && gt && out, (free(bg), free(seq), free(gt), free(out)));
         spkr_sim_test_scene(e->w, e->h, bg);
         for (p = 0; p < POLLS; p++) {
             float *im = seq + (size_t)p * n;
@@ -948,14 +959,9 @@ static void partly_static_edges(void) {
                                                    ? ((((int)lx / 3 + (int)ly / 3) % 2) ? 230.0f : 20.0f)
                                                    : bg[(size_t)y * e->w + x];
                 }
-            ims[p].width = e->w; ims[p].height = e->h; ims[p].pixels = im;
         }
-        memset(&sd, 0, sizeof(sd));
-        sd.images = ims; sd.image_count = POLLS; sd.polls_per_image = 1; sd.rate = 0.6f; sd.seed = 11u + (uint64_t)ci;
-        ok = spkr_simulate(&sd, POLLS, &s) == SPKR_OK;
-        ok = ok && spkr_sim_init(&sim, &sd) == SPKR_OK;
-        if (ok) { spkr_sim_ground_truth(&sim, KEY, gt); spkr_sim_free(&sim); }
-        free(bg); free(seq); free(ims);
+        ok = simulate_per_poll(seq, e->w, e->h, POLLS, 11u + (uint64_t)ci, KEY, &s, gt) == SPKR_OK;
+        free(bg); free(seq);
         if (!ok) { free(gt); free(out); CHECKF(0, "%dx%d: simulation", e->w, e->h); return; }
         d.workers = 1;
         ok = stream_polls(&s, &d, &key, 1, out, &st[0]) == SPKR_OK;

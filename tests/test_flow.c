@@ -109,7 +109,6 @@ static void flow_accuracy_large_affine(void) { flow_accuracy_hard(&hard_cases[0]
 static void flow_accuracy_flat_regions(void) { flow_accuracy_hard(&hard_cases[1]); }
 static void flow_accuracy_flat_regions_large(void) { flow_accuracy_hard(&hard_cases[2]); }
 
-
 /* Full resolution and more warps must also hold the bound. */
 static void flow_accuracy_full_resolution(void) {
     flow_pair p;
