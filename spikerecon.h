@@ -516,7 +516,8 @@ SPKRDEF spkr_result spkr_tfi_range(const spkr_stream *s, int t0, int count, cons
    energy, coarse to fine over an anti-aliased pyramid:
        E(u,v) = sum Psi_d( (I1(x+u, y+v) - I0(x,y))^2 / (|grad I|^2 + zeta^2) )
               + smoothness * sum Psi_s( |grad u|^2 + |grad v|^2 ),
-   Psi(s^2) = sqrt(s^2 + eps^2) (Charbonnier, close to L1 / TV), linearised
+   Psi(s^2) = sqrt(s^2 + eps^2) (Charbonnier, close to L1 / TV; the smoothness
+   term's eps grows where the image is flat: flat_epsilon), linearised
    around the current flow at each warp and solved by red-black SOR on the
    lagged Euler-Lagrange equations. Details and figures: docs/flow.md.
 
@@ -542,6 +543,15 @@ typedef struct spkr_flow_desc {
                             resolution; k > 0 = level k (1/2^k size; 4^k times fewer pixels) */
     int confidence_fb;   /* nonzero: the confidence map also uses a forward-backward check
                             (a second, backward solve: about twice the time) */
+    float flat_epsilon;  /* Charbonnier epsilon of the smoothness term where the image is flat,
+                            px/px: added (in squares) to smooth_epsilon with the weight
+                            (1 - g)^4, g = |grad I|^2 / (|grad I|^2 + zeta^2) in [0, 1), so a flat
+                            region fills in smoothly (close to a quadratic prior, which keeps an
+                            affine motion affine) while edges keep the TV-like prior that lets the
+                            flow jump there; 0 = default 0.1, < 0 = none (smooth_epsilon everywhere) */
+    int final_sweeps;    /* SOR sweeps of one more warp at the finest level solved, after its
+                            `warps` (a relinearisation around the converged flow: finer sub-pixel
+                            accuracy for little time); 0 = default 5, < 0 = none */
 } spkr_flow_desc;
 
 /* One-shot flow. confidence may be NULL; otherwise it receives values in
@@ -701,8 +711,10 @@ typedef struct spkr_mahtf_desc {
     int static_regions;  /* a moving frame whose motion stays in part of the image (at most half
                             of it, found by the static test): 1 = flows and trajectories on that
                             part only, the rest static; -1 = the whole frame; 0 = 1 */
-    spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults
-                                      (its allocator is ignored: the reconstructor's is used) */
+    spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults,
+                                      except iterations (preset fast: 10) and final_sweeps (none: it
+                                      does not pay here); its allocator is ignored (the reconstructor's
+                                      is used) */
     spkr_flow_provider_fn flow_fn; /* NULL = spkr_flow of section 5; else every flow comes from here */
     void *flow_user;
 } spkr_mahtf_desc;
@@ -3376,8 +3388,8 @@ struct spkr__flow_ws {
 };
 
 typedef struct spkr__flow_params {
-    int levels, warps, iters, finest, fb, use_initial;
-    float alpha, presmooth, zeta, eps_d, eps_s;
+    int levels, warps, iters, finest, fb, use_initial, final_sweeps;
+    float alpha, presmooth, zeta, eps_d, eps_s, eps_flat;
 } spkr__flow_params;
 
 static int spkr__flow_finite(float x) { return x == x && x - x == 0.0f; }
@@ -3400,10 +3412,11 @@ static int spkr__flow_auto_levels(const struct spkr__flow_ws *W) { return spkr__
 static spkr_result spkr__flow_desc_check(const spkr_flow_desc *d) {
     if (!d) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d->levels < 0 || d->warps < 0 || d->warps > 1000 || d->iterations < 0 || d->iterations > 100000 ||
-        d->finest_level < -1)
+        d->finest_level < -1 || d->final_sweeps > 100000)
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (!(d->smoothness >= 0 && d->smoothness <= 1e6f) || !(d->presmooth <= 10.0f) || !(d->zeta >= 0 && d->zeta <= 1e6f) ||
-        !(d->data_epsilon >= 0 && d->data_epsilon <= 1e6f) || !(d->smooth_epsilon >= 0 && d->smooth_epsilon <= 1e6f))
+        !(d->data_epsilon >= 0 && d->data_epsilon <= 1e6f) || !(d->smooth_epsilon >= 0 && d->smooth_epsilon <= 1e6f) ||
+        !(d->flat_epsilon <= 1e6f))
         return SPKR_ERROR_INVALID_ARGUMENT;
     return SPKR_OK;
 }
@@ -3416,6 +3429,7 @@ static spkr_result spkr__flow_resolve(const struct spkr__flow_ws *W, const spkr_
     if (d->finest_level == 0 && (W->w[0] < W->h[0] ? W->w[0] : W->h[0]) >= 64) p->finest = 1;
     if (p->finest > p->levels - 1) p->finest = p->levels - 1;
     p->warps = d->warps ? d->warps : 1;
+    p->final_sweeps = d->final_sweeps == 0 ? 5 : (d->final_sweeps > 0 ? d->final_sweeps : 0);
     p->iters = d->iterations ? d->iterations : 20;
     p->alpha = d->smoothness > 0 ? d->smoothness : 3.0f;
     p->presmooth = d->presmooth == 0 ? 0.8f : d->presmooth;
@@ -3424,6 +3438,7 @@ static spkr_result spkr__flow_resolve(const struct spkr__flow_ws *W, const spkr_
     if (p->eps_d < 1e-4f) p->eps_d = 1e-4f;   /* px: bounds the data weight by 1e4 */
     p->eps_s = d->smooth_epsilon > 0 ? d->smooth_epsilon : 0.02f;
     if (p->eps_s < 1e-5f) p->eps_s = 1e-5f;   /* px/px: bounds the smoothness weight by 1e5 */
+    p->eps_flat = d->flat_epsilon == 0 ? 0.1f : (d->flat_epsilon > 0 ? d->flat_epsilon : 0.0f);
     p->fb = d->confidence_fb != 0;
     p->use_initial = d->use_initial != 0;
     return SPKR_OK;
@@ -3729,10 +3744,13 @@ static void spkr__flow_data(struct spkr__flow_ws *W, int ref, int tgt, int l, co
 }
 
 /* Lagged weights of both Charbonnier terms around the current flow, folded
-   into the coefficients of the SOR update. */
+   into the coefficients of the SOR update. The smoothness term's eps^2 is
+   eps_s^2 + eps_flat^2 (1 - g)^4 with g = nx^2 + ny^2 = |grad I|^2 /
+   (|grad I|^2 + zeta^2), the data term's strength in [0, 1): 0 out of frame
+   and on flat ground, near 1 on texture and edges. */
 static void spkr__flow_weights(struct spkr__flow_ws *W, int l, const spkr__flow_params *p) {
     int w = W->w[l], h = W->h[l], x, y;
-    float ed2 = p->eps_d * p->eps_d, es2 = p->eps_s * p->eps_s;
+    float ed2 = p->eps_d * p->eps_d, es2 = p->eps_s * p->eps_s, ef2 = p->eps_flat * p->eps_flat;
     const float *u = W->u, *v = W->v;
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {
@@ -3743,10 +3761,13 @@ static void spkr__flow_weights(struct spkr__flow_ws *W, int l, const spkr__flow_
                 __m128 uq = _mm_loadu_ps(u + q), vq = _mm_loadu_ps(v + q);
                 __m128 ux = _mm_sub_ps(_mm_loadu_ps(u + q + 1), uq), vx = _mm_sub_ps(_mm_loadu_ps(v + q + 1), vq);
                 __m128 uy = _mm_sub_ps(_mm_loadu_ps(u + q + w), uq), vy = _mm_sub_ps(_mm_loadu_ps(v + q + w), vq);
-                __m128 s2 = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(ux, ux), _mm_mul_ps(uy, uy)), _mm_mul_ps(vx, vx)),
-                                                  _mm_mul_ps(vy, vy)), _mm_set1_ps(es2));
-                __m128 ps = _mm_div_ps(one, _mm_sqrt_ps(s2));
                 __m128 nx = _mm_loadu_ps(W->nx + q), ny = _mm_loadu_ps(W->ny + q), nt = _mm_loadu_ps(W->nt + q);
+                __m128 flat = _mm_sub_ps(one, _mm_add_ps(_mm_mul_ps(nx, nx), _mm_mul_ps(ny, ny))), s2, ps;
+                flat = _mm_mul_ps(flat, flat);
+                flat = _mm_mul_ps(flat, flat);
+                s2 = _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(ux, ux), _mm_mul_ps(uy, uy)), _mm_mul_ps(vx, vx)),
+                                           _mm_mul_ps(vy, vy)), _mm_add_ps(_mm_set1_ps(es2), _mm_mul_ps(_mm_set1_ps(ef2), flat)));
+                ps = _mm_div_ps(one, _mm_sqrt_ps(s2));
                 __m128 u0 = _mm_loadu_ps(W->u0 + q), v0 = _mm_loadu_ps(W->v0 + q);
                 __m128 rr = _mm_add_ps(_mm_add_ps(nt, _mm_mul_ps(nx, _mm_sub_ps(uq, u0))), _mm_mul_ps(ny, _mm_sub_ps(vq, v0)));
                 __m128 pd = _mm_div_ps(one, _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(rr, rr), _mm_set1_ps(ed2))));
@@ -3767,8 +3788,11 @@ static void spkr__flow_weights(struct spkr__flow_ws *W, int l, const spkr__flow_
             {
             float ux = x + 1 < w ? u[q + 1] - u[q] : 0, vx = x + 1 < w ? v[q + 1] - v[q] : 0;
             float uy = y + 1 < h ? u[q + w] - u[q] : 0, vy = y + 1 < h ? v[q + w] - v[q] : 0;
-            float ps = 1.0f / sqrtf(ux * ux + uy * uy + vx * vx + vy * vy + es2);
             float nx = W->nx[q], ny = W->ny[q], nt = W->nt[q];
+            float flat = 1.0f - (nx * nx + ny * ny), ps;
+            flat = flat * flat;
+            flat = flat * flat;
+            ps = 1.0f / sqrtf(ux * ux + uy * uy + vx * vx + vy * vy + (es2 + ef2 * flat));
             float r = nt + nx * (u[q] - W->u0[q]) + ny * (v[q] - W->v0[q]);
             float pd = 1.0f / sqrtf(r * r + ed2);
             float a11 = pd * nx * nx, a12 = pd * nx * ny, a22 = pd * ny * ny;
@@ -3939,10 +3963,13 @@ static void spkr__flow_solve(struct spkr__flow_ws *W, int ref, int tgt, const sp
             t = W->u; W->u = W->uc; W->uc = t;
             t = W->v; W->v = W->vc; W->vc = t;
         }
-        for (k = 0; k < p->warps; k++) {
+        for (k = 0; k < p->warps + (l == p->finest && p->final_sweeps > 0); k++) {
             /* coarser levels get more sweeps (x2 per level, up to x8): they are cheap
-               (1/4 the pixels per level) and the flow must travel far there */
+               (1/4 the pixels per level) and the flow must travel far there; the
+               finest level's last warp relinearises around its converged flow, a
+               small correction that needs few sweeps */
             int up = l - p->finest, iters = p->iters << (up < SPKR__FLOW_ITER_GROWTH ? up : SPKR__FLOW_ITER_GROWTH);
+            if (k == p->warps) iters = p->final_sweeps;
             memcpy(W->u0, W->u, nl * sizeof(float));
             memcpy(W->v0, W->v, nl * sizeof(float));
             spkr__flow_data(W, ref, tgt, l, p);
@@ -4351,6 +4378,8 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
         if (d.refine == 0) d.refine = 1;
     }
     if (d.refine == 0) d.refine = -1;
+    /* the flow's last sub-pixel warp: +0.01-0.02 dB for 6-8% of a frame in every preset (docs/flow.md) */
+    if (d.flow.final_sweeps == 0) d.flow.final_sweeps = -1;
     if (d.static_average == 0) d.static_average = 1;
     if (d.static_regions == 0) d.static_regions = 1;
     if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;

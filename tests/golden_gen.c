@@ -4,7 +4,8 @@
    the reconstructor (spkr_reconstruct, the method's defaults, white rate
    FS_WHITE = 0.6 given, not estimated). Run only by `make golden`, after a
    deliberate change of the filters; review the checksum diff with
-   `git diff tests/golden/checksums.txt`. */
+   `git diff tests/golden/checksums.txt`; it prints each golden's PSNR
+   against the truth. */
 #define SPIKERECON_IMPLEMENTATION
 #define FS_NO_EXACT_FLOW
 #include "filter_scenes.h"
@@ -33,6 +34,13 @@ int main(int argc, char **argv) {
             if (!stbi_write_png(path, FS_W, FS_H, 1, gray, FS_W)) { fprintf(stderr, "cannot write %s\n", path); return 1; }
             fprintf(sums, "%s %s %d %d %08x\n", fs_scene_names[sc], fs_method_names[m], FS_W, FS_H,
                     (unsigned)fs_fnv1a(gray, (size_t)FS_W * FS_H));
+            { /* for the review of a change: each golden's PSNR against the scene's truth */
+                static float grayf[FS_W * FS_H];
+                size_t k;
+                for (k = 0; k < (size_t)FS_W * FS_H; k++) grayf[k] = gray[k];
+                printf("%-8s %-5s PSNR %.2f dB against the truth\n", fs_scene_names[sc], fs_method_names[m],
+                       spkr_psnr(grayf, gt, (size_t)FS_W * FS_H));
+            }
         }
         spkr_stream_free(&s);
     }

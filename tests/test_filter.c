@@ -195,7 +195,11 @@ static int golden_in_table(const char *scene, const char *method, const uint8_t 
    were regenerated when the balanced preset (the goldens' desc) took the
    denoising stage and static frames the plain average of their taps
    (docs/mahtf.md, "Defaults of the presets"); the STF goldens and the
-   moving LTF ones did not change. */
+   moving LTF ones did not change. The moving and rotating STF, LTF and
+   MAHTF goldens were regenerated when the flow took its flat-region prior
+   (flat_epsilon; against the truth, `make golden` prints it: moving STF
+   23.49 -> 23.74, LTF 20.26 -> 21.87, MAHTF 20.50 -> 22.16 dB; rotating
+   STF 32.57 -> 32.54, LTF 28.53 -> 28.59, MAHTF 30.89 -> 31.01). */
 static void golden(fs_scene sc, fs_method m) {
     static float tex[FS_TEX * FS_TEX], gt[N_PIX], rate[N_PIX];
     static uint8_t gray[N_PIX];

@@ -69,6 +69,35 @@ static void flow_accuracy(const accuracy_case *ac) {
     pair_free(&p);
 }
 static void flow_accuracy_translation(void) { flow_accuracy(&accuracy_cases[0]); }
+
+/* The finest level's last warp (final_sweeps) must pay on the translation
+   of bench_flow's case T, (2.5, -1.25) px at 400x250: its EPE under 0.93
+   times the EPE without it, for noise sigma 0 and 4 (measured 0.66 and
+   0.85 of it; SPKR_FLOW_VERBOSE=1 prints both). */
+static void flow_accuracy_final_warp(void) {
+    static const double sigmas[2] = {0, 4};
+    static const fc_motion m = {2.5, -1.25, 0, 0};
+    flow_pair p;
+    spkr_flow_desc d;
+    int s;
+    memset(&d, 0, sizeof(d));
+    REQUIRE_ELSE(pair_alloc(&p, 400, 250), pair_free(&p));
+    fc_truth(&m, p.w, p.h, p.gu, p.gv);
+    for (s = 0; s < 2; s++) {
+        double with, without;
+        fc_render(&m, p.w, p.h, 0, sigmas[s], 31u + (uint64_t)s, p.a);
+        fc_render(&m, p.w, p.h, 1, sigmas[s], 31u + (uint64_t)s, p.b);
+        d.final_sweeps = 0;
+        CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, NULL));
+        with = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
+        d.final_sweeps = -1;
+        CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, NULL));
+        without = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
+        if (getenv("SPKR_FLOW_VERBOSE")) fprintf(stderr, "  noise %.0f: EPE %.4f, without the final warp %.4f\n", sigmas[s], with, without);
+        CHECKF(with < 0.93 * without, "noise %.0f: EPE %.4f, without the final warp %.4f", sigmas[s], with, without);
+    }
+    pair_free(&p);
+}
 static void flow_accuracy_rotation(void) { flow_accuracy(&accuracy_cases[1]); }
 static void flow_accuracy_zoom(void) { flow_accuracy(&accuracy_cases[2]); }
 static void flow_accuracy_zero(void) { flow_accuracy(&accuracy_cases[3]); }
@@ -80,13 +109,15 @@ static void flow_accuracy_zero(void) { flow_accuracy(&accuracy_cases[3]); }
    under that large motion. The flat areas reaching the borders carry no
    texture, so their flow comes from the smoothness term alone: the bounds
    are about 1.3 times the measured EPE (SPKR_FLOW_VERBOSE=1 prints it:
-   0.091, 1.57 and 4.38 px) and each EPE must stay under half of a zero
-   flow's (7.53, 4.51 and 10.25 px). */
-typedef struct hard_case { const char *name; fc_scene_fn scene; fc_motion m; int w, h; double bound; } hard_case;
+   0.088, 1.03 and 2.93 px) and each EPE must stay under half of a zero
+   flow's (7.53, 4.51 and 10.25 px). On the flat scene the flat-region prior
+   (flat_epsilon) must pay: under 0.85 times the EPE without it (1.56 and
+   4.36 px). */
+typedef struct hard_case { const char *name; fc_scene_fn scene; fc_motion m; int w, h; double bound; int flat; } hard_case;
 static const hard_case hard_cases[] = {
-    {"large affine", fc_scene, {5, -2.5, 2.5, 0.02}, 400, 250, 0.12},
-    {"flat regions, motion A", fc_scene_flat, {3, 1.5, 1, 0.005}, 512, 512, 2.0},
-    {"flat regions, large affine", fc_scene_flat, {5, -2.5, 2.5, 0.02}, 512, 512, 5.6},
+    {"large affine", fc_scene, {5, -2.5, 2.5, 0.02}, 400, 250, 0.115, 0},
+    {"flat regions, motion A", fc_scene_flat, {3, 1.5, 1, 0.005}, 512, 512, 1.35, 1},
+    {"flat regions, large affine", fc_scene_flat, {5, -2.5, 2.5, 0.02}, 512, 512, 3.85, 1},
 };
 static void flow_accuracy_hard(const hard_case *hc) {
     flow_pair p;
@@ -103,6 +134,14 @@ static void flow_accuracy_hard(const hard_case *hc) {
     if (getenv("SPKR_FLOW_VERBOSE")) fprintf(stderr, "  %-26s EPE %.4f (zero flow %.4f)\n", hc->name, epe, zero_epe);
     CHECKF(epe <= hc->bound, "%s: EPE %.4f > %.3f", hc->name, epe, hc->bound);
     CHECKF(epe < zero_epe / 2.0, "%s: EPE %.4f vs zero flow %.4f", hc->name, epe, zero_epe);
+    if (hc->flat) {
+        double plain_epe;
+        d.flat_epsilon = -1; /* the plain TV-like prior everywhere */
+        CHECK_OK(spkr_flow(p.a, p.b, p.w, p.h, &d, p.u, p.v, NULL));
+        plain_epe = fc_epe(p.u, p.v, p.gu, p.gv, p.w, p.h, 10);
+        if (getenv("SPKR_FLOW_VERBOSE")) fprintf(stderr, "  %-26s EPE %.4f without the flat prior\n", hc->name, plain_epe);
+        CHECKF(epe < 0.85 * plain_epe, "%s: EPE %.4f, without the flat prior %.4f", hc->name, epe, plain_epe);
+    }
     pair_free(&p);
 }
 static void flow_accuracy_large_affine(void) { flow_accuracy_hard(&hard_cases[0]); }
@@ -366,6 +405,16 @@ static void flow_invalid_arguments(void) {
     CHECK(spkr_flow(a, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
     CHECK(u[0] == 7 && u[3] == 7);
     d.smoothness = 0;
+    d.flat_epsilon = NAN;
+    CHECK(spkr_flow(a, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.flat_epsilon = 2e6f;
+    CHECK(spkr_flow(a, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK(u[0] == 7 && u[3] == 7);
+    d.flat_epsilon = 0;
+    d.final_sweeps = 100001;
+    CHECK(spkr_flow(a, a, 2, 2, &d, u, v, NULL) == SPKR_ERROR_INVALID_ARGUMENT);
+    CHECK(u[0] == 7 && u[3] == 7);
+    d.final_sweeps = 0;
     {   /* non-finite images, and a non-finite warm start, are refused (they would spread everywhere) */
         float bad[4] = {0, 1, 2, 3}, specials[3];
         spkr_flow_workspace ws;
@@ -527,6 +576,7 @@ const test_case test_flow_cases[] = {
     {"flow/accuracy/zoom", flow_accuracy_zoom, 0},
     {"flow/accuracy/zero", flow_accuracy_zero, 0},
     {"flow/accuracy/full_resolution", flow_accuracy_full_resolution, 0},
+    {"flow/accuracy/final_warp", flow_accuracy_final_warp, 0},
     {"flow/accuracy/large_affine", flow_accuracy_large_affine, 0},
     {"flow/accuracy/flat_regions", flow_accuracy_flat_regions, 0},
     {"flow/accuracy/flat_regions_large", flow_accuracy_flat_regions_large, 0},
