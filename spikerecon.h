@@ -4810,6 +4810,17 @@ static int spkr__static_flow_verdict(const float *a, const float *b, const float
 
 static spkr_result spkr__mahtf_key_reference(spkr__mahtf *m, const spkr__frames *f, int64_t k);
 
+/* The options of the static test's flow: the frame's, with the TV-like
+   prior everywhere unless flat_epsilon was set. The test marks the tiles
+   that move, and the flat-region prior spreads an object's motion into its
+   flat surroundings (`build/bench --regions`: 8 of 30 fast frames found a
+   part small enough with it, 23 without). */
+static spkr_flow_desc spkr__static_test_flow(const spkr__mahtf *m) {
+    spkr_flow_desc fd = m->d.flow;
+    if (fd.flat_epsilon == 0.0f) fd.flat_epsilon = -1.0f;
+    return fd;
+}
+
 /* Item 0: the static test's flow at the reduced size (on its own workspace)
    and its verdict; item 1: the key's reference for the coarse motion, which
    reads and writes none of item 0's planes. */
@@ -4821,7 +4832,7 @@ static void spkr__static_verdict_run(void *ctx, int item, int worker) {
     spkr__mahtf *m = c->m;
     float *a = m->static_plane[0], *b = m->static_plane[1], *u = m->static_plane[2], *v = m->static_plane[3];
     size_t n = (size_t)m->static_w * (size_t)m->static_h;
-    spkr_flow_desc fd = m->d.flow;
+    spkr_flow_desc fd = spkr__static_test_flow(m);
     (void)worker;
     if (item == 1) { c->r[1] = spkr__mahtf_key_reference(m, c->f, c->k); return; }
     fd.finest_level = -1;
@@ -4901,7 +4912,7 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
     int fr = m->d.flow_fn ? 1 : m->static_f, w = m->width, h = m->height, i;
     float lim = m->d.static_threshold / (float)fr; /* px at the size the flow is solved */
     size_t n = m->n;
-    spkr_flow_desc fd = m->d.flow;
+    spkr_flow_desc fd = spkr__static_test_flow(m);
     spkr_result r;
     int64_t lo, hi, shorter = m->d.coarse_window, p0 = k + (int64_t)klo * m->T, p1 = k + (int64_t)khi * m->T;
     float q;

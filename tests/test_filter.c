@@ -924,6 +924,51 @@ static void partly_static_frame(void) {
     spkr_stream_free(&s);
 }
 
+/* The scene of `build/bench --regions`: a 64x64 object (the test scene,
+   inverted) moving (0.5, 0.25) px per poll over the still test scene,
+   400x250, fast preset, 6 keys. Each key moves in part only. The static
+   test's flow keeps the TV-like prior: with the flow's flat-region prior
+   (flat_epsilon 0.1, set here to show it) the object's motion spreads over
+   the still ground around it and the part grows (bench: 8 of 30 frames in
+   part against 23). */
+static void partly_static_object(void) {
+    enum { W = 400, H = 250, POLLS = 121, S = 64, KEYS = 6 };
+    static float bg[W * H], obj[S * S], gt[W * H];
+    static const int keys[KEYS] = {45, 51, 57, 63, 69, 75};
+    float *seq = (float *)malloc(sizeof(float) * W * H * POLLS), *out = (float *)malloc(sizeof(float) * W * H * KEYS);
+    spkr_stream s;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st[KEYS];
+    int p, x, y, k, flat, parts[2] = {0, 0};
+    REQUIRE_ELSE(seq && out, (free(seq), free(out)));
+    spkr_sim_test_scene(W, H, bg);
+    spkr_sim_test_scene(S, S, obj);
+    for (k = 0; k < S * S; k++) obj[k] = 255.0f - obj[k];
+    for (p = 0; p < POLLS; p++) {
+        float *im = seq + (size_t)p * W * H;
+        double ox = 60 + 0.5 * p, oy = 80 + 0.25 * p;
+        for (y = 0; y < H; y++)
+            for (x = 0; x < W; x++) {
+                double lx = x - ox, ly = y - oy;
+                im[(size_t)y * W + x] = lx >= 0 && ly >= 0 && lx < S - 1 && ly < S - 1 ? ps_sample(obj, S, S, lx, ly)
+                                                                                    : bg[(size_t)y * W + x];
+            }
+    }
+    REQUIRE_OK_ELSE(simulate_per_poll(seq, W, H, POLLS, 2026, keys[0], &s, gt), (free(seq), free(out)));
+    free(seq);
+    d.preset = SPKR_PRESET_FAST;
+    for (flat = 0; flat < 2; flat++) {
+        d.mahtf.flow.flat_epsilon = flat ? 0.1f : 0.0f;
+        REQUIRE_OK_ELSE(stream_polls(&s, &d, keys, KEYS, out, st), (free(out), spkr_stream_free(&s)));
+        for (k = 0; k < KEYS; k++) parts[flat] += st[k].pixels_static > 0 && !st[k].is_static;
+    }
+    if (getenv("SPKR_TEST_VERBOSE"))
+        fprintf(stderr, "  keys in part: %d of %d (static test with the flat-region prior: %d)\n", parts[0], KEYS, parts[1]);
+    CHECKF(parts[0] == KEYS, "%d of %d keys in part", parts[0], KEYS);
+    free(out);
+    spkr_stream_free(&s);
+}
+
 /* Partly static frames at the edges of the image and at odd sizes: a 10x10
    checkerboard moving slowly over the still test scene (one image per poll),
    starting in a corner or at an edge, in frames from 17x250 to 400x250;
@@ -1340,6 +1385,7 @@ const test_case test_filter_cases[] = {
     {"filter/still_frame_shortcuts", still_frame_shortcuts, 0},
     {"filter/partly_static_frame", partly_static_frame, 0},
     {"filter/partly_static_edges", partly_static_edges, 0},
+    {"filter/partly_static_object", partly_static_object, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
