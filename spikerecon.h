@@ -712,9 +712,10 @@ typedef struct spkr_mahtf_desc {
                             of it, found by the static test): 1 = flows and trajectories on that
                             part only, the rest static; -1 = the whole frame; 0 = 1 */
     spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults,
-                                      except iterations (preset fast: 10) and final_sweeps (none: it
-                                      does not pay here); its allocator is ignored (the reconstructor's
-                                      is used) */
+                                      except iterations (preset fast: 10), final_sweeps (none: it
+                                      does not pay here) and, in the static test only, flat_epsilon
+                                      (none: a moving object's flow stays on it); its allocator is
+                                      ignored (the reconstructor's is used) */
     spkr_flow_provider_fn flow_fn; /* NULL = spkr_flow of section 5; else every flow comes from here */
     void *flow_user;
 } spkr_mahtf_desc;
