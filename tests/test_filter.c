@@ -855,6 +855,22 @@ static spkr_result simulate_per_poll(const float *seq, int w, int h, int polls, 
     free(ims);
     return r;
 }
+/* `polls` images of w x h into seq: an s x s object (obj, sampled
+   bilinearly) at (ox + vx p, oy + vy p) in image p over the still bg. */
+static void object_over_still(float *seq, int w, int h, int polls, const float *bg, const float *obj, int s, double ox,
+                              double oy, double vx, double vy) {
+    int p, x, y;
+    for (p = 0; p < polls; p++) {
+        float *im = seq + (size_t)p * w * h;
+        double px = ox + vx * p, py = oy + vy * p;
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++) {
+                double lx = x - px, ly = y - py;
+                im[(size_t)y * w + x] = lx >= 0 && ly >= 0 && lx < s - 1 && ly < s - 1 ? ps_sample(obj, s, s, lx, ly)
+                                                                                    : bg[(size_t)y * w + x];
+            }
+    }
+}
 /* PSNR of n rates (white 0.6) against gray levels, as the tool writes them (8 bits). */
 static double rates_psnr(const float *rate, const float *gt, size_t n) {
     uint8_t *g8 = (uint8_t *)malloc(n);
@@ -878,21 +894,12 @@ static void partly_static_frame(void) {
     spkr_stream s;
     spkr_recon_desc d = fs_desc(FS_MAHTF);
     spkr_recon_stats st_on, st_off, st;
-    int key = PS_KEY, p, x, y, k;
+    int key = PS_KEY, k;
     double p_on, p_off;
     REQUIRE(seq != NULL);
     spkr_sim_test_scene(PS_W, PS_H, bg);
     for (k = 0; k < PS_OBJ * PS_OBJ; k++) obj[k] = ((k % PS_OBJ) / 6 + (k / PS_OBJ) / 6) % 2 ? 225.0f : 30.0f; /* a checkerboard */
-    for (p = 0; p < PS_POLLS; p++) {
-        float *im = seq + (size_t)p * PS_W * PS_H;
-        double ox = 70 + 0.4 * p, oy = 50 + 0.2 * p;
-        for (y = 0; y < PS_H; y++)
-            for (x = 0; x < PS_W; x++) {
-                double lx = x - ox, ly = y - oy;
-                im[(size_t)y * PS_W + x] = lx >= 0 && ly >= 0 && lx < PS_OBJ - 1 && ly < PS_OBJ - 1
-                                               ? ps_sample(obj, PS_OBJ, PS_OBJ, lx, ly) : bg[(size_t)y * PS_W + x];
-            }
-    }
+    object_over_still(seq, PS_W, PS_H, PS_POLLS, bg, obj, PS_OBJ, 70, 50, 0.4, 0.2);
     REQUIRE_OK_ELSE(simulate_per_poll(seq, PS_W, PS_H, PS_POLLS, 7, PS_KEY, &s, gt), free(seq));
     free(seq);
     d.workers = 1;
@@ -939,21 +946,12 @@ static void partly_static_object(void) {
     spkr_stream s;
     spkr_recon_desc d = fs_desc(FS_MAHTF);
     spkr_recon_stats st[KEYS];
-    int p, x, y, k, flat, parts[2] = {0, 0};
+    int k, flat, parts[2] = {0, 0};
     REQUIRE_ELSE(seq && out, (free(seq), free(out)));
     spkr_sim_test_scene(W, H, bg);
     spkr_sim_test_scene(S, S, obj);
     for (k = 0; k < S * S; k++) obj[k] = 255.0f - obj[k];
-    for (p = 0; p < POLLS; p++) {
-        float *im = seq + (size_t)p * W * H;
-        double ox = 60 + 0.5 * p, oy = 80 + 0.25 * p;
-        for (y = 0; y < H; y++)
-            for (x = 0; x < W; x++) {
-                double lx = x - ox, ly = y - oy;
-                im[(size_t)y * W + x] = lx >= 0 && ly >= 0 && lx < S - 1 && ly < S - 1 ? ps_sample(obj, S, S, lx, ly)
-                                                                                    : bg[(size_t)y * W + x];
-            }
-    }
+    object_over_still(seq, W, H, POLLS, bg, obj, S, 60, 80, 0.5, 0.25);
     REQUIRE_OK_ELSE(simulate_per_poll(seq, W, H, POLLS, 2026, keys[0], &s, gt), (free(seq), free(out)));
     free(seq);
     d.preset = SPKR_PRESET_FAST;
