@@ -924,8 +924,8 @@ static void partly_static_frame(void) {
     REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
     if (getenv("SPKR_TEST_VERBOSE"))
         fprintf(stderr, "  regions on %.2f dB, off %.2f, whole frame %.2f\n", p_on, p_off, ps_psnr(other, gt));
-    /* measured: 31.53 dB on, 28.02 off (the object is 1.4% of the frame: the global test calls the frame
-       static), 31.40 with every flow of the whole frame (no shortcut, no refinement) */
+    /* measured: 31.56 dB on, 28.02 off (the object is 1.4% of the frame: the global test calls the frame
+       static), 31.43 with every flow of the whole frame (no shortcut, no refinement) */
     CHECKF(p_on >= p_off + 1.0, "regions on %.2f dB, off %.2f dB", p_on, p_off);
     CHECKF(p_on >= ps_psnr(other, gt) - 0.1, "regions on %.2f dB, whole frame %.2f dB", p_on, ps_psnr(other, gt));
     spkr_stream_free(&s);
