@@ -6076,11 +6076,12 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
     L.npairs = p;
     spkr__pool_run(m->pool, nn, spkr__ltf_validity_run, &L);
     bt.L = &L;
-    bt.occlusion_items = m->d.occlusion > 0.0f ? nn : 0;
     /* the occlusion masks first (they read the residuals only, as the centre means do); a static
        frame (the static shortcut) takes the long plain average, uniform weights without the fit
-       and its means: its taps are the same light, and fitted weights there follow the noise
-       (docs/mahtf.md, "Static frames") */
+       and its means, and without the occlusion masks: its taps are the same light (the static
+       test found 98% of its pixels explained without motion), fitted weights there follow the
+       noise, and the masks cost a fifth of such a frame (docs/mahtf.md, "Static frames") */
+    bt.occlusion_items = m->d.occlusion > 0.0f && !plain ? nn : 0;
     spkr__pool_run(m->pool, bt.occlusion_items + (plain ? 0 : L.npairs + 1), spkr__box_task_run, &bt);
     if (plain) {
         for (b = 0; b < blocks * (size_t)L.nt; b++) m->alpha[b] = 1.0f / (float)L.nt;
