@@ -4849,7 +4849,19 @@ static void spkr__static_verdict_run(void *ctx, int item, int worker) {
    static test's two frames and flow (w x h, 1/fr of full resolution), a
    pixel moves when the flow moves it by lim px or more or does not explain
    it (spkr__static_threshold); a SPKR__TILE-pixel tile (full resolution)
-   moves when 2 of its pixels do (one alone is noise). The moving part is
+   moves when 2 of its pixels do (one alone is noise). The flow's smoothness
+   prior spreads an object's motion over the still ground around it, where
+   zero motion explains the two frames as well; so a pixel the flow moves
+   but whose frames agree without motion (within the same threshold) does
+   not count, and the tiles left are the object's path (the bench scene's
+   64x64 object: 10752-14336 px of part instead of 21-37 thousand, so its
+   part no longer passes half the frame; docs/mahtf.md, "Shortcuts"). That
+   check trusts the threshold as a noise level, which it is only when most
+   of the frame stands still (it comes from the median residual), and it
+   sees less than the flow in dim or faint motion (one pixel's residual
+   against the flow's evidence pooled over its neighbours); so the flow's
+   tiles are kept when they are more than half of all tiles or the check
+   leaves none. The moving part is
    the bounding box of the moving tiles, grown by one tile on each side (the
    margin the flow solved on it needs; the tiles hold the motion's two ends
    over the tested span, so the box holds the path between) and clipped to
@@ -4861,28 +4873,41 @@ static void spkr__static_verdict_run(void *ctx, int item, int worker) {
 #define SPKR__PART_MARGIN 1         /* tiles added on each side of the moving tiles */
 #define SPKR__FLOW_MARGIN 16        /* px the flows are solved beyond the part (a flow is least sure at its edges) */
 #define SPKR__PART_MAX_SHARE 0.5    /* a larger part: the frame moves everywhere (its planes hold two parts) */
-static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, const float *u, const float *v, int w,
-                             int h, int fr, float lim, float q) {
-    int t = SPKR__TILE / fr, tw = (w + t - 1) / t, th = (h + t - 1) / t, x, y, tx0 = tw, ty0 = th, tx1 = -1, ty1 = -1;
-    float thr = spkr__static_threshold(a, b, u, v, w, h, q);
-    uint8_t *count = m->decision; /* free until the LTF: moving pixels per tile (capped) */
-    size_t area;
-    if ((size_t)tw * (size_t)th > m->n) return 0;
-    memset(count, 0, (size_t)tw * (size_t)th);
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++) {
-            size_t z = (size_t)y * w + x;
-            uint8_t *c = &count[(size_t)(y / t) * tw + (size_t)(x / t)];
-            float m2 = u[z] * u[z] + v[z] * v[z];
-            if ((!(m2 < lim * lim) || !(spkr__static_residual(a, b, u, v, w, h, z) <= thr)) && *c < 2) (*c)++;
-        }
+/* The bounding box [*x0, *x1] x [*y0, *y1] of the tw x th tiles whose count is 2; the number of them. */
+static int spkr__moving_tiles_box(const uint8_t *count, int tw, int th, int *x0, int *y0, int *x1, int *y1) {
+    int x, y, tiles = 0;
+    *x0 = tw; *y0 = th; *x1 = -1; *y1 = -1;
     for (y = 0; y < th; y++)
         for (x = 0; x < tw; x++)
             if (count[(size_t)y * tw + x] >= 2) {
-                tx0 = x < tx0 ? x : tx0; tx1 = x > tx1 ? x : tx1;
-                ty0 = y < ty0 ? y : ty0; ty1 = y > ty1 ? y : ty1;
+                *x0 = x < *x0 ? x : *x0; *x1 = x > *x1 ? x : *x1;
+                *y0 = y < *y0 ? y : *y0; *y1 = y > *y1 ? y : *y1;
+                tiles++;
             }
-    memset(count, 0, (size_t)tw * (size_t)th);
+    return tiles;
+}
+static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, const float *u, const float *v, int w,
+                             int h, int fr, float lim, float q) {
+    int t = SPKR__TILE / fr, tw = (w + t - 1) / t, th = (h + t - 1) / t, x, y, tx0, ty0, tx1, ty1, flow_tiles;
+    float thr = spkr__static_threshold(a, b, u, v, w, h, q);
+    size_t tiles = (size_t)tw * (size_t)th, area;
+    uint8_t *count = m->decision, *needed = m->decision + tiles; /* free until the LTF: moving pixels per tile (capped) */
+    if (2 * tiles > m->n) return 0;
+    memset(count, 0, 2 * tiles);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            size_t z = (size_t)y * w + x, tile = (size_t)(y / t) * tw + (size_t)(x / t);
+            float m2 = u[z] * u[z] + v[z] * v[z];
+            int unexplained = !(spkr__static_residual(a, b, u, v, w, h, z) <= thr), moved = !(m2 < lim * lim); /* NaN: moving */
+            if ((moved || unexplained) && count[tile] < 2) count[tile]++;
+            if (((moved && !(fabsf(a[z] - b[z]) <= thr)) || unexplained) && needed[tile] < 2) needed[tile]++;
+        }
+    flow_tiles = spkr__moving_tiles_box(count, tw, th, &tx0, &ty0, &tx1, &ty1);
+    if (2 * (size_t)flow_tiles <= tiles) { /* most of the frame still: the tiles zero motion does not explain */
+        int nx0, ny0, nx1, ny1;
+        if (spkr__moving_tiles_box(needed, tw, th, &nx0, &ny0, &nx1, &ny1) > 0) { tx0 = nx0; ty0 = ny0; tx1 = nx1; ty1 = ny1; }
+    }
+    memset(count, 0, 2 * tiles);
     if (tx1 < 0) return 0; /* nothing moves in a tile of its own: moving everywhere (the global test said so) */
     m->part_x0 = spkr__clampi((tx0 - SPKR__PART_MARGIN) * SPKR__TILE, 0, m->width);
     m->part_y0 = spkr__clampi((ty0 - SPKR__PART_MARGIN) * SPKR__TILE, 0, m->height);
@@ -5144,7 +5169,7 @@ static float spkr__prelim_bicubic(const spkr__prelim_frame *pf, int w, int h, fl
     return s;
 }
 
-enum { SPKR__SPAN_MOVING, SPKR__SPAN_STILL, SPKR__SPAN_STILL_SUMS }; /* spans of a row of the gather */
+enum { SPKR__SPAN_MOVING, SPKR__SPAN_STILL }; /* spans of a row of the gather */
 typedef struct spkr__gather_task {
     spkr__mahtf *m;
     int npolls, ilo, ihi, bands;
@@ -5234,21 +5259,19 @@ typedef struct spkr__gather_task {
         }                                                                                                                  \
     }
 /* The still gather (below) four pixels at once: the same products and sums per lane. */
-#define SPKR__GATHER_STILL_SIMD(CODE, NT, SUMS)                                                                            \
+#define SPKR__GATHER_STILL_SIMD(CODE, NT)                                                                                  \
     {                                                                                                                      \
         const __m128 v_w0 = _mm_set1_ps(w0), v_w1 = _mm_set1_ps(w1);                                                       \
         for (; x + 4 <= xe; x += 4) {                                                                                      \
             __m128 sv = _mm_setr_ps(rate[CODE(row + x)], rate[CODE(row + x + 1)], rate[CODE(row + x + 2)],                \
                                     rate[CODE(row + x + 3)]);                                                              \
             _mm_storeu_ps(a0 + x, _mm_add_ps(_mm_loadu_ps(a0 + x), _mm_mul_ps(v_w0, sv)));                                 \
-            if (SUMS) _mm_storeu_ps(s0 + x, _mm_add_ps(_mm_loadu_ps(s0 + x), v_w0));                                       \
             if (NT == 2) _mm_storeu_ps(a1 + x, _mm_add_ps(_mm_loadu_ps(a1 + x), _mm_mul_ps(v_w1, sv)));                    \
-            if (NT == 2 && SUMS) _mm_storeu_ps(s1 + x, _mm_add_ps(_mm_loadu_ps(s1 + x), v_w1));                            \
         }                                                                                                                  \
     }
 #else
 #define SPKR__GATHER_SIMD(CODE, BICUBIC, NT) {}
-#define SPKR__GATHER_STILL_SIMD(CODE, NT, SUMS) {}
+#define SPKR__GATHER_STILL_SIMD(CODE, NT) {}
 #endif
 
 /* Rows of one band: every sample of every poll along the trajectory of each
@@ -5293,7 +5316,7 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
                 if (bounds[k + 1] > bounds[k]) {
                     span_b[nspans] = bounds[k];
                     span_e[nspans] = bounds[k + 1];
-                    span_kind[nspans++] = k == 1 ? SPKR__SPAN_MOVING : SPKR__SPAN_STILL_SUMS;
+                    span_kind[nspans++] = k == 1 ? SPKR__SPAN_MOVING : SPKR__SPAN_STILL;
                 }
         }
         for (q = 0; q < c->npolls; q++) {
@@ -5373,35 +5396,29 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
             /* No motion in the span (a still frame, or the static part of a partly static
                one): every sample is at its pixel centre, where the bilinear (and the bicubic)
                sample is the pixel's own rate exactly (weights 1 and 0, x + 0 = x), so the rate
-               is read directly: the same bits, a quarter of the loads and no position math. In a
-               still frame the weight sums are the same at every pixel: summed once below, in
-               poll order (SUMS 0); in a span they are summed per pixel (SUMS 1). */
-#define SPKR__GATHER_STILL(CODE, SUMS)                                                                                     \
+               is read directly: the same bits, a quarter of the loads and no position math. No
+               sample is skipped there, so every still pixel's weight sums are the same: summed
+               once below, in poll order, as each pixel would sum them. */
+#define SPKR__GATHER_STILL(CODE)                                                                                           \
             x = xb;                                                                                                        \
             if (nt == 1) {                                                                                                 \
-                SPKR__GATHER_STILL_SIMD(CODE, 1, SUMS)                                                                     \
-                for (; x < xe; x++) { a0[x] += w0 * rate[CODE(row + x)]; if (SUMS) s0[x] += w0; }                          \
+                SPKR__GATHER_STILL_SIMD(CODE, 1)                                                                           \
+                for (; x < xe; x++) a0[x] += w0 * rate[CODE(row + x)];                                                     \
             } else if (nt == 2) {                                                                                          \
-                SPKR__GATHER_STILL_SIMD(CODE, 2, SUMS)                                                                     \
+                SPKR__GATHER_STILL_SIMD(CODE, 2)                                                                           \
                 for (; x < xe; x++) {                                                                                      \
                     float sv = rate[CODE(row + x)];                                                                        \
                     a0[x] += w0 * sv; a1[x] += w1 * sv;                                                                    \
-                    if (SUMS) { s0[x] += w0; s1[x] += w1; }                                                                \
                 }                                                                                                          \
             } else {                                                                                                       \
                 for (; x < xe; x++)                                                                                        \
-                    for (ti = 0; ti < nt; ti++) {                                                                          \
-                        m->acc[gp->tap[ti]][row + (size_t)x] += gp->w[ti] * rate[CODE(row + x)];                           \
-                        if (SUMS) m->wsum[gp->tap[ti]][row + (size_t)x] += gp->w[ti];                                      \
-                    }                                                                                                      \
+                    for (ti = 0; ti < nt; ti++) m->acc[gp->tap[ti]][row + (size_t)x] += gp->w[ti] * rate[CODE(row + x)];   \
             }
             for (sp = 0; sp < nspans; sp++) {
                 xb = span_b[sp];
                 xe = span_e[sp];
-                if (span_kind[sp] == SPKR__SPAN_STILL && c8) { SPKR__GATHER_STILL(SPKR__CODE8, 0) }
-                else if (span_kind[sp] == SPKR__SPAN_STILL) { SPKR__GATHER_STILL(SPKR__CODE16, 0) }
-                else if (span_kind[sp] == SPKR__SPAN_STILL_SUMS && c8) { SPKR__GATHER_STILL(SPKR__CODE8, 1) }
-                else if (span_kind[sp] == SPKR__SPAN_STILL_SUMS) { SPKR__GATHER_STILL(SPKR__CODE16, 1) }
+                if (span_kind[sp] == SPKR__SPAN_STILL && c8) { SPKR__GATHER_STILL(SPKR__CODE8) }
+                else if (span_kind[sp] == SPKR__SPAN_STILL) { SPKR__GATHER_STILL(SPKR__CODE16) }
                 else if (c8 && !bicubic) { SPKR__GATHER_TAPS(SPKR__CODE8, 0) }
                 else if (c8) { SPKR__GATHER_TAPS(SPKR__CODE8, 1) }
                 else if (!bicubic) { SPKR__GATHER_TAPS(SPKR__CODE16, 0) }
@@ -5415,15 +5432,17 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
 #undef SPKR__GATHER_PIXEL
         }
     }
-    if (still) { /* each tap's weight sum, as every pixel would sum it (in poll order, from 0) */
+    if (still || partial) { /* each tap's weight sum at a still pixel, as the pixel would sum it (in poll order, from 0) */
         float sum[SPKR__MAHTF_MAX_TAPS] = {0};
-        size_t z, cnt = (size_t)(y1 - y0) * w;
         for (q = 0; q < c->npolls; q++)
             for (ti = 0; ti < c->polls[q].ntaps; ti++) sum[c->polls[q].tap[ti]] += c->polls[q].w[ti];
-        for (i = c->ilo; i <= c->ihi; i++) {
-            float *ws = m->wsum[i + m->kr] + (size_t)y0 * w;
-            for (z = 0; z < cnt; z++) ws[z] = sum[i + m->kr];
-        }
+        for (i = c->ilo; i <= c->ihi; i++)
+            for (y = y0; y < y1; y++) { /* the row, but a partly static frame's part */
+                float *ws = m->wsum[i + m->kr] + (size_t)y * w;
+                int in_part = partial && y >= m->part_y0 && y < m->part_y1;
+                for (x = 0; x < w; x++)
+                    if (!in_part || x < m->part_x0 || x >= m->part_x1) ws[x] = sum[i + m->kr];
+            }
     }
     for (i = c->ilo; i <= c->ihi; i++) {
         float *a = m->acc[i + m->kr] + (size_t)y0 * w, *ws = m->wsum[i + m->kr] + (size_t)y0 * w;

@@ -933,11 +933,13 @@ static void partly_static_frame(void) {
 
 /* The scene of `build/bench --regions`: a 64x64 object (the test scene,
    inverted) moving (0.5, 0.25) px per poll over the still test scene,
-   400x250, fast preset, 6 keys. Each key moves in part only. The static
-   test's flow keeps the TV-like prior: with the flow's flat-region prior
-   (flat_epsilon 0.1, set here to show it) the object's motion spreads over
-   the still ground around it and the part grows (bench: 8 of 30 frames in
-   part against 23). */
+   400x250, fast preset, 6 keys. Each key moves in part only, and the part
+   is about the object's path: the flow spreads the object's motion over the
+   still ground around it, which the zero-motion check of spkr__moving_part
+   leaves out. The static test's flow keeps the TV-like prior (with the
+   flow's flat-region prior, flat_epsilon 0.1, set here to show it, the
+   spread was wider: before that check, bench 8 of 30 frames in part
+   against 23). */
 static void partly_static_object(void) {
     enum { W = 400, H = 250, POLLS = 121, S = 64, KEYS = 6 };
     static float bg[W * H], obj[S * S], gt[W * H];
@@ -946,7 +948,7 @@ static void partly_static_object(void) {
     spkr_stream s;
     spkr_recon_desc d = fs_desc(FS_MAHTF);
     spkr_recon_stats st[KEYS];
-    int k, flat, parts[2] = {0, 0};
+    int k, flat, parts[2] = {0, 0}, largest[2] = {0, 0};
     REQUIRE_ELSE(seq && out, (free(seq), free(out)));
     spkr_sim_test_scene(W, H, bg);
     spkr_sim_test_scene(S, S, obj);
@@ -958,11 +960,87 @@ static void partly_static_object(void) {
     for (flat = 0; flat < 2; flat++) {
         d.mahtf.flow.flat_epsilon = flat ? 0.1f : 0.0f;
         REQUIRE_OK_ELSE(stream_polls(&s, &d, keys, KEYS, out, st), (free(out), spkr_stream_free(&s)));
-        for (k = 0; k < KEYS; k++) parts[flat] += st[k].pixels_static > 0 && !st[k].is_static;
+        for (k = 0; k < KEYS; k++) {
+            parts[flat] += st[k].pixels_static > 0 && !st[k].is_static;
+            if (st[k].pixels_static > 0 && W * H - st[k].pixels_static > largest[flat]) largest[flat] = W * H - st[k].pixels_static;
+        }
     }
     if (getenv("SPKR_TEST_VERBOSE"))
-        fprintf(stderr, "  keys in part: %d of %d (static test with the flat-region prior: %d)\n", parts[0], KEYS, parts[1]);
+        fprintf(stderr, "  keys in part: %d of %d, largest part %d px (static test with the flat-region prior: %d, %d px)\n",
+                parts[0], KEYS, largest[0], parts[1], largest[1]);
     CHECKF(parts[0] == KEYS, "%d of %d keys in part", parts[0], KEYS);
+    /* The object's path over the static test's span (16 polls: 72x68 px) covers at most 6x6 tiles
+       of 16 px, and the part adds one tile on each side: 8x8 tiles. Measured 10752-14336 px; without
+       the zero-motion check, the motion the flow spreads around the object made it 21-37 thousand. */
+    CHECKF(largest[0] <= 8 * 8 * 16 * 16, "largest part %d px", largest[0]);
+    free(out);
+    spkr_stream_free(&s);
+}
+
+/* The other side of the zero-motion check (spkr__moving_part): a faint
+   object, 32x32 px at 40 gray levels over the still test scene (256x160),
+   moving (0.2, 0.1) px per poll, balanced preset. No pixel's residual
+   without motion passes the static test's threshold, but the flow sees the
+   object: the flow's part is kept, and every key moves in part (the check
+   alone would leave the frame to the global test). */
+static void partly_static_faint_object(void) {
+    enum { W = 256, H = 160, POLLS = 121, S = 32, KEYS = 5 };
+    static float bg[W * H], obj[S * S], gt[W * H];
+    static const int keys[KEYS] = {40, 50, 60, 70, 80};
+    float *seq = (float *)malloc(sizeof(float) * W * H * POLLS), *out = (float *)malloc(sizeof(float) * W * H * KEYS);
+    spkr_stream s;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st[KEYS];
+    int k, x, y, parts = 0;
+    REQUIRE_ELSE(seq && out, (free(seq), free(out)));
+    spkr_sim_test_scene(W, H, bg);
+    for (y = 0; y < S; y++) /* the ground under the object's place at poll 60, 40 gray levels brighter (or darker) */
+        for (x = 0; x < S; x++) {
+            float b = bg[(60 + y) * W + 100 + x];
+            obj[y * S + x] = b + 40.0f > 255.0f ? b - 40.0f : b + 40.0f;
+        }
+    object_over_still(seq, W, H, POLLS, bg, obj, S, 100 - 0.2 * 60, 60 - 0.1 * 60, 0.2, 0.1);
+    REQUIRE_OK_ELSE(simulate_per_poll(seq, W, H, POLLS, 7, keys[0], &s, gt), (free(seq), free(out)));
+    free(seq);
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, keys, KEYS, out, st), (free(out), spkr_stream_free(&s)));
+    for (k = 0; k < KEYS; k++) parts += st[k].pixels_static > 0 && !st[k].is_static;
+    if (getenv("SPKR_TEST_VERBOSE")) fprintf(stderr, "  keys in part: %d of %d\n", parts, KEYS);
+    CHECKF(parts == KEYS, "%d of %d keys in part", parts, KEYS);
+    free(out);
+    spkr_stream_free(&s);
+}
+
+/* And where it must not apply: the benchmark's low-light scene (the test
+   scene moving (0.4, 0.2) px per poll everywhere, white 0.1 spikes per
+   poll), fast preset. The flow moves every tile; without motion most
+   pixels differ by less than the threshold, which one spike of so dim a
+   window sets high (2 q). The check then finds a small "part", and 24 of
+   the benchmark's 30 frames lost 1.4 dB to it; with the flow's tiles over
+   half the frame the check is not used, and no key moves in part. */
+static void moving_everywhere_not_partial(void) {
+    enum { W = 400, H = 250, POLLS = 121, KEYS = 4 };
+    static const int keys[KEYS] = {45, 55, 65, 75};
+    float *img = (float *)malloc(sizeof(float) * (W + 160) * (H + 120)), *out = (float *)malloc(sizeof(float) * W * H * KEYS);
+    spkr_image im;
+    spkr_sim_desc sd;
+    spkr_stream s;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st[KEYS];
+    int k, parts = 0;
+    REQUIRE_ELSE(img && out, (free(img), free(out)));
+    spkr_sim_test_scene(W + 160, H + 120, img);
+    im.width = W + 160; im.height = H + 120; im.pixels = img;
+    memset(&sd, 0, sizeof(sd));
+    sd.images = &im; sd.image_count = 1; sd.width = W; sd.height = H;
+    sd.motion.vx = 0.4; sd.motion.vy = 0.2; sd.rate = 0.1f; sd.seed = 2026;
+    REQUIRE_OK_ELSE(spkr_simulate(&sd, POLLS, &s), (free(img), free(out)));
+    free(img);
+    d.preset = SPKR_PRESET_FAST;
+    d.white_rate = 0.1f;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, keys, KEYS, out, st), (free(out), spkr_stream_free(&s)));
+    for (k = 0; k < KEYS; k++) parts += st[k].pixels_static > 0;
+    if (getenv("SPKR_TEST_VERBOSE")) fprintf(stderr, "  keys in part: %d of %d\n", parts, KEYS);
+    CHECKF(parts == 0, "%d of %d keys in part", parts, KEYS);
     free(out);
     spkr_stream_free(&s);
 }
@@ -1384,6 +1462,8 @@ const test_case test_filter_cases[] = {
     {"filter/partly_static_frame", partly_static_frame, 0},
     {"filter/partly_static_edges", partly_static_edges, 0},
     {"filter/partly_static_object", partly_static_object, 0},
+    {"filter/partly_static_faint_object", partly_static_faint_object, 0},
+    {"filter/moving_everywhere_not_partial", moving_everywhere_not_partial, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
