@@ -806,6 +806,8 @@ typedef struct spkr_recon_stats {
                              there, and no trajectory sampled unless the motion was refined
                              (0: the whole frame moves, or is static) */
     float refine_ratio;   /* the refinement test: the largest tap residual energy over its noise (model) */
+    float noise_scale;    /* the denoising stage's calibration of the noise model on the frame, 1..2
+                             (0: the stage did not run) */
 } spkr_recon_stats;
 
 struct spkr__recon;
@@ -6131,15 +6133,34 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
    its mean, a textured one (v >> s) keeps its detail. s = the noise model's
    variance of an STF frame at mu over the number of taps the LTF averaged
    (their errors taken as independent), times the `denoise` strength. Units:
-   rates (spikes per poll) and rate^2. */
+   rates (spikes per poll) and rate^2.
+   The model sees only the error in which the taps disagree, not the error
+   they share (docs/mahtf.md, "Noise model": measured / model 2.23 at the
+   median), so a first pass calibrates it on the frame itself: where the
+   image is flattest, a box's variance is noise alone, and of pure noise v /
+   s (9 samples, the box's own mean) follows chi^2_8 / 9, whose 5th
+   percentile is SPKR__CALIB_P05. The 5th percentile of v / s over the
+   frame's interior boxes, over SPKR__CALIB_P05, is how much the model reads
+   low: s is scaled by it, clamped to [1, SPKR__CALIB_MAX]. */
 #define SPKR__DENOISE_RADIUS 1 /* measured: 3x3 beat 5x5 and 7x7 (docs/mahtf.md, "Denoising") */
 #define SPKR__DENOISE_BANDS 8 /* row bands on the workers (a pixel's result does not depend on them) */
+/* The 5th percentile: the 10th read 1.42 on a still, noiseless frame of dense detail (the
+   200x125 test scene; 0.8 dB lost), the 5th reads 1.00 there and the same elsewhere */
+#define SPKR__CALIB_QUANTILE 0.05
+#define SPKR__CALIB_P05 0.3036f /* chi^2_8 5th percentile (2.7326) / 9 */
+/* Never more: where fine texture fills the frame its flattest boxes still hold detail (a held-out
+   scene of 4-5 px grain read 3.5 and lost 2.7 dB uncapped; 2 lost it 0.12), and 2 is under the
+   model's measured median shortfall */
+#define SPKR__CALIB_MAX 2.0f
+#define SPKR__CALIB_BINS 128   /* histogram of v / s over [0, SPKR__CALIB_MAX * SPKR__CALIB_P05), then one over */
 typedef struct spkr__denoise_ctx {
     spkr__mahtf *m;
     const float *in;
     float *out;
     float strength;                    /* times the model's STF variance: the output's noise, rate^2 */
+    int calibrate;                     /* the first pass: only the histogram of v / s, no output */
     int smoothed[SPKR__DENOISE_BANDS]; /* per band: pixels taken (mostly) to their box mean */
+    unsigned hist[SPKR__DENOISE_BANDS][SPKR__CALIB_BINS + 1]; /* per band: interior boxes by v / s */
 } spkr__denoise_ctx;
 /* One pixel x from the sums of its box's values (s) and squares (q), inv = 1 / their count;
    *smoothed: 1 when it went (mostly) to the box mean, else 0. */
@@ -6148,6 +6169,13 @@ static float spkr__denoise_pixel(const spkr__denoise_ctx *c, float x, float s, f
     float g = v > noise ? (v - noise) / v : 0.0f; /* v <= noise (also v <= 0 from rounding): all noise */
     *smoothed = g < 0.5f;
     return mu + g * (x - mu);
+}
+/* The calibration pass's count of one interior box (sums s, q of 9 values) by v / s. */
+static void spkr__denoise_count(const spkr__denoise_ctx *c, float s, float q, float inv, unsigned *hist) {
+    float mu = s * inv, v = q * inv - mu * mu, noise = spkr__noise_var(c->m, mu) * c->strength;
+    float at = v / noise * ((float)SPKR__CALIB_BINS / (SPKR__CALIB_MAX * SPKR__CALIB_P05));
+    /* noise > 0 always (the model's floor); v < 0 from rounding counts as 0, NaN (cannot happen) as over */
+    hist[at < (float)SPKR__CALIB_BINS ? (at > 0.0f ? (int)at : 0) : SPKR__CALIB_BINS]++;
 }
 /* The rows of band `item` in one pass: the 3-row column sums of a row (values
    and squares, floats: rates are 0..1, far from float's rounding at the
@@ -6159,6 +6187,7 @@ static void spkr__denoise_band(void *ctx, int item, int worker) {
     int y0 = (int)((int64_t)h * item / SPKR__DENOISE_BANDS), y1 = (int)((int64_t)h * (item + 1) / SPKR__DENOISE_BANDS), y, x;
     float *cs = m->box_ring + (size_t)worker * m->box_ring_floats, *cq = cs + w; /* the ring has 2 r + 3 >= 3 rows */
     int count = 0, sm;
+    memset(c->hist[item], 0, sizeof(c->hist[item]));
     for (y = y0; y < y1; y++) {
         const int ya = y > 0 ? y - 1 : y, yb = y < h - 1 ? y + 1 : y;
         const float *in = c->in + (size_t)y * w;
@@ -6175,6 +6204,12 @@ static void spkr__denoise_band(void *ctx, int item, int worker) {
             }
             cs[x] = sum;
             cq[x] = sq;
+        }
+        if (c->calibrate) { /* interior boxes only: 9 values each */
+            if (y == 0 || y == h - 1) continue;
+            for (x = 1; x < w - 1; x++)
+                spkr__denoise_count(c, cs[x - 1] + cs[x] + cs[x + 1], cq[x - 1] + cq[x] + cq[x + 1], inv3, c->hist[item]);
+            continue;
         }
         if (w == 1) {
             out[0] = spkr__denoise_pixel(c, in[0], cs[0], cq[0], 1.0f / rows, &sm);
@@ -6204,10 +6239,31 @@ static void spkr__mahtf_denoise(spkr__mahtf *m, float *rate, int taps) {
     spkr__denoise_ctx c;
     int b;
     float strength = m->d.denoise / (float)taps;
+    unsigned long total = 0, seen = 0;
+    float scale = 1.0f;
     c.m = m;
     c.in = rate;
     c.out = m->wsum[0]; /* a plane every frame touches (key_gray, the gather), dead after the LTF until the next frame */
     c.strength = strength;
+    c.calibrate = 1;
+    spkr__pool_run(m->pool, SPKR__DENOISE_BANDS, spkr__denoise_band, &c);
+    {   /* the bands' histograms (integer counts: the same for any number of workers), then the 5th percentile */
+        int i;
+        for (b = 1; b < SPKR__DENOISE_BANDS; b++)
+            for (i = 0; i <= SPKR__CALIB_BINS; i++) c.hist[0][i] += c.hist[b][i];
+        for (i = 0; i <= SPKR__CALIB_BINS; i++) total += c.hist[0][i];
+        for (i = 0; i <= SPKR__CALIB_BINS && total > 0; i++) {
+            seen += c.hist[0][i];
+            if ((double)seen >= SPKR__CALIB_QUANTILE * (double)total) { /* the bin's upper edge, over pure noise's */
+                scale = (float)(i + 1) / (float)SPKR__CALIB_BINS * SPKR__CALIB_MAX;
+                break;
+            }
+        }
+        scale = scale < 1.0f ? 1.0f : (scale > SPKR__CALIB_MAX ? SPKR__CALIB_MAX : scale);
+    }
+    m->stats->noise_scale = scale;
+    c.strength = strength * scale;
+    c.calibrate = 0;
     spkr__pool_run(m->pool, SPKR__DENOISE_BANDS, spkr__denoise_band, &c);
     memcpy(rate, c.out, m->n * sizeof(float));
     for (b = 0; b < SPKR__DENOISE_BANDS; b++) m->stats->pixels_smoothed += c.smoothed[b];

@@ -871,6 +871,19 @@ static void object_over_still(float *seq, int w, int h, int polls, const float *
             }
     }
 }
+/* The spikes of a still image `img` (iw x ih) panned under a w x h sensor at
+   (vx, vy) px per poll (the simulator's motion), white `rate`, `photons` per
+   threshold (0: none), seed 2026. */
+static spkr_result simulate_pan(const float *img, int iw, int ih, int w, int h, double vx, double vy, float rate,
+                                float photons, int polls, spkr_stream *s) {
+    spkr_image im;
+    spkr_sim_desc sd;
+    im.width = iw; im.height = ih; im.pixels = img;
+    memset(&sd, 0, sizeof(sd));
+    sd.images = &im; sd.image_count = 1; sd.width = w; sd.height = h;
+    sd.motion.vx = vx; sd.motion.vy = vy; sd.rate = rate; sd.photons = photons; sd.seed = 2026;
+    return spkr_simulate(&sd, polls, s);
+}
 /* PSNR of n rates (white 0.6) against gray levels, as the tool writes them (8 bits). */
 static double rates_psnr(const float *rate, const float *gt, size_t n) {
     uint8_t *g8 = (uint8_t *)malloc(n);
@@ -1021,19 +1034,13 @@ static void moving_everywhere_not_partial(void) {
     enum { W = 400, H = 250, POLLS = 121, KEYS = 4 };
     static const int keys[KEYS] = {45, 55, 65, 75};
     float *img = (float *)malloc(sizeof(float) * (W + 160) * (H + 120)), *out = (float *)malloc(sizeof(float) * W * H * KEYS);
-    spkr_image im;
-    spkr_sim_desc sd;
     spkr_stream s;
     spkr_recon_desc d = fs_desc(FS_MAHTF);
     spkr_recon_stats st[KEYS];
     int k, parts = 0;
     REQUIRE_ELSE(img && out, (free(img), free(out)));
     spkr_sim_test_scene(W + 160, H + 120, img);
-    im.width = W + 160; im.height = H + 120; im.pixels = img;
-    memset(&sd, 0, sizeof(sd));
-    sd.images = &im; sd.image_count = 1; sd.width = W; sd.height = H;
-    sd.motion.vx = 0.4; sd.motion.vy = 0.2; sd.rate = 0.1f; sd.seed = 2026;
-    REQUIRE_OK_ELSE(spkr_simulate(&sd, POLLS, &s), (free(img), free(out)));
+    REQUIRE_OK_ELSE(simulate_pan(img, W + 160, H + 120, W, H, 0.4, 0.2, 0.1f, 0.0f, POLLS, &s), (free(img), free(out)));
     free(img);
     d.preset = SPKR_PRESET_FAST;
     d.white_rate = 0.1f;
@@ -1043,6 +1050,75 @@ static void moving_everywhere_not_partial(void) {
     CHECKF(parts == 0, "%d of %d keys in part", parts, KEYS);
     free(out);
     spkr_stream_free(&s);
+}
+
+/* The denoising stage calibrates the noise model on each frame
+   (spkr__mahtf_denoise): 200x125, balanced, keys 50, 60, 70.
+   - A smooth scene (two slow sinusoids) moving (0.2, 0.1) px per poll: the
+     model reads low (the taps share the error of sampling along the
+     trajectories), the calibration reads 2 (the cap) and the frames gain
+     2.2 dB (measured 46.19 dB on average; 44.03 with the model as it is).
+   - The same scene still: the model is right (1.00; 52.81 dB).
+   - The test scene still, whose dense detail fills the flattest boxes: the
+     5th percentile still reads 1.00 (the 10th read 1.42 and lost 0.8 dB).
+   - Fine texture (a 5 px grating) moving: at most the cap.
+   - Off with `denoise` < 0, and in the fast preset: 0. */
+static double smooth_sinusoids(double x, double y) { return 128.0 + 60.0 * sin(0.05 * x + 0.03 * y) + 40.0 * sin(0.04 * y - 0.02 * x); }
+static double fine_grating(double x, double y) { return 128.0 + 70.0 * sin(1.3 * x) * sin(1.1 * y); }
+static void denoise_calibration(void) {
+    enum { W = 200, H = 125, IW = W + 80, IH = H + 60, POLLS = 121, KEYS = 3, CASES = 6 };
+    typedef struct { double (*scene)(double, double); double vx; int preset; float denoise; } cal_case;
+    static const cal_case cases[CASES] = {
+        {smooth_sinusoids, 0.2, SPKR_PRESET_BALANCED, 0.0f}, {smooth_sinusoids, 0.0, SPKR_PRESET_BALANCED, 0.0f},
+        {NULL, 0.0, SPKR_PRESET_BALANCED, 0.0f},              {fine_grating, 0.2, SPKR_PRESET_BALANCED, 0.0f},
+        {smooth_sinusoids, 0.2, SPKR_PRESET_BALANCED, -1.0f}, {smooth_sinusoids, 0.2, SPKR_PRESET_FAST, 0.0f},
+    };
+    static const int keys[KEYS] = {50, 60, 70};
+    static float img[IW * IH], gt[W * H];
+    float *out = (float *)malloc(sizeof(float) * W * H * KEYS);
+    int ci, k, x, y;
+    REQUIRE(out != NULL);
+    for (ci = 0; ci < CASES; ci++) {
+        const cal_case *c = &cases[ci];
+        spkr_stream s;
+        spkr_sim_desc sd;
+        spkr_sim sim;
+        spkr_image im;
+        spkr_recon_desc d = fs_desc(FS_MAHTF);
+        spkr_recon_stats st[KEYS];
+        double psnr = 0.0, lo = 9.0, hi = -1.0;
+        if (c->scene) for (y = 0; y < IH; y++) for (x = 0; x < IW; x++) img[y * IW + x] = (float)c->scene(x, y);
+        else spkr_sim_test_scene(IW, IH, img);
+        REQUIRE_OK_ELSE(simulate_pan(img, IW, IH, W, H, c->vx, c->vx / 2, 0.6f, 0.0f, POLLS, &s), free(out));
+        d.preset = c->preset;
+        d.mahtf.denoise = c->denoise;
+        REQUIRE_OK_ELSE(stream_polls(&s, &d, keys, KEYS, out, st), (free(out), spkr_stream_free(&s)));
+        im.width = IW; im.height = IH; im.pixels = img; /* the truth of each key */
+        memset(&sd, 0, sizeof(sd));
+        sd.images = &im; sd.image_count = 1; sd.width = W; sd.height = H; sd.motion.vx = c->vx; sd.motion.vy = c->vx / 2;
+        sd.rate = 0.6f; sd.seed = 2026;
+        REQUIRE_OK_ELSE(spkr_sim_init(&sim, &sd), (free(out), spkr_stream_free(&s)));
+        for (k = 0; k < KEYS; k++) {
+            spkr_sim_ground_truth(&sim, keys[k], gt);
+            psnr += rates_psnr(out + (size_t)k * W * H, gt, (size_t)W * H) / KEYS;
+            lo = st[k].noise_scale < lo ? st[k].noise_scale : lo;
+            hi = st[k].noise_scale > hi ? st[k].noise_scale : hi;
+        }
+        spkr_sim_free(&sim);
+        spkr_stream_free(&s);
+        if (getenv("SPKR_TEST_VERBOSE")) fprintf(stderr, "  case %d: noise_scale %.3f..%.3f, %.2f dB\n", ci, lo, hi, psnr);
+        if (ci == 0) {
+            CHECKF(lo >= 1.9, "smooth moving: noise_scale %.3f", lo);
+            CHECKF(psnr >= 45.2, "smooth moving: %.2f dB", psnr);
+        } else if (ci == 1 || ci == 2) {
+            CHECKF(lo >= 1.0 && hi <= 1.1, "still (case %d): noise_scale %.3f..%.3f", ci, lo, hi);
+        } else if (ci == 3) {
+            CHECKF(lo >= 1.0 && hi <= 2.0, "fine grating: noise_scale %.3f..%.3f", lo, hi);
+        } else {
+            CHECKF(lo == 0.0 && hi == 0.0, "no denoising (case %d): noise_scale %.3f..%.3f", ci, lo, hi);
+        }
+    }
+    free(out);
 }
 
 /* Partly static frames at the edges of the image and at odd sizes: a 10x10
@@ -1464,6 +1540,7 @@ const test_case test_filter_cases[] = {
     {"filter/partly_static_object", partly_static_object, 0},
     {"filter/partly_static_faint_object", partly_static_faint_object, 0},
     {"filter/moving_everywhere_not_partial", moving_everywhere_not_partial, 0},
+    {"filter/denoise_calibration", denoise_calibration, 0},
     {"filter/ltf_fit/identical_taps", ltf_fit_identical_taps, 0},
     {"filter/ltf_fit/outlier_tap", ltf_fit_outlier_tap, 0},
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
