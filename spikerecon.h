@@ -693,8 +693,8 @@ typedef struct spkr_mahtf_desc {
     float occlusion;     /* a tap whose local residual exceeds this many noise deviations is
                             dropped at that pixel; 0 = 3; negative = no occlusion check */
     float denoise;       /* strength of the denoising stage after the LTF (MAHTF only), times the
-                            noise the model predicts; 0 = the preset's (1, or off in the fast
-                            preset); negative = no denoising */
+                            noise the model predicts; 0 = 1 (every preset); negative = no
+                            denoising */
     spkr_prelim prelim;
     spkr_interp interp;
     int coarse_window;   /* TFP window of the frames used for the first motion estimate;
@@ -751,7 +751,7 @@ typedef enum spkr_method {
 typedef enum spkr_preset {
     SPKR_PRESET_DEFAULT = 0, /* = SPKR_PRESET_BALANCED */
     SPKR_PRESET_FAST,        /* window 24 (one LTF tap each side), 10 flow sweeps per warp; bilinear,
-                                no denoising, no refinement, static frames fitted */
+                                denoising, no refinement, static frames fitted */
     SPKR_PRESET_BALANCED,    /* the paper's parameters: window 40, r_s 6, T 8, 25x25; bilinear,
                                 denoising, no refinement, static frames averaged */
     SPKR_PRESET_QUALITY,     /* window 64 (four LTF taps each side); bicubic, denoising, refinement
@@ -4373,7 +4373,8 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (preset == SPKR_PRESET_FAST) {
         if (d.window == 0) d.window = 24;
         if (d.flow.iterations == 0) d.flow.iterations = 10;
-        if (d.denoise == 0.0f) d.denoise = -1.0f;     /* +4.1% instructions per frame */
+        /* denoising: +4.1% instructions, and its calibration about 1.3% more; it pays since the
+           calibration (docs/mahtf.md, "Denoising"): simulated +1.44 dB, 10 held-out scenes +2.75 */
         if (d.static_average == 0) d.static_average = -1; /* 3 taps: the fit beats the plain average */
     } else if (preset == SPKR_PRESET_QUALITY) {
         if (d.window == 0) d.window = 64;

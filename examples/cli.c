@@ -1545,7 +1545,7 @@ static const cli_option cli_recon_options[] = {
      CLI_OPT_FLOAT, CLI_RECON(mahtf.ridge), 1e-6, 1e6, NULL, NULL},
     {"--occlusion", NULL, "X", "noise deviations that drop a tap (3); 0 or negative: no occlusion check",
      CLI_OPT_CALL, CLI_RECON(mahtf.occlusion), -1, 1e6, NULL, cli_parse_strength},
-    {"--denoise", NULL, "X", "strength of mahtf's denoising stage (1; off in fast); 0 or negative: off",
+    {"--denoise", NULL, "X", "strength of mahtf's denoising stage (1); 0 or negative: off",
      CLI_OPT_CALL, CLI_RECON(mahtf.denoise), -1, 1e6, NULL, cli_parse_strength},
     {"--interp", NULL, NULL, "interpolation of the aligned frames (bilinear; bicubic with --preset quality)",
      CLI_OPT_CHOICE, CLI_RECON(mahtf.interp), 0, 0, cli_interp_choices, NULL},

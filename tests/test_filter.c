@@ -126,8 +126,8 @@ static void resolve_presets(void) {
     d.preset = SPKR_PRESET_FAST;
     CHECK_OK(spkr_recon_resolve(&d, &rd));
     CHECK(rd.mahtf.window == 24 && rd.mahtf.ltf_radius == 1 && rd.mahtf.flow.iterations == 10);
-    /* the adaptive stages (docs/mahtf.md, "Defaults of the presets"): none in fast */
-    CHECK(rd.mahtf.interp == SPKR_INTERP_BILINEAR && rd.mahtf.denoise < 0.0f && rd.mahtf.refine < 0 &&
+    /* the adaptive stages (docs/mahtf.md, "Defaults of the presets"): only the denoising in fast */
+    CHECK(rd.mahtf.interp == SPKR_INTERP_BILINEAR && rd.mahtf.denoise == 1.0f && rd.mahtf.refine < 0 &&
           rd.mahtf.static_average < 0);
     d.preset = SPKR_PRESET_BALANCED;
     CHECK_OK(spkr_recon_resolve(&d, &rd));
@@ -1062,7 +1062,7 @@ static void moving_everywhere_not_partial(void) {
    - The test scene still, whose dense detail fills the flattest boxes: the
      5th percentile still reads 1.00 (the 10th read 1.42 and lost 0.8 dB).
    - Fine texture (a 5 px grating) moving: at most the cap.
-   - Off with `denoise` < 0, and in the fast preset: 0. */
+   - Off with `denoise` < 0: 0; the fast preset calibrates as well (2). */
 static double smooth_sinusoids(double x, double y) { return 128.0 + 60.0 * sin(0.05 * x + 0.03 * y) + 40.0 * sin(0.04 * y - 0.02 * x); }
 static double fine_grating(double x, double y) { return 128.0 + 70.0 * sin(1.3 * x) * sin(1.1 * y); }
 static void denoise_calibration(void) {
@@ -1114,8 +1114,10 @@ static void denoise_calibration(void) {
             CHECKF(lo >= 1.0 && hi <= 1.1, "still (case %d): noise_scale %.3f..%.3f", ci, lo, hi);
         } else if (ci == 3) {
             CHECKF(lo >= 1.0 && hi <= 2.0, "fine grating: noise_scale %.3f..%.3f", lo, hi);
+        } else if (ci == 4) {
+            CHECKF(lo == 0.0 && hi == 0.0, "no denoising: noise_scale %.3f..%.3f", lo, hi);
         } else {
-            CHECKF(lo == 0.0 && hi == 0.0, "no denoising (case %d): noise_scale %.3f..%.3f", ci, lo, hi);
+            CHECKF(lo >= 1.9, "fast, smooth moving: noise_scale %.3f", lo);
         }
     }
     free(out);
