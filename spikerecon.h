@@ -6158,6 +6158,7 @@ typedef struct spkr__denoise_ctx {
     spkr__mahtf *m;
     const float *in;
     float *out;
+    float *col_sum, *col_sq;           /* per pixel: the sums of its column over rows y-1..y+1 (clipped) */
     float strength;                    /* times the model's STF variance: the output's noise, rate^2 */
     int calibrate;                     /* the first pass: only the histogram of v / s, no output */
     int smoothed[SPKR__DENOISE_BANDS]; /* per band: pixels taken (mostly) to their box mean */
@@ -6165,7 +6166,7 @@ typedef struct spkr__denoise_ctx {
 } spkr__denoise_ctx;
 /* One pixel x from the sums of its box's values (s) and squares (q), inv = 1 / their count;
    *smoothed: 1 when it went (mostly) to the box mean, else 0. */
-static float spkr__denoise_pixel(const spkr__denoise_ctx *c, float x, float s, float q, float inv, int *smoothed) {
+static inline float spkr__denoise_pixel(const spkr__denoise_ctx *c, float x, float s, float q, float inv, int *smoothed) {
     float mu = s * inv, v = q * inv - mu * mu, noise = spkr__noise_var(c->m, mu) * c->strength;
     float g = v > noise ? (v - noise) / v : 0.0f; /* v <= noise (also v <= 0 from rounding): all noise */
     *smoothed = g < 0.5f;
@@ -6178,36 +6179,38 @@ static void spkr__denoise_count(const spkr__denoise_ctx *c, float s, float q, fl
     /* noise > 0 always (the model's floor); v < 0 from rounding counts as 0, NaN (cannot happen) as over */
     hist[at < (float)SPKR__CALIB_BINS ? (at > 0.0f ? (int)at : 0) : SPKR__CALIB_BINS]++;
 }
-/* The rows of band `item` in one pass: the 3-row column sums of a row (values
-   and squares, floats: rates are 0..1, far from float's rounding at the
-   variances compared), then each pixel's 3x3 (clipped) sums from them. */
+/* The rows of band `item`. The calibration pass takes the 3-row column sums
+   of each row (values and squares, floats: rates are 0..1, far from float's
+   rounding at the variances compared) into two whole-frame planes and counts
+   the interior boxes; the output pass reads them back and takes each pixel's
+   3x3 (clipped) sums from them. */
 static void spkr__denoise_band(void *ctx, int item, int worker) {
     spkr__denoise_ctx *c = (spkr__denoise_ctx *)ctx;
     spkr__mahtf *m = c->m;
     const int w = m->width, h = m->height;
     int y0 = (int)((int64_t)h * item / SPKR__DENOISE_BANDS), y1 = (int)((int64_t)h * (item + 1) / SPKR__DENOISE_BANDS), y, x;
-    float *cs = m->box_ring + (size_t)worker * m->box_ring_floats, *cq = cs + w; /* the ring has 2 r + 3 >= 3 rows */
     int count = 0, sm;
-    memset(c->hist[item], 0, sizeof(c->hist[item]));
+    (void)worker;
+    if (c->calibrate) memset(c->hist[item], 0, sizeof(c->hist[item]));
     for (y = y0; y < y1; y++) {
         const int ya = y > 0 ? y - 1 : y, yb = y < h - 1 ? y + 1 : y;
         const float *in = c->in + (size_t)y * w;
-        float *out = c->out + (size_t)y * w;
+        float *out = c->out + (size_t)y * w, *cs = c->col_sum + (size_t)y * w, *cq = c->col_sq + (size_t)y * w;
         uint8_t *dec = m->decision + (size_t)y * w;
         const float rows = (float)(yb - ya + 1), inv2 = 1.0f / (2.0f * rows), inv3 = 1.0f / (3.0f * rows);
-        int yy;
-        for (x = 0; x < w; x++) {
-            float sum = 0.0f, sq = 0.0f;
-            for (yy = ya; yy <= yb; yy++) {
-                float v = c->in[(size_t)yy * w + x];
-                sum += v;
-                sq += v * v;
+        if (c->calibrate) {
+            int yy;
+            for (x = 0; x < w; x++) {
+                float sum = 0.0f, sq = 0.0f;
+                for (yy = ya; yy <= yb; yy++) {
+                    float v = c->in[(size_t)yy * w + x];
+                    sum += v;
+                    sq += v * v;
+                }
+                cs[x] = sum;
+                cq[x] = sq;
             }
-            cs[x] = sum;
-            cq[x] = sq;
-        }
-        if (c->calibrate) { /* interior boxes only: 9 values each */
-            if (y == 0 || y == h - 1) continue;
+            if (y == 0 || y == h - 1) continue; /* interior boxes only: 9 values each */
             for (x = 1; x < w - 1; x++)
                 spkr__denoise_count(c, cs[x - 1] + cs[x] + cs[x + 1], cq[x - 1] + cq[x] + cq[x + 1], inv3, c->hist[item]);
             continue;
@@ -6245,6 +6248,8 @@ static void spkr__mahtf_denoise(spkr__mahtf *m, float *rate, int taps) {
     c.m = m;
     c.in = rate;
     c.out = m->wsum[0]; /* a plane every frame touches (key_gray, the gather), dead after the LTF until the next frame */
+    c.col_sum = m->slot[0][0]; /* a flow slot's scratch planes: dead after the refinement (step 4) */
+    c.col_sq = m->slot[0][1];
     c.strength = strength;
     c.calibrate = 1;
     spkr__pool_run(m->pool, SPKR__DENOISE_BANDS, spkr__denoise_band, &c);
