@@ -4493,6 +4493,7 @@ typedef struct spkr__mahtf {
     int part_x0, part_y0, part_x1, part_y1; /* that part, [x0, x1) x [y0, y1) (spkr__moving_part) */
     int flow_x0, flow_y0, flow_x1, flow_y1; /* the part grown by a tile: where its flows are solved */
     int *centre_x;               /* bw: the centre column of each block column */
+    int *centre_xr;              /* bw: the same, from the first column of the LTF's box passes (spkr__mahtf_ltf) */
     struct spkr__gather_poll *gather_polls; /* 2 radius + 1: the gather's plan */
     float *at_centres;           /* (pairs + 1) * bw * bh: local means of the residual products and of the noise */
     float *box_ring;             /* workers * ring of box rows (see spkr__ltf_box) */
@@ -4531,7 +4532,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     spkr__layout l;
     spkr__tfi_layout tl;
     size_t n = (size_t)width * (size_t)height, at_codes, at_tables, at_polls, at_alpha, at_centres, at_ring,
-           at_col, at_zero_row, at_key, at_fit, at_adapted, at_decision, at_cx, at_plan,
+           at_col, at_zero_row, at_key, at_fit, at_adapted, at_decision, at_cx, at_cxr, at_plan,
            at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES],
            at_static[4];
     size_t at_coarse[SPKR__MAHTF_MAX_TAPS], at_ku[SPKR__MAHTF_MAX_TAPS], at_kv[SPKR__MAHTF_MAX_TAPS],
@@ -4594,6 +4595,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     at_adapted = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh, 1);
     at_decision = spkr__layout_add(&l, n, 1);
     at_cx = spkr__layout_add(&l, (size_t)m->bw, sizeof(int));
+    at_cxr = spkr__layout_add(&l, (size_t)m->bw, sizeof(int));
     at_plan = spkr__layout_add(&l, (size_t)(2 * m->radius + 1), sizeof(struct spkr__gather_poll));
     at_centres = spkr__layout_add(&l, (size_t)(m->pairs + 1) * (size_t)m->bw * (size_t)m->bh, sizeof(float));
     at_ring = spkr__layout_add(&l, (size_t)workers * m->box_ring_floats, sizeof(float));
@@ -4626,6 +4628,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     m->adapted = base + at_adapted;
     m->decision = base + at_decision;
     m->centre_x = (int *)(base + at_cx);
+    m->centre_xr = (int *)(base + at_cxr);
     for (i = 0; i < m->bw; i++) m->centre_x[i] = spkr__clampi(i * d->block + d->block / 2, 0, width - 1);
     m->gather_polls = (struct spkr__gather_poll *)(base + at_plan);
     m->at_centres = (float *)(base + at_centres);
@@ -5833,6 +5836,11 @@ typedef struct spkr__ltf {
     float *out;
     int bands;
     int plain;                           /* uniform weights 1/nt (a static frame's plain average) */
+    int ground;                          /* pixels outside f* take the plain average (a partly static frame) */
+    int fx0, fy0, fx1, fy1;              /* the pixels of fitted weights and occlusion masks: [fx0, fx1) x [fy0, fy1) */
+    int bx0, by0, bx1, by1;              /* the blocks fitted (those the pixels blend, or all) */
+    int ox0, oy0, ox1, oy1;              /* the pixels the occlusion pass reads (f* and a pixel around, or all) */
+    int cx0, cy0, cx1, cy1;              /* the pixels the centre means of the blocks read */
 } spkr__ltf;
 
 /* Invalid tap samples (less than the valid share of the tap's largest STF
@@ -5855,22 +5863,28 @@ static void spkr__ltf_validity_run(void *ctx, int item, int worker) {
 /* Occlusion check of tap j (per pixel): full weight up to kappa^2 times the
    residual variance of a matching tap (2 var: key and tap noise) over the
    3x3 mean of r_j^2, falling to 0 at twice that. */
-typedef struct spkr__occlusion_ctx { spkr__ltf *L; int j; } spkr__occlusion_ctx;
+/* The box passes run on a rectangle of the frame, from column x0 and row y0,
+   w columns wide: the y and the columns they see are the rectangle's. */
+typedef struct spkr__occlusion_ctx { spkr__ltf *L; int j, x0, y0, w; } spkr__occlusion_ctx;
 static void spkr__occlusion_row(void *ctx, int y, float *row) {
     spkr__occlusion_ctx *c = (spkr__occlusion_ctx *)ctx;
     spkr__mahtf *m = c->L->m;
-    const float *a0 = m->acc[m->kr] + (size_t)y * m->width, *aj = m->acc[c->L->tap[c->j]] + (size_t)y * m->width;
+    size_t at = (size_t)(c->y0 + y) * m->width + (size_t)c->x0;
+    const float *a0 = m->acc[m->kr] + at, *aj = m->acc[c->L->tap[c->j]] + at;
     int x;
-    for (x = 0; x < m->width; x++) row[x] = (a0[x] - aj[x]) * (a0[x] - aj[x]);
+    for (x = 0; x < c->w; x++) row[x] = (a0[x] - aj[x]) * (a0[x] - aj[x]);
 }
+/* The masks of the pixels in L->f* only. */
 static void spkr__occlusion_out(void *ctx, int y, const double *col, double count, const int *xs, int nx) {
     spkr__occlusion_ctx *c = (spkr__occlusion_ctx *)ctx;
     spkr__mahtf *m = c->L->m;
-    float *mask = m->kc[c->L->tap[c->j]] + (size_t)y * m->width;
-    const float *a0 = m->acc[m->kr] + (size_t)y * m->width;
-    int x;
+    int x, gy = c->y0 + y, x1 = c->L->fx1 - c->x0;
+    float *mask = m->kc[c->L->tap[c->j]] + (size_t)gy * m->width + c->x0;
+    const float *a0 = m->acc[m->kr] + (size_t)gy * m->width + c->x0;
     (void)xs;
-    for (x = 0; x < nx; x++) {
+    (void)nx;
+    if (gy < c->L->fy0 || gy >= c->L->fy1) return;
+    for (x = c->L->fx0 - c->x0; x < x1; x++) {
         float e = (float)(col[x] / count);
         float s = e / (c->L->kappa2 * 2.0f * spkr__stf_noise(a0[x], c->L->q));
         float mm = 2.0f - s;
@@ -5880,30 +5894,32 @@ static void spkr__occlusion_out(void *ctx, int y, const double *col, double coun
 
 /* Local means (the fitting window Omega) of residual product `p` (p ==
    npairs: of the key's noise bound) at the block centres. */
-typedef struct spkr__centre_ctx { spkr__ltf *L; int p; } spkr__centre_ctx;
+typedef struct spkr__centre_ctx { spkr__ltf *L; int p, x0, y0, w; } spkr__centre_ctx;
 static void spkr__centre_row(void *ctx, int y, float *row) {
     spkr__centre_ctx *c = (spkr__centre_ctx *)ctx;
     spkr__mahtf *m = c->L->m;
-    const float *a0 = m->acc[m->kr] + (size_t)y * m->width;
+    size_t at = (size_t)(c->y0 + y) * m->width + (size_t)c->x0;
+    const float *a0 = m->acc[m->kr] + at;
     int x;
     if (c->p == c->L->npairs) {
-        for (x = 0; x < m->width; x++) row[x] = spkr__stf_noise(a0[x], c->L->q);
+        for (x = 0; x < c->w; x++) row[x] = spkr__stf_noise(a0[x], c->L->q);
     } else {
-        const float *aj = m->acc[c->L->tap[c->L->pair_j[c->p]]] + (size_t)y * m->width;
-        const float *ai = m->acc[c->L->tap[c->L->pair_i[c->p]]] + (size_t)y * m->width;
-        for (x = 0; x < m->width; x++) row[x] = (a0[x] - aj[x]) * (a0[x] - ai[x]);
+        const float *aj = m->acc[c->L->tap[c->L->pair_j[c->p]]] + at;
+        const float *ai = m->acc[c->L->tap[c->L->pair_i[c->p]]] + at;
+        for (x = 0; x < c->w; x++) row[x] = (a0[x] - aj[x]) * (a0[x] - ai[x]);
     }
 }
+/* The means at the centres of blocks [bx0, bx1) of the block rows whose centre row this is. */
 static void spkr__centre_out(void *ctx, int y, const double *col, double count, const int *xs, int nx) {
     spkr__centre_ctx *c = (spkr__centre_ctx *)ctx;
     spkr__mahtf *m = c->L->m;
-    int B = m->d.block, by = y / B, bx;
+    int B = m->d.block, gy = c->y0 + y, by = gy / B, i;
     (void)xs;
     /* the centre row of block row by is clamp(by B + B/2): only the last one
        can be clamped, to h - 1, which is then in block row (h - 1) / B too */
-    if (by >= m->bh || spkr__clampi(by * B + B / 2, 0, m->height - 1) != y) return;
-    for (bx = 0; bx < nx; bx++)
-        m->at_centres[((size_t)c->p * m->bh + (size_t)by) * m->bw + (size_t)bx] = (float)(col[bx] / count);
+    if (by < c->L->by0 || by >= c->L->by1 || spkr__clampi(by * B + B / 2, 0, m->height - 1) != gy) return;
+    for (i = 0; i < nx; i++)
+        m->at_centres[((size_t)c->p * m->bh + (size_t)by) * m->bw + (size_t)(c->L->bx0 + i)] = (float)(col[i] / count);
 }
 
 /* The box passes: occlusion masks (one per tap) and centre means (one per
@@ -5919,15 +5935,21 @@ static void spkr__box_task_run(void *ctx, int item, int worker) {
         spkr__occlusion_ctx oc;
         oc.L = L;
         oc.j = item + 1;
-        spkr__box_rows(m->width, m->height, 1, NULL, 0, spkr__occlusion_row, spkr__occlusion_out, &oc, ring,
+        oc.x0 = L->ox0;
+        oc.y0 = L->oy0;
+        oc.w = L->ox1 - L->ox0;
+        spkr__box_rows(oc.w, L->oy1 - L->oy0, 1, NULL, 0, spkr__occlusion_row, spkr__occlusion_out, &oc, ring,
                        ring + (size_t)4 * m->width, col);
     } else {
         spkr__centre_ctx cc;
         int lr = m->d.local_window / 2;
         cc.L = L;
         cc.p = item - c->occlusion_items;
-        spkr__box_rows(m->width, m->height, lr, m->centre_x, m->bw, spkr__centre_row, spkr__centre_out, &cc, ring,
-                       ring + (size_t)(2 * lr + 2) * m->width, col);
+        cc.x0 = L->cx0;
+        cc.y0 = L->cy0;
+        cc.w = L->cx1 - L->cx0;
+        spkr__box_rows(cc.w, L->cy1 - L->cy0, lr, m->centre_xr + L->bx0, L->bx1 - L->bx0, spkr__centre_row,
+                       spkr__centre_out, &cc, ring, ring + (size_t)(2 * lr + 2) * m->width, col);
     }
 }
 
@@ -6023,13 +6045,13 @@ static double spkr__ltf_key_noise(const double *rr, int nn, double bound) {
     return s0;
 }
 
-/* Block weights of one row of blocks. */
-static void spkr__ltf_fit_row(void *ctx, int by, int worker) {
+/* Block weights of one row of the fitted blocks (row L->by0 + item). */
+static void spkr__ltf_fit_row(void *ctx, int item, int worker) {
     spkr__ltf *L = (spkr__ltf *)ctx;
     spkr__mahtf *m = L->m;
-    int bx, p, nn = L->nt - 1;
+    int bx, p, nn = L->nt - 1, by = L->by0 + item;
     (void)worker;
-    for (bx = 0; bx < m->bw; bx++) {
+    for (bx = L->bx0; bx < L->bx1; bx++) {
         double rr[SPKR__MAHTF_MAX_PAIRS], s0;
         size_t cz = (size_t)by * m->bw + (size_t)bx, plane = (size_t)m->bw * m->bh;
         for (p = 0; p < L->npairs; p++) rr[p] = m->at_centres[(size_t)p * plane + cz];
@@ -6053,10 +6075,12 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
         size_t z = (size_t)y * w;
         fy = fy < 0.0f ? 0.0f : (fy > (float)(bh - 1) ? (float)(bh - 1) : fy);
         by0 = (int)fy; by1 = by0 + 1 < bh ? by0 + 1 : by0; wy = fy - (float)by0;
+        const int row_fitted = y >= L->fy0 && y < L->fy1;
         for (x = 0; x < w; x++, z++) {
             float wx = 0.0f, num = 0.0f, den = 0.0f, v;
             const float *a00 = NULL, *a01 = NULL, *a10 = NULL, *a11 = NULL;
-            if (!L->plain) { /* the weights blended between the four block centres around the pixel */
+            const int plain = L->plain || (L->ground && !(row_fitted && x >= L->fx0 && x < L->fx1));
+            if (!plain) { /* the weights blended between the four block centres around the pixel */
                 float fx = ((float)x - (float)(B / 2)) / (float)B;
                 int bx0, bx1;
                 fx = fx < 0.0f ? 0.0f : (fx > (float)(bw - 1) ? (float)(bw - 1) : fx);
@@ -6065,7 +6089,7 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
                 a10 = m->alpha + ((size_t)by1 * bw + bx0) * nt; a11 = m->alpha + ((size_t)by1 * bw + bx1) * nt;
             }
             for (j = 0; j < nt; j++) {
-                float al = L->plain ? 1.0f / (float)nt /* the plain average: no blending between blocks */
+                float al = plain ? 1.0f / (float)nt /* the plain average: no blending between blocks */
                                     : (a00[j] * (1.0f - wx) + a01[j] * wx) * (1.0f - wy) + (a10[j] * (1.0f - wx) + a11[j] * wx) * wy;
                 float mk = j == 0 ? 1.0f : m->kc[L->tap[j]][z];
                 if (mk < 0.5f) m->decision[z] |= SPKR__DECIDED_TAP_DROPPED;
@@ -6077,6 +6101,48 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
             L->out[z] = v;
         }
     }
+}
+
+/* The block column (or row) whose centre is the last at or before pixel x,
+   as the blend takes it (clamped to [0, count - 1]). */
+static int spkr__block_before(int x, int B, int count) {
+    int b = x - B / 2 < 0 ? 0 : (x - B / 2) / B;
+    return b < count - 1 ? b : count - 1;
+}
+
+/* The region the LTF fits: the whole frame, or in a partly static frame
+   whose still ground takes the plain average (L->ground), the moving part
+   (f*). Its box passes then run on what that part reads: the occlusion
+   masks on the part and a pixel around (their 3x3 boxes), the centre means
+   on the blocks the part's pixels blend (the four block centres around
+   each) and a fitting window around each of those centres, clipped to the
+   frame, so that every box is the one of the whole frame's passes. The
+   SPKR_DEBUG switch 4 runs them on the whole frame instead. */
+static void spkr__ltf_region(spkr__ltf *L) {
+    spkr__mahtf *m = L->m;
+    int B = m->d.block, lr = m->d.local_window / 2, i;
+    L->fx0 = 0; L->fy0 = 0; L->fx1 = m->width; L->fy1 = m->height;
+    L->bx0 = 0; L->by0 = 0; L->bx1 = m->bw; L->by1 = m->bh;
+    L->ox0 = 0; L->oy0 = 0; L->ox1 = m->width; L->oy1 = m->height;
+    L->cx0 = 0; L->cy0 = 0; L->cx1 = m->width; L->cy1 = m->height;
+    if (L->ground) { L->fx0 = m->part_x0; L->fy0 = m->part_y0; L->fx1 = m->part_x1; L->fy1 = m->part_y1; }
+    if (L->ground && SPKR__SHORTCUT(4)) {
+        L->bx0 = spkr__block_before(L->fx0, B, m->bw);
+        L->by0 = spkr__block_before(L->fy0, B, m->bh);
+        L->bx1 = spkr__block_before(L->fx1 - 1, B, m->bw) + 2;
+        L->by1 = spkr__block_before(L->fy1 - 1, B, m->bh) + 2;
+        if (L->bx1 > m->bw) L->bx1 = m->bw;
+        if (L->by1 > m->bh) L->by1 = m->bh;
+        L->ox0 = spkr__clampi(L->fx0 - 1, 0, m->width);
+        L->oy0 = spkr__clampi(L->fy0 - 1, 0, m->height);
+        L->ox1 = spkr__clampi(L->fx1 + 1, 0, m->width);
+        L->oy1 = spkr__clampi(L->fy1 + 1, 0, m->height);
+        L->cx0 = spkr__clampi(m->centre_x[L->bx0] - lr, 0, m->width);
+        L->cx1 = spkr__clampi(m->centre_x[L->bx1 - 1] + lr + 1, 0, m->width);
+        L->cy0 = spkr__clampi(spkr__clampi(L->by0 * B + B / 2, 0, m->height - 1) - lr, 0, m->height);
+        L->cy1 = spkr__clampi(spkr__clampi((L->by1 - 1) * B + B / 2, 0, m->height - 1) + lr + 1, 0, m->height);
+    }
+    for (i = 0; i < m->bw; i++) m->centre_xr[i] = m->centre_x[i] - L->cx0;
 }
 
 /* LTF over taps [ilo, ihi] (A_i aligned to the key) into out. */
@@ -6096,21 +6162,25 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
     for (j = 1, p = 0; j <= nn; j++)
         for (i = j; i <= nn; i++, p++) { L.pair_j[p] = j; L.pair_i[p] = i; }
     L.npairs = p;
+    /* a static frame (the static shortcut) takes the long plain average, uniform weights without
+       the fit and its means, and without the occlusion masks: its taps are the same light (the
+       static test found 98% of its pixels explained without motion), fitted weights there follow
+       the noise, and the masks cost a fifth of such a frame (docs/mahtf.md, "Static frames"); the
+       still ground of a partly static frame takes it in every preset (it ties with fitted weights
+       there, fast included), and the fit, its means and the masks run on the moving part alone
+       (docs/mahtf.md, "Shortcuts") */
+    L.ground = !plain && m->partial;
+    spkr__ltf_region(&L);
     spkr__pool_run(m->pool, nn, spkr__ltf_validity_run, &L);
     bt.L = &L;
-    /* the occlusion masks first (they read the residuals only, as the centre means do); a static
-       frame (the static shortcut) takes the long plain average, uniform weights without the fit
-       and its means, and without the occlusion masks: its taps are the same light (the static
-       test found 98% of its pixels explained without motion), fitted weights there follow the
-       noise, and the masks cost a fifth of such a frame (docs/mahtf.md, "Static frames") */
+    /* the occlusion masks first (they read the residuals only, as the centre means do) */
     bt.occlusion_items = m->d.occlusion > 0.0f && !plain ? nn : 0;
     spkr__pool_run(m->pool, bt.occlusion_items + (plain ? 0 : L.npairs + 1), spkr__box_task_run, &bt);
-    if (plain) {
+    if (plain || L.ground) { /* every block uniform, then (ground) the part's blocks fitted */
         for (b = 0; b < blocks * (size_t)L.nt; b++) m->alpha[b] = 1.0f / (float)L.nt;
         memset(m->fit_ok, 1, blocks);
-    } else {
-        spkr__pool_run(m->pool, m->bh, spkr__ltf_fit_row, &L);
     }
+    if (!plain) spkr__pool_run(m->pool, L.by1 - L.by0, spkr__ltf_fit_row, &L);
     for (b = 0; b < blocks; b++) {
         const float *al = m->alpha + b * (size_t)L.nt;
         m->adapted[b] = 0;

@@ -944,6 +944,88 @@ static void partly_static_frame(void) {
     spkr_stream_free(&s);
 }
 
+/* The still ground of a partly static frame takes the plain average of its
+   taps, as a static frame of balanced does: away from the object, the frame
+   equals the one the static shortcut makes of the same scene with the
+   object held still, bit for bit (the denoising is off: its noise level is
+   calibrated on the whole frame). That static frame fitted (static_average
+   -1) differs there. In fast too, whose static frames are fitted: its
+   ground is the averaged static frame's (static_average 1). The object
+   (24 px) passes over [70, 142) x [50, 98) in its 121 polls; the part at
+   poll 60 is within [48, 160) x [32, 112) (tiles of 16 px, one more each
+   side); the pixels compared are outside both. The fit's box passes run on
+   what the part reads (spkr__ltf_region): the frame is that of the passes
+   on the whole frame, up to their rounding. */
+static void partly_static_ground(void) {
+    static float bg[PS_W * PS_H], obj[PS_OBJ * PS_OBJ], moving[PS_W * PS_H], still[PS_W * PS_H], fitted[PS_W * PS_H];
+    static float fast_moving[PS_W * PS_H], fast_still[PS_W * PS_H], gt[PS_W * PS_H];
+    float *seq = (float *)malloc(sizeof(float) * PS_W * PS_H * PS_POLLS);
+    spkr_stream s_moving, s_still;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st_moving, st_still, st_fast, st;
+    int key = PS_KEY, k, x, y, compared = 0, equal = 0, differ = 0, fast_equal = 0;
+    float worst = 0.0f;
+    REQUIRE(seq != NULL);
+    spkr_sim_test_scene(PS_W, PS_H, bg);
+    for (k = 0; k < PS_OBJ * PS_OBJ; k++) obj[k] = ((k % PS_OBJ) / 6 + (k / PS_OBJ) / 6) % 2 ? 225.0f : 30.0f;
+    object_over_still(seq, PS_W, PS_H, PS_POLLS, bg, obj, PS_OBJ, 70, 50, 0.4, 0.2);
+    REQUIRE_OK_ELSE(simulate_per_poll(seq, PS_W, PS_H, PS_POLLS, 7, PS_KEY, &s_moving, gt), free(seq));
+    object_over_still(seq, PS_W, PS_H, PS_POLLS, bg, obj, PS_OBJ, 70, 50, 0.0, 0.0);
+    REQUIRE_OK_ELSE(simulate_per_poll(seq, PS_W, PS_H, PS_POLLS, 7, PS_KEY, &s_still, gt),
+                    (free(seq), spkr_stream_free(&s_moving)));
+    free(seq);
+    d.workers = 1;
+    d.mahtf.denoise = -1.0f;
+    REQUIRE_OK_ELSE(stream_polls(&s_moving, &d, &key, 1, moving, &st_moving),
+                    (spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
+    REQUIRE_OK_ELSE(stream_polls(&s_still, &d, &key, 1, still, &st_still),
+                    (spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
+    spkr__debug_general_paths = 4; /* the fit's box passes on the whole frame, not on what the part reads */
+    REQUIRE_OK_ELSE(stream_polls(&s_moving, &d, &key, 1, fitted, &st),
+                    (spkr__debug_general_paths = 0, spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
+    spkr__debug_general_paths = 0;
+    for (k = 0; k < PS_W * PS_H; k++) { /* the same boxes, summed from another first row: rounding apart */
+        float e = fabsf(fitted[k] - moving[k]);
+        if (e > worst) worst = e;
+    }
+    if (getenv("SPKR_TEST_VERBOSE")) fprintf(stderr, "  box passes on the part against the whole frame: %g spikes/poll apart\n", (double)worst);
+    CHECKF(worst <= 1e-6f, "box passes on the part against the whole frame: %g spikes/poll apart", (double)worst);
+    d.mahtf.static_average = -1; /* the static frame fitted: the comparison below tells fitted from plain */
+    REQUIRE_OK_ELSE(stream_polls(&s_still, &d, &key, 1, fitted, &st),
+                    (spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
+    CHECK(st.is_static == 1);
+    d.preset = SPKR_PRESET_FAST; /* fast fits its static frames, but not the still ground of a partly static one */
+    d.mahtf.static_average = 0;
+    REQUIRE_OK_ELSE(stream_polls(&s_moving, &d, &key, 1, fast_moving, &st_fast),
+                    (spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
+    d.mahtf.static_average = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s_still, &d, &key, 1, fast_still, &st),
+                    (spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
+    CHECKF(st_moving.pixels_static > 0 && !st_moving.is_static, "moving: pixels_static %d, static %d",
+           st_moving.pixels_static, st_moving.is_static);
+    CHECKF(PS_W * PS_H - st_moving.pixels_static <= (160 - 48) * (112 - 32), "a part of %d px",
+           PS_W * PS_H - st_moving.pixels_static);
+    CHECK(st_still.is_static == 1);
+    for (y = 0; y < PS_H; y++)
+        for (x = 0; x < PS_W; x++) {
+            size_t z = (size_t)y * PS_W + x;
+            if (x >= 48 && x < 160 && y >= 32 && y < 112) continue;
+            compared++;
+            equal += moving[z] == still[z];
+            differ += fitted[z] != still[z];
+            fast_equal += fast_moving[z] == fast_still[z];
+        }
+    if (getenv("SPKR_TEST_VERBOSE"))
+        fprintf(stderr, "  ground: %d of %d pixels as the static frame's, %d differ with fitted weights\n", equal, compared,
+                differ);
+    CHECKF(equal == compared, "%d of %d ground pixels as the static frame's", equal, compared);
+    CHECKF(differ > compared / 2, "fitted weights: %d of %d ground pixels differ", differ, compared);
+    CHECKF(st_fast.pixels_static > 0 && !st_fast.is_static, "fast: pixels_static %d", st_fast.pixels_static);
+    CHECKF(fast_equal == compared, "fast: %d of %d ground pixels as the averaged static frame's", fast_equal, compared);
+    spkr_stream_free(&s_moving);
+    spkr_stream_free(&s_still);
+}
+
 /* The scene of `build/bench --regions`: a 64x64 object (the test scene,
    inverted) moving (0.5, 0.25) px per poll over the still test scene,
    400x250, fast preset, 6 keys. Each key moves in part only, and the part
@@ -1538,6 +1620,7 @@ const test_case test_filter_cases[] = {
     {"filter/still_frame_sampler", still_frame_sampler, 0},
     {"filter/still_frame_shortcuts", still_frame_shortcuts, 0},
     {"filter/partly_static_frame", partly_static_frame, 0},
+    {"filter/partly_static_ground", partly_static_ground, 0},
     {"filter/partly_static_edges", partly_static_edges, 0},
     {"filter/partly_static_object", partly_static_object, 0},
     {"filter/partly_static_faint_object", partly_static_faint_object, 0},
