@@ -958,13 +958,12 @@ static void partly_static_frame(void) {
    on the whole frame, up to their rounding. */
 static void partly_static_ground(void) {
     static float bg[PS_W * PS_H], obj[PS_OBJ * PS_OBJ], moving[PS_W * PS_H], still[PS_W * PS_H], fitted[PS_W * PS_H];
-    static float fast_moving[PS_W * PS_H], fast_still[PS_W * PS_H], gt[PS_W * PS_H];
+    static float fast_moving[PS_W * PS_H], fast_still[PS_W * PS_H], part_only[PS_W * PS_H], gt[PS_W * PS_H];
     float *seq = (float *)malloc(sizeof(float) * PS_W * PS_H * PS_POLLS);
     spkr_stream s_moving, s_still;
     spkr_recon_desc d = fs_desc(FS_MAHTF);
     spkr_recon_stats st_moving, st_still, st_fast, st;
-    int key = PS_KEY, k, x, y, compared = 0, equal = 0, differ = 0, fast_equal = 0;
-    float worst = 0.0f;
+    int key = PS_KEY, k, x, y, compared = 0, equal = 0, differ = 0, fast_equal = 0, pass;
     REQUIRE(seq != NULL);
     spkr_sim_test_scene(PS_W, PS_H, bg);
     for (k = 0; k < PS_OBJ * PS_OBJ; k++) obj[k] = ((k % PS_OBJ) / 6 + (k / PS_OBJ) / 6) % 2 ? 225.0f : 30.0f;
@@ -980,16 +979,28 @@ static void partly_static_ground(void) {
                     (spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
     REQUIRE_OK_ELSE(stream_polls(&s_still, &d, &key, 1, still, &st_still),
                     (spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
-    spkr__debug_general_paths = 4; /* the fit's box passes on the whole frame, not on what the part reads */
-    REQUIRE_OK_ELSE(stream_polls(&s_moving, &d, &key, 1, fitted, &st),
-                    (spkr__debug_general_paths = 0, spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
-    spkr__debug_general_paths = 0;
-    for (k = 0; k < PS_W * PS_H; k++) { /* the same boxes, summed from another first row: rounding apart */
-        float e = fabsf(fitted[k] - moving[k]);
-        if (e > worst) worst = e;
+    /* the fit's box passes on the whole frame, not on what the part reads: the same boxes, summed
+       from another first row (rounding apart); also with an occlusion check so tight (0.1 noise
+       deviations) that most masks are fractional, so that every mask's box counts */
+    for (pass = 0; pass < 2; pass++) {
+        float worst = 0.0f;
+        spkr_recon_desc dp = d;
+        if (pass == 1) dp.mahtf.occlusion = 0.1f;
+        REQUIRE_OK_ELSE(stream_polls(&s_moving, &dp, &key, 1, part_only, &st),
+                        (spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
+        spkr__debug_general_paths = 4;
+        REQUIRE_OK_ELSE(stream_polls(&s_moving, &dp, &key, 1, fitted, &st),
+                        (spkr__debug_general_paths = 0, spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
+        spkr__debug_general_paths = 0;
+        for (k = 0; k < PS_W * PS_H; k++) {
+            float e = fabsf(fitted[k] - part_only[k]);
+            if (e > worst) worst = e;
+        }
+        if (getenv("SPKR_TEST_VERBOSE"))
+            fprintf(stderr, "  box passes on the part against the whole frame, occlusion %g: %g spikes/poll apart\n",
+                    pass ? 0.1 : 3.0, (double)worst);
+        CHECKF(worst <= 1e-6f, "box passes on the part against the whole frame: %g spikes/poll apart", (double)worst);
     }
-    if (getenv("SPKR_TEST_VERBOSE")) fprintf(stderr, "  box passes on the part against the whole frame: %g spikes/poll apart\n", (double)worst);
-    CHECKF(worst <= 1e-6f, "box passes on the part against the whole frame: %g spikes/poll apart", (double)worst);
     d.mahtf.static_average = -1; /* the static frame fitted: the comparison below tells fitted from plain */
     REQUIRE_OK_ELSE(stream_polls(&s_still, &d, &key, 1, fitted, &st),
                     (spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
