@@ -709,8 +709,9 @@ typedef struct spkr_mahtf_desc {
     int static_average;  /* a static frame's LTF: 1 = the plain average of its taps, -1 = fitted
                             weights as for motion; 0 = the preset's (see spkr_preset) */
     int static_regions;  /* a moving frame whose motion stays in part of the image (at most half
-                            of it, found by the static test): 1 = flows and trajectories on that
-                            part only, the rest static; -1 = the whole frame; 0 = 1 */
+                            of it, found by the static test): 1 = flows, trajectories and the LTF's
+                            weight fit on that part only, the rest static (the plain average of
+                            its taps, in every preset); -1 = the whole frame; 0 = 1 */
     spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults,
                                       except iterations (preset fast: 10), final_sweeps (none: it
                                       does not pay here) and, in the static test only, flat_epsilon

@@ -1551,7 +1551,7 @@ static const cli_option cli_recon_options[] = {
      CLI_OPT_CHOICE, CLI_RECON(mahtf.interp), 0, 0, cli_interp_choices, NULL},
     {"--prelim", NULL, NULL, "the filters' preliminary frames (tfi)", CLI_OPT_CHOICE, CLI_RECON(mahtf.prelim), 0, 0,
      cli_prelim_choices, NULL},
-    {"--static-regions", NULL, NULL, "a frame that moves in part only: flows and trajectories there alone (on)",
+    {"--static-regions", NULL, NULL, "a frame that moves in part only: flows, trajectories and weight fit there alone (on)",
      CLI_OPT_CHOICE, CLI_RECON(mahtf.static_regions), 0, 0, cli_on_off_choices, NULL},
     {"--no-shortcuts", NULL, NULL, "no static-scene / small-motion shortcuts, no refinement test (always refine)",
      CLI_OPT_FLAG, CLI_RECON(mahtf.force_full), 0, 0, NULL, NULL},
