@@ -1238,11 +1238,11 @@ static void partly_static_edges(void) {
         const edge_case *e = &cases[ci];
         size_t n = (size_t)e->w * (size_t)e->h;
         float *bg = (float *)malloc(n * sizeof(float)), *seq = (float *)malloc(n * sizeof(float) * POLLS);
-        float *gt = (float *)malloc(n * sizeof(float)), *out = (float *)malloc(4 * n * sizeof(float));
+        float *gt = (float *)malloc(n * sizeof(float)), *out = (float *)malloc(6 * n * sizeof(float));
         spkr_recon_desc d = fs_desc(FS_MAHTF);
         spkr_recon_stats st[4];
         spkr_stream s;
-        int p, x, y, ok;
+        int p, x, y, ok, geo;
         REQUIRE_ELSE(bg && seq && gt && out, (free(bg), free(seq), free(gt), free(out)));
         spkr_sim_test_scene(e->w, e->h, bg);
         for (p = 0; p < POLLS; p++) {
@@ -1280,6 +1280,28 @@ static void partly_static_edges(void) {
                 CHECKF(on >= full - 0.5, "case %d (%dx%d): %.2f dB in part, %.2f whole frame", ci, e->w, e->h, on, full);
                 partial++;
             }
+        }
+        /* the LTF's box passes on what the part reads against the whole frame's (SPKR_DEBUG switch 4),
+           at the defaults and with 5 px blocks, an 11 px fitting window and an occlusion check so
+           tight that most masks are fractional: the same boxes, rounding apart */
+        for (geo = 0; ok && geo < 2; geo++) {
+            spkr_recon_desc dg = fs_desc(FS_MAHTF);
+            spkr_recon_stats sg;
+            size_t k;
+            float worst = 0.0f;
+            dg.workers = 1;
+            if (geo) { dg.mahtf.block = 5; dg.mahtf.local_window = 11; dg.mahtf.occlusion = 0.1f; }
+            ok = stream_polls(&s, &dg, &key, 1, out + 4 * n, &sg) == SPKR_OK;
+            spkr__debug_general_paths = 4;
+            ok = ok && stream_polls(&s, &dg, &key, 1, out + 5 * n, &st[3]) == SPKR_OK;
+            spkr__debug_general_paths = 0;
+            CHECKF(ok, "case %d (%dx%d): reconstruction failed", ci, e->w, e->h);
+            for (k = 0; ok && k < n; k++) {
+                float dv = fabsf(out[4 * n + k] - out[5 * n + k]);
+                if (dv > worst) worst = dv;
+            }
+            CHECKF(worst <= 1e-6f, "case %d (%dx%d), geometry %d: the part's box passes %g spikes/poll from the whole frame's",
+                   ci, e->w, e->h, geo, (double)worst);
         }
         spkr_stream_free(&s);
         free(gt);
