@@ -864,7 +864,8 @@ SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *
    stage smoothed the pixel (its box's variance mostly noise); dark: it kept
    its detail. A 4-pixel frame: blue, the static shortcut fired; green, the
    motion was refined. A 2-pixel cyan outline: the moving part of a frame
-   that moved in part only (stats.pixels_static; outside it, no motion).
+   that moved in part only (stats.pixels_static; outside it, no motion and,
+   unless the motion was refined, the plain average: gray).
    SPKR_ERROR_INVALID_ARGUMENT for another method or before the first frame. */
 SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb);
 SPKRDEF void spkr_recon_free(spkr_recon *r);
@@ -4492,6 +4493,7 @@ typedef struct spkr__mahtf {
     int still;                   /* the frame has no motion (static shortcut, or a single knot) */
     int partial;                 /* only part of the frame moves: its flows are solved on part_* alone */
     int part_x0, part_y0, part_x1, part_y1; /* that part, [x0, x1) x [y0, y1) (spkr__moving_part) */
+    int ltf_ground;              /* the last frame's LTF took the plain average outside that part */
     int flow_x0, flow_y0, flow_x1, flow_y1; /* the part grown by a tile: where its flows are solved */
     int *centre_x;               /* bw: the centre column of each block column */
     int *centre_xr;              /* bw: the same, from the first column of the LTF's box passes (spkr__mahtf_ltf) */
@@ -6171,6 +6173,7 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
        there, fast included), and the fit, its means and the masks run on the moving part alone
        (docs/mahtf.md, "Shortcuts") */
     L.ground = !plain && m->partial;
+    m->ltf_ground = L.ground;
     spkr__ltf_region(&L);
     spkr__pool_run(m->pool, nn, spkr__ltf_validity_run, &L);
     bt.L = &L;
@@ -6385,6 +6388,7 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     m->stats->taps = tp.ihi - tp.ilo + 1;
     m->key_ready = 0;
     m->partial = 0;
+    m->ltf_ground = 0;
     /* the noise model is measured only for its consumers: the refinement test and the denoising */
     denoising = m->method == SPKR_METHOD_MAHTF && m->d.denoise > 0.0f;
     memset(m->decision, 0, n);
@@ -6757,7 +6761,10 @@ SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb) {
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {
             size_t z = (size_t)y * w + x, b = (size_t)(y / m->d.block) * m->bw + (size_t)(x / m->d.block);
-            int kind = (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) ? 3 : (!m->fit_ok[b] ? 2 : (m->adapted[b] ? 1 : 0));
+            int ground = m->ltf_ground && !(x >= m->part_x0 && x < m->part_x1 && y >= m->part_y0 && y < m->part_y1);
+            int kind = (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) ? 3
+                       : ground ? 0 /* the still ground of a partly static frame: the plain average */
+                       : (!m->fit_ok[b] ? 2 : (m->adapted[b] ? 1 : 0));
             int bright = (m->decision[z] & SPKR__DECIDED_SMOOTHED) != 0, c;
             uint8_t *o = rgb + 3 * z;
             for (c = 0; c < 3; c++) o[c] = (uint8_t)(bright ? colour[kind][c] : colour[kind][c] / 2);

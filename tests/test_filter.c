@@ -1031,6 +1031,33 @@ static void partly_static_ground(void) {
                 differ);
     CHECKF(equal == compared, "%d of %d ground pixels as the static frame's", equal, compared);
     CHECKF(differ > compared / 2, "fitted weights: %d of %d ground pixels differ", differ, compared);
+    { /* the decision map: the ground gray (the plain average), fitted weights (yellow) in the part only */
+        static uint8_t rgb[3 * PS_W * PS_H];
+        spkr_recon r;
+        spkr_recon_desc dm = fs_desc(FS_MAHTF);
+        int t = 0, yellow_out = 0, yellow_in = 0;
+        spkr_result res;
+        dm.width = PS_W;
+        dm.height = PS_H;
+        dm.workers = 1;
+        res = spkr_recon_init(&r, &dm);
+        while (res == SPKR_OK && spkr_recon_ready(&r, key) == SPKR_ERROR_NOT_READY)
+            res = t < s_moving.frames ? spkr_recon_push(&r, s_moving.bits + (size_t)t++ * s_moving.frame_bytes)
+                                      : spkr_recon_finish(&r);
+        if (res == SPKR_OK) res = spkr_recon_frame(&r, key, part_only);
+        if (res == SPKR_OK) res = spkr_recon_decision_map(&r, rgb);
+        CHECK_OK(res);
+        for (y = 0; res == SPKR_OK && y < PS_H; y++)
+            for (x = 0; x < PS_W; x++) {
+                const uint8_t *o = rgb + 3 * ((size_t)y * PS_W + x);
+                int yellow = (o[0] == 235 || o[0] == 117) && (o[1] == 200 || o[1] == 100) && (o[2] == 20 || o[2] == 10);
+                if (x >= 48 && x < 160 && y >= 32 && y < 112) yellow_in += yellow;
+                else yellow_out += yellow;
+            }
+        CHECKF(yellow_out == 0 && yellow_in > 0, "decision map: %d fitted pixels on the ground, %d in the part", yellow_out,
+               yellow_in);
+        spkr_recon_free(&r);
+    }
     CHECKF(st_fast.pixels_static > 0 && !st_fast.is_static, "fast: pixels_static %d", st_fast.pixels_static);
     CHECKF(fast_equal == compared, "fast: %d of %d ground pixels as the averaged static frame's", fast_equal, compared);
     spkr_stream_free(&s_moving);
