@@ -5449,8 +5449,8 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
             for (y = y0; y < y1; y++) { /* the row, but a partly static frame's part */
                 float *ws = m->wsum[i + m->kr] + (size_t)y * w;
                 int in_part = partial && y >= m->part_y0 && y < m->part_y1;
-                for (x = 0; x < w; x++)
-                    if (!in_part || x < m->part_x0 || x >= m->part_x1) ws[x] = sum[i + m->kr];
+                for (x = 0; x < (in_part ? m->part_x0 : w); x++) ws[x] = sum[i + m->kr];
+                for (x = in_part ? m->part_x1 : w; x < w; x++) ws[x] = sum[i + m->kr];
             }
     }
     for (i = c->ilo; i <= c->ihi; i++) {
@@ -6238,18 +6238,26 @@ typedef struct spkr__denoise_ctx {
     int smoothed[SPKR__DENOISE_BANDS]; /* per band: pixels taken (mostly) to their box mean */
     unsigned hist[SPKR__DENOISE_BANDS][SPKR__CALIB_BINS + 1]; /* per band: interior boxes by v / s */
 } spkr__denoise_ctx;
-/* One pixel x from the sums of its box's values (s) and squares (q), inv = 1 / their count;
-   *smoothed: 1 when it went (mostly) to the box mean, else 0. */
+/* A box from the sums of its values (s) and squares (q), inv = 1 / their count: its mean
+   (returned), its variance *v and the noise the model expects there *noise (rate^2). */
+static inline float spkr__denoise_box(const spkr__denoise_ctx *c, float s, float q, float inv, float *v, float *noise) {
+    float mu = s * inv;
+    *v = q * inv - mu * mu;
+    *noise = spkr__noise_var(c->m, mu) * c->strength;
+    return mu;
+}
+/* One pixel x from its box's sums; *smoothed: 1 when it went (mostly) to the box mean, else 0. */
 static inline float spkr__denoise_pixel(const spkr__denoise_ctx *c, float x, float s, float q, float inv, int *smoothed) {
-    float mu = s * inv, v = q * inv - mu * mu, noise = spkr__noise_var(c->m, mu) * c->strength;
+    float v, noise, mu = spkr__denoise_box(c, s, q, inv, &v, &noise);
     float g = v > noise ? (v - noise) / v : 0.0f; /* v <= noise (also v <= 0 from rounding): all noise */
     *smoothed = g < 0.5f;
     return mu + g * (x - mu);
 }
 /* The calibration pass's count of one interior box (sums s, q of 9 values) by v / s. */
 static void spkr__denoise_count(const spkr__denoise_ctx *c, float s, float q, float inv, unsigned *hist) {
-    float mu = s * inv, v = q * inv - mu * mu, noise = spkr__noise_var(c->m, mu) * c->strength;
-    float at = v / noise * ((float)SPKR__CALIB_BINS / (SPKR__CALIB_MAX * SPKR__CALIB_P05));
+    float v, noise, at;
+    spkr__denoise_box(c, s, q, inv, &v, &noise);
+    at = v / noise * ((float)SPKR__CALIB_BINS / (SPKR__CALIB_MAX * SPKR__CALIB_P05));
     /* noise > 0 always (the model's floor); v < 0 from rounding counts as 0, NaN (cannot happen) as over */
     hist[at < (float)SPKR__CALIB_BINS ? (at > 0.0f ? (int)at : 0) : SPKR__CALIB_BINS]++;
 }
