@@ -25,6 +25,14 @@
 #define GOLDEN_MAX_ABS 3
 #define GOLDEN_MIN_PSNR 45.0
 
+/* The largest |a[k] - b[k]| over n rates (spikes per poll). */
+static float largest_change(const float *a, const float *b, size_t n) {
+    float worst = 0.0f;
+    size_t k;
+    for (k = 0; k < n; k++)
+        if (fabsf(a[k] - b[k]) > worst) worst = fabsf(a[k] - b[k]);
+    return worst;
+}
 static int golden_match(const uint8_t *a, const uint8_t *b, int *max_abs, double *psnr) {
     size_t k;
     int m = 0;
@@ -804,12 +812,11 @@ static void still_frame_shortcuts(void) {
     REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, fast, &st), spkr_stream_free(&s));
     CHECK(st.is_static == 1);
     for (mode = 1; mode <= 3; mode++) {
-        float worst = 0.0f;
-        size_t z;
+        float worst;
         spkr__debug_general_paths = mode;
         REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, general, &st),
                         (spkr__debug_general_paths = 0, spkr_stream_free(&s)));
-        for (z = 0; z < N_PIX; z++) worst = fabsf(fast[z] - general[z]) > worst ? fabsf(fast[z] - general[z]) : worst;
+        worst = largest_change(fast, general, N_PIX);
         if (mode == 1) CHECKF(memcmp(fast, general, sizeof(fast)) == 0, "still gather: largest change %g", worst);
         else CHECKF(worst <= 1e-6f, "mode %d: largest change %g spikes per poll", mode, worst); /* 1 gray ~ 2e-3 */
     }
@@ -944,6 +951,33 @@ static void partly_static_frame(void) {
     spkr_stream_free(&s);
 }
 
+/* The decision map (spkr_recon_decision_map) of poll `key` made with desc d
+   (its size taken from the stream), the frame into rate: *before is the map's
+   result before any frame; returns the result after the frame. */
+static spkr_result map_of_poll(const spkr_stream *s, spkr_recon_desc d, int key, float *rate, uint8_t *rgb,
+                               spkr_recon_stats *st, spkr_result *before) {
+    spkr_recon r;
+    spkr_result res;
+    int t = 0;
+    d.width = s->width;
+    d.height = s->height;
+    if ((res = spkr_recon_init(&r, &d)) != SPKR_OK) return res;
+    *before = spkr_recon_decision_map(&r, rgb);
+    while (res == SPKR_OK && spkr_recon_ready(&r, key) == SPKR_ERROR_NOT_READY)
+        res = t < s->frames ? spkr_recon_push(&r, s->bits + (size_t)t++ * s->frame_bytes) : spkr_recon_finish(&r);
+    if (res == SPKR_OK) res = spkr_recon_frame(&r, key, rate);
+    *st = r.stats;
+    if (res == SPKR_OK) res = spkr_recon_decision_map(&r, rgb);
+    spkr_recon_free(&r);
+    return res;
+}
+/* The same of poll FS_KEY with a method's fs_desc. */
+static spkr_result map_of_key(const spkr_stream *s, fs_method method, uint8_t *rgb, spkr_recon_stats *st,
+                              spkr_result *before) {
+    static float rate[N_PIX];
+    return map_of_poll(s, fs_desc(method), FS_KEY, rate, rgb, st, before);
+}
+
 /* The still ground of a partly static frame takes the plain average of its
    taps, as a static frame of balanced does: away from the object, the frame
    equals the one the static shortcut makes of the same scene with the
@@ -983,7 +1017,7 @@ static void partly_static_ground(void) {
        from another first row (rounding apart); also with an occlusion check so tight (0.1 noise
        deviations) that most masks are fractional, so that every mask's box counts */
     for (pass = 0; pass < 2; pass++) {
-        float worst = 0.0f;
+        float worst;
         spkr_recon_desc dp = d;
         if (pass == 1) dp.mahtf.occlusion = 0.1f;
         REQUIRE_OK_ELSE(stream_polls(&s_moving, &dp, &key, 1, part_only, &st),
@@ -992,10 +1026,7 @@ static void partly_static_ground(void) {
         REQUIRE_OK_ELSE(stream_polls(&s_moving, &dp, &key, 1, fitted, &st),
                         (spkr__debug_general_paths = 0, spkr_stream_free(&s_moving), spkr_stream_free(&s_still)));
         spkr__debug_general_paths = 0;
-        for (k = 0; k < PS_W * PS_H; k++) {
-            float e = fabsf(fitted[k] - part_only[k]);
-            if (e > worst) worst = e;
-        }
+        worst = largest_change(fitted, part_only, (size_t)PS_W * PS_H);
         if (getenv("SPKR_TEST_VERBOSE"))
             fprintf(stderr, "  box passes on the part against the whole frame, occlusion %g: %g spikes/poll apart\n",
                     pass ? 0.1 : 3.0, (double)worst);
@@ -1033,19 +1064,11 @@ static void partly_static_ground(void) {
     CHECKF(differ > compared / 2, "fitted weights: %d of %d ground pixels differ", differ, compared);
     { /* the decision map: the ground gray (the plain average), fitted weights (yellow) in the part only */
         static uint8_t rgb[3 * PS_W * PS_H];
-        spkr_recon r;
         spkr_recon_desc dm = fs_desc(FS_MAHTF);
-        int t = 0, yellow_out = 0, yellow_in = 0;
-        spkr_result res;
-        dm.width = PS_W;
-        dm.height = PS_H;
+        int yellow_out = 0, yellow_in = 0;
+        spkr_result res, before;
         dm.workers = 1;
-        res = spkr_recon_init(&r, &dm);
-        while (res == SPKR_OK && spkr_recon_ready(&r, key) == SPKR_ERROR_NOT_READY)
-            res = t < s_moving.frames ? spkr_recon_push(&r, s_moving.bits + (size_t)t++ * s_moving.frame_bytes)
-                                      : spkr_recon_finish(&r);
-        if (res == SPKR_OK) res = spkr_recon_frame(&r, key, part_only);
-        if (res == SPKR_OK) res = spkr_recon_decision_map(&r, rgb);
+        res = map_of_poll(&s_moving, dm, key, part_only, rgb, &st, &before);
         CHECK_OK(res);
         for (y = 0; res == SPKR_OK && y < PS_H; y++)
             for (x = 0; x < PS_W; x++) {
@@ -1056,7 +1079,6 @@ static void partly_static_ground(void) {
             }
         CHECKF(yellow_out == 0 && yellow_in > 0, "decision map: %d fitted pixels on the ground, %d in the part", yellow_out,
                yellow_in);
-        spkr_recon_free(&r);
     }
     CHECKF(st_fast.pixels_static > 0 && !st_fast.is_static, "fast: pixels_static %d", st_fast.pixels_static);
     CHECKF(fast_equal == compared, "fast: %d of %d ground pixels as the averaged static frame's", fast_equal, compared);
@@ -1314,8 +1336,7 @@ static void partly_static_edges(void) {
         for (geo = 0; ok && geo < 2; geo++) {
             spkr_recon_desc dg = fs_desc(FS_MAHTF);
             spkr_recon_stats sg;
-            size_t k;
-            float worst = 0.0f;
+            float worst;
             dg.workers = 1;
             if (geo) { dg.mahtf.block = 5; dg.mahtf.local_window = 11; dg.mahtf.occlusion = 0.1f; }
             ok = stream_polls(&s, &dg, &key, 1, out + 4 * n, &sg) == SPKR_OK;
@@ -1323,10 +1344,7 @@ static void partly_static_edges(void) {
             ok = ok && stream_polls(&s, &dg, &key, 1, out + 5 * n, &st[3]) == SPKR_OK;
             spkr__debug_general_paths = 0;
             CHECKF(ok, "case %d (%dx%d): reconstruction failed", ci, e->w, e->h);
-            for (k = 0; ok && k < n; k++) {
-                float dv = fabsf(out[4 * n + k] - out[5 * n + k]);
-                if (dv > worst) worst = dv;
-            }
+            worst = ok ? largest_change(out + 4 * n, out + 5 * n, n) : 0.0f;
             CHECKF(worst <= 1e-6f, "case %d (%dx%d), geometry %d: the part's box passes %g spikes/poll from the whole frame's",
                    ci, e->w, e->h, geo, (double)worst);
         }
@@ -1335,28 +1353,6 @@ static void partly_static_edges(void) {
         free(out);
     }
     CHECKF(partial >= 6, "only %d of the frames moved in part", partial); /* measured: 7 of 8 */
-}
-
-/* The decision map (spkr_recon_decision_map) of poll FS_KEY: *before is
-   its result before any frame; returns the result after the frame. */
-static spkr_result map_of_key(const spkr_stream *s, fs_method method, uint8_t *rgb, spkr_recon_stats *st,
-                              spkr_result *before) {
-    static float rate[N_PIX];
-    spkr_recon r;
-    spkr_recon_desc d = fs_desc(method);
-    spkr_result res;
-    int t = 0;
-    d.width = s->width;
-    d.height = s->height;
-    if ((res = spkr_recon_init(&r, &d)) != SPKR_OK) return res;
-    *before = spkr_recon_decision_map(&r, rgb);
-    while (res == SPKR_OK && spkr_recon_ready(&r, FS_KEY) == SPKR_ERROR_NOT_READY)
-        res = t < s->frames ? spkr_recon_push(&r, s->bits + (size_t)t++ * s->frame_bytes) : spkr_recon_finish(&r);
-    if (res == SPKR_OK) res = spkr_recon_frame(&r, FS_KEY, rate);
-    *st = r.stats;
-    if (res == SPKR_OK) res = spkr_recon_decision_map(&r, rgb);
-    spkr_recon_free(&r);
-    return res;
 }
 
 /* Refused before a frame and for another method; on the constant scene most
