@@ -702,8 +702,9 @@ typedef struct spkr_mahtf_desc {
     int no_refine;       /* nonzero: skip step 4 (refined motion); wins over `refine` */
     int refine;          /* step 4 (refined motion, MAHTF only): 1 = where the noise model's test
                             asks, -1 = never; 0 = the preset's (see spkr_preset) */
-    int force_full;      /* nonzero: disable the shortcuts (static-scene detection and the
-                            refinement test: always refine), so their effect can be measured */
+    int force_full;      /* nonzero: disable the shortcuts (static-scene detection, uniform
+                            weights where the taps agree, and the refinement test: always
+                            refine), so their effect can be measured */
     float static_threshold; /* static when 98% of the pixels move less than this (px) between the
                             first and the last tap (one 1/4-resolution flow); 0 = 0.5 */
     int static_average;  /* a static frame's LTF: 1 = the plain average of its taps, -1 = fitted
@@ -712,6 +713,10 @@ typedef struct spkr_mahtf_desc {
                             of it, found by the static test): 1 = flows, trajectories and the LTF's
                             weight fit on that part only, the rest static (the plain average of
                             its taps, in every preset); -1 = the whole frame; 0 = 1 */
+    int uniform_agreeing; /* a block whose taps agree within the noise (their residual energies
+                            above the noise too small to move a weight of the fit by 0.02,
+                            however their errors correlate; docs/mahtf.md "Shortcuts"): 1 =
+                            uniform weights without the fit; -1 = fitted as every block; 0 = 1 */
     spkr_flow_desc flow;           /* options of the built-in flow (section 5); zero = its defaults,
                                       except iterations (preset fast: 10), final_sweeps (none: it
                                       does not pay here) and, in the static test only, flat_epsilon
@@ -802,6 +807,8 @@ typedef struct spkr_recon_stats {
     int prelim_computed;  /* preliminary frames computed (others came from the cache) */
     int prelim_cached;    /* preliminary frames reused from the previous key polls */
     int blocks_fallback;  /* blocks whose weight fit fell back to uniform weights */
+    int blocks_agreeing;  /* blocks whose taps agreed within the noise: uniform weights, no fit
+                             (spkr_mahtf_desc.uniform_agreeing) */
     int noise_bins;       /* gray-level bins of the noise model measured from the key's taps (of 32) */
     int pixels_static;    /* pixels of a moving frame outside its moving part: no coarse flow
                              there, and no trajectory sampled unless the motion was refined
@@ -860,7 +867,9 @@ SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *
    pixels (3 bytes each): red, a tap dropped at the pixel (occlusion check,
    or its sample outside the image); magenta, its block's weight fit fell
    back to uniform weights; yellow, its block's fitted weights differ from
-   uniform (by more than 0.02); gray, a plain average. Bright: the denoising
+   uniform (by more than 0.02); light blue, its block's taps agreed within
+   the noise, so it took uniform weights without the fit
+   (stats.blocks_agreeing); gray, a plain average. Bright: the denoising
    stage smoothed the pixel (its box's variance mostly noise); dark: it kept
    its detail. A 4-pixel frame: blue, the static shortcut fired; green, the
    motion was refined. A 2-pixel cyan outline: the moving part of a frame
@@ -4362,6 +4371,10 @@ SPKRDEF spkr_result spkr_flow_to_rgb(const float *u, const float *v, int width, 
 #define SPKR__DECIDED_TAP_DROPPED 1 /* decision bits: the LTF dropped a tap at the pixel */
 #define SPKR__DECIDED_SMOOTHED 2    /* the denoising stage took it (mostly) to its box mean */
 #define SPKR__ADAPTED_LIMIT 0.02f   /* a block's weights are "adapted" when one is this far from uniform */
+#define SPKR__FIT_NONE 0            /* what a block's weights came from: no fit (a plain average, or no LTF) */
+#define SPKR__FIT_SOLVED 1          /* the TAR fit */
+#define SPKR__FIT_FELL_BACK 2       /* uniform: the fit's solve failed */
+#define SPKR__FIT_AGREEING 3        /* uniform: its taps agreed within the noise, no fit */
 #define SPKR__NOISE_BINS 32       /* gray-level bins of the noise model (8 gray levels each) */
 #define SPKR__NOISE_OCTAVES 48    /* squared residuals it tells apart: 2^-46 .. 1 rate^2 */
 #define SPKR__NOISE_LEVELS (SPKR__NOISE_OCTAVES * 8) /* 8 levels per octave */
@@ -4388,6 +4401,7 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (d.flow.final_sweeps == 0) d.flow.final_sweeps = -1;
     if (d.static_average == 0) d.static_average = 1;
     if (d.static_regions == 0) d.static_regions = 1;
+    if (d.uniform_agreeing == 0) d.uniform_agreeing = 1;
     if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;
     if (d.prelim < SPKR_PRELIM_TFI || d.prelim > SPKR_PRELIM_SPIKES) return SPKR_ERROR_INVALID_ARGUMENT;
     if (d.interp == SPKR_INTERP_DEFAULT) d.interp = SPKR_INTERP_BILINEAR;
@@ -4484,9 +4498,9 @@ typedef struct spkr__mahtf {
     int flow_slots;
     float stf_w[2 * 64 + 1];     /* Gaussian weights of eq. 17 */
     /* LTF */
-    int bw, bh, pairs;
+    int bw, bh;
     float *alpha;                /* bw * bh * taps block weights */
-    uint8_t *fit_ok;             /* bw * bh: the fit did not fall back to uniform weights */
+    uint8_t *fit;                /* bw * bh: SPKR__FIT_* of each block */
     uint8_t *adapted;            /* bw * bh: the fitted weights differ from uniform (> 0.02) */
     uint8_t *decision;           /* n: SPKR__DECIDED_* bits of the last frame, per pixel */
     int frame_done;              /* a frame was made: decision and the block flags are its */
@@ -4498,7 +4512,8 @@ typedef struct spkr__mahtf {
     int *centre_x;               /* bw: the centre column of each block column */
     int *centre_xr;              /* bw: the same, from the first column of the LTF's box passes (spkr__mahtf_ltf) */
     struct spkr__gather_poll *gather_polls; /* 2 radius + 1: the gather's plan */
-    float *at_centres;           /* (pairs + 1) * bw * bh: local means of the residual products and of the noise */
+    float *at_centres;           /* taps * bw * bh: local means at the block centres, plane j of the
+                                    residual energy r_j^2 of LTF tap j (1..taps-1), plane 0 of the noise */
     float *box_ring;             /* workers * ring of box rows (see spkr__ltf_box) */
     double *box_col;             /* workers * width */
     size_t box_ring_floats;
@@ -4563,7 +4578,6 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     m->wide = m->entries > 256;
     m->bw = (width + d->block - 1) / d->block;
     m->bh = (height + d->block - 1) / d->block;
-    m->pairs = m->taps * (m->taps - 1) / 2;
     m->flow_slots = workers < SPKR__MAHTF_FLOW_SLOTS ? workers : SPKR__MAHTF_FLOW_SLOTS;
     lr = d->local_window / 2;
     m->box_ring_floats = (size_t)(2 * (lr > 1 ? lr : 1) + 3) * (size_t)width; /* a ring of 2r+2 rows (r <= lr, r = 1) and a row */
@@ -4600,7 +4614,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     at_cx = spkr__layout_add(&l, (size_t)m->bw, sizeof(int));
     at_cxr = spkr__layout_add(&l, (size_t)m->bw, sizeof(int));
     at_plan = spkr__layout_add(&l, (size_t)(2 * m->radius + 1), sizeof(struct spkr__gather_poll));
-    at_centres = spkr__layout_add(&l, (size_t)(m->pairs + 1) * (size_t)m->bw * (size_t)m->bh, sizeof(float));
+    at_centres = spkr__layout_add(&l, (size_t)m->taps * (size_t)m->bw * (size_t)m->bh, sizeof(float));
     at_ring = spkr__layout_add(&l, (size_t)workers * m->box_ring_floats, sizeof(float));
     at_col = spkr__layout_add(&l, (size_t)workers * (size_t)width, sizeof(double));
     for (i = 0; i < 4; i++) at_static[i] = spkr__layout_add(&l, (size_t)m->static_w * (size_t)m->static_h, sizeof(float));
@@ -4627,7 +4641,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     for (i = 0; i < m->flow_slots; i++)
         for (j = 0; j < SPKR__MAHTF_SLOT_PLANES; j++) m->slot[i][j] = (float *)(base + at_slot[i][j]);
     m->alpha = (float *)(base + at_alpha);
-    m->fit_ok = base + at_fit;
+    m->fit = base + at_fit;
     m->adapted = base + at_adapted;
     m->decision = base + at_decision;
     m->centre_x = (int *)(base + at_cx);
@@ -5844,6 +5858,8 @@ typedef struct spkr__ltf {
     int bx0, by0, bx1, by1;              /* the blocks fitted (those the pixels blend, or all) */
     int ox0, oy0, ox1, oy1;              /* the pixels the occlusion pass reads (f* and a pixel around, or all) */
     int cx0, cy0, cx1, cy1;              /* the pixels the centre means of the blocks read */
+    int agree_test;                      /* blocks whose taps agree take uniform weights (spkr__ltf_taps_agree) */
+    double agree_budget;                 /* of the agree test, in units of s0 (spkr__ltf_agree_budget) */
 } spkr__ltf;
 
 /* Invalid tap samples (less than the valid share of the tap's largest STF
@@ -5895,21 +5911,23 @@ static void spkr__occlusion_out(void *ctx, int y, const double *col, double coun
     }
 }
 
-/* Local means (the fitting window Omega) of residual product `p` (p ==
-   npairs: of the key's noise bound) at the block centres. */
-typedef struct spkr__centre_ctx { spkr__ltf *L; int p, x0, y0, w; } spkr__centre_ctx;
+/* Local means (the fitting window Omega) at the block centres of the
+   residual energy r_j^2 of tap j (1..nt-1), or (j = 0) of the key's noise
+   bound: every block needs them (the key's noise and the agree test); the
+   products r_j r_i of two taps only the blocks fitted do
+   (spkr__ltf_cross_products). */
+typedef struct spkr__centre_ctx { spkr__ltf *L; int j, x0, y0, w; } spkr__centre_ctx;
 static void spkr__centre_row(void *ctx, int y, float *row) {
     spkr__centre_ctx *c = (spkr__centre_ctx *)ctx;
     spkr__mahtf *m = c->L->m;
     size_t at = (size_t)(c->y0 + y) * m->width + (size_t)c->x0;
     const float *a0 = m->acc[m->kr] + at;
     int x;
-    if (c->p == c->L->npairs) {
+    if (c->j == 0) {
         for (x = 0; x < c->w; x++) row[x] = spkr__stf_noise(a0[x], c->L->q);
     } else {
-        const float *aj = m->acc[c->L->tap[c->L->pair_j[c->p]]] + at;
-        const float *ai = m->acc[c->L->tap[c->L->pair_i[c->p]]] + at;
-        for (x = 0; x < c->w; x++) row[x] = (a0[x] - aj[x]) * (a0[x] - ai[x]);
+        const float *aj = m->acc[c->L->tap[c->j]] + at;
+        for (x = 0; x < c->w; x++) row[x] = (a0[x] - aj[x]) * (a0[x] - aj[x]);
     }
 }
 /* The means at the centres of blocks [bx0, bx1) of the block rows whose centre row this is. */
@@ -5922,11 +5940,11 @@ static void spkr__centre_out(void *ctx, int y, const double *col, double count, 
        can be clamped, to h - 1, which is then in block row (h - 1) / B too */
     if (by < c->L->by0 || by >= c->L->by1 || spkr__clampi(by * B + B / 2, 0, m->height - 1) != gy) return;
     for (i = 0; i < nx; i++)
-        m->at_centres[((size_t)c->p * m->bh + (size_t)by) * m->bw + (size_t)(c->L->bx0 + i)] = (float)(col[i] / count);
+        m->at_centres[((size_t)c->j * m->bh + (size_t)by) * m->bw + (size_t)(c->L->bx0 + i)] = (float)(col[i] / count);
 }
 
 /* The box passes: occlusion masks (one per tap) and centre means (one per
-   product, and the noise), each an independent item. */
+   tap, and the noise), each an independent item. */
 typedef struct spkr__box_task { spkr__ltf *L; int occlusion_items; } spkr__box_task;
 static void spkr__box_task_run(void *ctx, int item, int worker) {
     spkr__box_task *c = (spkr__box_task *)ctx;
@@ -5947,7 +5965,7 @@ static void spkr__box_task_run(void *ctx, int item, int worker) {
         spkr__centre_ctx cc;
         int lr = m->d.local_window / 2;
         cc.L = L;
-        cc.p = item - c->occlusion_items;
+        cc.j = item - c->occlusion_items;
         cc.x0 = L->cx0;
         cc.y0 = L->cy0;
         cc.w = L->cx1 - L->cx0;
@@ -6048,18 +6066,120 @@ static double spkr__ltf_key_noise(const double *rr, int nn, double bound) {
     return s0;
 }
 
+/* Taps that agree: the excess residual energies e_j = <r_j^2> / s0 - 2 of
+   the taps (above the key's noise and the tap's own, in units of s0; none
+   under 0) are too small to move the fit's weights. To first order the fit
+   moves weight j by about ((E 1)_j - mean) / (nt (1 + ridge) s0), E the
+   excess covariance of the tap errors. The test knows its diagonal only
+   (e_j s0), but by Cauchy-Schwarz |(E 1)_j| <= sqrt(e_j) sum_l sqrt(e_l) s0
+   however the errors correlate, so it asks sqrt(max e) sum sqrt(e_l) <=
+   budget (spkr__ltf_agree_budget): for one tap alone, e <= budget; for k
+   taps with the same error, e <= budget / k each. The fit would then give
+   (nearly) uniform weights, and they are taken without it. rr in the
+   pairs' order, as spkr__ltf_fit; NaN never agrees. */
+static int spkr__ltf_taps_agree(const double *rr, int nn, double s0, double budget) {
+    double e_max = 0.0, root_sum = 0.0;
+    int j, p = 0;
+    for (j = 1; j <= nn; j++) {
+        double e = rr[p] / s0 - 2.0;
+        if (e != e) return 0;
+        if (e > 0.0) {
+            root_sum += sqrt(e);
+            e_max = e > e_max ? e : e_max;
+        }
+        p += nn - j + 1; /* the next (j, j) product */
+    }
+    return sqrt(e_max) * root_sum <= budget;
+}
+/* The budget of the agree test for nt taps and the fit's ridge, in units of
+   s0: one tap with excess e raises its diagonal C_jj + eta of the fit from
+   (1 + ridge) s0 (a matching tap) by e s0, which lowers its weight from
+   1/nt by about e / (1 + ridge) (nt - 1) / nt^2: the budget keeps that
+   within SPKR__ADAPTED_LIMIT, what counts as fitted weights. (A test of
+   each tap alone, e <= budget, let through the error several taps share
+   at a moving object's edge: the quality preset lost 0.19 dB there against
+   every block fitted, 0.05 with this one; docs/mahtf.md, "Shortcuts".) */
+static double spkr__ltf_agree_budget(int nt, double ridge) {
+    return (double)SPKR__ADAPTED_LIMIT * (double)nt * (double)nt * (1.0 + ridge) / (double)(nt - 1);
+}
+/* The sum over n of the products a[x] b[x] (floats, each product rounded to
+   float as the box passes' rows are), in double: four running sums, of the
+   x = 0, 1, 2, 3 mod 4 (the SSE2 lanes: the same bits). */
+static double spkr__dot(const float *a, const float *b, int n) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int x = 0;
+#ifdef SPKR__SSE2
+    __m128d lo = _mm_setzero_pd(), hi = _mm_setzero_pd();
+    double l[2], h[2];
+    for (; x + 4 <= n; x += 4) {
+        __m128 p = _mm_mul_ps(_mm_loadu_ps(a + x), _mm_loadu_ps(b + x));
+        lo = _mm_add_pd(lo, _mm_cvtps_pd(p));
+        hi = _mm_add_pd(hi, _mm_cvtps_pd(_mm_movehl_ps(p, p)));
+    }
+    _mm_storeu_pd(l, lo);
+    _mm_storeu_pd(h, hi);
+    s0 = l[0]; s1 = l[1]; s2 = h[0]; s3 = h[1];
+#endif
+    for (; x + 4 <= n; x += 4) {
+        s0 += (double)(a[x] * b[x]);
+        s1 += (double)(a[x + 1] * b[x + 1]);
+        s2 += (double)(a[x + 2] * b[x + 2]);
+        s3 += (double)(a[x + 3] * b[x + 3]);
+    }
+    for (; x < n; x++) s0 += (double)(a[x] * b[x]);
+    return (s0 + s1) + (s2 + s3);
+}
+/* The products <r_j r_i> (j < i) of the residuals of two taps at one block
+   centre, the means over its fitting window clipped to the frame (as the box
+   passes clip), summed here directly: only the blocks fitted need them (a
+   box pass per product would cover the frame). A row of the window at a
+   time: the residuals of every tap, then each pair's dot product. Rounded
+   to float, as the box passes' means are; into their places of rr (the
+   pairs' order). */
+static void spkr__ltf_cross_products(const spkr__ltf *L, int bx, int by, double *rr) {
+    const spkr__mahtf *m = L->m;
+    const int w = m->width, h = m->height, B = m->d.block, lr = m->d.local_window / 2, nn = L->nt - 1;
+    const int cx = m->centre_x[bx], cy = spkr__clampi(by * B + B / 2, 0, h - 1);
+    const int x0 = cx - lr < 0 ? 0 : cx - lr, x1 = cx + lr >= w ? w - 1 : cx + lr;
+    const int y0 = cy - lr < 0 ? 0 : cy - lr, y1 = cy + lr >= h ? h - 1 : cy + lr, nx = x1 - x0 + 1;
+    double sum[SPKR__MAHTF_MAX_PAIRS], count = (double)nx * (double)(y1 - y0 + 1);
+    float r[SPKR__MAHTF_MAX_TAPS][SPKR_MAHTF_MAX_LOCAL_WINDOW]; /* the residuals of a row of the window */
+    int x, y, j, i, k, p, cross = nn * (nn - 1) / 2;
+    for (k = 0; k < cross; k++) sum[k] = 0.0;
+    for (y = y0; y <= y1; y++) {
+        const size_t at = (size_t)y * w + (size_t)x0;
+        const float *a0 = m->acc[m->kr] + at;
+        for (j = 1; j <= nn; j++) {
+            const float *aj = m->acc[L->tap[j]] + at;
+            for (x = 0; x < nx; x++) r[j][x] = a0[x] - aj[x];
+        }
+        for (j = 1, k = 0; j < nn; j++)
+            for (i = j + 1; i <= nn; i++) sum[k++] += spkr__dot(r[j], r[i], nx);
+    }
+    for (p = 0, k = 0; p < L->npairs; p++)
+        if (L->pair_j[p] != L->pair_i[p]) rr[p] = (double)(float)(sum[k++] / count);
+}
+
 /* Block weights of one row of the fitted blocks (row L->by0 + item). */
 static void spkr__ltf_fit_row(void *ctx, int item, int worker) {
     spkr__ltf *L = (spkr__ltf *)ctx;
     spkr__mahtf *m = L->m;
-    int bx, p, nn = L->nt - 1, by = L->by0 + item;
+    int bx, p, j, nn = L->nt - 1, by = L->by0 + item;
     (void)worker;
     for (bx = L->bx0; bx < L->bx1; bx++) {
         double rr[SPKR__MAHTF_MAX_PAIRS], s0;
         size_t cz = (size_t)by * m->bw + (size_t)bx, plane = (size_t)m->bw * m->bh;
-        for (p = 0; p < L->npairs; p++) rr[p] = m->at_centres[(size_t)p * plane + cz];
-        s0 = spkr__ltf_key_noise(rr, nn, m->at_centres[(size_t)L->npairs * plane + cz]);
-        m->fit_ok[cz] = (uint8_t)spkr__ltf_fit(rr, nn, s0, m->d.ridge, m->alpha + cz * (size_t)L->nt);
+        float *alpha = m->alpha + cz * (size_t)L->nt;
+        for (p = 0; p < L->npairs; p++)
+            if (L->pair_j[p] == L->pair_i[p]) rr[p] = m->at_centres[(size_t)L->pair_j[p] * plane + cz];
+        s0 = spkr__ltf_key_noise(rr, nn, m->at_centres[cz]);
+        if (L->agree_test && spkr__ltf_taps_agree(rr, nn, s0, L->agree_budget)) {
+            for (j = 0; j < L->nt; j++) alpha[j] = 1.0f / (float)L->nt;
+            m->fit[cz] = SPKR__FIT_AGREEING;
+            continue;
+        }
+        spkr__ltf_cross_products(L, bx, by, rr);
+        m->fit[cz] = spkr__ltf_fit(rr, nn, s0, m->d.ridge, alpha) ? SPKR__FIT_SOLVED : SPKR__FIT_FELL_BACK;
     }
 }
 
@@ -6174,15 +6294,20 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
        (docs/mahtf.md, "Shortcuts") */
     L.ground = !plain && m->partial;
     m->ltf_ground = L.ground;
+    /* blocks whose taps agree take uniform weights without the fit, but not in a static frame
+       fitted (fast: there the fit beat uniform weights by 0.09 dB, docs/mahtf.md "Shortcuts",
+       taps that agree) nor with the shortcuts off */
+    L.agree_test = m->d.uniform_agreeing > 0 && !m->d.force_full && !m->stats->is_static;
+    L.agree_budget = spkr__ltf_agree_budget(L.nt, m->d.ridge);
     spkr__ltf_region(&L);
     spkr__pool_run(m->pool, nn, spkr__ltf_validity_run, &L);
     bt.L = &L;
     /* the occlusion masks first (they read the residuals only, as the centre means do) */
     bt.occlusion_items = m->d.occlusion > 0.0f && !plain ? nn : 0;
-    spkr__pool_run(m->pool, bt.occlusion_items + (plain ? 0 : L.npairs + 1), spkr__box_task_run, &bt);
+    spkr__pool_run(m->pool, bt.occlusion_items + (plain ? 0 : L.nt), spkr__box_task_run, &bt);
     if (plain || L.ground) { /* every block uniform, then (ground) the part's blocks fitted */
         for (b = 0; b < blocks * (size_t)L.nt; b++) m->alpha[b] = 1.0f / (float)L.nt;
-        memset(m->fit_ok, 1, blocks);
+        memset(m->fit, SPKR__FIT_NONE, blocks);
     }
     if (!plain) spkr__pool_run(m->pool, L.by1 - L.by0, spkr__ltf_fit_row, &L);
     for (b = 0; b < blocks; b++) {
@@ -6190,7 +6315,8 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
         m->adapted[b] = 0;
         for (j = 0; j < L.nt; j++) /* a fallback is exactly uniform */
             if (fabsf(al[j] - 1.0f / (float)L.nt) > SPKR__ADAPTED_LIMIT) m->adapted[b] = 1;
-        m->stats->blocks_fallback += !m->fit_ok[b];
+        m->stats->blocks_fallback += m->fit[b] == SPKR__FIT_FELL_BACK;
+        m->stats->blocks_agreeing += m->fit[b] == SPKR__FIT_AGREEING;
         m->stats->blocks_adapted += m->adapted[b];
     }
     L.bands = m->pool->workers > 1 ? 4 * m->pool->workers : 1;
@@ -6400,7 +6526,7 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     /* the noise model is measured only for its consumers: the refinement test and the denoising */
     denoising = m->method == SPKR_METHOD_MAHTF && m->d.denoise > 0.0f;
     memset(m->decision, 0, n);
-    memset(m->fit_ok, 1, (size_t)m->bw * (size_t)m->bh); /* no fit (no LTF): nothing fell back */
+    memset(m->fit, SPKR__FIT_NONE, (size_t)m->bw * (size_t)m->bh); /* no LTF: no fit */
     memset(m->adapted, 0, (size_t)m->bw * (size_t)m->bh);
     m->frame_done = 1;
     if ((r = spkr__mahtf_stage(m, rd, 1)) != SPKR_OK) return r;
@@ -6757,7 +6883,7 @@ SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *
 }
 
 SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb) {
-    static const uint8_t colour[4][3] = {{110, 110, 110}, {235, 200, 20}, {210, 40, 210}, {230, 40, 40}}; /* see the declaration */
+    static const uint8_t colour[5][3] = {{110, 110, 110}, {235, 200, 20}, {210, 40, 210}, {230, 40, 40}, {90, 150, 230}}; /* see the declaration */
     const spkr__mahtf *m;
     int x, y, w, h, border;
     if (!r || !r->impl || !rgb || !r->impl->has_mahtf || r->desc.method != SPKR_METHOD_MAHTF) return SPKR_ERROR_INVALID_ARGUMENT;
@@ -6772,7 +6898,9 @@ SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb) {
             int ground = m->ltf_ground && !(x >= m->part_x0 && x < m->part_x1 && y >= m->part_y0 && y < m->part_y1);
             int kind = (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) ? 3
                        : ground ? 0 /* the still ground of a partly static frame: the plain average */
-                       : (!m->fit_ok[b] ? 2 : (m->adapted[b] ? 1 : 0));
+                       : m->fit[b] == SPKR__FIT_FELL_BACK ? 2
+                       : m->fit[b] == SPKR__FIT_AGREEING ? 4 /* uniform weights, no fit */
+                       : m->adapted[b] ? 1 : 0;
             int bright = (m->decision[z] & SPKR__DECIDED_SMOOTHED) != 0, c;
             uint8_t *o = rgb + 3 * z;
             for (c = 0; c < 3; c++) o[c] = (uint8_t)(bright ? colour[kind][c] : colour[kind][c] / 2);

@@ -240,6 +240,7 @@ typedef struct bench_result {
     int frames, is_static, refined; /* the first run's frames, and how many took the static shortcut / refined */
     int denoised;           /* ... and how many were denoised */
     int partial;            /* ... and how many moved in part of the frame only (stats.pixels_static) */
+    double agreeing;        /* ... and the blocks whose taps agreed (stats.blocks_agreeing), summed */
     int ok;
 } bench_result;
 
@@ -313,6 +314,7 @@ static bench_result run_one(const bench_method *m, const bench_scene *sc, int re
                         r.refined += rc.stats.refined;
                         r.denoised += rc.stats.denoised;
                         r.partial += rc.stats.pixels_static > 0;
+                        r.agreeing += rc.stats.blocks_agreeing;
                     }
                     else if (memcmp(first_run + (size_t)k * n, rate, n * sizeof(float))) {
                         fprintf(stderr, "\nbench: %s on %s: %d workers gave other bytes at poll %d\n", m->name, sc->name,
@@ -715,6 +717,8 @@ int main(int argc, char **argv) {
     methods[nm - 1].desc.mahtf.no_refine = 1;
     nm = add_method(methods, nm, "mahtf-full", SPKR_METHOD_MAHTF, SPKR_PRESET_BALANCED, 0);
     methods[nm - 1].desc.mahtf.force_full = 1;
+    nm = add_method(methods, nm, "mahtf-fitall", SPKR_METHOD_MAHTF, SPKR_PRESET_BALANCED, 0);
+    methods[nm - 1].desc.mahtf.uniform_agreeing = -1;
     if (stages) { /* instead of the methods above */
         spkr_preset p;
         nm = 0;
@@ -785,14 +789,22 @@ int main(int argc, char **argv) {
             printf("  %-14s %9.1f frames/s = 1/%-6.0f of the poll rate  history %3d  latency %3d  peak %5.1f MB\n",
                    methods[i].name, 1000.0 / mean_ms[1][i], 40000.0 / (1000.0 / mean_ms[1][i]), res[i][0].history,
                    res[i][0].latency, res[i][0].peak_mb);
-    printf("\nadaptive decisions (first run): frames that took the static shortcut / that refined the motion, per scene\n");
+    printf("\nadaptive decisions (first run): frames that took the static shortcut / that refined the motion / of the\n"
+           "scene, and the share of the blocks whose taps agreed (uniform weights, no fit), per scene\n");
     for (i = 0; i < nm; i++) {
         if (strcmp(methods[i].family, "mahtf") || methods[i].desc.method != SPKR_METHOD_MAHTF) continue;
         printf("  %-14s", methods[i].name);
-        for (j = 0; j < ns; j++) printf(" %10.10s %2d/%2d/%2d", scenes[j].name, res[i][j].is_static, res[i][j].refined, res[i][j].frames);
+        for (j = 0; j < ns; j++) {
+            const spkr_stream *st = &scenes[j].stream;
+            const int b = methods[i].desc.mahtf.block > 0 ? methods[i].desc.mahtf.block : 8; /* 0: the default, 8 px */
+            double blocks = (double)res[i][j].frames * (double)((st->width + b - 1) / b) * (double)((st->height + b - 1) / b);
+            printf(" %10.10s %2d/%2d/%2d %3.0f%%", scenes[j].name, res[i][j].is_static, res[i][j].refined, res[i][j].frames,
+                   blocks > 0.0 ? 100.0 * res[i][j].agreeing / blocks : 0.0);
+        }
         printf("\n");
     }
-    printf("(mahtf-norefine and mahtf-full against mahtf-balanced above: what refining and the shortcuts change in time and PSNR)\n");
+    printf("(mahtf-norefine, mahtf-full and mahtf-fitall against mahtf-balanced above: what refining, the shortcuts and\n"
+           "uniform weights where the taps agree change in time and PSNR)\n");
     csv = fopen(csv_path, "w");
     if (csv) {
         fprintf(csv, "method,family,scene,ms_median,ms_min,ms_max,ms_median_2w,ms_min_2w,ms_max_2w,psnr,ssim\n");

@@ -1589,6 +1589,236 @@ static void ltf_fit_fallback(void) {
     CHECKF(fit_sums_to_one(alpha, 3, &sum), "black block: sum %.9f", sum);
 }
 
+/* The agree test's budget (spkr__ltf_agree_budget) is where the fit starts
+   to adapt. With independent tap errors (<r_j r_l> = s0) and one tap's
+   excess residual energy at the budget, the fit moves a weight by at most
+   a little over SPKR__ADAPTED_LIMIT (the budget's first-order estimate) and
+   by more than half of it (the budget is not loose); twice as far, the test
+   fails and the fit moves one by more. k taps sharing one error (their
+   excess fully correlated) pass at budget / k each, and the fit moves no
+   weight further than for one tap; at the budget each (which a test of
+   each tap alone would pass) they fail, and where k (nt - k) is at least
+   twice nt - 1 the fit moves a weight by more than the limit. 2 to 17 taps,
+   ridges 0.1 to 1000. */
+static float agree_fit_move(double *rr, int nn, double s0, double ridge) {
+    float alpha[SPKR__MAHTF_MAX_TAPS], dev = 0.0f;
+    int i;
+    if (!spkr__ltf_fit(rr, nn, s0, ridge, alpha)) return -1.0f;
+    for (i = 0; i <= nn; i++) {
+        float e = fabsf(alpha[i] - 1.0f / (float)(nn + 1));
+        dev = e > dev ? e : dev;
+    }
+    return dev;
+}
+/* rr of nn taps whose first k share an excess e (units of s0, correlated fully), the rest matching. */
+static void agree_residuals(double *rr, int nn, int k, double e, double s0) {
+    int j, l, p;
+    for (j = 1, p = 0; j <= nn; j++)
+        for (l = j; l <= nn; l++) rr[p++] = (j == l ? 2.0 * s0 : s0) + (j <= k && l <= k ? e * s0 : 0.0);
+}
+static void ltf_fit_agree_budget(void) {
+    static const double ridges[4] = {0.1, 1.0, 10.0, 1000.0};
+    double rr[SPKR__MAHTF_MAX_PAIRS];
+    const double s0 = 0.004;
+    int nn, r, k;
+    for (nn = 1; nn <= 16; nn++)
+        for (r = 0; r < 4; r++) {
+            const double budget = spkr__ltf_agree_budget(nn + 1, ridges[r]);
+            float dev;
+            agree_residuals(rr, nn, 1, budget * (1.0 - 1e-9), s0); /* at the budget, but for rounding */
+            dev = agree_fit_move(rr, nn, s0, ridges[r]);
+            CHECK(spkr__ltf_taps_agree(rr, nn, s0, budget));
+            CHECKF(dev <= 1.1f * SPKR__ADAPTED_LIMIT && dev >= 0.5f * SPKR__ADAPTED_LIMIT,
+                   "%d taps, ridge %g: a tap at the budget %.4f moves a weight by %.4f", nn + 1, ridges[r], budget, dev);
+            agree_residuals(rr, nn, 1, 2.0 * budget, s0);
+            dev = agree_fit_move(rr, nn, s0, ridges[r]);
+            CHECK(!spkr__ltf_taps_agree(rr, nn, s0, budget));
+            CHECKF(dev > SPKR__ADAPTED_LIMIT, "%d taps, ridge %g: a tap twice as far moves a weight by %.4f only", nn + 1,
+                   ridges[r], dev);
+            for (k = 2; k <= nn; k++) {
+                agree_residuals(rr, nn, k, budget / k * (1.0 - 1e-9), s0);
+                dev = agree_fit_move(rr, nn, s0, ridges[r]);
+                CHECKF(spkr__ltf_taps_agree(rr, nn, s0, budget) && dev <= 1.1f * SPKR__ADAPTED_LIMIT,
+                       "%d taps, ridge %g: %d taps sharing the budget move a weight by %.4f", nn + 1, ridges[r], k, dev);
+                agree_residuals(rr, nn, k, budget, s0);
+                dev = agree_fit_move(rr, nn, s0, ridges[r]);
+                CHECKF(!spkr__ltf_taps_agree(rr, nn, s0, budget), "%d taps, ridge %g: %d taps at the budget each agree",
+                       nn + 1, ridges[r], k);
+                if (k * (nn + 1 - k) >= 2 * nn)
+                    CHECKF(dev > SPKR__ADAPTED_LIMIT, "%d taps, ridge %g: %d taps at the budget each move a weight by %.4f only",
+                           nn + 1, ridges[r], k, dev);
+            }
+        }
+}
+
+/* The products of two taps' residuals at a block centre, summed over its
+   fitting window (spkr__ltf_cross_products), are the window means a plain
+   double sum gives, for every block of frames whose windows are clipped on
+   every side (a frame narrower than the window too), 3 to 9 taps. */
+static void ltf_fit_cross_products(void) {
+    static const int sizes[3][4] = {{37, 29, 8, 25}, {20, 13, 5, 3}, {9, 40, 4, 31}}; /* width, height, block, window */
+    static float planes[SPKR__MAHTF_MAX_TAPS][40 * 40];
+    static int centre_x[40];
+    static spkr__mahtf m;
+    uint32_t seed = 99u;
+    int c, nt, bad = 0, blocks = 0;
+    for (c = 0; c < 3; c++)
+        for (nt = 3; nt <= 9; nt += 3) {
+            spkr__ltf L;
+            const int w = sizes[c][0], h = sizes[c][1], B = sizes[c][2], lr = sizes[c][3] / 2;
+            int j, i, p, bx, by, x, y;
+            memset(&m, 0, sizeof(m));
+            memset(&L, 0, sizeof(L));
+            m.width = w; m.height = h; m.d.block = B; m.d.local_window = sizes[c][3];
+            m.kr = nt / 2;
+            m.bw = (w + B - 1) / B; m.bh = (h + B - 1) / B;
+            m.centre_x = centre_x;
+            for (bx = 0; bx < m.bw; bx++) centre_x[bx] = spkr__clampi(bx * B + B / 2, 0, w - 1);
+            for (j = 0; j < nt; j++) {
+                m.acc[j] = planes[j];
+                for (x = 0; x < w * h; x++) {
+                    seed = seed * 1664525u + 1013904223u;
+                    planes[j][x] = (float)(seed >> 8) / 16777216.0f;
+                }
+            }
+            L.m = &m;
+            L.nt = nt;
+            L.tap[0] = m.kr;
+            for (j = 0, i = 1; j < nt; j++) if (j != m.kr) L.tap[i++] = j;
+            for (j = 1, p = 0; j < nt; j++)
+                for (i = j; i < nt; i++, p++) { L.pair_j[p] = j; L.pair_i[p] = i; }
+            L.npairs = p;
+            for (by = 0; by < m.bh; by++)
+                for (bx = 0; bx < m.bw; bx++) {
+                    double rr[SPKR__MAHTF_MAX_PAIRS];
+                    const int cx = centre_x[bx], cy = spkr__clampi(by * B + B / 2, 0, h - 1);
+                    for (p = 0; p < L.npairs; p++) rr[p] = -1.0; /* the diagonal's places stay untouched */
+                    spkr__ltf_cross_products(&L, bx, by, rr);
+                    blocks++;
+                    for (p = 0; p < L.npairs; p++) {
+                        const float *a0 = planes[L.tap[0]], *aj = planes[L.tap[L.pair_j[p]]], *ai = planes[L.tap[L.pair_i[p]]];
+                        double sum = 0.0, want;
+                        int count = 0;
+                        if (L.pair_j[p] == L.pair_i[p]) { bad += rr[p] != -1.0; continue; }
+                        for (y = cy - lr; y <= cy + lr; y++)
+                            for (x = cx - lr; x <= cx + lr; x++) {
+                                size_t z = (size_t)y * w + x;
+                                if (x < 0 || y < 0 || x >= w || y >= h) continue;
+                                sum += ((double)a0[z] - aj[z]) * ((double)a0[z] - ai[z]);
+                                count++;
+                            }
+                        want = sum / count;
+                        if (fabs(rr[p] - want) > 1e-6 * fabs(want) + 1e-9) {
+                            if (bad++ < 3)
+                                fprintf(stderr, "%dx%d block (%d, %d) pair %d: %.9f, want %.9f\n", w, h, bx, by, p, rr[p], want);
+                        }
+                    }
+                }
+        }
+    CHECKF(bad == 0 && blocks > 100, "%d wrong products in %d blocks", bad, blocks);
+}
+
+/* Blocks whose taps agree within the noise take uniform weights without the
+   fit (spkr_mahtf_desc.uniform_agreeing): the moving scene with its exact
+   flow, and the same with a bright square flashed over the frames of LTF
+   tap +2 only (its STF support), the occlusion check off so that only the
+   weight fit can keep the square out (measured: 33 of the 48 blocks agree
+   on the clean stream, 18 with the flash; 8.81 gray levels off where it
+   leaks with the skip and fitted everywhere, 58.8 with the plain average). Where the square would leak in
+   (where the plain average of the taps, ridge 10^6, moves from the clean
+   stream's), the frame with the skip is within 0.5 gray levels of the
+   frame fitted everywhere, which in turn is at least 5 better than the
+   plain average there; the clean stream's blocks mostly agree, and the
+   flash's are fitted. The map shows agreeing blocks light blue. A static
+   frame of the fast preset (which fits static frames) and force_full fit
+   every block. */
+static double agree_error(const float *rate, const float *gt, const uint8_t *area, int *count) {
+    double e = 0.0;
+    size_t k;
+    *count = 0;
+    for (k = 0; k < N_PIX; k++)
+        if (area[k]) { e += fabs(255.0 * rate[k] / FS_WHITE - gt[k]); (*count)++; }
+    return *count ? e / *count : 0.0;
+}
+static void taps_agree(void) {
+    enum { FLASH_X0 = 20, FLASH_Y0 = 14, FLASH_SIDE = 16, FLASH_T0 = FS_KEY + 16 - 6, FLASH_T1 = FS_KEY + 16 + 6 };
+    static float tex[FS_TEX * FS_TEX], gt[N_PIX], clean_plain[N_PIX], plain[N_PIX], skip[N_PIX], fitted[N_PIX], rate[N_PIX];
+    static uint8_t rgb[3 * N_PIX], area[N_PIX];
+    spkr_stream s, flash;
+    spkr_stream_desc sd;
+    spkr_motion mo;
+    spkr_recon_stats st, st_fitted;
+    spkr_result before;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    const int blocks = ((FS_W + 7) / 8) * ((FS_H + 7) / 8);
+    int t, x, y, n_area, n, blue = 0;
+    double e_skip, e_fitted, e_plain;
+    size_t k;
+    REQUIRE_OK(fs_make(FS_MOVING, tex, &s, gt, &mo));
+    memset(&sd, 0, sizeof(sd));
+    sd.width = FS_W; sd.height = FS_H;
+    REQUIRE_OK_ELSE(spkr_stream_init(&flash, &sd), spkr_stream_free(&s));
+    for (t = 0; t < s.frames; t++) {
+        CHECK_OK(spkr_stream_append(&flash, s.bits + (size_t)t * s.frame_bytes));
+        if (t < FLASH_T0 || t > FLASH_T1) continue;
+        for (y = FLASH_Y0; y < FLASH_Y0 + FLASH_SIDE; y++)
+            for (x = FLASH_X0; x < FLASH_X0 + FLASH_SIDE; x++) {
+                k = (size_t)y * FS_W + x;
+                flash.bits[(size_t)t * flash.frame_bytes + (k >> 3)] |= (uint8_t)(1u << (k & 7));
+            }
+    }
+    d.mahtf.flow_fn = fs_exact_flow;
+    d.mahtf.flow_user = &mo;
+    /* the clean stream: most blocks agree, and the map shows them */
+    CHECK_OK(map_of_poll(&s, d, FS_KEY, rate, rgb, &st, &before));
+    if (getenv("SPKR_TEST_VERBOSE")) fprintf(stderr, "clean stream: %d of %d blocks agree\n", st.blocks_agreeing, blocks);
+    CHECKF(st.blocks_agreeing >= blocks / 2, "clean stream: %d of %d blocks agree", st.blocks_agreeing, blocks);
+    for (k = 0; k < N_PIX; k++) {
+        const uint8_t *o = rgb + 3 * k;
+        blue += (o[0] == 90 && o[1] == 150 && o[2] == 230) || (o[0] == 45 && o[1] == 75 && o[2] == 115);
+    }
+    CHECKF(blue >= (int)N_PIX / 4, "clean stream: %d light blue pixels on the map", blue);
+    /* the flash: where the plain average lets it in */
+    d.mahtf.occlusion = -1.0f;
+    d.mahtf.ridge = 1e6f;
+    CHECK_OK(map_of_poll(&s, d, FS_KEY, clean_plain, rgb, &st, &before));
+    CHECK_OK(map_of_poll(&flash, d, FS_KEY, plain, rgb, &st, &before));
+    CHECKF(st.blocks_agreeing == blocks, "ridge 10^6: %d of %d blocks agree", st.blocks_agreeing, blocks);
+    for (k = 0; k < N_PIX; k++) area[k] = fabsf(plain[k] - clean_plain[k]) > 0.02f; /* 8.5 gray levels */
+    d.mahtf.ridge = 0.0f;
+    CHECK_OK(map_of_poll(&flash, d, FS_KEY, skip, rgb, &st, &before));
+    d.mahtf.uniform_agreeing = -1;
+    CHECK_OK(map_of_poll(&flash, d, FS_KEY, fitted, rgb, &st_fitted, &before));
+    e_plain = agree_error(plain, gt, area, &n_area);
+    e_skip = agree_error(skip, gt, area, &n);
+    e_fitted = agree_error(fitted, gt, area, &n);
+    if (getenv("SPKR_TEST_VERBOSE"))
+        fprintf(stderr, "flash: %d pixels; error plain %.2f, skip %.2f, fitted %.2f gray levels; %d blocks agree, %d adapted\n",
+                n_area, e_plain, e_skip, e_fitted, st.blocks_agreeing, st.blocks_adapted);
+    CHECKF(n_area >= 40, "the flash leaks into %d pixels only", n_area);
+    CHECKF(e_fitted <= e_plain - 5.0, "fitted %.2f against the plain average %.2f gray levels: the fit does not matter here",
+           e_fitted, e_plain);
+    CHECKF(e_skip <= e_fitted + 0.5, "with the skip %.2f gray levels off where the flash leaks, fitted everywhere %.2f",
+           e_skip, e_fitted);
+    CHECKF(st.blocks_agreeing > 0 && st.blocks_agreeing < blocks && st.blocks_adapted > 0,
+           "flash: %d of %d blocks agree, %d adapted", st.blocks_agreeing, blocks, st.blocks_adapted);
+    CHECKF(st_fitted.blocks_agreeing == 0, "uniform_agreeing -1: %d blocks agree", st_fitted.blocks_agreeing);
+    d.mahtf.uniform_agreeing = 0;
+    d.mahtf.force_full = 1;
+    CHECK_OK(map_of_poll(&s, d, FS_KEY, rate, rgb, &st, &before));
+    CHECKF(st.blocks_agreeing == 0, "force_full: %d blocks agree", st.blocks_agreeing);
+    spkr_stream_free(&flash);
+    spkr_stream_free(&s);
+    /* a static frame of the fast preset is fitted */
+    REQUIRE_OK(fs_make(FS_STATIC, tex, &s, gt, &mo));
+    d = fs_desc(FS_MAHTF);
+    d.preset = SPKR_PRESET_FAST;
+    CHECK_OK(map_of_poll(&s, d, FS_KEY, rate, rgb, &st, &before));
+    CHECKF(st.is_static == 1 && st.blocks_agreeing == 0, "fast, static frame: static %d, %d blocks agree", st.is_static,
+           st.blocks_agreeing);
+    spkr_stream_free(&s);
+}
+
 /* --- with --data: quality floors ----------------------------------------- */
 
 /* Quality floors at poll 151 of the 301-poll REDS files (the README's TFP
@@ -1687,6 +1917,9 @@ const test_case test_filter_cases[] = {
     {"filter/ltf_fit/known_answers", ltf_fit_known_answers, 0},
     {"filter/ltf_fit/random", ltf_fit_random, 0},
     {"filter/ltf_fit/fallback", ltf_fit_fallback, 0},
+    {"filter/ltf_fit/agree_budget", ltf_fit_agree_budget, 0},
+    {"filter/ltf_fit/cross_products", ltf_fit_cross_products, 0},
+    {"filter/taps_agree", taps_agree, 0},
     {"filter/data/200_part1", data_200_part1, 1},
     {"filter/data/200_part3", data_200_part3, 1},
     {"filter/data/203_part2", data_203_part2, 1},
