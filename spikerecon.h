@@ -6145,6 +6145,7 @@ static void spkr__ltf_cross_products(const spkr__ltf *L, int bx, int by, double 
     double sum[SPKR__MAHTF_MAX_PAIRS], count = (double)nx * (double)(y1 - y0 + 1);
     float r[SPKR__MAHTF_MAX_TAPS][SPKR_MAHTF_MAX_LOCAL_WINDOW]; /* the residuals of a row of the window */
     int x, y, j, i, k, p, cross = nn * (nn - 1) / 2;
+    if (cross == 0) return; /* one tap: no product of two */
     for (k = 0; k < cross; k++) sum[k] = 0.0;
     for (y = y0; y <= y1; y++) {
         const size_t at = (size_t)y * w + (size_t)x0;

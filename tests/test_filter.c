@@ -1375,7 +1375,8 @@ static void decision_map(void) {
     for (z = 0; z < N_PIX; z++) { /* the full-intensity colours: smoothed */
         const uint8_t *o = rgb + 3 * z;
         bright += (o[0] == 110 && o[1] == 110 && o[2] == 110) || (o[0] == 235 && o[1] == 200 && o[2] == 20) ||
-                  (o[0] == 210 && o[1] == 40 && o[2] == 210) || (o[0] == 230 && o[1] == 40 && o[2] == 40);
+                  (o[0] == 210 && o[1] == 40 && o[2] == 210) || (o[0] == 230 && o[1] == 40 && o[2] == 40) ||
+                  (o[0] == 90 && o[1] == 150 && o[2] == 230);
     }
     CHECKF(bright > N_PIX / 2 && (int)bright <= st.pixels_smoothed, "constant scene: %zu bright pixels, %d smoothed",
            bright, st.pixels_smoothed);
