@@ -4510,7 +4510,6 @@ typedef struct spkr__mahtf {
     int ltf_ground;              /* the last frame's LTF took the plain average outside that part */
     int flow_x0, flow_y0, flow_x1, flow_y1; /* the part grown by a tile: where its flows are solved */
     int *centre_x;               /* bw: the centre column of each block column */
-    int *centre_xr;              /* bw: the same, from the first column of the LTF's box passes (spkr__mahtf_ltf) */
     struct spkr__gather_poll *gather_polls; /* 2 radius + 1: the gather's plan */
     float *at_centres;           /* taps * bw * bh: local means at the block centres, plane j of the
                                     residual energy r_j^2 of LTF tap j (1..taps-1), plane 0 of the noise */
@@ -4550,7 +4549,7 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     spkr__layout l;
     spkr__tfi_layout tl;
     size_t n = (size_t)width * (size_t)height, at_codes, at_tables, at_polls, at_alpha, at_centres, at_ring,
-           at_col, at_zero_row, at_key, at_fit, at_adapted, at_decision, at_cx, at_cxr, at_plan,
+           at_col, at_zero_row, at_key, at_fit, at_adapted, at_decision, at_cx, at_plan,
            at_slot[SPKR__MAHTF_FLOW_SLOTS][SPKR__MAHTF_SLOT_PLANES],
            at_static[4];
     size_t at_coarse[SPKR__MAHTF_MAX_TAPS], at_ku[SPKR__MAHTF_MAX_TAPS], at_kv[SPKR__MAHTF_MAX_TAPS],
@@ -4612,7 +4611,6 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     at_adapted = spkr__layout_add(&l, (size_t)m->bw * (size_t)m->bh, 1);
     at_decision = spkr__layout_add(&l, n, 1);
     at_cx = spkr__layout_add(&l, (size_t)m->bw, sizeof(int));
-    at_cxr = spkr__layout_add(&l, (size_t)m->bw, sizeof(int));
     at_plan = spkr__layout_add(&l, (size_t)(2 * m->radius + 1), sizeof(struct spkr__gather_poll));
     at_centres = spkr__layout_add(&l, (size_t)m->taps * (size_t)m->bw * (size_t)m->bh, sizeof(float));
     at_ring = spkr__layout_add(&l, (size_t)workers * m->box_ring_floats, sizeof(float));
@@ -4645,7 +4643,6 @@ static spkr_result spkr__mahtf_init(spkr__mahtf *m, const spkr_mahtf_desc *d, sp
     m->adapted = base + at_adapted;
     m->decision = base + at_decision;
     m->centre_x = (int *)(base + at_cx);
-    m->centre_xr = (int *)(base + at_cxr);
     for (i = 0; i < m->bw; i++) m->centre_x[i] = spkr__clampi(i * d->block + d->block / 2, 0, width - 1);
     m->gather_polls = (struct spkr__gather_poll *)(base + at_plan);
     m->at_centres = (float *)(base + at_centres);
@@ -5776,14 +5773,16 @@ static spkr_result spkr__mahtf_refine(spkr__mahtf *m, int64_t k, int ilo, int ih
    mean of a row is kept in a ring of 2r+2 rows until the vertical running
    sums (one per column, moved a row at a time) are done with it. Only the
    columns listed in xs (all when xs is NULL) are summed vertically and
-   given out: the LTF needs its window means at the block centres only. */
+   given out: the LTF needs its window means at the block centres only.
+   The plane may be a rectangle of the frame: row_fn's rows are its w
+   columns from frame column x0, and xs are frame columns in it. */
 /* The horizontal means of one row: a running sum over [x - r, x + r]
    clipped to [0, w), moved one column at a time (the entering value added
-   before the leaving one is subtracted), into out at the columns xs (all
-   when xs is NULL; xs ascending, repeats allowed). The columns where the
+   before the leaving one is subtracted), into out at the columns xs - x0
+   (all when xs is NULL; xs ascending, repeats allowed). The columns where the
    window is clipped and the interior ones run in separate loops, so the
    interior loop has no test on the window. */
-static void spkr__box_row_means(const float *row, int w, int r, const int *xs, int nx, float *out) {
+static void spkr__box_row_means(const float *row, int w, int r, int x0, const int *xs, int nx, float *out) {
     double s = 0.0, full = (double)(2 * r + 1);
     int x, next = 0, x_in = r + 1, x_out = w - r; /* [x_in, x_out): both ends of the window move */
     for (x = 0; x <= r && x < w; x++) s += row[x]; /* the window of column 0 */
@@ -5800,9 +5799,9 @@ static void spkr__box_row_means(const float *row, int w, int r, const int *xs, i
                 for (; x < x_out; x++) {
                     s += row[x + r];
                     s -= row[x - r - 1];
-                    if (next < nx && xs[next] == x) {
+                    if (next < nx && xs[next] - x0 == x) {
                         out[x] = (float)(s / full);
-                        while (next < nx && xs[next] == x) next++;
+                        while (next < nx && xs[next] - x0 == x) next++;
                     }
                 }
             }
@@ -5810,18 +5809,18 @@ static void spkr__box_row_means(const float *row, int w, int r, const int *xs, i
         }
         if (x > 0 && x + r < w) s += row[x + r];
         if (x - r - 1 >= 0) s -= row[x - r - 1];
-        if (!xs || (next < nx && xs[next] == x)) {
+        if (!xs || (next < nx && xs[next] - x0 == x)) {
             int lo = x - r < 0 ? 0 : x - r, hi = x + r >= w ? w - 1 : x + r;
             out[x] = (float)(s / (double)(hi - lo + 1));
-            while (xs && next < nx && xs[next] == x) next++;
+            while (xs && next < nx && xs[next] - x0 == x) next++;
         }
     }
 }
 
 typedef void (*spkr__row_fn)(void *ctx, int y, float *row);
 typedef void (*spkr__out_fn)(void *ctx, int y, const double *col_sum, double count, const int *xs, int nx);
-static void spkr__box_rows(int w, int h, int r, const int *xs, int nx, spkr__row_fn row_fn, spkr__out_fn out_fn,
-                           void *ctx, float *ring, float *row, double *col) {
+static void spkr__box_rows(int w, int h, int r, int x0, const int *xs, int nx, spkr__row_fn row_fn,
+                           spkr__out_fn out_fn, void *ctx, float *ring, float *row, double *col) {
     int y, lo = 0, hi = -1, j, slots = 2 * r + 2;
     if (!xs) nx = w;
     for (j = 0; j < nx; j++) col[j] = 0.0;
@@ -5830,13 +5829,13 @@ static void spkr__box_rows(int w, int h, int r, const int *xs, int nx, spkr__row
         while (hi < nhi) { /* horizontal means of row hi + 1 into the ring, then into the column sums */
             float *out = ring + (size_t)((hi + 1) % slots) * w;
             row_fn(ctx, hi + 1, row);
-            spkr__box_row_means(row, w, r, xs, nx, out);
+            spkr__box_row_means(row, w, r, x0, xs, nx, out);
             hi++;
-            for (j = 0; j < nx; j++) col[j] += out[xs ? xs[j] : j];
+            for (j = 0; j < nx; j++) col[j] += out[xs ? xs[j] - x0 : j];
         }
         while (lo < nlo) {
             const float *sub = ring + (size_t)(lo % slots) * w;
-            for (j = 0; j < nx; j++) col[j] -= sub[xs ? xs[j] : j];
+            for (j = 0; j < nx; j++) col[j] -= sub[xs ? xs[j] - x0 : j];
             lo++;
         }
         out_fn(ctx, y, col, (double)(hi - lo + 1), xs, nx);
@@ -5959,7 +5958,7 @@ static void spkr__box_task_run(void *ctx, int item, int worker) {
         oc.x0 = L->ox0;
         oc.y0 = L->oy0;
         oc.w = L->ox1 - L->ox0;
-        spkr__box_rows(oc.w, L->oy1 - L->oy0, 1, NULL, 0, spkr__occlusion_row, spkr__occlusion_out, &oc, ring,
+        spkr__box_rows(oc.w, L->oy1 - L->oy0, 1, oc.x0, NULL, 0, spkr__occlusion_row, spkr__occlusion_out, &oc, ring,
                        ring + (size_t)4 * m->width, col);
     } else {
         spkr__centre_ctx cc;
@@ -5969,7 +5968,7 @@ static void spkr__box_task_run(void *ctx, int item, int worker) {
         cc.x0 = L->cx0;
         cc.y0 = L->cy0;
         cc.w = L->cx1 - L->cx0;
-        spkr__box_rows(cc.w, L->cy1 - L->cy0, lr, m->centre_xr + L->bx0, L->bx1 - L->bx0, spkr__centre_row,
+        spkr__box_rows(cc.w, L->cy1 - L->cy0, lr, cc.x0, m->centre_x + L->bx0, L->bx1 - L->bx0, spkr__centre_row,
                        spkr__centre_out, &cc, ring, ring + (size_t)(2 * lr + 2) * m->width, col);
     }
 }
@@ -6244,7 +6243,7 @@ static int spkr__block_before(int x, int B, int count) {
    SPKR_DEBUG switch 4 runs them on the whole frame instead. */
 static void spkr__ltf_region(spkr__ltf *L) {
     spkr__mahtf *m = L->m;
-    int B = m->d.block, lr = m->d.local_window / 2, i;
+    int B = m->d.block, lr = m->d.local_window / 2;
     L->fx0 = 0; L->fy0 = 0; L->fx1 = m->width; L->fy1 = m->height;
     L->bx0 = 0; L->by0 = 0; L->bx1 = m->bw; L->by1 = m->bh;
     L->ox0 = 0; L->oy0 = 0; L->ox1 = m->width; L->oy1 = m->height;
@@ -6266,7 +6265,6 @@ static void spkr__ltf_region(spkr__ltf *L) {
         L->cy0 = spkr__clampi(spkr__clampi(L->by0 * B + B / 2, 0, m->height - 1) - lr, 0, m->height);
         L->cy1 = spkr__clampi(spkr__clampi((L->by1 - 1) * B + B / 2, 0, m->height - 1) + lr + 1, 0, m->height);
     }
-    for (i = 0; i < m->bw; i++) m->centre_xr[i] = m->centre_x[i] - L->cx0;
 }
 
 /* LTF over taps [ilo, ihi] (A_i aligned to the key) into out. */
@@ -6306,10 +6304,9 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
     /* the occlusion masks first (they read the residuals only, as the centre means do) */
     bt.occlusion_items = m->d.occlusion > 0.0f && !plain ? nn : 0;
     spkr__pool_run(m->pool, bt.occlusion_items + (plain ? 0 : L.nt), spkr__box_task_run, &bt);
-    if (plain || L.ground) { /* every block uniform, then (ground) the part's blocks fitted */
+    if (plain || L.ground) /* every block uniform (m->fit: SPKR__FIT_NONE since the frame began), then
+                              (ground) the part's blocks fitted */
         for (b = 0; b < blocks * (size_t)L.nt; b++) m->alpha[b] = 1.0f / (float)L.nt;
-        memset(m->fit, SPKR__FIT_NONE, blocks);
-    }
     if (!plain) spkr__pool_run(m->pool, L.by1 - L.by0, spkr__ltf_fit_row, &L);
     for (b = 0; b < blocks; b++) {
         const float *al = m->alpha + b * (size_t)L.nt;
