@@ -709,10 +709,11 @@ typedef struct spkr_mahtf_desc {
                             first and the last tap (one 1/4-resolution flow); 0 = 0.5 */
     int static_average;  /* a static frame's LTF: 1 = the plain average of its taps, -1 = fitted
                             weights as for motion; 0 = the preset's (see spkr_preset) */
-    int static_regions;  /* a moving frame whose motion stays in part of the image (at most half
-                            of it, found by the static test): 1 = flows, trajectories and the LTF's
-                            weight fit on that part only, the rest static (the plain average of
-                            its taps, in every preset); -1 = the whole frame; 0 = 1 */
+    int static_regions;  /* a moving frame whose motion stays in parts of the image (rectangles,
+                            at most 8, together at most half of it, found by the static test): 1 =
+                            flows and trajectories on those parts only, the LTF's weight fit on
+                            their bounding box, the rest static (the plain average of its taps, in
+                            every preset); -1 = the whole frame; 0 = 1 */
     int uniform_agreeing; /* a block whose taps agree within the noise (their residual energies
                             above the noise too small to move a weight of the fit by 0.02,
                             however their errors correlate; docs/mahtf.md "Shortcuts"): 1 =
@@ -810,7 +811,7 @@ typedef struct spkr_recon_stats {
     int blocks_agreeing;  /* blocks whose taps agreed within the noise: uniform weights, no fit
                              (spkr_mahtf_desc.uniform_agreeing) */
     int noise_bins;       /* gray-level bins of the noise model measured from the key's taps (of 32) */
-    int pixels_static;    /* pixels of a moving frame outside its moving part: no coarse flow
+    int pixels_static;    /* pixels of a moving frame outside its moving parts: no coarse flow
                              there, and no trajectory sampled unless the motion was refined
                              (0: the whole frame moves, or is static) */
     float refine_ratio;   /* the refinement test: the largest tap residual energy over its noise (model) */
@@ -872,9 +873,10 @@ SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *
    (stats.blocks_agreeing); gray, a plain average. Bright: the denoising
    stage smoothed the pixel (its box's variance mostly noise); dark: it kept
    its detail. A 4-pixel frame: blue, the static shortcut fired; green, the
-   motion was refined. A 2-pixel cyan outline: the moving part of a frame
-   that moved in part only (stats.pixels_static; outside it, no motion and,
-   unless the motion was refined, the plain average: gray).
+   motion was refined. 2-pixel cyan outlines: the moving parts of a frame
+   that moved in part only (stats.pixels_static; outside them, no motion
+   and, unless the motion was refined or the pixel is in their bounding
+   box, which the weight fit covers, the plain average: gray).
    SPKR_ERROR_INVALID_ARGUMENT for another method or before the first frame. */
 SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb);
 SPKRDEF void spkr_recon_free(spkr_recon *r);
@@ -4460,6 +4462,11 @@ typedef struct spkr__gather_poll {
    allocation. Caches are exact (functions of the spikes only): the
    preliminary frames by poll, the coarse frames as sliding window counts per
    knot. Everything else depends on the key and is recomputed. */
+/* A rectangle of pixels, [x0, x1) x [y0, y1). */
+typedef struct spkr__rect { int x0, y0, x1, y1; } spkr__rect;
+static int spkr__rect_holds(const spkr__rect *r, int x, int y) { return x >= r->x0 && x < r->x1 && y >= r->y0 && y < r->y1; }
+static size_t spkr__rect_area(const spkr__rect *r) { return (size_t)(r->x1 - r->x0) * (size_t)(r->y1 - r->y0); }
+#define SPKR__MAX_PARTS 8 /* moving parts of a partly static frame; more: the bounding box of them all */
 typedef struct spkr__mahtf {
     spkr_mahtf_desc d;           /* resolved */
     spkr_method method;          /* STF, LTF or MAHTF */
@@ -4505,10 +4512,13 @@ typedef struct spkr__mahtf {
     uint8_t *decision;           /* n: SPKR__DECIDED_* bits of the last frame, per pixel */
     int frame_done;              /* a frame was made: decision and the block flags are its */
     int still;                   /* the frame has no motion (static shortcut, or a single knot) */
-    int partial;                 /* only part of the frame moves: its flows are solved on part_* alone */
-    int part_x0, part_y0, part_x1, part_y1; /* that part, [x0, x1) x [y0, y1) (spkr__moving_part) */
-    int ltf_ground;              /* the last frame's LTF took the plain average outside that part */
-    int flow_x0, flow_y0, flow_x1, flow_y1; /* the part grown by a tile: where its flows are solved */
+    int partial;                 /* only parts of the frame move: their flows are solved on them alone */
+    int nparts;                  /* those parts (spkr__moving_part): disjoint, in order of x0 */
+    spkr__rect part[SPKR__MAX_PARTS];      /* each part, [x0, x1) x [y0, y1) */
+    spkr__rect flow_rect[SPKR__MAX_PARTS]; /* each part grown by a tile: where its flows are solved */
+    spkr__rect part_box;         /* the bounding box of the parts: where the LTF fits */
+    int part_levels, part_finest; /* the whole frame's flow levels and finest level (a part's flows are no deeper) */
+    int ltf_ground;              /* the last frame's LTF took the plain average outside part_box */
     int *centre_x;               /* bw: the centre column of each block column */
     struct spkr__gather_poll *gather_polls; /* 2 radius + 1: the gather's plan */
     float *at_centres;           /* taps * bw * bh: local means at the block centres, plane j of the
@@ -4881,37 +4891,88 @@ static void spkr__static_verdict_run(void *ctx, int item, int worker) {
    sees less than the flow in dim or faint motion (one pixel's residual
    against the flow's evidence pooled over its neighbours); so the flow's
    tiles are kept when they are more than half of all tiles or the check
-   leaves none. The moving part is
-   the bounding box of the moving tiles, grown by one tile on each side (the
-   margin the flow solved on it needs; the tiles hold the motion's two ends
-   over the tested span, so the box holds the path between) and clipped to
-   the frame. Returns 1 when that part, grown by SPKR__FLOW_MARGIN (where its
-   flows are solved), is at most SPKR__PART_MAX_SHARE of the frame: then only
-   the part has coarse flows and is sampled along trajectories, and the rest
-   has zero motion (the LTF is the same everywhere). */
+   leaves none. The moving tiles then make the moving parts: each run of
+   them along a row of tiles is a rectangle, grown by one tile on each side
+   (the margin the flow solved on it needs) and clipped to the frame, and
+   two rectangles are one part (their bounding box) while their gap is
+   under 2 SPKR__FLOW_MARGIN plus the reach, on both axes. The reach is the
+   largest displacement the flow finds over the tested span: the tiles hold
+   the motion's two ends over that span, so an object's two ends and the
+   path between them make one part, and the flows of two parts are solved
+   on rectangles that never overlap. More than SPKR__MAX_PARTS parts (or
+   more than SPKR__MAX_RUNS runs) become their one bounding box. Returns 1
+   when the parts, each grown by SPKR__FLOW_MARGIN (where its flows are
+   solved), are together at most SPKR__PART_MAX_SHARE of the frame: then
+   only the parts have coarse flows and are sampled along trajectories, the
+   rest has zero motion, and the LTF fits the parts' bounding box. */
 #define SPKR__TILE 16               /* px: tiles of the per-region static test */
 #define SPKR__PART_MARGIN 1         /* tiles added on each side of the moving tiles */
 #define SPKR__FLOW_MARGIN 16        /* px the flows are solved beyond the part (a flow is least sure at its edges) */
-#define SPKR__PART_MAX_SHARE 0.5    /* a larger part: the frame moves everywhere (its planes hold two parts) */
-/* The bounding box [*x0, *x1] x [*y0, *y1] of the tw x th tiles whose count is 2; the number of them. */
-static int spkr__moving_tiles_box(const uint8_t *count, int tw, int th, int *x0, int *y0, int *x1, int *y1) {
-    int x, y, tiles = 0;
-    *x0 = tw; *y0 = th; *x1 = -1; *y1 = -1;
+#define SPKR__PART_MAX_SHARE 0.5    /* larger parts: the frame moves everywhere (their key frames fill acc[2] at most) */
+#define SPKR__MAX_RUNS 4096         /* runs of moving tiles merged pairwise (a bound on that work); more: one box */
+/* Tiles [tx0, tx1] x [ty0, ty1] of a tw x th grid as a part in pixels: grown by SPKR__PART_MARGIN
+   tiles, clipped, and to the frame's edge from the last tile (the pixels the reduction left out). */
+static spkr__rect spkr__tiles_part(const spkr__mahtf *m, int tx0, int ty0, int tx1, int ty1, int tw, int th) {
+    spkr__rect r;
+    r.x0 = spkr__clampi((tx0 - SPKR__PART_MARGIN) * SPKR__TILE, 0, m->width);
+    r.y0 = spkr__clampi((ty0 - SPKR__PART_MARGIN) * SPKR__TILE, 0, m->height);
+    r.x1 = tx1 + 1 >= tw ? m->width : spkr__clampi((tx1 + 1 + SPKR__PART_MARGIN) * SPKR__TILE, 0, m->width);
+    r.y1 = ty1 + 1 >= th ? m->height : spkr__clampi((ty1 + 1 + SPKR__PART_MARGIN) * SPKR__TILE, 0, m->height);
+    return r;
+}
+/* Whether two parts are one: their gap is under g px on both axes (negative where they overlap). */
+static int spkr__parts_close(const spkr__rect *a, const spkr__rect *b, int g) {
+    int gx = a->x0 > b->x1 ? a->x0 - b->x1 : b->x0 - a->x1, gy = a->y0 > b->y1 ? a->y0 - b->y1 : b->y0 - a->y1;
+    return gx < g && gy < g;
+}
+static void spkr__rect_grow_to(spkr__rect *a, const spkr__rect *b) { /* a becomes the bounding box of a and b */
+    if (b->x0 < a->x0) a->x0 = b->x0;
+    if (b->y0 < a->y0) a->y0 = b->y0;
+    if (b->x1 > a->x1) a->x1 = b->x1;
+    if (b->y1 > a->y1) a->y1 = b->y1;
+}
+/* The parts of the tiles whose count is 2 (tw x th), into rects (room for every run of
+   them); the number of parts (0: no moving tile). g: the gap under which two are one. */
+static int spkr__tiles_parts(const spkr__mahtf *m, const uint8_t *count, int tw, int th, int g, spkr__rect *rects) {
+    int x, y, k = 0, i, j, merged;
     for (y = 0; y < th; y++)
-        for (x = 0; x < tw; x++)
-            if (count[(size_t)y * tw + x] >= 2) {
-                *x0 = x < *x0 ? x : *x0; *x1 = x > *x1 ? x : *x1;
-                *y0 = y < *y0 ? y : *y0; *y1 = y > *y1 ? y : *y1;
-                tiles++;
+        for (x = 0; x < tw; x++) {
+            int x1 = x;
+            if (count[(size_t)y * tw + x] < 2) continue;
+            while (x1 + 1 < tw && count[(size_t)y * tw + x1 + 1] >= 2) x1++;
+            if (k == SPKR__MAX_RUNS) { /* past the bound: one box of them all, which every later run joins */
+                for (i = 1; i < k; i++) spkr__rect_grow_to(&rects[0], &rects[i]);
+                k = 1;
+                g = m->width + m->height + 1; /* over any gap */
             }
-    return tiles;
+            rects[k++] = spkr__tiles_part(m, x, y, x1, y, tw, th);
+            x = x1;
+        }
+    do { /* merged pairwise until no two are close (a part that grew is checked again against all) */
+        merged = 0;
+        for (i = 0; i < k; i++)
+            for (j = i + 1; j < k; j++)
+                if (spkr__parts_close(&rects[i], &rects[j], g)) {
+                    spkr__rect_grow_to(&rects[i], &rects[j]);
+                    rects[j--] = rects[--k];
+                    merged = 1;
+                }
+    } while (merged);
+    if (k > SPKR__MAX_PARTS) { for (i = 1; i < k; i++) spkr__rect_grow_to(&rects[0], &rects[i]); k = 1; }
+    for (i = 1; i < k; i++) { /* in order of x0 (disjoint parts: the gather's spans of a row follow it) */
+        spkr__rect r = rects[i];
+        for (j = i; j > 0 && rects[j - 1].x0 > r.x0; j--) rects[j] = rects[j - 1];
+        rects[j] = r;
+    }
+    return k;
 }
 static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, const float *u, const float *v, int w,
                              int h, int fr, float lim, float q) {
-    int t = SPKR__TILE / fr, tw = (w + t - 1) / t, th = (h + t - 1) / t, x, y, tx0, ty0, tx1, ty1, flow_tiles;
-    float thr = spkr__static_threshold(a, b, u, v, w, h, q);
-    size_t tiles = (size_t)tw * (size_t)th, area;
+    int t = SPKR__TILE / fr, tw = (w + t - 1) / t, th = (h + t - 1) / t, x, y, i, flow_tiles = 0, needed_tiles = 0, g;
+    float thr = spkr__static_threshold(a, b, u, v, w, h, q), reach2 = 0.0f, reach;
+    size_t tiles = (size_t)tw * (size_t)th, area = 0;
     uint8_t *count = m->decision, *needed = m->decision + tiles; /* free until the LTF: moving pixels per tile (capped) */
+    spkr__rect *rects = (spkr__rect *)(void *)m->wsum[2]; /* free until the gather: n floats hold n / 4 rects, >= tiles */
     if (2 * tiles > m->n) return 0;
     memset(count, 0, 2 * tiles);
     for (y = 0; y < h; y++)
@@ -4921,26 +4982,29 @@ static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, con
             int unexplained = !(spkr__static_residual(a, b, u, v, w, h, z) <= thr), moved = !(m2 < lim * lim); /* NaN: moving */
             if ((moved || unexplained) && count[tile] < 2) count[tile]++;
             if (((moved && !(fabsf(a[z] - b[z]) <= thr)) || unexplained) && needed[tile] < 2) needed[tile]++;
+            if (m2 > reach2) reach2 = m2; /* NaN: not larger */
         }
-    flow_tiles = spkr__moving_tiles_box(count, tw, th, &tx0, &ty0, &tx1, &ty1);
-    if (2 * (size_t)flow_tiles <= tiles) { /* most of the frame still: the tiles zero motion does not explain */
-        int nx0, ny0, nx1, ny1;
-        if (spkr__moving_tiles_box(needed, tw, th, &nx0, &ny0, &nx1, &ny1) > 0) { tx0 = nx0; ty0 = ny0; tx1 = nx1; ty1 = ny1; }
+    for (i = 0; i < (int)tiles; i++) { flow_tiles += count[i] >= 2; needed_tiles += needed[i] >= 2; }
+    /* most of the frame still: the tiles zero motion does not explain */
+    if (2 * (size_t)flow_tiles <= tiles && needed_tiles > 0) count = needed;
+    /* the gap under which two parts are one, px at full resolution (an infinite reach: one box) */
+    reach = sqrtf(reach2) * (float)fr;
+    g = 2 * SPKR__FLOW_MARGIN + (reach < (float)(m->width + m->height) ? (int)ceilf(reach) : m->width + m->height);
+    m->nparts = spkr__tiles_parts(m, count, tw, th, g, rects);
+    memset(m->decision, 0, 2 * tiles);
+    if (m->nparts == 0) return 0; /* nothing moves in a tile of its own: moving everywhere (the global test said so) */
+    m->part_box = rects[0];
+    for (i = 0; i < m->nparts; i++) {
+        spkr__rect *f = &m->flow_rect[i];
+        m->part[i] = rects[i];
+        spkr__rect_grow_to(&m->part_box, &rects[i]);
+        /* the flows are solved a tile further out: a flow is least sure near its image's edges */
+        f->x0 = spkr__clampi(rects[i].x0 - SPKR__FLOW_MARGIN, 0, m->width);
+        f->y0 = spkr__clampi(rects[i].y0 - SPKR__FLOW_MARGIN, 0, m->height);
+        f->x1 = spkr__clampi(rects[i].x1 + SPKR__FLOW_MARGIN, 0, m->width);
+        f->y1 = spkr__clampi(rects[i].y1 + SPKR__FLOW_MARGIN, 0, m->height);
+        area += spkr__rect_area(f);
     }
-    memset(count, 0, 2 * tiles);
-    if (tx1 < 0) return 0; /* nothing moves in a tile of its own: moving everywhere (the global test said so) */
-    m->part_x0 = spkr__clampi((tx0 - SPKR__PART_MARGIN) * SPKR__TILE, 0, m->width);
-    m->part_y0 = spkr__clampi((ty0 - SPKR__PART_MARGIN) * SPKR__TILE, 0, m->height);
-    m->part_x1 = spkr__clampi((tx1 + 1 + SPKR__PART_MARGIN) * SPKR__TILE, 0, m->width);
-    m->part_y1 = spkr__clampi((ty1 + 1 + SPKR__PART_MARGIN) * SPKR__TILE, 0, m->height);
-    if (tx1 + 1 >= tw) m->part_x1 = m->width;  /* the columns the reduction left out */
-    if (ty1 + 1 >= th) m->part_y1 = m->height;
-    /* the flows are solved a tile further out: a flow is least sure near its image's edges */
-    m->flow_x0 = spkr__clampi(m->part_x0 - SPKR__FLOW_MARGIN, 0, m->width);
-    m->flow_y0 = spkr__clampi(m->part_y0 - SPKR__FLOW_MARGIN, 0, m->height);
-    m->flow_x1 = spkr__clampi(m->part_x1 + SPKR__FLOW_MARGIN, 0, m->width);
-    m->flow_y1 = spkr__clampi(m->part_y1 + SPKR__FLOW_MARGIN, 0, m->height);
-    area = (size_t)(m->flow_x1 - m->flow_x0) * (size_t)(m->flow_y1 - m->flow_y0);
     return (double)area <= SPKR__PART_MAX_SHARE * (double)m->n;
 }
 
@@ -5015,47 +5079,58 @@ static void spkr__part_copy(const float *full, int w, int x0, int y0, int pw, in
         else for (x = 0; x < pw; x++) dst[x] = src[x] * s;
     }
 }
-/* The moving part [x0, x1) x [y0, y1) of `part` (the pw-wide plane of the
-   flow rectangle from (fx0, fy0)) into the full w x h plane, `outside`
-   everywhere else. */
-static void spkr__part_paste(const float *part, int pw, int fx0, int fy0, const spkr__mahtf *m, float outside, float *full) {
-    int y, x, w = m->width;
-    for (y = 0; y < m->height; y++) {
-        float *row = full + (size_t)y * w;
-        if (y < m->part_y0 || y >= m->part_y1) { for (x = 0; x < w; x++) row[x] = outside; continue; }
-        for (x = 0; x < m->part_x0; x++) row[x] = outside;
-        memcpy(row + m->part_x0, part + (size_t)(y - fy0) * pw + (m->part_x0 - fx0),
-               (size_t)(m->part_x1 - m->part_x0) * sizeof(float));
-        for (x = m->part_x1; x < w; x++) row[x] = outside;
-    }
+/* Part p of the full w x h plane `full` from `flow` (the pw-wide plane of its
+   flow rectangle). */
+static void spkr__part_paste(const float *flow, int pw, const spkr__mahtf *m, int p, float *full) {
+    const spkr__rect *r = &m->part[p], *f = &m->flow_rect[p];
+    int y;
+    for (y = r->y0; y < r->y1; y++)
+        memcpy(full + (size_t)y * m->width + r->x0, flow + (size_t)(y - f->y0) * pw + (r->x0 - f->x0),
+               (size_t)(r->x1 - r->x0) * sizeof(float));
+}
+/* Where part p's key frame starts in acc[2]: the parts' flow rectangles, packed in order. */
+static size_t spkr__part_key_at(const spkr__mahtf *m, int p) {
+    size_t at = 0;
+    int i;
+    for (i = 0; i < p; i++) at += spkr__rect_area(&m->flow_rect[i]);
+    return at;
 }
 /* The flow of knot j (side `item`) of a partly static frame on its moving
-   part only: solved on the flow rectangle (the part and a tile around it:
-   the key's in acc[2], spkr__mahtf_coarse_motion put it there; the knot's
-   coarse frame `gray` cut to it in place; its flow and confidence in wsum
-   planes, as it is at most half a plane), warm-started from the previous
-   knot on this side (prev, times s; NULL: none); then the part is pasted
-   into the knot's planes, with zero motion and full confidence outside.
-   fd: the flow's options, its levels and finest level fixed. */
-static spkr_result spkr__motion_part(spkr__mahtf *m, int item, int j, float *gray, const float *prev_u,
-                                     const float *prev_v, float s, const spkr_flow_desc *fd) {
-    int w = m->width, x0 = m->flow_x0, y0 = m->flow_y0, pw = m->flow_x1 - x0, ph = m->flow_y1 - y0;
-    size_t a = (size_t)pw * (size_t)ph;
-    float *pu = m->wsum[item], *pv = m->wsum[item] + a, *pc = m->wsum[2] + (size_t)item * a;
-    spkr_flow_workspace *ws = &m->ws[item % m->flow_slots];
+   part p only: solved on the part's flow rectangle (the part and a tile
+   around it; the key's cut into acc[2] by spkr__mahtf_coarse_motion, the
+   knot's coarse frame `gray` cut here), warm-started from the previous knot
+   on this side (prev, times s; NULL: none), in the flow slot's scratch
+   planes (dead until the refinement); then pasted into the knot's planes,
+   which hold zero motion and full confidence outside the parts.
+   fd: the flow's options, its finest level fixed. */
+static spkr_result spkr__motion_part(spkr__mahtf *m, int item, int j, int p, const float *gray, const float *prev_u,
+                                     const float *prev_v, float s, spkr_flow_desc fd) {
+    const spkr__rect *f = &m->flow_rect[p];
+    int w = m->width, pw = f->x1 - f->x0, ph = f->y1 - f->y0, slot = item % m->flow_slots;
+    float *pg = m->slot[slot][0], *pu = m->slot[slot][1], *pv = m->slot[slot][2], *pc = m->slot[slot][3];
+    spkr_flow_workspace *ws = &m->ws[slot];
     spkr_result r;
     if (prev_u) {
-        spkr__part_copy(prev_u, w, x0, y0, pw, ph, s, pu);
-        spkr__part_copy(prev_v, w, x0, y0, pw, ph, s, pv);
+        spkr__part_copy(prev_u, w, f->x0, f->y0, pw, ph, s, pu);
+        spkr__part_copy(prev_v, w, f->x0, f->y0, pw, ph, s, pv);
     } else {
-        memset(pu, 0, 2 * a * sizeof(float));
+        memset(pu, 0, (size_t)pw * ph * sizeof(float));
+        memset(pv, 0, (size_t)pw * ph * sizeof(float));
     }
-    spkr__part_copy(gray, w, x0, y0, pw, ph, 1.0f, gray);
+    spkr__part_copy(gray, w, f->x0, f->y0, pw, ph, 1.0f, pg);
+    /* the pyramid the part's own size allows (the automatic rule), never deeper than the whole
+       frame's nor shallower than its finest level. As deep as the whole frame's, the coarse
+       levels of a small part are a few pixels that its borders dominate (a 10 px object in a
+       corner of 400x250: 3.2 dB lost); down to 8 px instead of 16, an object entering at the
+       first poll lost 2.9 dB (docs/mahtf.md, "Shortcuts") */
+    fd.levels = spkr__flow_auto_levels_of(pw, ph);
+    if (fd.levels > m->part_levels) fd.levels = m->part_levels;
+    if (fd.levels < m->part_finest + 1) fd.levels = m->part_finest + 1;
     spkr__flow_ws_resize(ws, pw, ph);
-    if ((r = spkr_flow_ws(ws, m->acc[2], gray, fd, pu, pv, pc)) != SPKR_OK) return r;
-    spkr__part_paste(pu, pw, x0, y0, m, 0.0f, m->ku[j + m->kr]);
-    spkr__part_paste(pv, pw, x0, y0, m, 0.0f, m->kv[j + m->kr]);
-    spkr__part_paste(pc, pw, x0, y0, m, 1.0f, m->kc[j + m->kr]);
+    if ((r = spkr_flow_ws(ws, m->acc[2] + spkr__part_key_at(m, p), pg, &fd, pu, pv, pc)) != SPKR_OK) return r;
+    spkr__part_paste(pu, pw, m, p, m->ku[j + m->kr]);
+    spkr__part_paste(pv, pw, m, p, m->kv[j + m->kr]);
+    spkr__part_paste(pc, pw, m, p, m->kc[j + m->kr]);
     return SPKR_OK;
 }
 static void spkr__motion_task_run(void *ctx, int item, int worker) {
@@ -5069,10 +5144,16 @@ static void spkr__motion_task_run(void *ctx, int item, int worker) {
     for (i = 1; i <= last && c->r[item] == SPKR_OK; i++) {
         int j = sgn * i;
         float *u = m->ku[j + m->kr], *v = m->kv[j + m->kr];
-        if (m->partial) { /* its moving part only */
+        if (m->partial) { /* its moving parts only: zero motion and full confidence elsewhere */
             const float *pu = i == 1 ? NULL : m->ku[j - sgn + m->kr], *pv = i == 1 ? NULL : m->kv[j - sgn + m->kr];
+            int p;
+            memset(u, 0, n * sizeof(float));
+            memset(v, 0, n * sizeof(float));
+            for (z = 0; z < n; z++) m->kc[j + m->kr][z] = 1.0f;
             spkr__mahtf_coarse_gray(m, c->f, c->k, j, gray);
-            c->r[item] = spkr__motion_part(m, item, j, gray, pu, pv, i == 1 ? 1.0f : (float)i / (float)(i - 1), &c->part_fd);
+            for (p = 0; p < m->nparts && c->r[item] == SPKR_OK; p++)
+                c->r[item] = spkr__motion_part(m, item, j, p, gray, pu, pv, i == 1 ? 1.0f : (float)i / (float)(i - 1),
+                                               c->part_fd);
             continue;
         }
         if (i == 1) { /* no motion known yet */
@@ -5112,29 +5193,29 @@ static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames 
     task.klo = klo;
     task.khi = khi;
     m->stats->flows += khi - klo;
-    if (m->partial) { /* the key's part (its pyramid, if built meanwhile, is not needed) */
+    if (m->partial) { /* the key's parts (its pyramid, if built meanwhile, is not needed) */
         spkr__flow_params p;
-        int pw = m->flow_x1 - m->flow_x0, ph = m->flow_y1 - m->flow_y0, i;
+        size_t moving = 0;
+        int i;
         if (!m->key_ready) spkr__mahtf_coarse_gray(m, f, k, 0, m->key_gray);
-        spkr__part_copy(m->key_gray, m->width, m->flow_x0, m->flow_y0, pw, ph, 1.0f, m->acc[2]);
-        /* the finest level the whole frame's flow would solve (the workspaces are sized for it) */
+        for (i = 0; i < m->nparts; i++) {
+            const spkr__rect *fr = &m->flow_rect[i];
+            spkr__part_copy(m->key_gray, m->width, fr->x0, fr->y0, fr->x1 - fr->x0, fr->y1 - fr->y0, 1.0f,
+                            m->acc[2] + spkr__part_key_at(m, i));
+            moving += spkr__rect_area(&m->part[i]);
+        }
+        /* the levels and the finest level the whole frame's flow would solve (the workspaces are sized for it) */
         task.part_fd = m->d.flow;
         task.part_fd.use_initial = 1;
         for (i = 0; i < m->flow_slots; i++) spkr__flow_ws_resize(&m->ws[i], m->width, m->height);
         if ((r = spkr__flow_resolve(m->ws[0].impl, &task.part_fd, &p)) != SPKR_OK) return r;
         task.part_fd.finest_level = p.finest == 0 ? -1 : p.finest;
-        /* the pyramid the part's own size allows (the automatic rule), never deeper than the whole
-           frame's nor shallower than its finest level. As deep as the whole frame's, the coarse
-           levels of a small part are a few pixels that its borders dominate (a 10 px object in a
-           corner of 400x250: 3.2 dB lost); down to 8 px instead of 16, an object entering at the
-           first poll lost 2.9 dB (docs/mahtf.md, "Shortcuts") */
-        task.part_fd.levels = spkr__flow_auto_levels_of(pw, ph);
-        if (task.part_fd.levels > p.levels) task.part_fd.levels = p.levels;
-        if (task.part_fd.levels < p.finest + 1) task.part_fd.levels = p.finest + 1;
+        m->part_levels = p.levels;
+        m->part_finest = p.finest;
         spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
         for (i = 0; i < m->flow_slots; i++) spkr__flow_ws_resize(&m->ws[i], m->width, m->height);
         m->key_ready = 0; /* the pyramid in slot 0 (if any) was cut */
-        m->stats->pixels_static = (int)(m->n - (size_t)(m->part_x1 - m->part_x0) * (size_t)(m->part_y1 - m->part_y0));
+        m->stats->pixels_static = (int)(m->n - moving);
         return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
     }
     if (!m->key_ready && (r = spkr__mahtf_key_reference(m, f, k)) != SPKR_OK) return r;
@@ -5190,6 +5271,14 @@ static float spkr__prelim_bicubic(const spkr__prelim_frame *pf, int w, int h, fl
 }
 
 enum { SPKR__SPAN_MOVING, SPKR__SPAN_STILL }; /* spans of a row of the gather */
+/* The moving spans of row y of a partly static frame, [b[i], e[i]) in order of x (the parts
+   are disjoint and in order of x0); their number. */
+static int spkr__part_spans(const spkr__mahtf *m, int y, int *b, int *e) {
+    int p, n = 0;
+    for (p = 0; p < m->nparts; p++)
+        if (y >= m->part[p].y0 && y < m->part[p].y1) { b[n] = m->part[p].x0; e[n++] = m->part[p].x1; }
+    return n;
+}
 typedef struct spkr__gather_task {
     spkr__mahtf *m;
     int npolls, ilo, ihi, bands;
@@ -5320,24 +5409,19 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
         const float fy0 = (float)y, xmax = (float)w - 0.5f, ymax = (float)h - 0.5f;
         /* the row's spans: still or sampled along the trajectories (a partly static frame's
            part, spkr__moving_part: outside it every knot is exactly zero) */
-        int span_b[3], span_e[3], span_kind[3], nspans = 0, sp, xb, xe;
-        const int in_part = y >= m->part_y0 && y < m->part_y1;
+        int span_b[2 * SPKR__MAX_PARTS + 1], span_e[2 * SPKR__MAX_PARTS + 1], span_kind[2 * SPKR__MAX_PARTS + 1];
+        int nspans = 0, sp, xb, xe;
         if (still) {
             span_b[0] = 0; span_e[0] = w; span_kind[0] = SPKR__SPAN_STILL; nspans = 1;
         } else if (!partial) {
             span_b[0] = 0; span_e[0] = w; span_kind[0] = SPKR__SPAN_MOVING; nspans = 1;
-        } else {
-            int bounds[4], k;
-            bounds[0] = 0;
-            bounds[1] = in_part ? m->part_x0 : w;
-            bounds[2] = in_part ? m->part_x1 : w;
-            bounds[3] = w;
-            for (k = 0; k < 3; k++)
-                if (bounds[k + 1] > bounds[k]) {
-                    span_b[nspans] = bounds[k];
-                    span_e[nspans] = bounds[k + 1];
-                    span_kind[nspans++] = k == 1 ? SPKR__SPAN_MOVING : SPKR__SPAN_STILL;
-                }
+        } else { /* still up to each moving span of the row, then still to its end */
+            int mb[SPKR__MAX_PARTS], me[SPKR__MAX_PARTS], nm = spkr__part_spans(m, y, mb, me), k, at = 0;
+            for (k = 0; k <= nm; k++) {
+                int still_end = k < nm ? mb[k] : w;
+                if (still_end > at) { span_b[nspans] = at; span_e[nspans] = still_end; span_kind[nspans++] = SPKR__SPAN_STILL; }
+                if (k < nm) { span_b[nspans] = mb[k]; span_e[nspans] = me[k]; span_kind[nspans++] = SPKR__SPAN_MOVING; at = me[k]; }
+            }
         }
         for (q = 0; q < c->npolls; q++) {
             const spkr__gather_poll *gp = &c->polls[q];
@@ -5457,11 +5541,14 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
         for (q = 0; q < c->npolls; q++)
             for (ti = 0; ti < c->polls[q].ntaps; ti++) sum[c->polls[q].tap[ti]] += c->polls[q].w[ti];
         for (i = c->ilo; i <= c->ihi; i++)
-            for (y = y0; y < y1; y++) { /* the row, but a partly static frame's part */
+            for (y = y0; y < y1; y++) { /* the row, but a partly static frame's moving spans */
                 float *ws = m->wsum[i + m->kr] + (size_t)y * w;
-                int in_part = partial && y >= m->part_y0 && y < m->part_y1;
-                for (x = 0; x < (in_part ? m->part_x0 : w); x++) ws[x] = sum[i + m->kr];
-                for (x = in_part ? m->part_x1 : w; x < w; x++) ws[x] = sum[i + m->kr];
+                int mb[SPKR__MAX_PARTS], me[SPKR__MAX_PARTS], nm = partial ? spkr__part_spans(m, y, mb, me) : 0, k, at = 0;
+                for (k = 0; k <= nm; k++) {
+                    int still_end = k < nm ? mb[k] : w;
+                    for (x = at; x < still_end; x++) ws[x] = sum[i + m->kr];
+                    if (k < nm) at = me[k];
+                }
             }
     }
     for (i = c->ilo; i <= c->ihi; i++) {
@@ -6248,7 +6335,7 @@ static void spkr__ltf_region(spkr__ltf *L) {
     L->bx0 = 0; L->by0 = 0; L->bx1 = m->bw; L->by1 = m->bh;
     L->ox0 = 0; L->oy0 = 0; L->ox1 = m->width; L->oy1 = m->height;
     L->cx0 = 0; L->cy0 = 0; L->cx1 = m->width; L->cy1 = m->height;
-    if (L->ground) { L->fx0 = m->part_x0; L->fy0 = m->part_y0; L->fx1 = m->part_x1; L->fy1 = m->part_y1; }
+    if (L->ground) { L->fx0 = m->part_box.x0; L->fy0 = m->part_box.y0; L->fx1 = m->part_box.x1; L->fy1 = m->part_box.y1; }
     if (L->ground && SPKR__SHORTCUT(4)) {
         L->bx0 = spkr__block_before(L->fx0, B, m->bw);
         L->by0 = spkr__block_before(L->fy0, B, m->bh);
@@ -6893,7 +6980,7 @@ SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb) {
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {
             size_t z = (size_t)y * w + x, b = (size_t)(y / m->d.block) * m->bw + (size_t)(x / m->d.block);
-            int ground = m->ltf_ground && !(x >= m->part_x0 && x < m->part_x1 && y >= m->part_y0 && y < m->part_y1);
+            int ground = m->ltf_ground && !spkr__rect_holds(&m->part_box, x, y), p;
             int kind = (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) ? 3
                        : ground ? 0 /* the still ground of a partly static frame: the plain average */
                        : m->fit[b] == SPKR__FIT_FELL_BACK ? 2
@@ -6905,9 +6992,11 @@ SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb) {
             if (border && (x < 4 || y < 4 || x >= w - 4 || y >= h - 4)) {
                 o[0] = 0; o[1] = border == 2 ? 200 : 0; o[2] = border == 1 ? 230 : 0;
             }
-            if (r->stats.pixels_static > 0 && x >= m->part_x0 && x < m->part_x1 && y >= m->part_y0 && y < m->part_y1 &&
-                (x < m->part_x0 + 2 || x >= m->part_x1 - 2 || y < m->part_y0 + 2 || y >= m->part_y1 - 2)) {
-                o[0] = 0; o[1] = 200; o[2] = 230;
+            for (p = 0; r->stats.pixels_static > 0 && p < m->nparts; p++) { /* each moving part's outline */
+                const spkr__rect *pr = &m->part[p];
+                if (spkr__rect_holds(pr, x, y) && (x < pr->x0 + 2 || x >= pr->x1 - 2 || y < pr->y0 + 2 || y >= pr->y1 - 2)) {
+                    o[0] = 0; o[1] = 200; o[2] = 230;
+                }
             }
         }
     return SPKR_OK;

@@ -151,12 +151,15 @@ static float sample(const float *img, int w, int h, double x, double y) {
 }
 
 /* --regions: a 64x64 object (the test scene, inverted) moving (0.5, 0.25)
-   px per poll over the test scene, which stands still (pan 0) or moves
-   (0.3, 0.15) px per poll itself (pan 1: the same scene, moving everywhere).
-   One image per poll (the simulator's image sequence), so the ground truth
-   of each poll is exact. */
-static int make_object_scene(int pan, int w, int h, int frames, int first, int count, bench_scene *out) {
-    enum { S = 64 };
+   px per poll over the test scene, which stands still (kind 0) or moves
+   (0.3, 0.15) px per poll itself (kind 1: the same scene, moving
+   everywhere); kind 2 adds a second object, 48x48, moving (-0.4, 0.3) px
+   per poll in the opposite corner (two small parts whose bounding box is
+   most of the frame). One image per poll (the simulator's image sequence),
+   so the ground truth of each poll is exact. */
+static int make_object_scene(int kind, int w, int h, int frames, int first, int count, bench_scene *out) {
+    enum { S = 64, S2 = 48 };
+    const int pan = kind == 1;
     int sw = w + 160, sh = h + 120, p, x, y, k;
     float *bg = (float *)malloc(sizeof(float) * (size_t)sw * sh), *obj = (float *)malloc(sizeof(float) * S * S);
     float *seq = (float *)malloc(sizeof(float) * (size_t)w * h * (size_t)frames);
@@ -172,11 +175,15 @@ static int make_object_scene(int pan, int w, int h, int frames, int first, int c
             float *im = seq + (size_t)p * w * h;
             double bx = 80 + (pan ? 0.3 * p : 0), by = 60 + (pan ? 0.15 * p : 0);
             double ox = 60 + 0.5 * p, oy = 80 + 0.25 * p;
+            double ox2 = w - 20 - S2 - 0.4 * p + 0.4 * 100, oy2 = 8 + 0.3 * p - 0.3 * 100; /* its poll-100 place: (w - 68, 8) */
             for (y = 0; y < h; y++)
                 for (x = 0; x < w; x++) {
-                    double lx = x - ox, ly = y - oy;
-                    im[(size_t)y * w + x] = lx >= 0 && ly >= 0 && lx < S - 1 && ly < S - 1 ? sample(obj, S, S, lx, ly)
-                                                                                        : sample(bg, sw, sh, x + bx, y + by);
+                    double lx = x - ox, ly = y - oy, lx2 = x - ox2, ly2 = y - oy2;
+                    float g = lx >= 0 && ly >= 0 && lx < S - 1 && ly < S - 1 ? sample(obj, S, S, lx, ly)
+                                                                             : sample(bg, sw, sh, x + bx, y + by);
+                    if (kind == 2 && lx2 >= 0 && ly2 >= 0 && lx2 < S2 - 1 && ly2 < S2 - 1)
+                        g = 255.0f - sample(obj, S, S, lx2, ly2); /* the test scene's corner, upright */
+                    im[(size_t)y * w + x] = g;
                 }
             ims[p].width = w; ims[p].height = h; ims[p].pixels = im;
         }
@@ -186,7 +193,7 @@ static int make_object_scene(int pan, int w, int h, int frames, int first, int c
         ok = spkr_simulate(&d, frames, &out->stream) == SPKR_OK && spkr_sim_init(&sim, &d) == SPKR_OK;
     }
     if (ok) {
-        out->name = pan ? "object-pan" : "object";
+        out->name = kind == 1 ? "object-pan" : (kind == 2 ? "two-objects" : "object");
         out->first = first;
         out->frames = count;
         out->white = d.rate;
@@ -583,45 +590,53 @@ static int add_stage_rows(bench_method *m, int n, spkr_preset preset, int defaul
 
 /* --regions: the per-region static decision (spkr_mahtf_desc.static_regions)
    on a small moving object over a still background, against the same scene
-   with the regions off and against it moving everywhere (object-pan): ms per
-   frame with 1 and 2 workers, PSNR, and the frames that moved in part only. */
+   with the regions off and against it moving everywhere (object-pan), and
+   on two small objects far apart with the regions on and off: ms per frame
+   with 1 and 2 workers, PSNR, and the frames that moved in part only. */
 static int bench_regions(int repeats) {
-    static bench_scene scenes[2];
+    enum { ROWS = 5 };
+    static bench_scene scenes[3];
     static const spkr_preset presets[] = {SPKR_PRESET_FAST, SPKR_PRESET_BALANCED, SPKR_PRESET_QUALITY};
+    static const int row_scene[ROWS] = {0, 0, 1, 2, 2}, row_off[ROWS] = {0, 1, 0, 0, 1};
+    static const char *const row_name[ROWS] = {"object", "object, regions off", "object-pan", "two-objects",
+                                               "two-objects, regions off"};
     int i, j, seq = 30;
     char machine[400];
     describe_machine(machine, sizeof(machine));
     printf("machine: %s\n", machine);
-    for (j = 0; j < 2; j++)
+    for (j = 0; j < 3; j++)
         if (!make_object_scene(j, 400, 250, 201, 100 - seq / 2, seq, &scenes[j])) {
             fprintf(stderr, "bench: cannot make the object scenes\n");
+            free_scenes(scenes, j);
             return 1;
         }
-    printf("a 64x64 object moving over a still scene (object) and the same scene moving everywhere (object-pan),\n"
-           "400x250, %d frames each, %d repeat(s); ms per frame, median (1 / 2 workers); static_regions on / off\n\n", seq, repeats);
-    printf("%-9s %-22s %9s %9s %8s %8s\n", "preset", "scene", "ms 1w", "ms 2w", "PSNR", "partial");
+    printf("a 64x64 object moving over a still scene (object), the same scene moving everywhere (object-pan) and\n"
+           "a second, 48x48 object in the opposite corner (two-objects); 400x250, %d frames each, %d repeat(s);\n"
+           "ms per frame, median (1 / 2 workers); static_regions on / off\n\n", seq, repeats);
+    printf("%-9s %-26s %9s %9s %8s %8s\n", "preset", "scene", "ms 1w", "ms 2w", "PSNR", "partial");
     for (i = 0; i < 3; i++) {
-        bench_result r[3];
-        for (j = 0; j < 3; j++) {
+        bench_result r[ROWS];
+        for (j = 0; j < ROWS; j++) {
             bench_method m;
             memset(&m, 0, sizeof(m));
             m.name = spkr_preset_name(presets[i]);
             m.family = "mahtf";
             m.desc.method = SPKR_METHOD_MAHTF;
             m.desc.preset = presets[i];
-            if (j == 1) m.desc.mahtf.static_regions = -1;
-            fprintf(stderr, "bench: %s %d / 3\r", m.name, j + 1);
-            r[j] = run_one(&m, &scenes[j == 2 ? 1 : 0], repeats);
-            if (!r[j].ok) { fprintf(stderr, "\nbench: a run failed\n"); free_scenes(scenes, 2); return 1; }
-            printf("%-9s %-22s %9.2f %9.2f %8.2f %5d/%2d\n", m.name,
-                   j == 0 ? "object" : (j == 1 ? "object, regions off" : "object-pan"), r[j].ms_median[0],
-                   r[j].ms_median[1], r[j].psnr, r[j].partial, r[j].frames);
+            if (row_off[j]) m.desc.mahtf.static_regions = -1;
+            fprintf(stderr, "bench: %s %d / %d\r", m.name, j + 1, ROWS);
+            r[j] = run_one(&m, &scenes[row_scene[j]], repeats);
+            if (!r[j].ok) { fprintf(stderr, "\nbench: a run failed\n"); free_scenes(scenes, 3); return 1; }
+            printf("%-9s %-26s %9.2f %9.2f %8.2f %5d/%2d\n", m.name, row_name[j], r[j].ms_median[0], r[j].ms_median[1],
+                   r[j].psnr, r[j].partial, r[j].frames);
         }
-        printf("%-9s object against object-pan: %.2fx / %.2fx faster; regions on - off: %+.2f dB, %.2fx / %.2fx faster\n\n",
+        printf("%-9s object against object-pan: %.2fx / %.2fx faster; regions on - off: %+.2f dB, %.2fx / %.2fx faster\n",
                spkr_preset_name(presets[i]), r[2].ms_median[0] / r[0].ms_median[0], r[2].ms_median[1] / r[0].ms_median[1],
                r[0].psnr - r[1].psnr, r[1].ms_median[0] / r[0].ms_median[0], r[1].ms_median[1] / r[0].ms_median[1]);
+        printf("%-9s two-objects, regions on - off: %+.2f dB, %.2fx / %.2fx faster\n\n", spkr_preset_name(presets[i]),
+               r[3].psnr - r[4].psnr, r[4].ms_median[0] / r[3].ms_median[0], r[4].ms_median[1] / r[3].ms_median[1]);
     }
-    free_scenes(scenes, 2);
+    free_scenes(scenes, 3);
     return 0;
 }
 

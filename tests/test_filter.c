@@ -944,7 +944,7 @@ static void partly_static_frame(void) {
     REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
     if (getenv("SPKR_TEST_VERBOSE"))
         fprintf(stderr, "  regions on %.2f dB, off %.2f, whole frame %.2f\n", p_on, p_off, ps_psnr(other, gt));
-    /* measured: 31.56 dB on, 28.02 off (the object is 1.4% of the frame: the global test calls the frame
+    /* measured: 31.59 dB on, 28.02 off (the object is 1.4% of the frame: the global test calls the frame
        static), 31.43 with every flow of the whole frame (no shortcut, no refinement) */
     CHECKF(p_on >= p_off + 1.0, "regions on %.2f dB, off %.2f dB", p_on, p_off);
     CHECKF(p_on >= ps_psnr(other, gt) - 0.1, "regions on %.2f dB, whole frame %.2f dB", p_on, ps_psnr(other, gt));
@@ -1129,6 +1129,130 @@ static void partly_static_object(void) {
        the zero-motion check, the motion the flow spreads around the object made it 21-37 thousand. */
     CHECKF(largest[0] <= 8 * 8 * 16 * 16, "largest part %d px", largest[0]);
     free(out);
+    spkr_stream_free(&s);
+}
+
+/* The moving tiles as parts (spkr__tiles_parts) on a 25 x 16 grid of a
+   400 x 250 frame (the last column and row of tiles reach the frame's
+   edge): two tiles far apart are two parts, in order of x0; closer than the
+   gap g (or within the reach added to it) they are one, their bounding box
+   (a gap of exactly g keeps them apart);
+   runs on adjacent rows are one; the parts come in order of x0; more than
+   SPKR__MAX_PARTS parts, or more than SPKR__MAX_RUNS runs (a 160 x 160
+   grid, every other tile), are one box. */
+static int tp_run(spkr__mahtf *m, uint8_t *grid, int tw, int th, int g, spkr__rect *rects, const int *tiles, int n) {
+    int i;
+    memset(grid, 0, (size_t)tw * th);
+    for (i = 0; i < n; i++) grid[tiles[2 * i + 1] * tw + tiles[2 * i]] = 2;
+    return spkr__tiles_parts(m, grid, tw, th, g, rects);
+}
+static int rect_is(const spkr__rect *r, int x0, int y0, int x1, int y1) {
+    return r->x0 == x0 && r->y0 == y0 && r->x1 == x1 && r->y1 == y1;
+}
+static void moving_tiles_parts(void) {
+    enum { TW = 25, TH = 16, BIG = 160 };
+    static spkr__mahtf m;
+    static uint8_t grid[BIG * BIG];
+    static spkr__rect rects[BIG * BIG];
+    static const int far[] = {20, 12, 0, 0}, near[] = {5, 5, 9, 5}, apart[] = {5, 5, 12, 5}, rows[] = {3, 3, 4, 3, 4, 4};
+    static const int nine[] = {0, 0, 6, 0, 12, 0, 18, 0, 24, 0, 0, 8, 6, 8, 12, 8, 18, 8};
+    int n, x, y;
+    memset(&m, 0, sizeof(m));
+    m.width = 400; m.height = 250;
+    n = tp_run(&m, grid, TW, TH, 32, rects, far, 2);
+    CHECKF(n == 2 && rect_is(&rects[0], 0, 0, 32, 32) && rect_is(&rects[1], 304, 176, 352, 224),
+           "far: %d parts, (%d %d %d %d)", n, rects[0].x0, rects[0].y0, rects[0].x1, rects[0].y1);
+    n = tp_run(&m, grid, TW, TH, 32 + 400, rects, far, 2); /* a reach over the gap */
+    CHECKF(n == 1 && rect_is(&rects[0], 0, 0, 352, 224), "far, reach: %d parts", n);
+    n = tp_run(&m, grid, TW, TH, 32, rects, near, 2); /* parts [64, 112) and [128, 176): a gap of 16 */
+    CHECKF(n == 1 && rect_is(&rects[0], 64, 64, 176, 112), "near: %d parts", n);
+    n = tp_run(&m, grid, TW, TH, 32, rects, apart, 2); /* [64, 112) and [176, 224): a gap of 64 */
+    CHECKF(n == 2 && rects[0].x1 == 112 && rects[1].x0 == 176, "apart: %d parts", n);
+    n = tp_run(&m, grid, TW, TH, 65, rects, apart, 2); /* the gap under g */
+    CHECKF(n == 1, "apart, g 65: %d parts", n);
+    n = tp_run(&m, grid, TW, TH, 64, rects, apart, 2); /* a gap of g: apart */
+    CHECKF(n == 2, "apart, g 64: %d parts", n);
+    n = tp_run(&m, grid, TW, TH, 32, rects, rows, 3); /* a run of two tiles and one below: one part */
+    CHECKF(n == 1 && rect_is(&rects[0], 32, 32, 96, 96), "rows: %d parts", n);
+    n = tp_run(&m, grid, TW, TH, 32, rects, nine, 9); /* 10 parts: past SPKR__MAX_PARTS */
+    CHECKF(SPKR__MAX_PARTS < 10 && n == 1 && rect_is(&rects[0], 0, 0, 400, 160), "ten apart: %d parts", n);
+    n = tp_run(&m, grid, TW, TH, 32, rects, nine, 8); /* 8: as many as SPKR__MAX_PARTS */
+    CHECKF(n == 8, "eight apart: %d parts", n);
+    for (x = 1; x < n; x++) CHECKF(rects[x - 1].x0 <= rects[x].x0, "eight apart: part %d at x %d after %d", x, rects[x].x0, rects[x - 1].x0);
+    n = tp_run(&m, grid, TW, TH, 32, rects, NULL, 0);
+    CHECK(n == 0);
+    m.width = BIG * 16; m.height = BIG * 16;
+    memset(grid, 0, sizeof(grid));
+    for (y = 0; y < BIG; y++)
+        for (x = (y % 2); x < BIG; x += 2) grid[y * BIG + x] = 2; /* 12800 runs of one tile */
+    n = spkr__tiles_parts(&m, grid, BIG, BIG, 0, rects); /* g 0: no two would merge */
+    CHECKF(n == 1 && rect_is(&rects[0], 0, 0, BIG * 16, BIG * 16), "past SPKR__MAX_RUNS: %d parts", n);
+}
+
+/* Two small objects far apart (24x24 checkerboards, 320x200 test scene,
+   moving (0.4, 0.2) and (-0.3, 0.25) px per poll): their parts are two
+   (stats.pixels_static leaves less than their bounding box, which would
+   pass half the frame), the same for 1 and 2 workers and with the still
+   part sampled along its zero trajectories; the decision map outlines both
+   and nothing midway, and both are in the weight fit's box (its blocks'
+   colours, not the still ground's gray); the PSNR is within 0.1 dB of the whole
+   frame's every flow. */
+static void two_moving_parts(void) {
+    enum { W = 320, H = 200, POLLS = 121, KEY = 60, S = 24 };
+    static float bg[W * H], obj[S * S], on[W * H], other[W * H], gt[W * H];
+    static uint8_t rgb[3 * W * H];
+    float *seq = (float *)malloc(sizeof(float) * W * H * POLLS);
+    spkr_stream s;
+    spkr_recon_desc d = fs_desc(FS_MAHTF);
+    spkr_recon_stats st_on, st;
+    spkr_result before;
+    int key = KEY, k, x, y, outline[3] = {0, 0, 0}, fitted[2] = {0, 0};
+    double p_on, p_all;
+    REQUIRE(seq != NULL);
+    spkr_sim_test_scene(W, H, bg);
+    for (k = 0; k < S * S; k++) obj[k] = ((k % S) / 6 + (k / S) / 6) % 2 ? 225.0f : 30.0f;
+    object_over_still(seq, W, H, POLLS, bg, obj, S, 40 - 0.4 * KEY, 30 - 0.2 * KEY, 0.4, 0.2); /* at (40, 30) at the key */
+    for (k = 0; k < POLLS; k++) /* the second over the first's frames: at (250, 120) at the key */
+        object_over_still(seq + (size_t)k * W * H, W, H, 1, seq + (size_t)k * W * H, obj, S, 250 - 0.3 * (k - KEY),
+                          120 + 0.25 * (k - KEY), 0, 0);
+    REQUIRE_OK_ELSE(simulate_per_poll(seq, W, H, POLLS, 11, KEY, &s, gt), free(seq));
+    free(seq);
+    d.workers = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st_on), spkr_stream_free(&s));
+    /* the objects' bounding box at the key alone: (40, 30) to (274, 144) */
+    CHECKF(st_on.pixels_static > 0 && W * H - st_on.pixels_static < 234 * 114, "pixels_static %d", st_on.pixels_static);
+    d.workers = 2;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
+    CHECK(memcmp(on, other, sizeof(on)) == 0 && st.pixels_static == st_on.pixels_static);
+    spkr__debug_general_paths = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), (spkr__debug_general_paths = 0, spkr_stream_free(&s)));
+    spkr__debug_general_paths = 0;
+    CHECK(memcmp(on, other, sizeof(on)) == 0);
+    CHECK_OK(map_of_poll(&s, d, KEY, other, rgb, &st, &before));
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) { /* the outlines' colour near each object and midway between */
+            const uint8_t *o = rgb + 3 * ((size_t)y * W + x);
+            int where = x < 100 && y < 90 ? 0 : (x > 200 && y > 110 ? 1 : (x > 130 && x < 190 && y > 70 && y < 130 ? 2 : -1));
+            if (where >= 0 && o[0] == 0 && o[1] == 200 && o[2] == 230) outline[where]++;
+            if (where >= 0 && where < 2 && ((o[0] == 235 && o[1] == 200) || (o[0] == 117 && o[1] == 100) ||
+                                            (o[0] == 210 && o[1] == 40) || (o[0] == 105 && o[1] == 20) ||
+                                            (o[0] == 90 && o[1] == 150) || (o[0] == 45 && o[1] == 75)))
+                fitted[where]++; /* yellow, magenta, light blue (bright or dark): a block of the fit */
+        }
+    CHECKF(outline[0] > 0 && outline[1] > 0 && outline[2] == 0, "outline pixels %d, %d, midway %d", outline[0], outline[1],
+           outline[2]);
+    /* both parts in the fit's box: weights fitted, fallen back or agreeing there, not the ground's gray */
+    CHECKF(fitted[0] > 100 && fitted[1] > 100, "pixels not gray near the objects: %d, %d", fitted[0], fitted[1]);
+    d.mahtf.force_full = 1;
+    d.mahtf.no_refine = 1;
+    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
+    p_on = rates_psnr(on, gt, (size_t)W * H);
+    p_all = rates_psnr(other, gt, (size_t)W * H);
+    if (getenv("SPKR_TEST_VERBOSE"))
+        fprintf(stderr, "  moving %d px of %d; parts %.2f dB, whole frame %.2f\n", W * H - st_on.pixels_static, W * H, p_on, p_all);
+    /* measured: 12800 px moving, 30.15 dB against 30.22 (around the objects 0.01 and 0.2 dB lower,
+       the still ground between them, read exactly, 2.2 dB higher) */
+    CHECKF(p_on >= p_all - 0.1, "parts %.2f dB, whole frame %.2f dB", p_on, p_all);
     spkr_stream_free(&s);
 }
 
@@ -1907,6 +2031,8 @@ const test_case test_filter_cases[] = {
     {"filter/still_frame_sampler", still_frame_sampler, 0},
     {"filter/still_frame_shortcuts", still_frame_shortcuts, 0},
     {"filter/partly_static_frame", partly_static_frame, 0},
+    {"filter/moving_tiles_parts", moving_tiles_parts, 0},
+    {"filter/two_moving_parts", two_moving_parts, 0},
     {"filter/partly_static_ground", partly_static_ground, 0},
     {"filter/partly_static_edges", partly_static_edges, 0},
     {"filter/partly_static_object", partly_static_object, 0},
