@@ -711,9 +711,9 @@ typedef struct spkr_mahtf_desc {
                             weights as for motion; 0 = the preset's (see spkr_preset) */
     int static_regions;  /* a moving frame whose motion stays in parts of the image (rectangles,
                             at most 8, together at most half of it, found by the static test): 1 =
-                            flows and trajectories on those parts only, the LTF's weight fit on
-                            their bounding box, the rest static (the plain average of its taps, in
-                            every preset); -1 = the whole frame; 0 = 1 */
+                            flows, trajectories and the LTF's weight fit on those parts only, the
+                            rest static (the plain average of its taps, in every preset); -1 = the
+                            whole frame; 0 = 1 */
     int uniform_agreeing; /* a block whose taps agree within the noise (their residual energies
                             above the noise too small to move a weight of the fit by 0.02,
                             however their errors correlate; docs/mahtf.md "Shortcuts"): 1 =
@@ -875,8 +875,7 @@ SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *
    its detail. A 4-pixel frame: blue, the static shortcut fired; green, the
    motion was refined. 2-pixel cyan outlines: the moving parts of a frame
    that moved in part only (stats.pixels_static; outside them, no motion
-   and, unless the motion was refined or the pixel is in their bounding
-   box, which the weight fit covers, the plain average: gray).
+   and, unless the motion was refined, the plain average: gray).
    SPKR_ERROR_INVALID_ARGUMENT for another method or before the first frame. */
 SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb);
 SPKRDEF void spkr_recon_free(spkr_recon *r);
@@ -4516,9 +4515,8 @@ typedef struct spkr__mahtf {
     int nparts;                  /* those parts (spkr__moving_part): disjoint, in order of x0 */
     spkr__rect part[SPKR__MAX_PARTS];      /* each part, [x0, x1) x [y0, y1) */
     spkr__rect flow_rect[SPKR__MAX_PARTS]; /* each part grown by a tile: where its flows are solved */
-    spkr__rect part_box;         /* the bounding box of the parts: where the LTF fits */
     int part_levels, part_finest; /* the whole frame's flow levels and finest level (a part's flows are no deeper) */
-    int ltf_ground;              /* the last frame's LTF took the plain average outside part_box */
+    int ltf_ground;              /* the last frame's LTF took the plain average outside the parts */
     int *centre_x;               /* bw: the centre column of each block column */
     struct spkr__gather_poll *gather_polls; /* 2 radius + 1: the gather's plan */
     float *at_centres;           /* taps * bw * bh: local means at the block centres, plane j of the
@@ -4904,7 +4902,7 @@ static void spkr__static_verdict_run(void *ctx, int item, int worker) {
    when the parts, each grown by SPKR__FLOW_MARGIN (where its flows are
    solved), are together at most SPKR__PART_MAX_SHARE of the frame: then
    only the parts have coarse flows and are sampled along trajectories, the
-   rest has zero motion, and the LTF fits the parts' bounding box. */
+   rest has zero motion (the LTF is the same everywhere). */
 #define SPKR__TILE 16               /* px: tiles of the per-region static test */
 #define SPKR__PART_MARGIN 1         /* tiles added on each side of the moving tiles */
 #define SPKR__FLOW_MARGIN 16        /* px the flows are solved beyond the part (a flow is least sure at its edges) */
@@ -4931,16 +4929,17 @@ static void spkr__rect_grow_to(spkr__rect *a, const spkr__rect *b) { /* a become
     if (b->x1 > a->x1) a->x1 = b->x1;
     if (b->y1 > a->y1) a->y1 = b->y1;
 }
-/* The parts of the tiles whose count is 2 (tw x th), into rects (room for every run of
-   them); the number of parts (0: no moving tile). g: the gap under which two are one. */
-static int spkr__tiles_parts(const spkr__mahtf *m, const uint8_t *count, int tw, int th, int g, spkr__rect *rects) {
+/* The parts of the tiles whose count is 2 (tw x th), into rects (room for max_runs >= 1); the
+   number of parts (0: no moving tile). g: the gap under which two are one. */
+static int spkr__tiles_parts(const spkr__mahtf *m, const uint8_t *count, int tw, int th, int g, spkr__rect *rects,
+                             int max_runs) {
     int x, y, k = 0, i, j, merged;
     for (y = 0; y < th; y++)
         for (x = 0; x < tw; x++) {
             int x1 = x;
             if (count[(size_t)y * tw + x] < 2) continue;
             while (x1 + 1 < tw && count[(size_t)y * tw + x1 + 1] >= 2) x1++;
-            if (k == SPKR__MAX_RUNS) { /* past the bound: one box of them all, which every later run joins */
+            if (k == max_runs) { /* past the bound: one box of them all, which every later run joins */
                 for (i = 1; i < k; i++) spkr__rect_grow_to(&rects[0], &rects[i]);
                 k = 1;
                 g = m->width + m->height + 1; /* over any gap */
@@ -4972,8 +4971,9 @@ static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, con
     float thr = spkr__static_threshold(a, b, u, v, w, h, q), reach2 = 0.0f, reach;
     size_t tiles = (size_t)tw * (size_t)th, area = 0;
     uint8_t *count = m->decision, *needed = m->decision + tiles; /* free until the LTF: moving pixels per tile (capped) */
-    spkr__rect *rects = (spkr__rect *)(void *)m->wsum[2]; /* free until the gather: n floats hold n / 4 rects, >= tiles */
-    if (2 * tiles > m->n) return 0;
+    spkr__rect *rects = (spkr__rect *)(void *)m->wsum[2]; /* free until the gather */
+    size_t room = m->n * sizeof(float) / sizeof(spkr__rect); /* rects that plane holds */
+    if (2 * tiles > m->n || room < 1) return 0;
     memset(count, 0, 2 * tiles);
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {
@@ -4990,14 +4990,12 @@ static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, con
     /* the gap under which two parts are one, px at full resolution (an infinite reach: one box) */
     reach = sqrtf(reach2) * (float)fr;
     g = 2 * SPKR__FLOW_MARGIN + (reach < (float)(m->width + m->height) ? (int)ceilf(reach) : m->width + m->height);
-    m->nparts = spkr__tiles_parts(m, count, tw, th, g, rects);
+    m->nparts = spkr__tiles_parts(m, count, tw, th, g, rects, room < SPKR__MAX_RUNS ? (int)room : SPKR__MAX_RUNS);
     memset(m->decision, 0, 2 * tiles);
     if (m->nparts == 0) return 0; /* nothing moves in a tile of its own: moving everywhere (the global test said so) */
-    m->part_box = rects[0];
     for (i = 0; i < m->nparts; i++) {
         spkr__rect *f = &m->flow_rect[i];
         m->part[i] = rects[i];
-        spkr__rect_grow_to(&m->part_box, &rects[i]);
         /* the flows are solved a tile further out: a flow is least sure near its image's edges */
         f->x0 = spkr__clampi(rects[i].x0 - SPKR__FLOW_MARGIN, 0, m->width);
         f->y0 = spkr__clampi(rects[i].y0 - SPKR__FLOW_MARGIN, 0, m->height);
@@ -6285,11 +6283,16 @@ static void spkr__ltf_blend_band(void *ctx, int item, int worker) {
         size_t z = (size_t)y * w;
         fy = fy < 0.0f ? 0.0f : (fy > (float)(bh - 1) ? (float)(bh - 1) : fy);
         by0 = (int)fy; by1 = by0 + 1 < bh ? by0 + 1 : by0; wy = fy - (float)by0;
-        const int row_fitted = y >= L->fy0 && y < L->fy1;
+        /* a partly static frame's row: fitted in the moving parts' spans, the plain average elsewhere */
+        int mb[SPKR__MAX_PARTS], me[SPKR__MAX_PARTS], nm = L->ground ? spkr__part_spans(m, y, mb, me) : 0, sp = 0;
         for (x = 0; x < w; x++, z++) {
             float wx = 0.0f, num = 0.0f, den = 0.0f, v;
             const float *a00 = NULL, *a01 = NULL, *a10 = NULL, *a11 = NULL;
-            const int plain = L->plain || (L->ground && !(row_fitted && x >= L->fx0 && x < L->fx1));
+            int plain = L->plain;
+            if (L->ground) {
+                while (sp < nm && x >= me[sp]) sp++;
+                plain = !(sp < nm && x >= mb[sp]);
+            }
             if (!plain) { /* the weights blended between the four block centres around the pixel */
                 float fx = ((float)x - (float)(B / 2)) / (float)B;
                 int bx0, bx1;
@@ -6320,23 +6323,24 @@ static int spkr__block_before(int x, int B, int count) {
     return b < count - 1 ? b : count - 1;
 }
 
-/* The region the LTF fits: the whole frame, or in a partly static frame
-   whose still ground takes the plain average (L->ground), the moving part
-   (f*). Its box passes then run on what that part reads: the occlusion
+/* The region the LTF fits: the whole frame (part NULL), or in a partly
+   static frame whose still ground takes the plain average (L->ground), one
+   moving part (f*; spkr__mahtf_ltf takes them in turn). Its box passes then
+   run on what that part reads: the occlusion
    masks on the part and a pixel around (their 3x3 boxes), the centre means
    on the blocks the part's pixels blend (the four block centres around
    each) and a fitting window around each of those centres, clipped to the
    frame, so that every box is the one of the whole frame's passes. The
    SPKR_DEBUG switch 4 runs them on the whole frame instead. */
-static void spkr__ltf_region(spkr__ltf *L) {
+static void spkr__ltf_region(spkr__ltf *L, const spkr__rect *part) {
     spkr__mahtf *m = L->m;
     int B = m->d.block, lr = m->d.local_window / 2;
     L->fx0 = 0; L->fy0 = 0; L->fx1 = m->width; L->fy1 = m->height;
     L->bx0 = 0; L->by0 = 0; L->bx1 = m->bw; L->by1 = m->bh;
     L->ox0 = 0; L->oy0 = 0; L->ox1 = m->width; L->oy1 = m->height;
     L->cx0 = 0; L->cy0 = 0; L->cx1 = m->width; L->cy1 = m->height;
-    if (L->ground) { L->fx0 = m->part_box.x0; L->fy0 = m->part_box.y0; L->fx1 = m->part_box.x1; L->fy1 = m->part_box.y1; }
-    if (L->ground && SPKR__SHORTCUT(4)) {
+    if (part) { L->fx0 = part->x0; L->fy0 = part->y0; L->fx1 = part->x1; L->fy1 = part->y1; }
+    if (part && SPKR__SHORTCUT(4)) {
         L->bx0 = spkr__block_before(L->fx0, B, m->bw);
         L->by0 = spkr__block_before(L->fy0, B, m->bh);
         L->bx1 = spkr__block_before(L->fx1 - 1, B, m->bw) + 2;
@@ -6385,16 +6389,19 @@ static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *ou
        taps that agree) nor with the shortcuts off */
     L.agree_test = m->d.uniform_agreeing > 0 && !m->d.force_full && !m->stats->is_static;
     L.agree_budget = spkr__ltf_agree_budget(L.nt, m->d.ridge);
-    spkr__ltf_region(&L);
     spkr__pool_run(m->pool, nn, spkr__ltf_validity_run, &L);
     bt.L = &L;
     /* the occlusion masks first (they read the residuals only, as the centre means do) */
     bt.occlusion_items = m->d.occlusion > 0.0f && !plain ? nn : 0;
-    spkr__pool_run(m->pool, bt.occlusion_items + (plain ? 0 : L.nt), spkr__box_task_run, &bt);
     if (plain || L.ground) /* every block uniform (m->fit: SPKR__FIT_NONE since the frame began), then
-                              (ground) the part's blocks fitted */
+                              (ground) the parts' blocks fitted */
         for (b = 0; b < blocks * (size_t)L.nt; b++) m->alpha[b] = 1.0f / (float)L.nt;
-    if (!plain) spkr__pool_run(m->pool, L.by1 - L.by0, spkr__ltf_fit_row, &L);
+    for (p = 0; p < (L.ground ? m->nparts : 1); p++) { /* the whole frame, or each part (their masks are
+                        disjoint; a block two parts blend is fitted twice, from the same boxes) */
+        spkr__ltf_region(&L, L.ground ? &m->part[p] : NULL);
+        spkr__pool_run(m->pool, bt.occlusion_items + (plain ? 0 : L.nt), spkr__box_task_run, &bt);
+        if (!plain) spkr__pool_run(m->pool, L.by1 - L.by0, spkr__ltf_fit_row, &L);
+    }
     for (b = 0; b < blocks; b++) {
         const float *al = m->alpha + b * (size_t)L.nt;
         m->adapted[b] = 0;
@@ -6980,8 +6987,10 @@ SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb) {
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {
             size_t z = (size_t)y * w + x, b = (size_t)(y / m->d.block) * m->bw + (size_t)(x / m->d.block);
-            int ground = m->ltf_ground && !spkr__rect_holds(&m->part_box, x, y), p;
-            int kind = (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) ? 3
+            int ground = m->ltf_ground, p;
+            int kind;
+            for (p = 0; ground && p < m->nparts; p++) ground = !spkr__rect_holds(&m->part[p], x, y);
+            kind = (m->decision[z] & SPKR__DECIDED_TAP_DROPPED) ? 3
                        : ground ? 0 /* the still ground of a partly static frame: the plain average */
                        : m->fit[b] == SPKR__FIT_FELL_BACK ? 2
                        : m->fit[b] == SPKR__FIT_AGREEING ? 4 /* uniform weights, no fit */

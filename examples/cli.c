@@ -1551,7 +1551,7 @@ static const cli_option cli_recon_options[] = {
      CLI_OPT_CHOICE, CLI_RECON(mahtf.interp), 0, 0, cli_interp_choices, NULL},
     {"--prelim", NULL, NULL, "the filters' preliminary frames (tfi)", CLI_OPT_CHOICE, CLI_RECON(mahtf.prelim), 0, 0,
      cli_prelim_choices, NULL},
-    {"--static-regions", NULL, NULL, "a frame that moves in parts only: flows and trajectories there alone (on)",
+    {"--static-regions", NULL, NULL, "a frame that moves in parts only: flows, trajectories and weight fit there alone (on)",
      CLI_OPT_CHOICE, CLI_RECON(mahtf.static_regions), 0, 0, cli_on_off_choices, NULL},
     {"--uniform-agreeing", NULL, NULL, "a block whose taps agree within the noise: uniform weights, no fit (on)",
      CLI_OPT_CHOICE, CLI_RECON(mahtf.uniform_agreeing), 0, 0, cli_on_off_choices, NULL},

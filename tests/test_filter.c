@@ -1138,13 +1138,13 @@ static void partly_static_object(void) {
    gap g (or within the reach added to it) they are one, their bounding box
    (a gap of exactly g keeps them apart);
    runs on adjacent rows are one; the parts come in order of x0; more than
-   SPKR__MAX_PARTS parts, or more than SPKR__MAX_RUNS runs (a 160 x 160
-   grid, every other tile), are one box. */
+   SPKR__MAX_PARTS parts, or more runs than there is room for (3, and
+   SPKR__MAX_RUNS on a 160 x 160 grid, every other tile), are one box. */
 static int tp_run(spkr__mahtf *m, uint8_t *grid, int tw, int th, int g, spkr__rect *rects, const int *tiles, int n) {
     int i;
     memset(grid, 0, (size_t)tw * th);
     for (i = 0; i < n; i++) grid[tiles[2 * i + 1] * tw + tiles[2 * i]] = 2;
-    return spkr__tiles_parts(m, grid, tw, th, g, rects);
+    return spkr__tiles_parts(m, grid, tw, th, g, rects, SPKR__MAX_RUNS);
 }
 static int rect_is(const spkr__rect *r, int x0, int y0, int x1, int y1) {
     return r->x0 == x0 && r->y0 == y0 && r->x1 == x1 && r->y1 == y1;
@@ -1181,11 +1181,15 @@ static void moving_tiles_parts(void) {
     for (x = 1; x < n; x++) CHECKF(rects[x - 1].x0 <= rects[x].x0, "eight apart: part %d at x %d after %d", x, rects[x].x0, rects[x - 1].x0);
     n = tp_run(&m, grid, TW, TH, 32, rects, NULL, 0);
     CHECK(n == 0);
+    n = tp_run(&m, grid, TW, TH, 32, rects, nine, 5); /* 5 parts apart in row 0 */
+    CHECKF(n == 5, "five apart: %d parts", n);
+    n = spkr__tiles_parts(&m, grid, TW, TH, 32, rects, 3); /* room for 3 runs: one box */
+    CHECKF(n == 1 && rect_is(&rects[0], 0, 0, 400, 32), "five apart, room for 3 runs: %d parts", n);
     m.width = BIG * 16; m.height = BIG * 16;
     memset(grid, 0, sizeof(grid));
     for (y = 0; y < BIG; y++)
         for (x = (y % 2); x < BIG; x += 2) grid[y * BIG + x] = 2; /* 12800 runs of one tile */
-    n = spkr__tiles_parts(&m, grid, BIG, BIG, 0, rects); /* g 0: no two would merge */
+    n = spkr__tiles_parts(&m, grid, BIG, BIG, 0, rects, SPKR__MAX_RUNS); /* g 0: no two would merge */
     CHECKF(n == 1 && rect_is(&rects[0], 0, 0, BIG * 16, BIG * 16), "past SPKR__MAX_RUNS: %d parts", n);
 }
 
@@ -1250,8 +1254,8 @@ static void two_moving_parts(void) {
     p_all = rates_psnr(other, gt, (size_t)W * H);
     if (getenv("SPKR_TEST_VERBOSE"))
         fprintf(stderr, "  moving %d px of %d; parts %.2f dB, whole frame %.2f\n", W * H - st_on.pixels_static, W * H, p_on, p_all);
-    /* measured: 12800 px moving, 30.15 dB against 30.22 (around the objects 0.01 and 0.2 dB lower,
-       the still ground between them, read exactly, 2.2 dB higher) */
+    /* measured: 12800 px moving, 30.16 dB against 30.22 (the checkerboards are a hard region: 16-17
+       dB whatever flow aligns them; docs/mahtf.md, "Known weaknesses") */
     CHECKF(p_on >= p_all - 0.1, "parts %.2f dB, whole frame %.2f dB", p_on, p_all);
     spkr_stream_free(&s);
 }
