@@ -811,9 +811,9 @@ typedef struct spkr_recon_stats {
     int blocks_agreeing;  /* blocks whose taps agreed within the noise: uniform weights, no fit
                              (spkr_mahtf_desc.uniform_agreeing) */
     int noise_bins;       /* gray-level bins of the noise model measured from the key's taps (of 32) */
-    int pixels_static;    /* pixels of a moving frame outside its moving parts: no coarse flow
-                             there, and no trajectory sampled unless the motion was refined
-                             (0: the whole frame moves, or is static) */
+    int pixels_static;    /* pixels of a moving frame outside its moving parts: no flow there
+                             (coarse or refined) and no trajectory sampled (0: the whole frame
+                             moves, or is static) */
     float refine_ratio;   /* the refinement test: the largest tap residual energy over its noise (model) */
     float noise_scale;    /* the denoising stage's calibration of the noise model on the frame, 1..2
                              (0: the stage did not run) */
@@ -875,7 +875,7 @@ SPKRDEF spkr_result spkr_recon_frame_gray(spkr_recon *r, int64_t poll, uint8_t *
    its detail. A 4-pixel frame: blue, the static shortcut fired; green, the
    motion was refined. 2-pixel cyan outlines: the moving parts of a frame
    that moved in part only (stats.pixels_static; outside them, no motion
-   and, unless the motion was refined, the plain average: gray).
+   and the plain average: gray).
    SPKR_ERROR_INVALID_ARGUMENT for another method or before the first frame. */
 SPKRDEF spkr_result spkr_recon_decision_map(const spkr_recon *r, uint8_t *rgb);
 SPKRDEF void spkr_recon_free(spkr_recon *r);
@@ -4515,6 +4515,7 @@ typedef struct spkr__mahtf {
     int nparts;                  /* those parts (spkr__moving_part): disjoint, in order of x0 */
     spkr__rect part[SPKR__MAX_PARTS];      /* each part, [x0, x1) x [y0, y1) */
     spkr__rect flow_rect[SPKR__MAX_PARTS]; /* each part grown by a tile: where its flows are solved */
+    spkr_flow_desc part_fd;      /* the parts' flow options: the frame's, its finest level fixed (spkr__part_flow_desc) */
     int part_levels, part_finest; /* the whole frame's flow levels and finest level (a part's flows are no deeper) */
     int ltf_ground;              /* the last frame's LTF took the plain average outside the parts */
     int *centre_x;               /* bw: the centre column of each block column */
@@ -5064,7 +5065,6 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
    constant-velocity extrapolation of knot i - 1 on its side. */
 typedef struct spkr__motion_task {
     spkr__mahtf *m; const spkr__frames *f; int64_t k; int klo, khi; spkr_result r[2];
-    spkr_flow_desc part_fd; /* a partly static frame's flows (spkr__motion_part) */
 } spkr__motion_task;
 /* A w x h plane's part [x0, x0 + pw) x [y0, y0 + ph) into `part` (pw x ph), times s; in
    place (part == full) too, as every row moves to an earlier place. */
@@ -5093,20 +5093,34 @@ static size_t spkr__part_key_at(const spkr__mahtf *m, int p) {
     for (i = 0; i < p; i++) at += spkr__rect_area(&m->flow_rect[i]);
     return at;
 }
+/* The options of a flow on a pw x ph part: the whole frame's, its finest
+   level fixed (m->part_fd), and the pyramid the part's own size allows (the
+   automatic rule), never deeper than the whole frame's nor shallower than
+   its finest level. As deep as the whole frame's, the coarse levels of a
+   small part are a few pixels that its borders dominate (a 10 px object in
+   a corner of 400x250: 3.2 dB lost); down to 8 px instead of 16, an object
+   entering at the first poll lost 2.9 dB (docs/mahtf.md, "Shortcuts"). */
+static spkr_flow_desc spkr__part_flow_desc(const spkr__mahtf *m, int pw, int ph) {
+    spkr_flow_desc fd = m->part_fd;
+    fd.levels = spkr__flow_auto_levels_of(pw, ph);
+    if (fd.levels > m->part_levels) fd.levels = m->part_levels;
+    if (fd.levels < m->part_finest + 1) fd.levels = m->part_finest + 1;
+    return fd;
+}
 /* The flow of knot j (side `item`) of a partly static frame on its moving
    part p only: solved on the part's flow rectangle (the part and a tile
    around it; the key's cut into acc[2] by spkr__mahtf_coarse_motion, the
    knot's coarse frame `gray` cut here), warm-started from the previous knot
    on this side (prev, times s; NULL: none), in the flow slot's scratch
    planes (dead until the refinement); then pasted into the knot's planes,
-   which hold zero motion and full confidence outside the parts.
-   fd: the flow's options, its finest level fixed. */
+   which hold zero motion and full confidence outside the parts. */
 static spkr_result spkr__motion_part(spkr__mahtf *m, int item, int j, int p, const float *gray, const float *prev_u,
-                                     const float *prev_v, float s, spkr_flow_desc fd) {
+                                     const float *prev_v, float s) {
     const spkr__rect *f = &m->flow_rect[p];
     int w = m->width, pw = f->x1 - f->x0, ph = f->y1 - f->y0, slot = item % m->flow_slots;
     float *pg = m->slot[slot][0], *pu = m->slot[slot][1], *pv = m->slot[slot][2], *pc = m->slot[slot][3];
     spkr_flow_workspace *ws = &m->ws[slot];
+    spkr_flow_desc fd = spkr__part_flow_desc(m, pw, ph);
     spkr_result r;
     if (prev_u) {
         spkr__part_copy(prev_u, w, f->x0, f->y0, pw, ph, s, pu);
@@ -5116,14 +5130,6 @@ static spkr_result spkr__motion_part(spkr__mahtf *m, int item, int j, int p, con
         memset(pv, 0, (size_t)pw * ph * sizeof(float));
     }
     spkr__part_copy(gray, w, f->x0, f->y0, pw, ph, 1.0f, pg);
-    /* the pyramid the part's own size allows (the automatic rule), never deeper than the whole
-       frame's nor shallower than its finest level. As deep as the whole frame's, the coarse
-       levels of a small part are a few pixels that its borders dominate (a 10 px object in a
-       corner of 400x250: 3.2 dB lost); down to 8 px instead of 16, an object entering at the
-       first poll lost 2.9 dB (docs/mahtf.md, "Shortcuts") */
-    fd.levels = spkr__flow_auto_levels_of(pw, ph);
-    if (fd.levels > m->part_levels) fd.levels = m->part_levels;
-    if (fd.levels < m->part_finest + 1) fd.levels = m->part_finest + 1;
     spkr__flow_ws_resize(ws, pw, ph);
     if ((r = spkr_flow_ws(ws, m->acc[2] + spkr__part_key_at(m, p), pg, &fd, pu, pv, pc)) != SPKR_OK) return r;
     spkr__part_paste(pu, pw, m, p, m->ku[j + m->kr]);
@@ -5150,8 +5156,7 @@ static void spkr__motion_task_run(void *ctx, int item, int worker) {
             for (z = 0; z < n; z++) m->kc[j + m->kr][z] = 1.0f;
             spkr__mahtf_coarse_gray(m, c->f, c->k, j, gray);
             for (p = 0; p < m->nparts && c->r[item] == SPKR_OK; p++)
-                c->r[item] = spkr__motion_part(m, item, j, p, gray, pu, pv, i == 1 ? 1.0f : (float)i / (float)(i - 1),
-                                               c->part_fd);
+                c->r[item] = spkr__motion_part(m, item, j, p, gray, pu, pv, i == 1 ? 1.0f : (float)i / (float)(i - 1));
             continue;
         }
         if (i == 1) { /* no motion known yet */
@@ -5203,11 +5208,11 @@ static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames 
             moving += spkr__rect_area(&m->part[i]);
         }
         /* the levels and the finest level the whole frame's flow would solve (the workspaces are sized for it) */
-        task.part_fd = m->d.flow;
-        task.part_fd.use_initial = 1;
+        m->part_fd = m->d.flow;
+        m->part_fd.use_initial = 1;
         for (i = 0; i < m->flow_slots; i++) spkr__flow_ws_resize(&m->ws[i], m->width, m->height);
-        if ((r = spkr__flow_resolve(m->ws[0].impl, &task.part_fd, &p)) != SPKR_OK) return r;
-        task.part_fd.finest_level = p.finest == 0 ? -1 : p.finest;
+        if ((r = spkr__flow_resolve(m->ws[0].impl, &m->part_fd, &p)) != SPKR_OK) return r;
+        m->part_fd.finest_level = p.finest == 0 ? -1 : p.finest;
         m->part_levels = p.levels;
         m->part_finest = p.finest;
         spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
@@ -5825,12 +5830,47 @@ static void spkr__refine_tap(spkr__refine_task *c, int item, int slot) {
     memcpy(ov, v, n * sizeof(float));
     spkr__compose_flow(u, v, du, dv, ou, ov, m->width, m->height);
 }
+/* The same on part p of a partly static frame: the residual flow solved on
+   the part's flow rectangle (in the slot's planes: confidence, du, dv, and
+   the key's and the tap's frames, whose planes then hold the knot's old
+   flow there), composed there and pasted into the part; outside the parts
+   the knots stay zero and fully confident. */
+static spkr_result spkr__refine_part(spkr__mahtf *m, int i, int p, int slot) {
+    const spkr__rect *f = &m->flow_rect[p];
+    int w = m->width, pw = f->x1 - f->x0, ph = f->y1 - f->y0, x, y;
+    float *pc = m->slot[slot][0], *du = m->slot[slot][1], *dv = m->slot[slot][2], *key = m->slot[slot][3], *tap = m->slot[slot][4];
+    const float *ai = m->acc[i + m->kr], *wi = m->wsum[i + m->kr], *a0 = m->acc[m->kr];
+    spkr_flow_desc fd = spkr__part_flow_desc(m, pw, ph);
+    spkr_result r;
+    for (y = 0; y < ph; y++)
+        for (x = 0; x < pw; x++) {
+            size_t z = (size_t)(f->y0 + y) * w + (size_t)(f->x0 + x), q = (size_t)y * pw + x;
+            key[q] = m->refine_key[z];
+            tap[q] = (wi[z] > 0.0f ? ai[z] : a0[z]) * m->gs; /* no sample: no false edge */
+            du[q] = 0.0f;
+            dv[q] = 0.0f;
+        }
+    spkr__flow_ws_resize(&m->ws[slot], pw, ph);
+    if ((r = spkr_flow_ws(&m->ws[slot], key, tap, &fd, du, dv, pc)) != SPKR_OK) return r;
+    spkr__part_copy(m->ku[i + m->kr], w, f->x0, f->y0, pw, ph, 1.0f, key); /* the old flow */
+    spkr__part_copy(m->kv[i + m->kr], w, f->x0, f->y0, pw, ph, 1.0f, tap);
+    spkr__compose_flow(du, dv, du, dv, key, tap, pw, ph); /* in place: each pixel reads its own du, dv first */
+    spkr__part_paste(du, pw, m, p, m->ku[i + m->kr]);
+    spkr__part_paste(dv, pw, m, p, m->kv[i + m->kr]);
+    spkr__part_paste(pc, pw, m, p, m->kc[i + m->kr]);
+    return SPKR_OK;
+}
 /* Flow slot `item` takes the taps item, item + slots, ... */
 static void spkr__refine_task_run(void *ctx, int item, int worker) {
     spkr__refine_task *c = (spkr__refine_task *)ctx;
     int t;
     (void)worker;
-    for (t = item; t < c->count; t += c->m->flow_slots) spkr__refine_tap(c, t, item);
+    for (t = item; t < c->count; t += c->m->flow_slots) {
+        int p;
+        if (!c->m->partial) { spkr__refine_tap(c, t, item); continue; }
+        for (p = 0, c->r[t] = SPKR_OK; p < c->m->nparts && c->r[t] == SPKR_OK; p++)
+            c->r[t] = spkr__refine_part(c->m, c->tap[t], p, item);
+    }
 }
 static spkr_result spkr__mahtf_refine(spkr__mahtf *m, int64_t k, int ilo, int ihi) {
     spkr__refine_task task;
@@ -5844,6 +5884,7 @@ static spkr_result spkr__mahtf_refine(spkr__mahtf *m, int64_t k, int ilo, int ih
     task.count = count;
     m->stats->flows += count;
     spkr__pool_run(m->pool, count < m->flow_slots ? count : m->flow_slots, spkr__refine_task_run, &task);
+    if (m->partial) for (i = 0; i < m->flow_slots; i++) spkr__flow_ws_resize(&m->ws[i], m->width, m->height);
     for (i = 0; i < count; i++) if (task.r[i] != SPKR_OK) return task.r[i];
     return SPKR_OK;
 }
@@ -6651,7 +6692,6 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
         } else {
             if ((r = spkr__mahtf_refine(m, k, tp.ilo, tp.ihi)) != SPKR_OK) return r;
             m->stats->refined = 1;
-            m->partial = 0; /* the refined knots move outside the part too: sampled everywhere */
             spkr__mahtf_gather(m, f, k, tp.ilo, tp.ihi, tp.klo, tp.khi, &q);
             if (denoising) spkr__noise_measure(m, tp.ilo, tp.ihi, q); /* of the better aligned taps */
         }

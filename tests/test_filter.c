@@ -1198,9 +1198,10 @@ static void moving_tiles_parts(void) {
    (stats.pixels_static leaves less than their bounding box, which would
    pass half the frame), the same for 1 and 2 workers and with the still
    part sampled along its zero trajectories; the decision map outlines both
-   and nothing midway, and both are in the weight fit's box (its blocks'
-   colours, not the still ground's gray); the PSNR is within 0.1 dB of the whole
-   frame's every flow. */
+   and nothing midway, and both are fitted (its blocks' colours, not the
+   still ground's gray); the PSNR is within 0.1 dB of the whole frame's
+   every flow. Balanced, and quality, which refines the motion here (on
+   the parts alone). */
 static void two_moving_parts(void) {
     enum { W = 320, H = 200, POLLS = 121, KEY = 60, S = 24 };
     static float bg[W * H], obj[S * S], on[W * H], other[W * H], gt[W * H];
@@ -1210,7 +1211,7 @@ static void two_moving_parts(void) {
     spkr_recon_desc d = fs_desc(FS_MAHTF);
     spkr_recon_stats st_on, st;
     spkr_result before;
-    int key = KEY, k, x, y, outline[3] = {0, 0, 0}, fitted[2] = {0, 0};
+    int key = KEY, k, x, y, pr;
     double p_on, p_all;
     REQUIRE(seq != NULL);
     spkr_sim_test_scene(W, H, bg);
@@ -1221,42 +1222,50 @@ static void two_moving_parts(void) {
                           120 + 0.25 * (k - KEY), 0, 0);
     REQUIRE_OK_ELSE(simulate_per_poll(seq, W, H, POLLS, 11, KEY, &s, gt), free(seq));
     free(seq);
-    d.workers = 1;
-    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st_on), spkr_stream_free(&s));
-    /* the objects' bounding box at the key alone: (40, 30) to (274, 144) */
-    CHECKF(st_on.pixels_static > 0 && W * H - st_on.pixels_static < 234 * 114, "pixels_static %d", st_on.pixels_static);
-    d.workers = 2;
-    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
-    CHECK(memcmp(on, other, sizeof(on)) == 0 && st.pixels_static == st_on.pixels_static);
-    spkr__debug_general_paths = 1;
-    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), (spkr__debug_general_paths = 0, spkr_stream_free(&s)));
-    spkr__debug_general_paths = 0;
-    CHECK(memcmp(on, other, sizeof(on)) == 0);
-    CHECK_OK(map_of_poll(&s, d, KEY, other, rgb, &st, &before));
-    for (y = 0; y < H; y++)
-        for (x = 0; x < W; x++) { /* the outlines' colour near each object and midway between */
-            const uint8_t *o = rgb + 3 * ((size_t)y * W + x);
-            int where = x < 100 && y < 90 ? 0 : (x > 200 && y > 110 ? 1 : (x > 130 && x < 190 && y > 70 && y < 130 ? 2 : -1));
-            if (where >= 0 && o[0] == 0 && o[1] == 200 && o[2] == 230) outline[where]++;
-            if (where >= 0 && where < 2 && ((o[0] == 235 && o[1] == 200) || (o[0] == 117 && o[1] == 100) ||
-                                            (o[0] == 210 && o[1] == 40) || (o[0] == 105 && o[1] == 20) ||
-                                            (o[0] == 90 && o[1] == 150) || (o[0] == 45 && o[1] == 75)))
-                fitted[where]++; /* yellow, magenta, light blue (bright or dark): a block of the fit */
-        }
-    CHECKF(outline[0] > 0 && outline[1] > 0 && outline[2] == 0, "outline pixels %d, %d, midway %d", outline[0], outline[1],
-           outline[2]);
-    /* both parts in the fit's box: weights fitted, fallen back or agreeing there, not the ground's gray */
-    CHECKF(fitted[0] > 100 && fitted[1] > 100, "pixels not gray near the objects: %d, %d", fitted[0], fitted[1]);
-    d.mahtf.force_full = 1;
-    d.mahtf.no_refine = 1;
-    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
-    p_on = rates_psnr(on, gt, (size_t)W * H);
-    p_all = rates_psnr(other, gt, (size_t)W * H);
-    if (getenv("SPKR_TEST_VERBOSE"))
-        fprintf(stderr, "  moving %d px of %d; parts %.2f dB, whole frame %.2f\n", W * H - st_on.pixels_static, W * H, p_on, p_all);
-    /* measured: 12800 px moving, 30.16 dB against 30.22 (the checkerboards are a hard region: 16-17
-       dB whatever flow aligns them; docs/mahtf.md, "Known weaknesses") */
-    CHECKF(p_on >= p_all - 0.1, "parts %.2f dB, whole frame %.2f dB", p_on, p_all);
+    for (pr = 0; pr < 2; pr++) { /* balanced; quality, which refines the motion here (on the parts) */
+        spkr_recon_desc dp = d;
+        int outline[3] = {0, 0, 0}, fitted[2] = {0, 0};
+        dp.preset = pr ? SPKR_PRESET_QUALITY : SPKR_PRESET_BALANCED;
+        dp.workers = 1;
+        REQUIRE_OK_ELSE(stream_polls(&s, &dp, &key, 1, on, &st_on), spkr_stream_free(&s));
+        /* the objects' bounding box at the key alone: (40, 30) to (274, 144) */
+        CHECKF(st_on.pixels_static > 0 && W * H - st_on.pixels_static < 234 * 114, "pixels_static %d", st_on.pixels_static);
+        CHECKF(st_on.refined == pr, "preset %d: refined %d", dp.preset, st_on.refined);
+        dp.workers = 2;
+        REQUIRE_OK_ELSE(stream_polls(&s, &dp, &key, 1, other, &st), spkr_stream_free(&s));
+        CHECK(memcmp(on, other, sizeof(on)) == 0 && st.pixels_static == st_on.pixels_static);
+        spkr__debug_general_paths = 1;
+        REQUIRE_OK_ELSE(stream_polls(&s, &dp, &key, 1, other, &st), (spkr__debug_general_paths = 0, spkr_stream_free(&s)));
+        spkr__debug_general_paths = 0;
+        CHECK(memcmp(on, other, sizeof(on)) == 0);
+        CHECK_OK(map_of_poll(&s, dp, KEY, other, rgb, &st, &before));
+        for (y = 0; y < H; y++)
+            for (x = 0; x < W; x++) { /* the outlines' colour near each object and midway between */
+                const uint8_t *o = rgb + 3 * ((size_t)y * W + x);
+                int where = x < 100 && y < 90 ? 0 : (x > 200 && y > 110 ? 1 : (x > 130 && x < 190 && y > 70 && y < 130 ? 2 : -1));
+                if (where >= 0 && o[0] == 0 && o[1] == 200 && o[2] == 230) outline[where]++;
+                if (where >= 0 && where < 2 && ((o[0] == 235 && o[1] == 200) || (o[0] == 117 && o[1] == 100) ||
+                                                (o[0] == 210 && o[1] == 40) || (o[0] == 105 && o[1] == 20) ||
+                                                (o[0] == 90 && o[1] == 150) || (o[0] == 45 && o[1] == 75)))
+                    fitted[where]++; /* yellow, magenta, light blue (bright or dark): a block of the fit */
+            }
+        CHECKF(outline[0] > 0 && outline[1] > 0 && outline[2] == 0, "outline pixels %d, %d, midway %d", outline[0],
+               outline[1], outline[2]);
+        /* both parts fitted: weights fitted, fallen back or agreeing there, not the ground's gray */
+        CHECKF(fitted[0] > 100 && fitted[1] > 100, "pixels not gray near the objects: %d, %d", fitted[0], fitted[1]);
+        dp.mahtf.force_full = 1; /* every flow of the whole frame (and, in quality, its refinement) */
+        dp.mahtf.no_refine = !pr;
+        REQUIRE_OK_ELSE(stream_polls(&s, &dp, &key, 1, other, &st), spkr_stream_free(&s));
+        p_on = rates_psnr(on, gt, (size_t)W * H);
+        p_all = rates_psnr(other, gt, (size_t)W * H);
+        if (getenv("SPKR_TEST_VERBOSE"))
+            fprintf(stderr, "  preset %d: moving %d px of %d; parts %.2f dB, whole frame %.2f\n", dp.preset,
+                    W * H - st_on.pixels_static, W * H, p_on, p_all);
+        /* measured: balanced 12800 px moving, 30.16 dB against 30.22; quality 14080 px, 31.73 against
+           31.70 (31.74 when its refinement ran on the whole frame; the checkerboards are a hard region:
+           16-17 dB whatever flow aligns them, docs/mahtf.md "Known weaknesses") */
+        CHECKF(p_on >= p_all - 0.1, "parts %.2f dB, whole frame %.2f dB", p_on, p_all);
+    }
     spkr_stream_free(&s);
 }
 
