@@ -814,6 +814,8 @@ typedef struct spkr_recon_stats {
     int pixels_static;    /* pixels of a moving frame outside its moving parts: no flow there
                              (coarse or refined) and no trajectory sampled (0: the whole frame
                              moves, or is static) */
+    int moving_parts;     /* the moving parts of such a frame: rectangles, at most 8 (0: the whole
+                             frame moves, or is static) */
     float refine_ratio;   /* the refinement test: the largest tap residual energy over its noise (model) */
     float noise_scale;    /* the denoising stage's calibration of the noise model on the frame, 1..2
                              (0: the stage did not run) */
@@ -5219,6 +5221,7 @@ static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames 
         for (i = 0; i < m->flow_slots; i++) spkr__flow_ws_resize(&m->ws[i], m->width, m->height);
         m->key_ready = 0; /* the pyramid in slot 0 (if any) was cut */
         m->stats->pixels_static = (int)(m->n - moving);
+        m->stats->moving_parts = m->nparts;
         return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
     }
     if (!m->key_ready && (r = spkr__mahtf_key_reference(m, f, k)) != SPKR_OK) return r;

@@ -60,8 +60,25 @@ static int write_frame(job *j, int64_t t) {
     return cli_frame_out_write(&j->format, &j->file, j->rate, j->r.white_rate);
 }
 
-/* --debug-map: the decisions of the frame just made, as an RGB PNG. */
-static int write_decision_map(job *j) {
+/* The counts behind the map of poll p (spkr_recon_stats), one line on stderr. */
+static void note_decisions(const job *j, int64_t p) {
+    const spkr_recon_stats *st = &j->r.stats;
+    size_t n = (size_t)j->r.width * (size_t)j->r.height;
+    char motion[128];
+    if (st->is_static) snprintf(motion, sizeof(motion), "static");
+    else if (st->moving_parts > 0)
+        snprintf(motion, sizeof(motion), "moving in %d part%s (%zu of %zu px, the rest still)", st->moving_parts,
+                 st->moving_parts > 1 ? "s" : "", n - (size_t)st->pixels_static, n);
+    else snprintf(motion, sizeof(motion), "moving everywhere");
+    cli_note("reconstruct: poll %lld: %s, %d flow%s%s; blocks: %d agreed (uniform weights, no fit), %d fitted away "
+             "from uniform, %d fell back; a tap dropped at %d px; %d px denoised to their box mean",
+             (long long)p, motion, st->flows, st->flows == 1 ? "" : "s",
+             st->refined ? ", motion refined" : (st->refine_skipped ? ", refinement not needed" : ""),
+             st->blocks_agreeing, st->blocks_adapted, st->blocks_fallback, st->pixels_tap_dropped, st->pixels_smoothed);
+}
+
+/* --debug-map: the decisions of the frame just made (poll p), as an RGB PNG, and their counts. */
+static int write_decision_map(job *j, int64_t p) {
     size_t n = (size_t)j->r.width * (size_t)j->r.height;
     uint8_t *rgb = (uint8_t *)malloc(3 * n);
     int status;
@@ -69,6 +86,7 @@ static int write_decision_map(job *j) {
     if (spkr_recon_decision_map(&j->r, rgb) != SPKR_OK) status = cli_data_error("--debug-map: no MAHTF frame");
     else status = cli_write_png(&j->map, rgb, j->r.width, j->r.height, 3);
     free(rgb);
+    if (status == CLI_OK) note_decisions(j, p);
     return status;
 }
 
@@ -94,7 +112,7 @@ static int make_ready(job *j) {
                      "window; set --rate to fix it)", j->r.white_rate);
         if (j->gt) report_quality(j, j->next); /* before writing, as a failed write may follow */
         if ((j->status = write_frame(j, j->next)) != CLI_OK) break;
-        if (j->map_path && (j->status = write_decision_map(j)) != CLI_OK) break;
+        if (j->map_path && (j->status = write_decision_map(j, j->next)) != CLI_OK) break;
         j->done++;
         if (j->total > 1) cli_progress_bar(&j->progress, j->label, (double)j->done, j->total);
         j->next += j->step;

@@ -58,9 +58,15 @@ expect 0 "PSNR" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --stf-radius 4 -
     --block 6 --ridge 2 --occlusion 0 --stf-sigma 1.5 --interp bicubic --prelim spikes --no-shortcuts --search 30 --tfi-m 2 \
     --window 30 --rate 0.6 --at 30 -o "$T/m.png" --gt "$T/gt_30.png"
 
-# --debug-map: an RGB PNG of the frame's decisions; one MAHTF frame only; never replaces an input or the output
-expect 0 "" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --rate 0.6 --at 30 -o "$T/dm.png" --debug-map "$T/map.png"
+# --debug-map: an RGB PNG of the frame's decisions and a line of their counts; one MAHTF frame only; never
+# replaces an input or the output
+expect 0 "poll 30: moving everywhere, 5 flows; blocks: " -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --rate 0.6 --at 30 -o "$T/dm.png" --debug-map "$T/map.png"
 check "debug map: written, RGB" test "$(od -An -j25 -N1 -tu1 "$T/map.png" | tr -d ' ')" -eq 2
+expect 0 "wrote" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 160 --frames 60 --seed 3 -o "$T/still.dat"
+expect 0 "poll 30: static, 1 flow; blocks: 0 agreed" -- "$TOOL" reconstruct "$T/still.dat" -W 400 -H 160 --rate 0.6 --at 30 -o "$T/dm.png" --debug-map "$T/map.png"
+expect 0 "poll 30: moving everywhere, 13 flows, motion refined; blocks: " -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --rate 0.6 --at 30 --preset quality -o "$T/dm.png" --debug-map "$T/map.png"
+"$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --rate 0.6 --at 30 -o "$T/dm.png" --debug-map "$T/map.png" --quiet 2>"$T/quiet_err"
+check "debug map: no counts with --quiet" test ! -s "$T/quiet_err"
 expect 1 "--debug-map shows one MAHTF frame" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --method tfp --at 30 -o "$T/dm.png" --debug-map "$T/map2.png"
 expect 1 "--debug-map shows one MAHTF frame" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --from 20 --to 22 -o "$T/dm_%02d.png" --debug-map "$T/map2.png"
 expect 1 "not replaced" -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --at 30 -o "$T/dm.png" --debug-map "$T/gt_30.png" --gt "$T/gt_30.png"

@@ -924,7 +924,8 @@ static void partly_static_frame(void) {
     free(seq);
     d.workers = 1;
     REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st_on), spkr_stream_free(&s));
-    CHECKF(st_on.pixels_static > 0 && st_on.pixels_static < PS_W * PS_H, "pixels_static %d", st_on.pixels_static);
+    CHECKF(st_on.pixels_static > 0 && st_on.pixels_static < PS_W * PS_H && st_on.moving_parts == 1,
+           "pixels_static %d, moving_parts %d", st_on.pixels_static, st_on.moving_parts);
     CHECK(st_on.is_static == 0);
     d.workers = 2;
     REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, other, &st), spkr_stream_free(&s));
@@ -935,7 +936,7 @@ static void partly_static_frame(void) {
     CHECK(memcmp(on, other, sizeof(on)) == 0);
     d.mahtf.static_regions = -1;
     REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), spkr_stream_free(&s));
-    CHECK(st_off.pixels_static == 0);
+    CHECK(st_off.pixels_static == 0 && st_off.moving_parts == 0);
     p_on = ps_psnr(on, gt);
     p_off = ps_psnr(off, gt);
     d.mahtf.static_regions = 0;
@@ -1229,7 +1230,8 @@ static void two_moving_parts(void) {
         dp.workers = 1;
         REQUIRE_OK_ELSE(stream_polls(&s, &dp, &key, 1, on, &st_on), spkr_stream_free(&s));
         /* the objects' bounding box at the key alone: (40, 30) to (274, 144) */
-        CHECKF(st_on.pixels_static > 0 && W * H - st_on.pixels_static < 234 * 114, "pixels_static %d", st_on.pixels_static);
+        CHECKF(st_on.pixels_static > 0 && W * H - st_on.pixels_static < 234 * 114 && st_on.moving_parts == 2,
+               "pixels_static %d, moving_parts %d", st_on.pixels_static, st_on.moving_parts);
         CHECKF(st_on.refined == pr, "preset %d: refined %d", dp.preset, st_on.refined);
         dp.workers = 2;
         REQUIRE_OK_ELSE(stream_polls(&s, &dp, &key, 1, other, &st), spkr_stream_free(&s));
