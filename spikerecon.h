@@ -4932,6 +4932,12 @@ static void spkr__rect_grow_to(spkr__rect *a, const spkr__rect *b) { /* a become
     if (b->x1 > a->x1) a->x1 = b->x1;
     if (b->y1 > a->y1) a->y1 = b->y1;
 }
+/* rects[0] becomes the bounding box of rects[0..k) (k >= 1); returns 1, their number now. */
+static int spkr__rects_one_box(spkr__rect *rects, int k) {
+    int i;
+    for (i = 1; i < k; i++) spkr__rect_grow_to(&rects[0], &rects[i]);
+    return 1;
+}
 /* The parts of the tiles whose count is 2 (tw x th), into rects (room for max_runs >= 1); the
    number of parts (0: no moving tile). g: the gap under which two are one. */
 static int spkr__tiles_parts(const spkr__mahtf *m, const uint8_t *count, int tw, int th, int g, spkr__rect *rects,
@@ -4943,8 +4949,7 @@ static int spkr__tiles_parts(const spkr__mahtf *m, const uint8_t *count, int tw,
             if (count[(size_t)y * tw + x] < 2) continue;
             while (x1 + 1 < tw && count[(size_t)y * tw + x1 + 1] >= 2) x1++;
             if (k == max_runs) { /* past the bound: one box of them all, which every later run joins */
-                for (i = 1; i < k; i++) spkr__rect_grow_to(&rects[0], &rects[i]);
-                k = 1;
+                k = spkr__rects_one_box(rects, k);
                 g = m->width + m->height + 1; /* over any gap */
             }
             rects[k++] = spkr__tiles_part(m, x, y, x1, y, tw, th);
@@ -4960,7 +4965,7 @@ static int spkr__tiles_parts(const spkr__mahtf *m, const uint8_t *count, int tw,
                     merged = 1;
                 }
     } while (merged);
-    if (k > SPKR__MAX_PARTS) { for (i = 1; i < k; i++) spkr__rect_grow_to(&rects[0], &rects[i]); k = 1; }
+    if (k > SPKR__MAX_PARTS) k = spkr__rects_one_box(rects, k);
     for (i = 1; i < k; i++) { /* in order of x0 (disjoint parts: the gather's spans of a row follow it) */
         spkr__rect r = rects[i];
         for (j = i; j > 0 && rects[j - 1].x0 > r.x0; j--) rects[j] = rects[j - 1];
@@ -5285,6 +5290,18 @@ static int spkr__part_spans(const spkr__mahtf *m, int y, int *b, int *e) {
         if (y >= m->part[p].y0 && y < m->part[p].y1) { b[n] = m->part[p].x0; e[n++] = m->part[p].x1; }
     return n;
 }
+#define SPKR__MAX_SPANS (2 * SPKR__MAX_PARTS + 1)
+/* Row y of a partly static frame as spans [b[i], e[i]) of kind[i] (SPKR__SPAN_*) covering
+   [0, w) in order: still up to each moving span, then still to the row's end; their number. */
+static int spkr__row_spans(const spkr__mahtf *m, int y, int *b, int *e, int *kind) {
+    int mb[SPKR__MAX_PARTS], me[SPKR__MAX_PARTS], nm = spkr__part_spans(m, y, mb, me), k, at = 0, n = 0;
+    for (k = 0; k <= nm; k++) {
+        int still_end = k < nm ? mb[k] : m->width;
+        if (still_end > at) { b[n] = at; e[n] = still_end; kind[n++] = SPKR__SPAN_STILL; }
+        if (k < nm) { b[n] = mb[k]; e[n] = me[k]; kind[n++] = SPKR__SPAN_MOVING; at = me[k]; }
+    }
+    return n;
+}
 typedef struct spkr__gather_task {
     spkr__mahtf *m;
     int npolls, ilo, ihi, bands;
@@ -5415,19 +5432,13 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
         const float fy0 = (float)y, xmax = (float)w - 0.5f, ymax = (float)h - 0.5f;
         /* the row's spans: still or sampled along the trajectories (a partly static frame's
            part, spkr__moving_part: outside it every knot is exactly zero) */
-        int span_b[2 * SPKR__MAX_PARTS + 1], span_e[2 * SPKR__MAX_PARTS + 1], span_kind[2 * SPKR__MAX_PARTS + 1];
-        int nspans = 0, sp, xb, xe;
+        int span_b[SPKR__MAX_SPANS], span_e[SPKR__MAX_SPANS], span_kind[SPKR__MAX_SPANS], nspans = 0, sp, xb, xe;
         if (still) {
             span_b[0] = 0; span_e[0] = w; span_kind[0] = SPKR__SPAN_STILL; nspans = 1;
         } else if (!partial) {
             span_b[0] = 0; span_e[0] = w; span_kind[0] = SPKR__SPAN_MOVING; nspans = 1;
-        } else { /* still up to each moving span of the row, then still to its end */
-            int mb[SPKR__MAX_PARTS], me[SPKR__MAX_PARTS], nm = spkr__part_spans(m, y, mb, me), k, at = 0;
-            for (k = 0; k <= nm; k++) {
-                int still_end = k < nm ? mb[k] : w;
-                if (still_end > at) { span_b[nspans] = at; span_e[nspans] = still_end; span_kind[nspans++] = SPKR__SPAN_STILL; }
-                if (k < nm) { span_b[nspans] = mb[k]; span_e[nspans] = me[k]; span_kind[nspans++] = SPKR__SPAN_MOVING; at = me[k]; }
-            }
+        } else {
+            nspans = spkr__row_spans(m, y, span_b, span_e, span_kind);
         }
         for (q = 0; q < c->npolls; q++) {
             const spkr__gather_poll *gp = &c->polls[q];
@@ -5549,12 +5560,11 @@ static void spkr__gather_band(void *ctx, int item, int worker) {
         for (i = c->ilo; i <= c->ihi; i++)
             for (y = y0; y < y1; y++) { /* the row, but a partly static frame's moving spans */
                 float *ws = m->wsum[i + m->kr] + (size_t)y * w;
-                int mb[SPKR__MAX_PARTS], me[SPKR__MAX_PARTS], nm = partial ? spkr__part_spans(m, y, mb, me) : 0, k, at = 0;
-                for (k = 0; k <= nm; k++) {
-                    int still_end = k < nm ? mb[k] : w;
-                    for (x = at; x < still_end; x++) ws[x] = sum[i + m->kr];
-                    if (k < nm) at = me[k];
-                }
+                int sb[SPKR__MAX_SPANS], se[SPKR__MAX_SPANS], sk[SPKR__MAX_SPANS], k;
+                int ns = partial ? spkr__row_spans(m, y, sb, se, sk) : 1;
+                if (!partial) { sb[0] = 0; se[0] = w; sk[0] = SPKR__SPAN_STILL; }
+                for (k = 0; k < ns; k++)
+                    if (sk[k] == SPKR__SPAN_STILL) for (x = sb[k]; x < se[k]; x++) ws[x] = sum[i + m->kr];
             }
     }
     for (i = c->ilo; i <= c->ihi; i++) {
@@ -5811,6 +5821,10 @@ typedef struct spkr__refine_task {
     int count, tap[SPKR__MAHTF_MAX_TAPS];
     spkr_result r[SPKR__MAHTF_MAX_TAPS];
 } spkr__refine_task;
+/* Tap i's aligned STF frame at pixel z in gray levels, the key's where it has no sample (no false edge). */
+static float spkr__refine_tap_gray(const spkr__mahtf *m, int i, size_t z) {
+    return (m->wsum[i + m->kr][z] > 0.0f ? m->acc[i + m->kr][z] : m->acc[m->kr][z]) * m->gs;
+}
 /* One tap: the residual flow from the key STF frame to the tap's aligned STF
    frame corrects its knot; its confidence replaces the coarse one (it judges
    the aligned frames). */
@@ -5818,11 +5832,10 @@ static void spkr__refine_tap(spkr__refine_task *c, int item, int slot) {
     spkr__mahtf *m = c->m;
     int i = c->tap[item];
     float *gray = m->slot[slot][0], *du = m->slot[slot][1], *dv = m->slot[slot][2], *ou = m->slot[slot][3], *ov = m->slot[slot][4];
-    float *u = m->ku[i + m->kr], *v = m->kv[i + m->kr], gs = m->gs;
-    const float *ai = m->acc[i + m->kr], *wi = m->wsum[i + m->kr], *a0 = m->acc[m->kr];
+    float *u = m->ku[i + m->kr], *v = m->kv[i + m->kr];
     size_t z, n = m->n;
     for (z = 0; z < n; z++) {
-        gray[z] = (wi[z] > 0.0f ? ai[z] : a0[z]) * gs; /* no sample: no false edge */
+        gray[z] = spkr__refine_tap_gray(m, i, z);
         du[z] = 0.0f;
         dv[z] = 0.0f;
     }
@@ -5842,14 +5855,13 @@ static spkr_result spkr__refine_part(spkr__mahtf *m, int i, int p, int slot) {
     const spkr__rect *f = &m->flow_rect[p];
     int w = m->width, pw = f->x1 - f->x0, ph = f->y1 - f->y0, x, y;
     float *pc = m->slot[slot][0], *du = m->slot[slot][1], *dv = m->slot[slot][2], *key = m->slot[slot][3], *tap = m->slot[slot][4];
-    const float *ai = m->acc[i + m->kr], *wi = m->wsum[i + m->kr], *a0 = m->acc[m->kr];
     spkr_flow_desc fd = spkr__part_flow_desc(m, pw, ph);
     spkr_result r;
     for (y = 0; y < ph; y++)
         for (x = 0; x < pw; x++) {
             size_t z = (size_t)(f->y0 + y) * w + (size_t)(f->x0 + x), q = (size_t)y * pw + x;
             key[q] = m->refine_key[z];
-            tap[q] = (wi[z] > 0.0f ? ai[z] : a0[z]) * m->gs; /* no sample: no false edge */
+            tap[q] = spkr__refine_tap_gray(m, i, z);
             du[q] = 0.0f;
             dv[q] = 0.0f;
         }
