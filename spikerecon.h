@@ -1060,8 +1060,8 @@ SPKRDEF double spkr_ssim_alloc(const float *a, const float *b, int width, int he
 #define SPKR__HOT_ASSERT(x) SPKR_ASSERT(x)
 /* Tests only: 1 = the gather of a frame without motion (or of the static
    part of a frame) takes the general path, 2 = so does the blend of a static
-   frame's plain average (the shortcuts are checked against the paths they
-   skip). */
+   frame's plain average, 4 = the LTF's box passes of a moving part run on
+   the whole frame (the shortcuts are checked against the paths they skip). */
 static int spkr__debug_general_paths = 0;
 #define SPKR__SHORTCUT(bit) (!(spkr__debug_general_paths & (bit)))
 #else
@@ -4879,8 +4879,13 @@ static void spkr__static_verdict_run(void *ctx, int item, int worker) {
    part of the image (a small moving object on a still background): on the
    static test's two frames and flow (w x h, 1/fr of full resolution), a
    pixel moves when the flow moves it by lim px or more or does not explain
-   it (spkr__static_threshold); a SPKR__TILE-pixel tile (full resolution)
-   moves when 2 of its pixels do (one alone is noise). The flow's smoothness
+   it (spkr__static_threshold), or when the key's coarse frame (`key`, the
+   same size) differs from both (by more than that threshold): an object too
+   fast for the test's flow to see sits at the key where neither end frame
+   has it, between its two ends (a 16 px square moving 2 px/poll, whose ends
+   are 150 px apart in the quality preset's window: filter/fast_object_at_key).
+   A SPKR__TILE-pixel tile (full resolution) moves when 2 of its pixels do
+   (one alone is noise). The flow's smoothness
    prior spreads an object's motion over the still ground around it, where
    zero motion explains the two frames as well; so a pixel the flow moves
    but whose frames agree without motion (within the same threshold) does
@@ -4973,8 +4978,8 @@ static int spkr__tiles_parts(const spkr__mahtf *m, const uint8_t *count, int tw,
     }
     return k;
 }
-static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, const float *u, const float *v, int w,
-                             int h, int fr, float lim, float q) {
+static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, const float *key, const float *u,
+                             const float *v, int w, int h, int fr, float lim, float q) {
     int t = SPKR__TILE / fr, tw = (w + t - 1) / t, th = (h + t - 1) / t, x, y, i, flow_tiles = 0, needed_tiles = 0, g;
     float thr = spkr__static_threshold(a, b, u, v, w, h, q), reach2 = 0.0f, reach;
     size_t tiles = (size_t)tw * (size_t)th, area = 0;
@@ -4988,8 +4993,10 @@ static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, con
             size_t z = (size_t)y * w + x, tile = (size_t)(y / t) * tw + (size_t)(x / t);
             float m2 = u[z] * u[z] + v[z] * v[z];
             int unexplained = !(spkr__static_residual(a, b, u, v, w, h, z) <= thr), moved = !(m2 < lim * lim); /* NaN: moving */
-            if ((moved || unexplained) && count[tile] < 2) count[tile]++;
-            if (((moved && !(fabsf(a[z] - b[z]) <= thr)) || unexplained) && needed[tile] < 2) needed[tile]++;
+            /* something at the key that neither end has (NaN: moving) */
+            int at_key = !(fabsf(key[z] - a[z]) <= thr) && !(fabsf(key[z] - b[z]) <= thr);
+            if ((moved || unexplained || at_key) && count[tile] < 2) count[tile]++;
+            if (((moved && !(fabsf(a[z] - b[z]) <= thr)) || unexplained || at_key) && needed[tile] < 2) needed[tile]++;
             if (m2 > reach2) reach2 = m2; /* NaN: not larger */
         }
     for (i = 0; i < (int)tiles; i++) { flow_tiles += count[i] >= 2; needed_tiles += needed[i] >= 2; }
@@ -5022,7 +5029,12 @@ static int spkr__moving_part(spkr__mahtf *m, const float *a, const float *b, con
    static_threshold px over that span (the trajectories then stay within the
    interpolation blur) and 98% of them are explained by that flow (a small
    moving object can vanish from a coarse flow, never from the residual);
-   every other flow is then skipped. A flow provider gets the full frames. */
+   every other flow is then skipped. But a frame with tiles that move
+   (spkr__moving_part: small objects the 2% let pass) is not static: it
+   moves in parts, or everywhere when they are too large or too many (their
+   flow rectangles over half the frame, as in a small frame, or more than
+   SPKR__MAX_PARTS far apart: such frames were averaged as still before,
+   docs/mahtf.md "Shortcuts"). A flow provider gets the full frames. */
 static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, int64_t k, int klo, int khi, int *is_static) {
     float *a = m->acc[0], *b = m->acc[1], *u = m->wsum[0], *v = m->wsum[1]; /* free until the gather */
     int fr = m->d.flow_fn ? 1 : m->static_f, w = m->width, h = m->height, i;
@@ -5061,9 +5073,23 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
         if (r != SPKR_OK) return r;
         *is_static = spkr__static_flow_verdict(a, b, u, v, w, h, lim, q);
     }
-    /* the same frames and flow (w x h) tell whether the motion stays in part of the frame */
-    m->partial = !m->d.flow_fn && m->d.static_regions > 0 && spkr__moving_part(m, a, b, u, v, w, h, fr, lim, q);
-    if (m->partial) *is_static = 0; /* a small moving object the 2% of the global test let pass */
+    /* the same frames and flow (w x h), and the key's coarse frame, tell whether the motion stays
+       in part of the frame */
+    m->partial = 0;
+    m->nparts = 0;
+    if (!m->d.flow_fn && m->d.static_regions > 0) {
+        float *key = m->acc[2]; /* free until the coarse motion; a and b are acc[0], acc[1] at full size */
+        spkr__mahtf_coarse_gray(m, f, k, 0, key);
+        if (fr > 1) { /* acc[0] is free once the test's frames are reduced */
+            spkr__box_reduce(key, m->width, m->height, fr, m->acc[0]);
+            key = m->acc[0];
+        }
+        m->partial = spkr__moving_part(m, a, b, key, u, v, w, h, fr, lim, q);
+        /* moving tiles, in parts too large to move alone (or too many): the frame moves everywhere,
+           whatever the global test said (small objects the 2% let pass, in a small frame or many of
+           them); in part: a small moving object the 2% let pass */
+        if (m->nparts > 0) *is_static = 0;
+    }
     return SPKR_OK;
 }
 

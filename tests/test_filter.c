@@ -840,10 +840,11 @@ static float ps_sample(const float *img, int w, int h, double x, double y) {
                    (img[(size_t)y1 * w + x0] * (1 - fx) + img[(size_t)y1 * w + x1] * fx) * fy);
 }
 /* The spikes of a sequence of w x h images, one per poll (so the truth is
-   exact), white rate 0.6, and the truth at poll `key` into gt. On failure
-   nothing is left allocated. */
-static spkr_result simulate_per_poll(const float *seq, int w, int h, int polls, uint64_t seed, int key, spkr_stream *s,
-                                     float *gt) {
+   exact), white at `rate` spikes per poll, `photons` per threshold (0: no
+   photon noise), and the truth at poll `key` into gt. On failure nothing is
+   left allocated. */
+static spkr_result simulate_sequence(const float *seq, int w, int h, int polls, uint64_t seed, float rate, float photons,
+                                     int key, spkr_stream *s, float *gt) {
     spkr_image *ims = (spkr_image *)malloc(sizeof(spkr_image) * (size_t)polls);
     spkr_sim_desc sd;
     spkr_sim sim;
@@ -852,7 +853,7 @@ static spkr_result simulate_per_poll(const float *seq, int w, int h, int polls, 
     if (!ims) return SPKR_ERROR_OUT_OF_MEMORY;
     for (p = 0; p < polls; p++) { ims[p].width = w; ims[p].height = h; ims[p].pixels = seq + (size_t)p * w * h; }
     memset(&sd, 0, sizeof(sd));
-    sd.images = ims; sd.image_count = polls; sd.polls_per_image = 1; sd.rate = 0.6f; sd.seed = seed;
+    sd.images = ims; sd.image_count = polls; sd.polls_per_image = 1; sd.rate = rate; sd.seed = seed; sd.photons = photons;
     r = spkr_simulate(&sd, polls, s);
     if (r == SPKR_OK && (r = spkr_sim_init(&sim, &sd)) != SPKR_OK) spkr_stream_free(s);
     if (r == SPKR_OK) {
@@ -861,6 +862,11 @@ static spkr_result simulate_per_poll(const float *seq, int w, int h, int polls, 
     }
     free(ims);
     return r;
+}
+/* simulate_sequence at white 0.6 without photon noise. */
+static spkr_result simulate_per_poll(const float *seq, int w, int h, int polls, uint64_t seed, int key, spkr_stream *s,
+                                     float *gt) {
+    return simulate_sequence(seq, w, h, polls, seed, 0.6f, 0.0f, key, s, gt);
 }
 /* `polls` images of w x h into seq: an s x s object (obj, sampled
    bilinearly) at (ox + vx p, oy + vy p) in image p over the still bg. */
@@ -1494,6 +1500,208 @@ static void partly_static_edges(void) {
     CHECKF(partial >= 6, "only %d of the frames moved in part", partial); /* measured: 7 of 8 */
 }
 
+/* A small fast object over still ground: a flat 16x16 square moving (2,
+   0.5) px per poll over the still test scene (256x160, poll 60), so fast
+   that the static test's flow (1/4 resolution) does not see it move. Its
+   two ends over the quality preset's window (38 polls each side: 150 px
+   apart) then make two parts with its place at the key between them, where
+   both end frames show still ground: that place was read as still, the
+   object averaged away with the ground behind it (quality: 30.50 dB against
+   33.68 with every flow of the whole frame, the object's box 10.68 against
+   14.14). The key's own coarse frame now marks where it differs from both
+   ends; that joins the parts into one too large for this frame, which then
+   moves everywhere (it was taken for static). Checked in balanced (one
+   part) and quality: not static, within 1 dB of every flow of the whole
+   frame (force_full, no_refine), the object's box within 1.5 dB. */
+static void fast_object_at_key(void) {
+    static float bg[PS_W * PS_H], obj[16 * 16], gt[PS_W * PS_H], on[PS_W * PS_H], whole[PS_W * PS_H];
+    const int side = 16, key = PS_KEY;
+    const double vx = 2.0, vy = 0.5, kx = 120.0, ky = 72.0; /* the object's top left at the key */
+    float *seq = (float *)malloc(sizeof(float) * PS_W * PS_H * PS_POLLS);
+    spkr_stream s;
+    int preset, k;
+    REQUIRE(seq != NULL);
+    spkr_sim_test_scene(PS_W, PS_H, bg);
+    for (k = 0; k < side * side; k++) obj[k] = 225.0f;
+    object_over_still(seq, PS_W, PS_H, PS_POLLS, bg, obj, side, kx - vx * key, ky - vy * key, vx, vy);
+    REQUIRE_OK_ELSE(simulate_per_poll(seq, PS_W, PS_H, PS_POLLS, 31u, key, &s, gt), free(seq));
+    free(seq);
+    for (preset = SPKR_PRESET_BALANCED; preset <= SPKR_PRESET_QUALITY; preset++) {
+        spkr_recon_desc d = fs_desc(FS_MAHTF);
+        spkr_recon_stats st, st_whole;
+        double p_on, p_whole, box_on = 0.0, box_whole = 0.0;
+        float box_gt[20 * 20], box_a[20 * 20], box_b[20 * 20];
+        int x, y, nb = 0;
+        d.preset = (spkr_preset)preset;
+        REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st), spkr_stream_free(&s));
+        d.mahtf.force_full = 1;
+        d.mahtf.no_refine = 1;
+        REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, whole, &st_whole), spkr_stream_free(&s));
+        p_on = ps_psnr(on, gt);
+        p_whole = ps_psnr(whole, gt);
+        for (y = (int)ky - 2; y < (int)ky + side + 2; y++) /* the object's box at the key and 2 px around */
+            for (x = (int)kx - 2; x < (int)kx + side + 2; x++, nb++) {
+                box_gt[nb] = gt[y * PS_W + x];
+                box_a[nb] = on[y * PS_W + x];
+                box_b[nb] = whole[y * PS_W + x];
+            }
+        box_on = rates_psnr(box_a, box_gt, (size_t)nb);
+        box_whole = rates_psnr(box_b, box_gt, (size_t)nb);
+        if (getenv("SPKR_TEST_VERBOSE"))
+            fprintf(stderr, "  %s: %.2f dB in %d parts (object box %.2f), every flow %.2f (%.2f)\n", spkr_preset_name(d.preset),
+                    p_on, st.moving_parts, box_on, p_whole, box_whole);
+        CHECKF(!st.is_static, "%s: taken for a static frame", spkr_preset_name(d.preset));
+        CHECKF(p_on >= p_whole - 1.0, "%s: %.2f dB, every flow of the whole frame %.2f", spkr_preset_name(d.preset), p_on, p_whole);
+        CHECKF(box_on >= box_whole - 1.5, "%s: the object's box %.2f dB, with every flow %.2f", spkr_preset_name(d.preset), box_on,
+               box_whole);
+    }
+    spkr_stream_free(&s);
+}
+
+/* Random scenes from a fixed seed, for what no hand-made scene reaches: up to
+   16 small objects, each moving its own way (most slowly, some up to 2 px
+   per poll), over still ground (the test scene, random gray levels or a
+   sinusoid); frames of 20x16 to 280x200, or (every other scene) 200x150 to
+   320x200 with 4 to 16 small slow objects, so that frames move in several
+   parts; white 0.2-0.8 spikes per poll, photon
+   noise or none; every preset, STF, LTF and MAHTF, random filter options;
+   a random key. Every frame gives rates in [0, 1], the same bytes with 1
+   and 2 workers and with its still parts sampled along their zero
+   trajectories (switch 1), and the same within 1e-6 spikes per poll with
+   the LTF's passes of each part on the whole frame (switch 4) and, without
+   the denoising, with the general blend of a static frame's plain average
+   (switch 2: the blend rounds 1/nt, and the denoising's calibration, a
+   quantile of a histogram, can turn that rounding into a step of 1e-5).
+   Under ASan and UBSan (a scratch harness drawing scenes the same way,
+   with the same comparisons) 600 frames of this version and 750 of the one before the
+   key-frame check (spkr__moving_part), and 2,400 more of that one with
+   fewer comparisons, gave no other difference and no report. */
+static uint64_t random_scene_state;
+static uint32_t random_scene_next(void) { /* xorshift64 */
+    random_scene_state ^= random_scene_state << 13;
+    random_scene_state ^= random_scene_state >> 7;
+    random_scene_state ^= random_scene_state << 17;
+    return (uint32_t)(random_scene_state >> 32);
+}
+static double random_scene_uniform(void) { return (double)(random_scene_next() >> 8) / 16777216.0; }
+static int random_scene_int(int lo, int hi) { return lo + (int)(random_scene_next() % (uint32_t)(hi - lo + 1)); }
+static void random_scene_options(spkr_recon_desc *d) {
+    spkr_mahtf_desc *m = &d->mahtf;
+    d->method = random_scene_uniform() < 0.8 ? SPKR_METHOD_MAHTF : (spkr_method)random_scene_int(SPKR_METHOD_STF, SPKR_METHOD_LTF);
+    d->preset = (spkr_preset)random_scene_int(SPKR_PRESET_DEFAULT, SPKR_PRESET_COUNT - 1);
+    if (random_scene_uniform() < 0.3) m->window = random_scene_int(8, 96);
+    if (random_scene_uniform() < 0.2) m->ltf_interval = random_scene_int(2, 16);
+    if (random_scene_uniform() < 0.2) m->stf_radius = random_scene_int(1, 10);
+    if (random_scene_uniform() < 0.2) m->block = random_scene_int(1, 24);
+    if (random_scene_uniform() < 0.2) m->local_window = random_scene_int(3, 41);
+    if (random_scene_uniform() < 0.2) m->interp = (spkr_interp)random_scene_int(SPKR_INTERP_BILINEAR, SPKR_INTERP_BICUBIC);
+    if (random_scene_uniform() < 0.2) m->refine = random_scene_uniform() < 0.5 ? 1 : -1;
+    if (random_scene_uniform() < 0.15) m->static_threshold = (float)(0.1 + 2.0 * random_scene_uniform());
+    if (random_scene_uniform() < 0.1) m->flow.levels = random_scene_int(1, 6);
+    if (random_scene_uniform() < 0.1) m->flow.finest_level = random_scene_int(-1, 2);
+    if (random_scene_uniform() < 0.1) m->prelim = (spkr_prelim)random_scene_int(SPKR_PRELIM_TFI, SPKR_PRELIM_SPIKES);
+    if (random_scene_uniform() < 0.1) m->uniform_agreeing = -1;
+    if (random_scene_uniform() < 0.1) m->static_average = random_scene_uniform() < 0.5 ? 1 : -1;
+    if (random_scene_uniform() < 0.1) m->occlusion = -1.0f;
+}
+static void random_scenes(void) {
+    enum { SCENES = 24, MAX_OBJECTS = 16 };
+    int sc, in_parts = 0, several = 0, is_static = 0;
+    random_scene_state = 0x9e3779b97f4a7c15ull;
+    for (sc = 0; sc < SCENES; sc++) {
+        const int many = sc % 2;
+        int w = many ? random_scene_int(200, 320) : random_scene_int(20, 280);
+        int h = many ? random_scene_int(150, 200) : random_scene_int(16, 200);
+        int polls = random_scene_int(40, 130), objects = many ? random_scene_int(4, MAX_OBJECTS) : random_scene_int(0, 12);
+        int ground = random_scene_int(0, 2), key, o, p, x, y, run, ok = 1;
+        double ox[MAX_OBJECTS], oy[MAX_OBJECTS], vx[MAX_OBJECTS], vy[MAX_OBJECTS];
+        float gray[MAX_OBJECTS][2], rate, photons;
+        int side[MAX_OBJECTS];
+        size_t n = (size_t)w * (size_t)h, k;
+        float *bg = (float *)malloc(n * sizeof(float)), *seq = (float *)malloc(n * sizeof(float) * (size_t)polls);
+        float *gt = (float *)malloc(n * sizeof(float)), *out = (float *)malloc(6 * n * sizeof(float));
+        spkr_recon_desc d;
+        spkr_recon_stats st;
+        spkr_stream s;
+        REQUIRE_ELSE(bg && seq && gt && out, (free(bg), free(seq), free(gt), free(out)));
+        if (ground == 0) spkr_sim_test_scene(w, h, bg);
+        for (k = 0; ground && k < n; k++)
+            bg[k] = ground == 1 ? (float)(40.0 + 180.0 * random_scene_uniform())
+                                : (float)(128.0 + 60.0 * sin(0.2 * (double)(k % (size_t)w)) * cos(0.15 * (double)(k / (size_t)w)));
+        for (o = 0; o < objects; o++) {
+            double speed = many ? 0.3 * random_scene_uniform()
+                                : (random_scene_uniform() < 0.8 ? 0.5 : 2.0) * random_scene_uniform();
+            double angle = 6.283185307 * random_scene_uniform();
+            side[o] = many ? random_scene_int(4, 16) : random_scene_int(2, 24);
+            ox[o] = random_scene_uniform() * w;
+            oy[o] = random_scene_uniform() * h;
+            vx[o] = speed * cos(angle);
+            vy[o] = speed * sin(angle);
+            gray[o][0] = (float)(255.0 * random_scene_uniform());
+            gray[o][1] = (float)(255.0 * random_scene_uniform());
+        }
+        for (p = 0; p < polls; p++) { /* squares of 3 px checks, moving from their place at the middle poll */
+            float *im = seq + (size_t)p * n;
+            memcpy(im, bg, n * sizeof(float));
+            for (o = 0; o < objects; o++) {
+                double X = ox[o] + vx[o] * (p - polls / 2), Y = oy[o] + vy[o] * (p - polls / 2);
+                for (y = (int)floor(Y); y < Y + side[o]; y++)
+                    for (x = (int)floor(X); x < X + side[o]; x++)
+                        if (x >= 0 && y >= 0 && x < w && y < h)
+                            im[(size_t)y * w + x] = gray[o][((int)(x - X) / 3 + (int)(y - Y) / 3) & 1];
+            }
+        }
+        rate = (float)(0.2 + 0.6 * random_scene_uniform());
+        photons = random_scene_uniform() < 0.5 ? (float)(2.0 + 60.0 * random_scene_uniform()) : 0.0f;
+        key = random_scene_int(0, polls - 1);
+        memset(&d, 0, sizeof(d));
+        random_scene_options(&d);
+        d.white_rate = random_scene_uniform() < 0.7 ? rate : 0.0f; /* else estimated */
+        ok = simulate_sequence(seq, w, h, polls, random_scene_next(), rate, photons, key, &s, gt) == SPKR_OK;
+        free(bg);
+        free(seq);
+        if (!ok) { free(gt); free(out); CHECKF(0, "scene %d (%dx%d): simulation", sc, w, h); return; }
+        for (run = 0; ok && run < 6; run++) { /* 1 worker, 2 workers, switches 1 and 4; without the denoising, 0 and 2 */
+            static const int general[6] = {0, 0, 1, 4, 0, 2};
+            const float *ref = run == 5 ? out + 4 * n : out;
+            float worst;
+            d.workers = run == 1 ? 2 : 1;
+            if (run == 4) d.mahtf.denoise = -1.0f;
+            spkr__debug_general_paths = general[run];
+            ok = stream_polls(&s, &d, &key, 1, out + (size_t)run * n, run ? NULL : &st) == SPKR_OK;
+            spkr__debug_general_paths = 0;
+            CHECKF(ok, "scene %d (%dx%d, %s, %s), run %d: reconstruction failed", sc, w, h, spkr_method_name(d.method),
+                   spkr_preset_name(d.preset), run);
+            if (!ok) break;
+            if (run == 0) {
+                for (k = 0; k < n && out[k] >= 0.0f && out[k] <= 1.0f; k++) {}
+                CHECKF(k == n, "scene %d: rate %g at pixel %zu (also NaN)", sc, k < n ? (double)out[k] : 0.0, k);
+                in_parts += st.moving_parts > 0;
+                several += st.moving_parts > 1;
+                is_static += st.is_static;
+                continue;
+            }
+            if (run == 4) continue; /* the reference of run 5 */
+            worst = largest_change(ref, out + (size_t)run * n, n);
+            if (run <= 2)
+                CHECKF(memcmp(ref, out + (size_t)run * n, n * sizeof(float)) == 0,
+                       "scene %d (%dx%d, %s, %s, %d parts): run %d differs by %g spikes per poll", sc, w, h,
+                       spkr_method_name(d.method), spkr_preset_name(d.preset), st.moving_parts, run, (double)worst);
+            else
+                CHECKF(worst <= 1e-6f, "scene %d (%dx%d): switch %d moves a rate by %g spikes per poll", sc, w, h,
+                       general[run], (double)worst);
+        }
+        spkr_stream_free(&s);
+        free(gt);
+        free(out);
+    }
+    if (getenv("SPKR_TEST_VERBOSE"))
+        fprintf(stderr, "  %d scenes: %d moved in parts (%d in more than one), %d static\n", SCENES, in_parts, several, is_static);
+    /* what the seed gives (measured: see SPKR_TEST_VERBOSE), so that the paths above were taken */
+    CHECKF(in_parts >= 1 && several >= 1 && is_static >= 1, "%d scenes in parts, %d in several, %d static", in_parts, several,
+           is_static);
+}
+
 /* Refused before a frame and for another method; on the constant scene most
    pixels are smoothed (bright: every box there is noise), on the static
    scene the border is blue (static shortcut) and no block has fitted
@@ -2050,6 +2258,8 @@ const test_case test_filter_cases[] = {
     {"filter/two_moving_parts", two_moving_parts, 0},
     {"filter/partly_static_ground", partly_static_ground, 0},
     {"filter/partly_static_edges", partly_static_edges, 0},
+    {"filter/fast_object_at_key", fast_object_at_key, 0},
+    {"filter/random_scenes", random_scenes, 0},
     {"filter/partly_static_object", partly_static_object, 0},
     {"filter/partly_static_faint_object", partly_static_faint_object, 0},
     {"filter/moving_everywhere_not_partial", moving_everywhere_not_partial, 0},
