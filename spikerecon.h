@@ -5078,11 +5078,15 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
     m->partial = 0;
     m->nparts = 0;
     if (!m->d.flow_fn && m->d.static_regions > 0) {
-        float *key = m->acc[2]; /* free until the coarse motion; a and b are acc[0], acc[1] at full size */
-        spkr__mahtf_coarse_gray(m, f, k, 0, key);
-        if (fr > 1) { /* acc[0] is free once the test's frames are reduced */
-            spkr__box_reduce(key, m->width, m->height, fr, m->acc[0]);
+        const float *key;
+        if (fr > 1) { /* the key's coarse frame (a second worker built it meanwhile), reduced into acc[0], free
+                         once the test's frames are */
+            if (!m->key_ready) spkr__mahtf_coarse_gray(m, f, k, 0, m->key_gray);
+            spkr__box_reduce(m->key_gray, m->width, m->height, fr, m->acc[0]);
             key = m->acc[0];
+        } else { /* at full size key_gray is u here; acc[2] is free until the coarse motion */
+            spkr__mahtf_coarse_gray(m, f, k, 0, m->acc[2]);
+            key = m->acc[2];
         }
         m->partial = spkr__moving_part(m, a, b, key, u, v, w, h, fr, lim, q);
         /* moving tiles, in parts too large to move alone (or too many): the frame moves everywhere,
