@@ -714,6 +714,12 @@ typedef struct spkr_mahtf_desc {
                             flows, trajectories and the LTF's weight fit on those parts only, the
                             rest static (the plain average of its taps, in every preset); -1 = the
                             whole frame; 0 = 1 */
+    int light_match;     /* a knot whose light differs from the key's (a lamp's flicker: the whole
+                            frame brighter or darker, measured over the whole frames and over
+                            the pixels its flow aligned, beyond 2% and the counts' noise): 1 =
+                            its flow solved again with its coarse frame scaled to the key's
+                            light, and the refinement's tap frame too; -1 = never; 0 = 1.
+                            Built-in flow on the whole frame only (docs/mahtf.md "Shortcuts") */
     int uniform_agreeing; /* a block whose taps agree within the noise (their residual energies
                             above the noise too small to move a weight of the fit by 0.02,
                             however their errors correlate; docs/mahtf.md "Shortcuts"): 1 =
@@ -816,6 +822,9 @@ typedef struct spkr_recon_stats {
                              moves, or is static) */
     int moving_parts;     /* the moving parts of such a frame: rectangles, at most 8 (0: the whole
                              frame moves, or is static) */
+    int light_matched;    /* knot flows solved again with the knot's light matched to the key's
+                             (the light itself changed between them: a lamp's flicker; at
+                             most two per knot; counted in flows too) */
     float refine_ratio;   /* the refinement test: the largest tap residual energy over its noise (model) */
     float noise_scale;    /* the denoising stage's calibration of the noise model on the frame, 1..2
                              (0: the stage did not run) */
@@ -4404,6 +4413,7 @@ static spkr_result spkr__mahtf_resolve(spkr_preset preset, const spkr_mahtf_desc
     if (d.flow.final_sweeps == 0) d.flow.final_sweeps = -1;
     if (d.static_average == 0) d.static_average = 1;
     if (d.static_regions == 0) d.static_regions = 1;
+    if (d.light_match == 0) d.light_match = 1;
     if (d.uniform_agreeing == 0) d.uniform_agreeing = 1;
     if (d.prelim == SPKR_PRELIM_DEFAULT) d.prelim = SPKR_PRELIM_TFI;
     if (d.prelim < SPKR_PRELIM_TFI || d.prelim > SPKR_PRELIM_SPIKES) return SPKR_ERROR_INVALID_ARGUMENT;
@@ -4476,6 +4486,8 @@ typedef struct spkr__mahtf {
     int kr, taps, rs, T;         /* knots each side (r_l), 2 r_l + 1, STF radius used, LTF interval */
     int radius;                  /* polls each side of the key the gather reads: r_l T + r_s */
     float gs;                    /* rates to gray levels for the flows: 255 / white rate */
+    int light_matched[2];        /* knot flows solved again on each side, light matched (stats.light_matched) */
+    float light[SPKR__MAHTF_MAX_TAPS]; /* each knot's light over the key's as the flows matched it (1: not) */
     spkr__pool *pool;            /* the reconstructor's workers */
     spkr_recon_stats *stats;
     void *raw;                   /* the allocation */
@@ -4735,6 +4747,12 @@ static void spkr__mahtf_coarse_gray(spkr__mahtf *m, const spkr__frames *f, int64
     spkr__window_count_move(w, f, lo, hi);
     inv = 1.0f / (float)(hi - lo);
     for (z = 0; z < m->n; z++) gray[z] = (float)w->counts[z] * inv * gs; /* the TFP rate, then gray */
+}
+
+/* Gray levels per spike of knot i's coarse frame (its window as last counted). */
+static float spkr__coarse_gps(const spkr__mahtf *m, int i) {
+    const spkr__window_count *w = &m->coarse[i + m->kr];
+    return w->hi > w->lo ? m->gs / (float)(w->hi - w->lo) : m->gs;
 }
 
 /* --- step 2: motion ------------------------------------------------------ */
@@ -5097,6 +5115,50 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
     return SPKR_OK;
 }
 
+/* A knot's light against the key's, for a flow that assumes constant
+   brightness: the ratio of the knot's coarse frame to the key's (w x h, gray
+   levels; key_gps, knot_gps: gray levels per spike of each), measured twice:
+   over the whole frames, and over the pixels the flow (u, v, conf) aligned
+   with confidence over 0.5, the knot sampled where the flow points. The
+   first holds for any flow but moves with what enters and leaves a moving
+   frame; the second holds for any content but moves with a poor flow. Only
+   when both put the light more than 2% away from the key's, to the same
+   side, and by more than 4 standard errors of the counts (Poisson: a spike
+   count N has relative error 1/sqrt(N); a dark frame's few spikes), is the
+   change taken for the light's: the aligned ratio is returned. 1 otherwise.
+   2% is four times the largest aligned ratio measured under a constant
+   light in frames of many spikes (0.51%: the `make bench` suite, whose
+   plain ratios reach 4.4%); the 4 standard errors keep a dark frame's
+   noise out (the real capture, about 0.03 spikes per poll: both ratios
+   up to 2.0% together, 4 standard errors there 3.6%; the Poisson error
+   is an upper bound, as integrate-and-fire counts are more regular). */
+static float spkr__light_ratio(const float *key, const float *knot, const float *u, const float *v, const float *conf,
+                               int w, int h, float key_gps, float knot_gps) {
+    double key_all = 0, knot_all = 0, key_al = 0, knot_al = 0, plain, aligned, se, lim;
+    int x, y;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            size_t z = (size_t)y * w + x;
+            int i00, dx, dy;
+            float ax, ay;
+            key_all += key[z];
+            knot_all += knot[z];
+            if (!(conf[z] > 0.5f) ||
+                !spkr__flow_bil_pos((float)x + u[z], (float)y + v[z], w, h, &i00, &dx, &dy, &ax, &ay))
+                continue;
+            key_al += key[z];
+            knot_al += spkr__flow_bil(knot, i00, dx, dy, ax, ay);
+        }
+    if (!(key_al * knot_al > 0) || !(key_all * knot_all > 0)) return 1.0f; /* no light to compare */
+    plain = knot_all / key_all;
+    aligned = knot_al / key_al;
+    se = sqrt((double)key_gps / key_al + (double)knot_gps / knot_al);
+    lim = 4.0 * se > 0.02 ? 4.0 * se : 0.02;
+    if (fabs(plain - 1.0) > lim && fabs(aligned - 1.0) > lim && (plain - 1.0) * (aligned - 1.0) > 0)
+        return (float)aligned;
+    return 1.0f;
+}
+
 /* Coarse motion: the flow from the key's coarse frame to each knot's, on
    the two sides of the key (one flow slot each). Knot i >= 2 starts from a
    constant-velocity extrapolation of knot i - 1 on its side. */
@@ -5177,7 +5239,7 @@ static spkr_result spkr__motion_part(spkr__mahtf *m, int item, int j, int p, con
 static void spkr__motion_task_run(void *ctx, int item, int worker) {
     spkr__motion_task *c = (spkr__motion_task *)ctx;
     spkr__mahtf *m = c->m;
-    int sgn = item == 0 ? -1 : 1, slot = item % m->flow_slots, i, last = sgn < 0 ? -c->klo : c->khi;
+    int sgn = item == 0 ? -1 : 1, slot = item % m->flow_slots, i, last = sgn < 0 ? -c->klo : c->khi, pass;
     size_t n = m->n, z;
     float *gray = m->acc[item]; /* free until the gather */
     (void)worker;
@@ -5196,17 +5258,27 @@ static void spkr__motion_task_run(void *ctx, int item, int worker) {
                 c->r[item] = spkr__motion_part(m, item, j, p, gray, pu, pv, i == 1 ? 1.0f : (float)i / (float)(i - 1));
             continue;
         }
-        if (i == 1) { /* no motion known yet */
-            memset(u, 0, n * sizeof(float));
-            memset(v, 0, n * sizeof(float));
-        } else { /* the previous knot on this side, scaled to this one */
-            const float *pu = m->ku[j - sgn + m->kr], *pv = m->kv[j - sgn + m->kr];
-            float s = (float)i / (float)(i - 1);
-            for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
-        }
         spkr__mahtf_coarse_gray(m, c->f, c->k, j, gray);
-        c->r[item] = spkr__mahtf_flow(m, slot, &m->d.flow, c->k, c->k + (int64_t)j * m->T, m->key_gray, gray, u, v,
-                                      m->kc[j + m->kr], 1);
+        for (pass = 0;; pass++) { /* solved again (at most twice) while the knot's light differs from the key's */
+            float g;
+            if (i == 1) { /* no motion known yet */
+                memset(u, 0, n * sizeof(float));
+                memset(v, 0, n * sizeof(float));
+            } else { /* the previous knot on this side, scaled to this one */
+                const float *pu = m->ku[j - sgn + m->kr], *pv = m->kv[j - sgn + m->kr];
+                float s = (float)i / (float)(i - 1);
+                for (z = 0; z < n; z++) { u[z] = pu[z] * s; v[z] = pv[z] * s; }
+            }
+            c->r[item] = spkr__mahtf_flow(m, slot, &m->d.flow, c->k, c->k + (int64_t)j * m->T, m->key_gray, gray, u, v,
+                                          m->kc[j + m->kr], 1);
+            if (c->r[item] != SPKR_OK || pass == 2 || m->d.flow_fn || m->d.light_match < 0) break;
+            g = spkr__light_ratio(m->key_gray, gray, u, v, m->kc[j + m->kr], m->width, m->height, spkr__coarse_gps(m, 0),
+                                  spkr__coarse_gps(m, j));
+            if (g == 1.0f) break;
+            for (z = 0; z < n; z++) gray[z] /= g; /* the knot at the key's light */
+            m->light[j + m->kr] *= g;
+            m->light_matched[item]++;
+        }
     }
 }
 /* The key's coarse frame and, for the built-in flow, its pyramid, built once
@@ -5227,6 +5299,8 @@ static spkr_result spkr__mahtf_key_reference(spkr__mahtf *m, const spkr__frames 
 static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames *f, int64_t k, int klo, int khi) {
     spkr__motion_task task;
     spkr_result r;
+    int t;
+    for (t = 0; t < SPKR__MAHTF_MAX_TAPS; t++) m->light[t] = 1.0f; /* until a knot's flow matches it */
     task.m = m;
     task.f = f;
     task.k = k;
@@ -5260,7 +5334,10 @@ static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames 
         return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
     }
     if (!m->key_ready && (r = spkr__mahtf_key_reference(m, f, k)) != SPKR_OK) return r;
+    m->light_matched[0] = m->light_matched[1] = 0;
     spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
+    m->stats->light_matched = m->light_matched[0] + m->light_matched[1];
+    m->stats->flows += m->stats->light_matched;
     return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
 }
 
@@ -5864,8 +5941,9 @@ static void spkr__refine_tap(spkr__refine_task *c, int item, int slot) {
     float *gray = m->slot[slot][0], *du = m->slot[slot][1], *dv = m->slot[slot][2], *ou = m->slot[slot][3], *ov = m->slot[slot][4];
     float *u = m->ku[i + m->kr], *v = m->kv[i + m->kr];
     size_t z, n = m->n;
+    float light = m->light[i + m->kr];
     for (z = 0; z < n; z++) {
-        gray[z] = spkr__refine_tap_gray(m, i, z);
+        gray[z] = spkr__refine_tap_gray(m, i, z) / light;
         du[z] = 0.0f;
         dv[z] = 0.0f;
     }

@@ -155,11 +155,14 @@ static float sample(const float *img, int w, int h, double x, double y) {
    (0.3, 0.15) px per poll itself (kind 1: the same scene, moving
    everywhere); kind 2 adds a second object, 48x48, moving (-0.4, 0.3) px
    per poll in the opposite corner (two small parts whose bounding box is
-   most of the frame). One image per poll (the simulator's image sequence),
-   so the ground truth of each poll is exact. */
+   most of the frame). Kinds 3 and 4 (--light) have no object: the scene
+   still (3, "flicker") or moving as in kind 1 (4, "flicker-pan") at 80% of
+   its gray levels under a lamp's flicker, light times 1 + 0.3 sin(2 pi (t -
+   100) / 200) (100 Hz at 20 kHz). One image per poll (the simulator's image
+   sequence), so the ground truth of each poll is exact. */
 static int make_object_scene(int kind, int w, int h, int frames, int first, int count, bench_scene *out) {
     enum { S = 64, S2 = 48 };
-    const int pan = kind == 1;
+    const int pan = kind == 1 || kind == 4, object = kind <= 2;
     int sw = w + 160, sh = h + 120, p, x, y, k;
     float *bg = (float *)malloc(sizeof(float) * (size_t)sw * sh), *obj = (float *)malloc(sizeof(float) * S * S);
     float *seq = (float *)malloc(sizeof(float) * (size_t)w * h * (size_t)frames);
@@ -176,14 +179,15 @@ static int make_object_scene(int kind, int w, int h, int frames, int first, int 
             double bx = 80 + (pan ? 0.3 * p : 0), by = 60 + (pan ? 0.15 * p : 0);
             double ox = 60 + 0.5 * p, oy = 80 + 0.25 * p;
             double ox2 = w - 20 - S2 - 0.4 * p + 0.4 * 100, oy2 = 8 + 0.3 * p - 0.3 * 100; /* its poll-100 place: (w - 68, 8) */
+            float light = object ? 1.0f : (float)(0.8 * (1.0 + 0.3 * sin(6.283185307179586 * (p - 100) / 200.0)));
             for (y = 0; y < h; y++)
                 for (x = 0; x < w; x++) {
                     double lx = x - ox, ly = y - oy, lx2 = x - ox2, ly2 = y - oy2;
-                    float g = lx >= 0 && ly >= 0 && lx < S - 1 && ly < S - 1 ? sample(obj, S, S, lx, ly)
+                    float g = object && lx >= 0 && ly >= 0 && lx < S - 1 && ly < S - 1 ? sample(obj, S, S, lx, ly)
                                                                              : sample(bg, sw, sh, x + bx, y + by);
                     if (kind == 2 && lx2 >= 0 && ly2 >= 0 && lx2 < S2 - 1 && ly2 < S2 - 1)
                         g = 255.0f - sample(obj, S, S, lx2, ly2); /* the test scene's corner, upright */
-                    im[(size_t)y * w + x] = g;
+                    im[(size_t)y * w + x] = g * light;
                 }
             ims[p].width = w; ims[p].height = h; ims[p].pixels = im;
         }
@@ -193,7 +197,8 @@ static int make_object_scene(int kind, int w, int h, int frames, int first, int 
         ok = spkr_simulate(&d, frames, &out->stream) == SPKR_OK && spkr_sim_init(&sim, &d) == SPKR_OK;
     }
     if (ok) {
-        out->name = kind == 1 ? "object-pan" : (kind == 2 ? "two-objects" : "object");
+        static const char *const names[] = {"object", "object-pan", "two-objects", "flicker", "flicker-pan"};
+        out->name = names[kind];
         out->first = first;
         out->frames = count;
         out->white = d.rate;
@@ -247,6 +252,7 @@ typedef struct bench_result {
     int frames, is_static, refined; /* the first run's frames, and how many took the static shortcut / refined */
     int denoised;           /* ... and how many were denoised */
     int partial;            /* ... and how many moved in part of the frame only (stats.pixels_static) */
+    int light_matched;      /* ... and how many had a knot's light matched (stats.light_matched) */
     double agreeing;        /* ... and the blocks whose taps agreed (stats.blocks_agreeing), summed */
     int ok;
 } bench_result;
@@ -321,6 +327,7 @@ static bench_result run_one(const bench_method *m, const bench_scene *sc, int re
                         r.refined += rc.stats.refined;
                         r.denoised += rc.stats.denoised;
                         r.partial += rc.stats.pixels_static > 0;
+                        r.light_matched += rc.stats.light_matched > 0;
                         r.agreeing += rc.stats.blocks_agreeing;
                     }
                     else if (memcmp(first_run + (size_t)k * n, rate, n * sizeof(float))) {
@@ -588,6 +595,33 @@ static int add_stage_rows(bench_method *m, int n, spkr_preset preset, int defaul
     return n;
 }
 
+/* The machine line, then the scenes of make_object_scene's kinds first ..
+   first + count - 1: 400x250, seq frames around poll 100. 0 (nothing left
+   allocated) when one cannot be made. */
+static int make_kind_scenes(int first, int count, int seq, bench_scene *scenes) {
+    char machine[400];
+    int j;
+    describe_machine(machine, sizeof(machine));
+    printf("machine: %s\n", machine);
+    for (j = 0; j < count; j++)
+        if (!make_object_scene(first + j, 400, 250, 201, 100 - seq / 2, seq, &scenes[j])) {
+            fprintf(stderr, "bench: cannot make the %s scenes\n", first < 3 ? "object" : "flicker");
+            free_scenes(scenes, j);
+            return 0;
+        }
+    return 1;
+}
+/* A row of MAHTF with a preset's defaults. */
+static bench_method mahtf_row(spkr_preset preset) {
+    bench_method m;
+    memset(&m, 0, sizeof(m));
+    m.name = spkr_preset_name(preset);
+    m.family = "mahtf";
+    m.desc.method = SPKR_METHOD_MAHTF;
+    m.desc.preset = preset;
+    return m;
+}
+
 /* --regions: the per-region static decision (spkr_mahtf_desc.static_regions)
    on a small moving object over a still background, against the same scene
    with the regions off and against it moving everywhere (object-pan), and
@@ -601,15 +635,7 @@ static int bench_regions(int repeats) {
     static const char *const row_name[ROWS] = {"object", "object, regions off", "object-pan", "two-objects",
                                                "two-objects, regions off"};
     int i, j, seq = 30;
-    char machine[400];
-    describe_machine(machine, sizeof(machine));
-    printf("machine: %s\n", machine);
-    for (j = 0; j < 3; j++)
-        if (!make_object_scene(j, 400, 250, 201, 100 - seq / 2, seq, &scenes[j])) {
-            fprintf(stderr, "bench: cannot make the object scenes\n");
-            free_scenes(scenes, j);
-            return 1;
-        }
+    if (!make_kind_scenes(0, 3, seq, scenes)) return 1;
     printf("a 64x64 object moving over a still scene (object), the same scene moving everywhere (object-pan) and\n"
            "a second, 48x48 object in the opposite corner (two-objects); 400x250, %d frames each, %d repeat(s);\n"
            "ms per frame, median (1 / 2 workers); static_regions on / off\n\n", seq, repeats);
@@ -617,12 +643,7 @@ static int bench_regions(int repeats) {
     for (i = 0; i < 3; i++) {
         bench_result r[ROWS];
         for (j = 0; j < ROWS; j++) {
-            bench_method m;
-            memset(&m, 0, sizeof(m));
-            m.name = spkr_preset_name(presets[i]);
-            m.family = "mahtf";
-            m.desc.method = SPKR_METHOD_MAHTF;
-            m.desc.preset = presets[i];
+            bench_method m = mahtf_row(presets[i]);
             if (row_off[j]) m.desc.mahtf.static_regions = -1;
             fprintf(stderr, "bench: %s %d / %d\r", m.name, j + 1, ROWS);
             r[j] = run_one(&m, &scenes[row_scene[j]], repeats);
@@ -637,6 +658,40 @@ static int bench_regions(int repeats) {
                r[3].psnr - r[4].psnr, r[4].ms_median[0] / r[3].ms_median[0], r[4].ms_median[1] / r[3].ms_median[1]);
     }
     free_scenes(scenes, 3);
+    return 0;
+}
+
+/* --light: light matching (spkr_mahtf_desc.light_match) under a lamp's
+   flicker, on the still scene and on the same scene moving (make_object_scene
+   kinds 3 and 4), with the matching on and off: ms per frame with 1 and 2
+   workers, PSNR, and the frames where a knot's light was matched. */
+static int bench_light(int repeats) {
+    static bench_scene scenes[2];
+    static const spkr_preset presets[] = {SPKR_PRESET_FAST, SPKR_PRESET_BALANCED, SPKR_PRESET_QUALITY};
+    int i, j, seq = 30;
+    if (!make_kind_scenes(3, 2, seq, scenes)) return 1;
+    printf("the test scene at 80%% of its gray levels under a light of 1 + 0.3 sin(2 pi (t - 100) / 200), still\n"
+           "(flicker) or moving (0.3, 0.15) px per poll (flicker-pan); 400x250, %d frames each, %d repeat(s);\n"
+           "ms per frame, median (1 / 2 workers); light_match on / off\n\n", seq, repeats);
+    printf("%-9s %-20s %9s %9s %8s %8s\n", "preset", "scene", "ms 1w", "ms 2w", "PSNR", "matched");
+    for (i = 0; i < 3; i++) {
+        bench_result r[4];
+        for (j = 0; j < 4; j++) {
+            bench_method m = mahtf_row(presets[i]);
+            if (j % 2) m.desc.mahtf.light_match = -1;
+            fprintf(stderr, "bench: %s %d / 4\r", m.name, j + 1);
+            r[j] = run_one(&m, &scenes[j / 2], repeats);
+            if (!r[j].ok) { fprintf(stderr, "\nbench: a run failed\n"); free_scenes(scenes, 2); return 1; }
+            printf("%-9s %-20s %9.2f %9.2f %8.2f %5d/%2d\n", m.name, j % 2 ? (j / 2 ? "flicker-pan, off" : "flicker, off")
+                                                                              : scenes[j / 2].name,
+                   r[j].ms_median[0], r[j].ms_median[1], r[j].psnr, r[j].light_matched, r[j].frames);
+        }
+        printf("%-9s light matching on - off: flicker %+.2f dB (%.2fx / %.2fx the time), flicker-pan %+.2f dB (%.2fx / %.2fx)\n\n",
+               spkr_preset_name(presets[i]), r[0].psnr - r[1].psnr, r[0].ms_median[0] / r[1].ms_median[0],
+               r[0].ms_median[1] / r[1].ms_median[1], r[2].psnr - r[3].psnr, r[2].ms_median[0] / r[3].ms_median[0],
+               r[2].ms_median[1] / r[3].ms_median[1]);
+    }
+    free_scenes(scenes, 2);
     return 0;
 }
 
@@ -665,7 +720,7 @@ static void print_stages(const bench_method *methods, int nm, const bench_scene 
 /* --- main ---------------------------------------------------------------- */
 int main(int argc, char **argv) {
     const char *data = NULL, *only = NULL, *csv_path = "build/bench.csv", *svg_path = "build/bench.svg", *png_path = NULL;
-    int smoke = 0, regions = 0, repeats = 2, a, nm = 0, ns = 0, i, j, done = 0, seq = 30, w;
+    int smoke = 0, regions = 0, light = 0, repeats = 2, a, nm = 0, ns = 0, i, j, done = 0, seq = 30, w;
     const char *stages = NULL; /* --stages PRESET|all */
     spkr_preset stage_preset = SPKR_PRESET_DEFAULT;
     int defaults_only = 0; /* --defaults-only: of the --stages rows, the first (no adaptive stage) and the preset's defaults */
@@ -698,10 +753,12 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[a], "--ridge") && a + 1 < argc) ridge = (float)atof(argv[++a]);
         else if (!strcmp(argv[a], "--methods") && a + 1 < argc) only = argv[++a];
         else if (!strcmp(argv[a], "--regions")) regions = 1;
+        else if (!strcmp(argv[a], "--light")) light = 1;
         else {
             fprintf(stderr, "usage: bench [--data DIR] [--smoke] [--stages fast|balanced|quality|all [--defaults-only]]\n"
                             "             [--csv FILE] [--svg FILE] [--png FILE] [--repeats N] [--ridge X] [--methods NAME,...]\n"
-                            "       bench [--repeats N] --regions\n");
+                            "       bench [--repeats N] --regions\n"
+                            "       bench [--repeats N] --light\n");
             return 1;
         }
     }
@@ -712,6 +769,7 @@ int main(int argc, char **argv) {
     }
     if (repeats < 1 || repeats > 16) repeats = 2;
     if (regions) return bench_regions(repeats);
+    if (light) return bench_light(repeats);
     describe_machine(machine, sizeof(machine));
     printf("machine: %s\n", machine);
     if (smoke) repeats = 1;

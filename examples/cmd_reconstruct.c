@@ -64,15 +64,17 @@ static int write_frame(job *j, int64_t t) {
 static void note_decisions(const job *j, int64_t p) {
     const spkr_recon_stats *st = &j->r.stats;
     size_t n = (size_t)j->r.width * (size_t)j->r.height;
-    char motion[128];
+    char motion[128], light[64] = "";
+    if (st->light_matched > 0)
+        snprintf(light, sizeof(light), " (%d solved again, the light matched)", st->light_matched);
     if (st->is_static) snprintf(motion, sizeof(motion), "static");
     else if (st->moving_parts > 0)
         snprintf(motion, sizeof(motion), "moving in %d part%s (%zu of %zu px, the rest still)", st->moving_parts,
                  st->moving_parts > 1 ? "s" : "", n - (size_t)st->pixels_static, n);
     else snprintf(motion, sizeof(motion), "moving everywhere");
-    cli_note("reconstruct: poll %lld: %s, %d flow%s%s; blocks: %d agreed (uniform weights, no fit), %d fitted away "
+    cli_note("reconstruct: poll %lld: %s, %d flow%s%s%s; blocks: %d agreed (uniform weights, no fit), %d fitted away "
              "from uniform, %d fell back; a tap dropped at %d px; %d px denoised to their box mean",
-             (long long)p, motion, st->flows, st->flows == 1 ? "" : "s",
+             (long long)p, motion, st->flows, st->flows == 1 ? "" : "s", light,
              st->refined ? ", motion refined" : (st->refine_skipped ? ", refinement not needed" : ""),
              st->blocks_agreeing, st->blocks_adapted, st->blocks_fallback, st->pixels_tap_dropped, st->pixels_smoothed);
 }

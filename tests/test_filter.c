@@ -1558,6 +1558,124 @@ static void fast_object_at_key(void) {
     spkr_stream_free(&s);
 }
 
+/* The light-matching test (spkr__light_ratio) on planes with known sums: a
+   knot 10% brighter everywhere is matched (the aligned ratio returned), 1%
+   is not (under 2%); the same 10% in a frame of few spikes (1,000 each:
+   a standard error of 4.5%) is not; nor a change that only the aligned
+   pixels show (the plain means agree: a poor flow), nor one where the two
+   ratios disagree in sign; pixels the flow takes out of the frame or gives
+   confidence 0.5 or less are left out of the aligned sums. */
+static void light_ratio_test(void) {
+    enum { W = 40, H = 25, N = W * H };
+    static float key[N], knot[N], u[N], v[N], conf[N];
+    int x, y;
+    size_t z;
+    float g;
+    for (z = 0; z < N; z++) { key[z] = 100.0f; knot[z] = 110.0f; u[z] = v[z] = 0.0f; conf[z] = 1.0f; }
+    g = spkr__light_ratio(key, knot, u, v, conf, W, H, 0.01f, 0.01f);
+    CHECKF(fabsf(g - 1.1f) < 1e-5f, "a 10%% brighter knot: %f", g);
+    g = spkr__light_ratio(key, knot, u, v, conf, W, H, 100.0f, 100.0f); /* 1,000 spikes per frame */
+    CHECKF(g == 1.0f, "10%% within the noise of a dark frame: %f", g);
+    for (z = 0; z < N; z++) knot[z] = 101.0f;
+    g = spkr__light_ratio(key, knot, u, v, conf, W, H, 0.01f, 0.01f);
+    CHECKF(g == 1.0f, "1%% brighter: %f", g);
+    for (y = 0; y < H; y++) /* left half 110 and confident, right half 90 and not: plain 1.00, aligned 1.10 */
+        for (x = 0; x < W; x++) {
+            z = (size_t)y * W + x;
+            knot[z] = x < W / 2 ? 110.0f : 90.0f;
+            conf[z] = x < W / 2 ? 1.0f : 0.5f;
+        }
+    g = spkr__light_ratio(key, knot, u, v, conf, W, H, 0.01f, 0.01f);
+    CHECKF(g == 1.0f, "aligned pixels alone brighter: %f", g);
+    for (z = 0; z < N; z++) knot[z] = (z % W) < W / 2 ? 95.0f : 125.0f; /* plain 1.10, aligned 0.95 */
+    g = spkr__light_ratio(key, knot, u, v, conf, W, H, 0.01f, 0.01f);
+    CHECKF(g == 1.0f, "the two ratios disagree: %f", g);
+    for (z = 0; z < N; z++) { /* the right half flows out of the frame: aligned = the left half's 1.10 */
+        conf[z] = 1.0f;
+        knot[z] = (z % W) < W / 2 ? 110.0f : 130.0f;
+        u[z] = (z % W) < W / 2 ? 0.0f : (float)W;
+    }
+    g = spkr__light_ratio(key, knot, u, v, conf, W, H, 0.01f, 0.01f);
+    CHECKF(fabsf(g - 1.1f) < 1e-5f, "out of the frame left out: %f", g);
+}
+
+/* A lamp's flicker (spkr_mahtf_desc.light_match): the test scene (256x160)
+   at 80% of its gray levels, still or panning (0.3, 0.15) px per poll, under
+   a constant light or one of 1 + 0.3 sin(2 pi (t - 60) / 200) (a 100 Hz
+   lamp at 20 kHz, the key poll 60 where it changes fastest), photon noise
+   40 per threshold. The flow's constant brightness reads the knots' change
+   of light (up to 9% over the balanced window, 26% over the quality one) as
+   motion, and the LTF then averages misaligned taps: the still scene lost
+   5.6 dB in balanced and 10.6 in quality (28.90 dB against 39.53 with zero
+   motion given); with the light matched 37.21 and 37.24 dB (0.47 and 2.29
+   below zero motion). Checked in both presets: under the flicker knots are
+   matched, the frame gains at least 3 dB (still) or 0.5 dB (panning) over
+   light_match = -1, and the still one is within 3 dB of zero motion given
+   as a flow provider; under the constant light nothing is matched and the
+   bytes are those of light_match = -1. */
+static spkr_result zero_motion_flow(void *user, int64_t poll0, int64_t poll1, const float *i0, const float *i1, int width,
+                                    int height, float *u, float *v, float *confidence) {
+    (void)user; (void)poll0; (void)poll1; (void)i0; (void)i1; (void)confidence;
+    memset(u, 0, sizeof(float) * (size_t)width * height);
+    memset(v, 0, sizeof(float) * (size_t)width * height);
+    return SPKR_OK;
+}
+static void light_change(void) {
+    enum { BW = PS_W + 60, BH = PS_H + 40 };
+    static float bg[BW * BH], gt[PS_W * PS_H], on[PS_W * PS_H], off[PS_W * PS_H], zero[PS_W * PS_H];
+    const int key = PS_KEY;
+    float *seq = (float *)malloc(sizeof(float) * PS_W * PS_H * PS_POLLS);
+    int flicker, pan, preset, p, x, y;
+    REQUIRE(seq != NULL);
+    spkr_sim_test_scene(BW, BH, bg);
+    for (pan = 0; pan <= 1; pan++)
+        for (flicker = 0; flicker <= 1; flicker++) {
+            spkr_stream s;
+            for (p = 0; p < PS_POLLS; p++) {
+                double light = 0.8 * (1.0 + (flicker ? 0.3 * sin(6.283185307179586 * (p - key) / 200.0) : 0.0));
+                for (y = 0; y < PS_H; y++)
+                    for (x = 0; x < PS_W; x++)
+                        seq[((size_t)p * PS_H + y) * PS_W + x] =
+                            (float)(light * ps_sample(bg, BW, BH, x + (pan ? 0.3 * (p - key) + 30 : 30),
+                                                      y + (pan ? 0.15 * (p - key) + 20 : 20)));
+            }
+            REQUIRE_OK_ELSE(simulate_sequence(seq, PS_W, PS_H, PS_POLLS, 41u, 0.6f, 40.0f, key, &s, gt), free(seq));
+            for (preset = SPKR_PRESET_BALANCED; preset <= SPKR_PRESET_QUALITY; preset++) {
+                spkr_recon_desc d = fs_desc(FS_MAHTF);
+                spkr_recon_stats st, st_off, st_zero;
+                double p_on, p_off, p_zero = 0.0;
+                const char *name = spkr_preset_name((spkr_preset)preset);
+                d.preset = (spkr_preset)preset;
+                REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, on, &st), (spkr_stream_free(&s), free(seq)));
+                d.mahtf.light_match = -1;
+                REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), (spkr_stream_free(&s), free(seq)));
+                p_on = ps_psnr(on, gt);
+                p_off = ps_psnr(off, gt);
+                if (!pan) {
+                    d.mahtf.light_match = 0;
+                    d.mahtf.flow_fn = zero_motion_flow;
+                    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, zero, &st_zero), (spkr_stream_free(&s), free(seq)));
+                    p_zero = ps_psnr(zero, gt);
+                }
+                if (getenv("SPKR_TEST_VERBOSE"))
+                    fprintf(stderr, "  %s, %s, %s: %.2f dB (%d flows solved again, %d flows), off %.2f (%d flows), zero motion %.2f\n",
+                            pan ? "panning" : "still", flicker ? "flicker" : "constant light", name, p_on, st.light_matched,
+                            st.flows, p_off, st_off.flows, p_zero);
+                CHECKF(st_off.light_matched == 0, "%s: matched with light_match -1", name);
+                if (!flicker) {
+                    CHECKF(st.light_matched == 0, "%s: %d flows matched under a constant light", name, st.light_matched);
+                    CHECK(memcmp(on, off, sizeof(on)) == 0);
+                    continue;
+                }
+                CHECKF(!st.is_static && st.light_matched > 0, "%s: no knot matched (static %d)", name, st.is_static);
+                CHECKF(p_on >= p_off + (pan ? 0.5 : 3.0), "%s: %.2f dB, without the matching %.2f", name, p_on, p_off);
+                if (!pan) CHECKF(p_on >= p_zero - 3.0, "%s: %.2f dB, zero motion given %.2f", name, p_on, p_zero);
+            }
+            spkr_stream_free(&s);
+        }
+    free(seq);
+}
+
 /* Random scenes from a fixed seed, for what no hand-made scene reaches: up to
    16 small objects, each moving its own way (most slowly, some up to 2 px
    per poll), over still ground (the test scene, random gray levels or a
@@ -2259,6 +2377,8 @@ const test_case test_filter_cases[] = {
     {"filter/partly_static_ground", partly_static_ground, 0},
     {"filter/partly_static_edges", partly_static_edges, 0},
     {"filter/fast_object_at_key", fast_object_at_key, 0},
+    {"filter/light_change", light_change, 0},
+    {"filter/light_ratio", light_ratio_test, 0},
     {"filter/random_scenes", random_scenes, 0},
     {"filter/partly_static_object", partly_static_object, 0},
     {"filter/partly_static_faint_object", partly_static_faint_object, 0},
