@@ -402,6 +402,10 @@ typedef struct spkr_sim_desc {
     float gain_spread;        /* per-pixel gain, relative standard deviation (fixed pattern) */
     float threshold_spread;   /* per-pixel threshold, relative standard deviation */
     float hot_fraction;       /* fraction of pixels that fire at every poll */
+    float flicker;            /* a changing light (a lamp's flicker): the scene's light times
+                                 1 + flicker sin(2 pi poll / flicker_period), then clamped to
+                                 0..255 like the scene; 0..1, 0 = none */
+    float flicker_period;     /* polls; 0 = 200 (a 100 Hz lamp at 20 kHz) */
     uint64_t seed;            /* same seed, same stream, on every platform */
     spkr_allocator allocator;
 } spkr_sim_desc;
@@ -2405,6 +2409,8 @@ static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_
     int ppi = d->polls_per_image > 0 ? d->polls_per_image : 1;
     int64_t seg = poll < 0 ? 0 : poll / ppi;
     double frac = poll < 0 ? 0.0 : (double)(poll - seg * ppi) / ppi;
+    double lamp = d->flicker > 0.0f ? 1.0 + d->flicker * sin(6.283185307179586 * (double)poll / d->flicker_period)
+                                    : 1.0; /* the lamp's factor: libm once per poll; >= 0, as flicker <= 1 */
     const spkr_image *a, *b;
     int x, y;
     if (seg >= d->image_count - 1) { seg = d->image_count - 1; frac = 0.0; }
@@ -2422,6 +2428,7 @@ static void spkr__scene_at(const spkr_sim_desc *d, int width, int height, int64_
                 float vb = spkr__sample_bilinear(b, qx + (b->width - 1) * 0.5, qy + (b->height - 1) * 0.5);
                 g = (float)((1.0 - frac) * va + frac * vb);
             }
+            if (d->flicker > 0.0f) g = (float)(g * lamp);
             /* clamped to 0..255; written so that NaN (a NaN pixel of the scene) gives 0 */
             out[(size_t)y * width + x] = g >= 0.0f ? (g <= 255.0f ? g : 255.0f) : 0.0f;
         }
@@ -2446,11 +2453,13 @@ static spkr_result spkr__sim_check(const spkr_sim_desc *d, spkr_sim_desc *out, i
     r = spkr__check_size(*w, *h);
     if (r != SPKR_OK) return r;
     if (out->rate == 0.0f) out->rate = 0.6f;
+    if (out->flicker_period == 0.0f) out->flicker_period = 200.0f;
     /* finite, non-negative parameters only: NaN would poison every charge */
     if (!(out->rate > 0.0f && out->rate <= 1.0f) || !(out->photons >= 0.0f && out->photons <= 1e6f) ||
         !(out->dark >= 0.0f && out->dark <= 1.0f) || !(out->gain_spread >= 0.0f && out->gain_spread <= 1.0f) ||
         !(out->threshold_spread >= 0.0f && out->threshold_spread <= 0.5f) ||
-        !(out->hot_fraction >= 0.0f && out->hot_fraction <= 1.0f) || out->polls_per_image < 0)
+        !(out->hot_fraction >= 0.0f && out->hot_fraction <= 1.0f) || out->polls_per_image < 0 ||
+        !(out->flicker >= 0.0f && out->flicker <= 1.0f) || !(out->flicker_period >= 2.0f && out->flicker_period <= 1e9f))
         return SPKR_ERROR_INVALID_ARGUMENT;
     if (!(fabs(out->motion.vx) < 1e6 && fabs(out->motion.vy) < 1e6 && fabs(out->motion.rotation) < 1e3 &&
           fabs(out->motion.zoom) < 1e3))
@@ -5134,26 +5143,35 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
    is an upper bound, as integrate-and-fire counts are more regular). */
 static float spkr__light_ratio(const float *key, const float *knot, const float *u, const float *v, const float *conf,
                                int w, int h, float key_gps, float knot_gps) {
-    double key_all = 0, knot_all = 0, key_al = 0, knot_al = 0, plain, aligned, se, lim;
+    double key_all = 0, knot_all = 0, key_al = 0, knot_al = 0, plain, aligned, lim;
+    size_t z, n = (size_t)w * (size_t)h;
     int x, y;
+    for (z = 0; z < n; z++) {
+        key_all += key[z];
+        knot_all += knot[z];
+    }
+    if (!(key_all * knot_all > 0)) return 1.0f; /* no light to compare */
+    plain = knot_all / key_all;
+    /* the aligned sums are parts of these, so their bound is no smaller: a
+       plain ratio within this one is within it too (the usual case, without
+       the pass below) */
+    lim = 4.0 * sqrt((double)key_gps / key_all + (double)knot_gps / knot_all);
+    if (!(fabs(plain - 1.0) > (lim > 0.02 ? lim : 0.02))) return 1.0f;
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++) {
-            size_t z = (size_t)y * w + x;
             int i00, dx, dy;
             float ax, ay;
-            key_all += key[z];
-            knot_all += knot[z];
+            z = (size_t)y * w + x;
             if (!(conf[z] > 0.5f) ||
                 !spkr__flow_bil_pos((float)x + u[z], (float)y + v[z], w, h, &i00, &dx, &dy, &ax, &ay))
                 continue;
             key_al += key[z];
             knot_al += spkr__flow_bil(knot, i00, dx, dy, ax, ay);
         }
-    if (!(key_al * knot_al > 0) || !(key_all * knot_all > 0)) return 1.0f; /* no light to compare */
-    plain = knot_all / key_all;
+    if (!(key_al * knot_al > 0)) return 1.0f;
     aligned = knot_al / key_al;
-    se = sqrt((double)key_gps / key_al + (double)knot_gps / knot_al);
-    lim = 4.0 * se > 0.02 ? 4.0 * se : 0.02;
+    lim = 4.0 * sqrt((double)key_gps / key_al + (double)knot_gps / knot_al);
+    if (lim < 0.02) lim = 0.02;
     if (fabs(plain - 1.0) > lim && fabs(aligned - 1.0) > lim && (plain - 1.0) * (aligned - 1.0) > 0)
         return (float)aligned;
     return 1.0f;

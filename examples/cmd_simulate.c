@@ -99,6 +99,10 @@ static const cli_option sim_options[] = {
      CLI_OPT_FLOAT, SIM(d.threshold_spread), 0, 0.5, NULL, NULL},
     {"--hot", NULL, "F", "fraction of pixels that fire at every poll (0)",
      CLI_OPT_FLOAT, SIM(d.hot_fraction), 0, 1, NULL, NULL},
+    {"--flicker", NULL, "D", "a lamp's flicker: the light times 1 + D sin(2 pi poll / period), 0..1 (0: none)",
+     CLI_OPT_FLOAT, SIM(d.flicker), 0, 1, NULL, NULL},
+    {"--flicker-period", NULL, "P", "the flicker's period, polls (200: 100 Hz at 20 kHz)",
+     CLI_OPT_FLOAT, SIM(d.flicker_period), 2, 1e9, NULL, NULL},
     {"--seed", NULL, "S", "random seed, 0..18446744073709551615 (0)", CLI_OPT_U64, SIM(d.seed), 0, 0, NULL, NULL},
     {"--gt-at", NULL, "LIST", "polls whose ground truth is written, like 10,20,30 (at most " CLI_NUMBER(SIM_MAX_GT)
      ", none twice, below --frames)", CLI_OPT_CALL, 0, 0, CLI_MAX_POLL, NULL, sim_parse_gt_at},

@@ -1561,7 +1561,8 @@ static void fast_object_at_key(void) {
 /* The light-matching test (spkr__light_ratio) on planes with known sums: a
    knot 10% brighter everywhere is matched (the aligned ratio returned), 1%
    is not (under 2%); the same 10% in a frame of few spikes (1,000 each:
-   a standard error of 4.5%) is not; nor a change that only the aligned
+   a standard error of 4.5%) is not, nor when only 10 pixels of 1,000 are
+   aligned (their standard error); nor a change that only the aligned
    pixels show (the plain means agree: a poor flow), nor one where the two
    ratios disagree in sign; pixels the flow takes out of the frame or gives
    confidence 0.5 or less are left out of the aligned sums. */
@@ -1576,6 +1577,10 @@ static void light_ratio_test(void) {
     CHECKF(fabsf(g - 1.1f) < 1e-5f, "a 10%% brighter knot: %f", g);
     g = spkr__light_ratio(key, knot, u, v, conf, W, H, 100.0f, 100.0f); /* 1,000 spikes per frame */
     CHECKF(g == 1.0f, "10%% within the noise of a dark frame: %f", g);
+    for (z = 10; z < N; z++) conf[z] = 0.0f; /* 10 px aligned of 1,000: 1,000 spikes of 100,000 */
+    g = spkr__light_ratio(key, knot, u, v, conf, W, H, 1.0f, 1.0f);
+    CHECKF(g == 1.0f, "10%% on few aligned pixels: %f", g);
+    for (z = 0; z < N; z++) conf[z] = 1.0f;
     for (z = 0; z < N; z++) knot[z] = 101.0f;
     g = spkr__light_ratio(key, knot, u, v, conf, W, H, 0.01f, 0.01f);
     CHECKF(g == 1.0f, "1%% brighter: %f", g);

@@ -49,6 +49,50 @@ static void statistics_mean_rate(void) {
     }
 }
 
+/* A lamp's flicker (flicker, flicker_period): the ground truth of poll n is
+   the scene's light times 1 + D sin(2 pi n / P), clamped to 255; the firing
+   follows it (over each quarter period the mean rate is that of the mean
+   light, within a spike per pixel); over whole periods it is the steady
+   light's; the default period is 200 polls; out-of-range values are refused. */
+static void flicker(void) {
+    float img[16 * 16], gt[16 * 16];
+    spkr_image im = {16, 16, img};
+    spkr_sim_desc d;
+    spkr_sim sim;
+    spkr_stream s;
+    int n, q, t, k;
+    fill(img, 256, 100.0f);
+    img[0] = 250.0f; /* clamped at the crests */
+    memset(&d, 0, sizeof(d));
+    d.images = &im; d.image_count = 1; d.rate = 0.6f; d.seed = 3; d.flicker = 0.4f;
+    REQUIRE_OK(spkr_sim_init(&sim, &d));
+    CHECK(sim.desc.flicker_period == 200.0f);
+    for (n = 0; n < 400; n += 7) {
+        double lamp = 1.0 + 0.4 * sin(6.283185307179586 * n / 200.0), want0 = 250.0 * lamp;
+        REQUIRE_OK(spkr_sim_ground_truth(&sim, n, gt));
+        CHECKF(fabs(gt[1] - 100.0 * lamp) < 1e-3, "poll %d: %g, want %g", n, gt[1], 100.0 * lamp);
+        CHECKF(fabs(gt[0] - (want0 < 255.0 ? want0 : 255.0)) < 1e-3, "poll %d, bright pixel: %g", n, gt[0]);
+    }
+    spkr_sim_free(&sim);
+    REQUIRE_OK(spkr_simulate(&d, 800, &s));
+    for (q = 0; q < 16; q++) { /* quarter periods of 50 polls: the mean light of each, against the counts */
+        double light = 0.0, want, got = 0.0;
+        for (t = q * 50; t < q * 50 + 50; t++) light += 100.0 * (1.0 + 0.4 * sin(6.283185307179586 * t / 200.0));
+        want = 0.6 * light / 255.0; /* spikes over the quarter */
+        for (k = 1; k < 256; k++)
+            for (t = q * 50; t < q * 50 + 50; t++) got += spkr_spike(&s, k % 16, k / 16, t);
+        got /= 255.0;
+        CHECKF(fabs(got - want) <= 1.0 + 1e-9, "quarter %d: %g spikes per pixel, want %g", q, got, want);
+    }
+    spkr_stream_free(&s);
+    d.flicker = 1.5f;
+    CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.flicker = (float)NAN;
+    CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+    d.flicker = 0.3f; d.flicker_period = 1.0f;
+    CHECK(spkr_sim_init(&sim, &d) == SPKR_ERROR_INVALID_ARGUMENT);
+}
+
 /* Dark current adds its rate; a black scene then fires at exactly that rate. */
 static void statistics_dark_current(void) {
     float img[16 * 16];
@@ -325,6 +369,7 @@ const test_case test_sim_cases[] = {
     {"sim/ground_truth/quarter_turn", ground_truth_quarter_turn, 0},
     {"sim/ground_truth/sequence", ground_truth_sequence, 0},
     {"sim/path", path, 0},
+    {"sim/flicker", flicker, 0},
     {"sim/bad_desc", bad_desc, 0},
     {"sim/non_finite_pixels", non_finite_pixels, 0},
     {NULL, NULL, 0}};
