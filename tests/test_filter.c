@@ -1617,7 +1617,8 @@ static void light_ratio_test(void) {
    matched, the frame gains at least 3 dB (still) or 0.5 dB (panning) over
    light_match = -1, and the still one is within 3 dB of zero motion given
    as a flow provider; under the constant light nothing is matched and the
-   bytes are those of light_match = -1. */
+   bytes are those of light_match = -1; one worker gives the bytes of one
+   per core. */
 static spkr_result zero_motion_flow(void *user, int64_t poll0, int64_t poll1, const float *i0, const float *i1, int width,
                                     int height, float *u, float *v, float *confidence) {
     (void)user; (void)poll0; (void)poll1; (void)i0; (void)i1; (void)confidence;
@@ -1673,6 +1674,12 @@ static void light_change(void) {
                     continue;
                 }
                 CHECKF(!st.is_static && st.light_matched > 0, "%s: no knot matched (static %d)", name, st.is_static);
+                d.mahtf.light_match = 0;
+                d.mahtf.flow_fn = NULL;
+                d.workers = 1; /* the others ran with one worker per core */
+                REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), (spkr_stream_free(&s), free(seq)));
+                CHECKF(memcmp(on, off, sizeof(on)) == 0 && st_off.light_matched == st.light_matched,
+                       "%s: one worker gave other bytes", name);
                 CHECKF(p_on >= p_off + (pan ? 0.5 : 3.0), "%s: %.2f dB, without the matching %.2f", name, p_on, p_off);
                 if (!pan) CHECKF(p_on >= p_zero - 3.0, "%s: %.2f dB, zero motion given %.2f", name, p_on, p_zero);
             }
