@@ -722,8 +722,10 @@ typedef struct spkr_mahtf_desc {
                             frame brighter or darker, measured over the whole frames and over
                             the pixels its flow aligned, beyond 2% and the counts' noise): 1 =
                             its flow solved again with its coarse frame scaled to the key's
-                            light, and the refinement's tap frame too; -1 = never; 0 = 1.
-                            Built-in flow on the whole frame only (docs/mahtf.md "Shortcuts") */
+                            light, and the refinement's tap frame too; and the static test
+                            tried again with its two frames at one light (static then: fitted
+                            weights, not the plain average); -1 = never; 0 = 1. Built-in flow
+                            on the whole frame only (docs/mahtf.md "Shortcuts") */
     int uniform_agreeing; /* a block whose taps agree within the noise (their residual energies
                             above the noise too small to move a weight of the fit by 0.02,
                             however their errors correlate; docs/mahtf.md "Shortcuts"): 1 =
@@ -4535,6 +4537,7 @@ typedef struct spkr__mahtf {
     int frame_done;              /* a frame was made: decision and the block flags are its */
     int still;                   /* the frame has no motion (static shortcut, or a single knot) */
     int partial;                 /* only parts of the frame move: their flows are solved on them alone */
+    int static_lit;              /* static once the light was matched: its LTF keeps fitted weights */
     int nparts;                  /* those parts (spkr__moving_part): disjoint, in order of x0 */
     spkr__rect part[SPKR__MAX_PARTS];      /* each part, [x0, x1) x [y0, y1) */
     spkr__rect flow_rect[SPKR__MAX_PARTS]; /* each part grown by a tile: where its flows are solved */
@@ -4784,6 +4787,82 @@ static spkr_result spkr__mahtf_flow(spkr__mahtf *m, int slot, const spkr_flow_de
     return spkr_flow_ws(ws, NULL, i1, &fd, u, v, conf); /* the key's pyramid (spkr__mahtf_coarse_motion set it) */
 }
 
+/* A knot's light against the key's, for a flow that assumes constant
+   brightness: the ratio of the knot's coarse frame to the key's (w x h, gray
+   levels; key_gps, knot_gps: gray levels per spike of each), measured twice:
+   over the whole frames, and over the pixels the flow (u, v, conf) aligned
+   with confidence over 0.5, the knot sampled where the flow points. The
+   first holds for any flow but moves with what enters and leaves a moving
+   frame; the second holds for any content but moves with a poor flow. Only
+   when both put the light more than 2% away from the key's, to the same
+   side, and by more than 4 standard errors of the counts (Poisson: a spike
+   count N has relative error 1/sqrt(N); a dark frame's few spikes), is the
+   change taken for the light's: the aligned ratio is returned. 1 otherwise.
+   Without a flow (u NULL: the static test, whose question is whether the
+   light alone changed) the plain ratio is returned when each quarter of the
+   frame is beyond its own bound to the same side (what enters a moving
+   frame changes its sides, not every quarter alike: a 32x24 panning test
+   scene's 11% was taken for a flicker without this).
+   2% is four times the largest aligned ratio measured under a constant
+   light in frames of many spikes (0.51%: the `make bench` suite, whose
+   plain ratios reach 4.4%); the 4 standard errors keep a dark frame's
+   noise out (the real capture, about 0.03 spikes per poll: both ratios
+   up to 2.0% together, 4 standard errors there 3.6%; the Poisson error
+   is an upper bound, as integrate-and-fire counts are more regular). */
+static float spkr__light_ratio(const float *key, const float *knot, const float *u, const float *v, const float *conf,
+                               int w, int h, float key_gps, float knot_gps) {
+    double key_all = 0, knot_all = 0, key_al = 0, knot_al = 0, plain, aligned, lim;
+    size_t z, n = (size_t)w * (size_t)h;
+    int x, y;
+    for (z = 0; z < n; z++) {
+        key_all += key[z];
+        knot_all += knot[z];
+    }
+    if (!(key_all * knot_all > 0)) return 1.0f; /* no light to compare */
+    plain = knot_all / key_all;
+    /* the aligned sums are parts of these, so their bound is no smaller: a
+       plain ratio within this one is within it too (the usual case, without
+       the pass below) */
+    lim = 4.0 * sqrt((double)key_gps / key_all + (double)knot_gps / knot_all);
+    if (!(fabs(plain - 1.0) > (lim > 0.02 ? lim : 0.02))) return 1.0f;
+    if (!u) { /* no flow: the plain ratio, when each quarter of the frame is beyond its own bound too, to
+                 the same side (a lamp lights every part alike; what enters a moving frame does not) */
+        int qx, qy;
+        for (qy = 0; qy < 2; qy++)
+            for (qx = 0; qx < 2; qx++) {
+                double kq = 0, nq = 0, rq, lq;
+                for (y = qy * h / 2; y < (qy + 1) * h / 2; y++)
+                    for (x = qx * w / 2; x < (qx + 1) * w / 2; x++) {
+                        kq += key[(size_t)y * w + x];
+                        nq += knot[(size_t)y * w + x];
+                    }
+                if (!(kq * nq > 0)) return 1.0f;
+                rq = nq / kq;
+                lq = 4.0 * sqrt((double)key_gps / kq + (double)knot_gps / nq);
+                if (!(fabs(rq - 1.0) > (lq > 0.02 ? lq : 0.02)) || !((rq - 1.0) * (plain - 1.0) > 0)) return 1.0f;
+            }
+        return (float)plain;
+    }
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            int i00, dx, dy;
+            float ax, ay;
+            z = (size_t)y * w + x;
+            if ((conf && !(conf[z] > 0.5f)) ||
+                !spkr__flow_bil_pos((float)x + u[z], (float)y + v[z], w, h, &i00, &dx, &dy, &ax, &ay))
+                continue;
+            key_al += key[z];
+            knot_al += spkr__flow_bil(knot, i00, dx, dy, ax, ay);
+        }
+    if (!(key_al * knot_al > 0)) return 1.0f;
+    aligned = knot_al / key_al;
+    lim = 4.0 * sqrt((double)key_gps / key_al + (double)knot_gps / knot_al);
+    if (lim < 0.02) lim = 0.02;
+    if (fabs(plain - 1.0) > lim && fabs(aligned - 1.0) > lim && (plain - 1.0) * (aligned - 1.0) > 0)
+        return (float)aligned;
+    return 1.0f;
+}
+
 /* Residuals of the static test: |a(z) - b(z + flow)| in gray levels, b
    sampled bilinearly (section 5's sampler). */
 static float spkr__static_residual(const float *a, const float *b, const float *u, const float *v, int w, int h, size_t z) {
@@ -4886,19 +4965,23 @@ static spkr_flow_desc spkr__static_test_flow(const spkr__mahtf *m) {
 typedef struct spkr__static_verdict_task {
     spkr__mahtf *m; const spkr__frames *f; int64_t k; float lim, q; int is_static; spkr_result r[2];
 } spkr__static_verdict_task;
-static void spkr__static_verdict_run(void *ctx, int item, int worker) {
-    spkr__static_verdict_task *c = (spkr__static_verdict_task *)ctx;
-    spkr__mahtf *m = c->m;
-    float *a = m->static_plane[0], *b = m->static_plane[1], *u = m->static_plane[2], *v = m->static_plane[3];
+/* The static test's flow from a to b (reduced planes) into u, v, from zero. */
+static spkr_result spkr__static_reduced_flow(spkr__mahtf *m, const float *a, const float *b, float *u, float *v) {
     size_t n = (size_t)m->static_w * (size_t)m->static_h;
     spkr_flow_desc fd = spkr__static_test_flow(m);
-    (void)worker;
-    if (item == 1) { c->r[1] = spkr__mahtf_key_reference(m, c->f, c->k); return; }
     fd.finest_level = -1;
     fd.use_initial = 1;
     memset(u, 0, n * sizeof(float));
     memset(v, 0, n * sizeof(float));
-    c->r[0] = spkr_flow_ws(&m->ws_static, a, b, &fd, u, v, NULL);
+    return spkr_flow_ws(&m->ws_static, a, b, &fd, u, v, NULL);
+}
+static void spkr__static_verdict_run(void *ctx, int item, int worker) {
+    spkr__static_verdict_task *c = (spkr__static_verdict_task *)ctx;
+    spkr__mahtf *m = c->m;
+    float *a = m->static_plane[0], *b = m->static_plane[1], *u = m->static_plane[2], *v = m->static_plane[3];
+    (void)worker;
+    if (item == 1) { c->r[1] = spkr__mahtf_key_reference(m, c->f, c->k); return; }
+    c->r[0] = spkr__static_reduced_flow(m, a, b, u, v);
     c->is_static = c->r[0] == SPKR_OK && spkr__static_flow_verdict(a, b, u, v, m->static_w, m->static_h, c->lim, c->q);
 }
 
@@ -5100,12 +5183,45 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
         if (r != SPKR_OK) return r;
         *is_static = spkr__static_flow_verdict(a, b, u, v, w, h, lim, q);
     }
+    if (!*is_static && !m->d.flow_fn && m->d.light_match > 0) {
+        /* the light of the two frames differs (a lamp's flicker reads as motion): b at a's light, the
+           flow solved again, in the first flow slot's planes (free until the coarse motion); static
+           then, the test goes on with them and the frame keeps fitted weights (spkr__mahtf_ltf);
+           otherwise it goes on as it was */
+        float ga = spkr__coarse_gps(m, klo) / (float)(fr * fr), gb = spkr__coarse_gps(m, khi) / (float)(fr * fr);
+        float *lb = m->slot[0][0], *lu = m->slot[0][1], *lv = m->slot[0][2], g = 1.0f, step;
+        const float *tb = b; /* the frame the next ratio reads */
+        size_t z, nw = (size_t)w * (size_t)h;
+        int pass;
+        for (pass = 0; pass < 2; pass++) { /* at most twice, as a knot's (spkr__motion_task_run) */
+            step = spkr__light_ratio(a, tb, NULL, NULL, NULL, w, h, ga, gb / g);
+            if (step == 1.0f) break;
+            g *= step;
+            for (z = 0; z < nw; z++) lb[z] = b[z] / g;
+            m->stats->flows++;
+            m->stats->light_matched++;
+            if (fr > 1) r = spkr__static_reduced_flow(m, a, lb, lu, lv);
+            else {
+                memset(lu, 0, n * sizeof(float));
+                memset(lv, 0, n * sizeof(float));
+                r = spkr__mahtf_flow(m, 0, &fd, p0, p1, a, lb, lu, lv, NULL, 0);
+            }
+            if (r != SPKR_OK) return r;
+            if (spkr__static_flow_verdict(a, lb, lu, lv, w, h, lim, q)) {
+                m->static_lit = 1;
+                *is_static = 1;
+                b = lb; u = lu; v = lv;
+                break;
+            }
+            tb = lb;
+        }
+    }
     /* the same frames and flow (w x h), and the key's coarse frame, tell whether the motion stays
        in part of the frame */
     m->partial = 0;
     m->nparts = 0;
     if (!m->d.flow_fn && m->d.static_regions > 0) {
-        const float *key;
+        float *key;
         if (fr > 1) { /* the key's coarse frame (a second worker built it meanwhile), reduced into acc[0], free
                          once the test's frames are */
             if (!m->key_ready) spkr__mahtf_coarse_gray(m, f, k, 0, m->key_gray);
@@ -5115,66 +5231,24 @@ static spkr_result spkr__mahtf_is_static(spkr__mahtf *m, const spkr__frames *f, 
             spkr__mahtf_coarse_gray(m, f, k, 0, m->acc[2]);
             key = m->acc[2];
         }
+        if (m->static_lit) { /* the key at a's light too (a still scene: the plain ratio is the light's) */
+            double sa = 0.0, sk = 0.0;
+            size_t z, nw = (size_t)w * (size_t)h;
+            for (z = 0; z < nw; z++) { sa += a[z]; sk += key[z]; }
+            if (sk > 0.0) for (z = 0; z < nw; z++) key[z] = (float)(key[z] * (sa / sk));
+        }
         m->partial = spkr__moving_part(m, a, b, key, u, v, w, h, fr, lim, q);
         /* moving tiles, in parts too large to move alone (or too many): the frame moves everywhere,
            whatever the global test said (small objects the 2% let pass, in a small frame or many of
            them); in part: a small moving object the 2% let pass */
         if (m->nparts > 0) *is_static = 0;
     }
-    return SPKR_OK;
-}
-
-/* A knot's light against the key's, for a flow that assumes constant
-   brightness: the ratio of the knot's coarse frame to the key's (w x h, gray
-   levels; key_gps, knot_gps: gray levels per spike of each), measured twice:
-   over the whole frames, and over the pixels the flow (u, v, conf) aligned
-   with confidence over 0.5, the knot sampled where the flow points. The
-   first holds for any flow but moves with what enters and leaves a moving
-   frame; the second holds for any content but moves with a poor flow. Only
-   when both put the light more than 2% away from the key's, to the same
-   side, and by more than 4 standard errors of the counts (Poisson: a spike
-   count N has relative error 1/sqrt(N); a dark frame's few spikes), is the
-   change taken for the light's: the aligned ratio is returned. 1 otherwise.
-   2% is four times the largest aligned ratio measured under a constant
-   light in frames of many spikes (0.51%: the `make bench` suite, whose
-   plain ratios reach 4.4%); the 4 standard errors keep a dark frame's
-   noise out (the real capture, about 0.03 spikes per poll: both ratios
-   up to 2.0% together, 4 standard errors there 3.6%; the Poisson error
-   is an upper bound, as integrate-and-fire counts are more regular). */
-static float spkr__light_ratio(const float *key, const float *knot, const float *u, const float *v, const float *conf,
-                               int w, int h, float key_gps, float knot_gps) {
-    double key_all = 0, knot_all = 0, key_al = 0, knot_al = 0, plain, aligned, lim;
-    size_t z, n = (size_t)w * (size_t)h;
-    int x, y;
-    for (z = 0; z < n; z++) {
-        key_all += key[z];
-        knot_all += knot[z];
+    if (m->static_lit && !*is_static) { /* moving tiles under a changing light: it moves everywhere (the
+                                            parts' flows do not match the light; the knots' do) */
+        m->static_lit = 0;
+        m->partial = m->nparts = 0;
     }
-    if (!(key_all * knot_all > 0)) return 1.0f; /* no light to compare */
-    plain = knot_all / key_all;
-    /* the aligned sums are parts of these, so their bound is no smaller: a
-       plain ratio within this one is within it too (the usual case, without
-       the pass below) */
-    lim = 4.0 * sqrt((double)key_gps / key_all + (double)knot_gps / knot_all);
-    if (!(fabs(plain - 1.0) > (lim > 0.02 ? lim : 0.02))) return 1.0f;
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++) {
-            int i00, dx, dy;
-            float ax, ay;
-            z = (size_t)y * w + x;
-            if (!(conf[z] > 0.5f) ||
-                !spkr__flow_bil_pos((float)x + u[z], (float)y + v[z], w, h, &i00, &dx, &dy, &ax, &ay))
-                continue;
-            key_al += key[z];
-            knot_al += spkr__flow_bil(knot, i00, dx, dy, ax, ay);
-        }
-    if (!(key_al * knot_al > 0)) return 1.0f;
-    aligned = knot_al / key_al;
-    lim = 4.0 * sqrt((double)key_gps / key_al + (double)knot_gps / knot_al);
-    if (lim < 0.02) lim = 0.02;
-    if (fabs(plain - 1.0) > lim && fabs(aligned - 1.0) > lim && (plain - 1.0) * (aligned - 1.0) > 0)
-        return (float)aligned;
-    return 1.0f;
+    return SPKR_OK;
 }
 
 /* Coarse motion: the flow from the key's coarse frame to each knot's, on
@@ -5354,8 +5428,8 @@ static spkr_result spkr__mahtf_coarse_motion(spkr__mahtf *m, const spkr__frames 
     if (!m->key_ready && (r = spkr__mahtf_key_reference(m, f, k)) != SPKR_OK) return r;
     m->light_matched[0] = m->light_matched[1] = 0;
     spkr__pool_run(m->pool, 2, spkr__motion_task_run, &task);
-    m->stats->light_matched = m->light_matched[0] + m->light_matched[1];
-    m->stats->flows += m->stats->light_matched;
+    m->stats->light_matched += m->light_matched[0] + m->light_matched[1]; /* after the static test's */
+    m->stats->flows += m->light_matched[0] + m->light_matched[1];
     return task.r[0] != SPKR_OK ? task.r[0] : task.r[1];
 }
 
@@ -6544,7 +6618,7 @@ static void spkr__ltf_region(spkr__ltf *L, const spkr__rect *part) {
 static void spkr__mahtf_ltf(spkr__mahtf *m, int ilo, int ihi, float q, float *out) {
     spkr__ltf L;
     spkr__box_task bt;
-    int i, j, p, nn, plain = m->stats->is_static && m->d.static_average > 0;
+    int i, j, p, nn, plain = m->stats->is_static && m->d.static_average > 0 && !m->static_lit;
     size_t b, blocks = (size_t)m->bw * m->bh;
     memset(&L, 0, sizeof(L));
     L.m = m;
@@ -6797,6 +6871,7 @@ static spkr_result spkr__mahtf_frame(spkr__mahtf *m, const spkr__frames *f, int6
     m->key_ready = 0;
     m->partial = 0;
     m->ltf_ground = 0;
+    m->static_lit = 0;
     /* the noise model is measured only for its consumers: the refinement test and the denoising */
     denoising = m->method == SPKR_METHOD_MAHTF && m->d.denoise > 0.0f;
     memset(m->decision, 0, n);

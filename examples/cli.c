@@ -1553,7 +1553,7 @@ static const cli_option cli_recon_options[] = {
      cli_prelim_choices, NULL},
     {"--static-regions", NULL, NULL, "a frame that moves in parts only: flows, trajectories and weight fit there alone (on)",
      CLI_OPT_CHOICE, CLI_RECON(mahtf.static_regions), 0, 0, cli_on_off_choices, NULL},
-    {"--light-match", NULL, NULL, "a knot whose light differs from the key's (flicker): its flow solved again, light matched (on)",
+    {"--light-match", NULL, NULL, "a light that changes (flicker): flows solved again and the static test tried again at one light (on)",
      CLI_OPT_CHOICE, CLI_RECON(mahtf.light_match), 0, 0, cli_on_off_choices, NULL},
     {"--uniform-agreeing", NULL, NULL, "a block whose taps agree within the noise: uniform weights, no fit (on)",
      CLI_OPT_CHOICE, CLI_RECON(mahtf.uniform_agreeing), 0, 0, cli_on_off_choices, NULL},

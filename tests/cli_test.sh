@@ -65,9 +65,12 @@ check "debug map: written, RGB" test "$(od -An -j25 -N1 -tu1 "$T/map.png" | tr -
 expect 0 "wrote" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 160 --frames 60 --seed 3 -o "$T/still.dat"
 expect 0 "poll 30: static, 1 flow; blocks: 0 agreed" -- "$TOOL" reconstruct "$T/still.dat" -W 400 -H 160 --rate 0.6 --at 30 -o "$T/dm.png" --debug-map "$T/map.png"
 # a lamp's flicker (simulate --flicker): the knots' light is matched, and says so; not with --light-match off
+# (still: static once the light is matched; moving: every knot's flow solved again)
 expect 0 "wrote" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 160 --frames 140 --seed 3 --flicker 0.3 --flicker-period 200 -o "$T/lamp.dat"
-expect 0 "(4 solved again, the light matched)" -- "$TOOL" reconstruct "$T/lamp.dat" -W 400 -H 160 --rate 0.6 --at 100 -o "$T/dm.png" --debug-map "$T/map.png"
+expect 0 "poll 100: static, 2 flows (1 solved again, the light matched); blocks: " -- "$TOOL" reconstruct "$T/lamp.dat" -W 400 -H 160 --rate 0.6 --at 100 -o "$T/dm.png" --debug-map "$T/map.png"
 expect 0 "poll 100: moving everywhere, 5 flows; blocks: " -- "$TOOL" reconstruct "$T/lamp.dat" -W 400 -H 160 --rate 0.6 --at 100 --light-match off -o "$T/dm.png" --debug-map "$T/map.png"
+expect 0 "wrote" -- "$TOOL" simulate "$T/demo.png" -W 400 -H 160 --frames 140 --seed 3 --vx 0.3 --flicker 0.3 -o "$T/lampm.dat"
+expect 0 "poll 100: moving everywhere, 10 flows (5 solved again, the light matched); blocks: " -- "$TOOL" reconstruct "$T/lampm.dat" -W 400 -H 160 --rate 0.6 --at 100 -o "$T/dm.png" --debug-map "$T/map.png"
 expect 0 "poll 30: moving everywhere, 13 flows, motion refined; blocks: " -- "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --rate 0.6 --at 30 --preset quality -o "$T/dm.png" --debug-map "$T/map.png"
 "$TOOL" reconstruct "$T/s.dat" -W 400 -H 160 --rate 0.6 --at 30 -o "$T/dm.png" --debug-map "$T/map.png" --quiet 2>"$T/quiet_err"
 check "debug map: no counts with --quiet" test ! -s "$T/quiet_err"

@@ -1565,7 +1565,9 @@ static void fast_object_at_key(void) {
    aligned (their standard error); nor a change that only the aligned
    pixels show (the plain means agree: a poor flow), nor one where the two
    ratios disagree in sign; pixels the flow takes out of the frame or gives
-   confidence 0.5 or less are left out of the aligned sums. */
+   confidence 0.5 or less are left out of the aligned sums. Without a flow
+   (the static test's) the plain ratio is returned when every quarter of
+   the frame agrees, not when half the frame alone is brighter. */
 static void light_ratio_test(void) {
     enum { W = 40, H = 25, N = W * H };
     static float key[N], knot[N], u[N], v[N], conf[N];
@@ -1581,6 +1583,11 @@ static void light_ratio_test(void) {
     g = spkr__light_ratio(key, knot, u, v, conf, W, H, 1.0f, 1.0f);
     CHECKF(g == 1.0f, "10%% on few aligned pixels: %f", g);
     for (z = 0; z < N; z++) conf[z] = 1.0f;
+    g = spkr__light_ratio(key, knot, NULL, NULL, NULL, W, H, 0.01f, 0.01f); /* no flow: the plain ratio */
+    CHECKF(fabsf(g - 1.1f) < 1e-5f, "no flow, a 10%% brighter knot: %f", g);
+    for (z = 0; z < N; z++) knot[z] = (z % W) < W / 2 ? 120.0f : 100.0f; /* plain 1.10, its right half 1.00 */
+    g = spkr__light_ratio(key, knot, NULL, NULL, NULL, W, H, 0.01f, 0.01f);
+    CHECKF(g == 1.0f, "no flow, half the frame brighter: %f", g);
     for (z = 0; z < N; z++) knot[z] = 101.0f;
     g = spkr__light_ratio(key, knot, u, v, conf, W, H, 0.01f, 0.01f);
     CHECKF(g == 1.0f, "1%% brighter: %f", g);
@@ -1673,7 +1680,8 @@ static void light_change(void) {
                     CHECK(memcmp(on, off, sizeof(on)) == 0);
                     continue;
                 }
-                CHECKF(!st.is_static && st.light_matched > 0, "%s: no knot matched (static %d)", name, st.is_static);
+                CHECKF(st.light_matched > 0, "%s: no flow solved again with the light matched", name);
+                CHECKF(st.is_static == !pan, "%s: static %d", name, st.is_static);
                 d.mahtf.light_match = 0;
                 d.mahtf.flow_fn = NULL;
                 d.workers = 1; /* the others ran with one worker per core */
@@ -1681,7 +1689,21 @@ static void light_change(void) {
                 CHECKF(memcmp(on, off, sizeof(on)) == 0 && st_off.light_matched == st.light_matched,
                        "%s: one worker gave other bytes", name);
                 CHECKF(p_on >= p_off + (pan ? 0.5 : 3.0), "%s: %.2f dB, without the matching %.2f", name, p_on, p_off);
-                if (!pan) CHECKF(p_on >= p_zero - 3.0, "%s: %.2f dB, zero motion given %.2f", name, p_on, p_zero);
+                if (!pan) {
+                    double p_ff, p_ff_off;
+                    CHECKF(p_on >= p_zero - 1.0, "%s: %.2f dB, zero motion given %.2f", name, p_on, p_zero);
+                    /* without the static test (force_full): every knot's flow, light matched, and refined */
+                    d.mahtf.force_full = 1;
+                    d.workers = 0;
+                    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), (spkr_stream_free(&s), free(seq)));
+                    p_ff = ps_psnr(off, gt);
+                    d.mahtf.light_match = -1;
+                    REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), (spkr_stream_free(&s), free(seq)));
+                    p_ff_off = ps_psnr(off, gt);
+                    if (getenv("SPKR_TEST_VERBOSE"))
+                        fprintf(stderr, "    every flow (force_full): %.2f dB, without the matching %.2f\n", p_ff, p_ff_off);
+                    CHECKF(p_ff >= p_ff_off + 3.0, "%s, every flow: %.2f dB, without the matching %.2f", name, p_ff, p_ff_off);
+                }
             }
             spkr_stream_free(&s);
         }
