@@ -1614,18 +1614,25 @@ static void light_ratio_test(void) {
 /* A lamp's flicker (spkr_mahtf_desc.light_match): the test scene (256x160)
    at 80% of its gray levels, still or panning (0.3, 0.15) px per poll, under
    a constant light or one of 1 + 0.3 sin(2 pi (t - 60) / 200) (a 100 Hz
-   lamp at 20 kHz, the key poll 60 where it changes fastest), photon noise
-   40 per threshold. The flow's constant brightness reads the knots' change
-   of light (up to 9% over the balanced window, 26% over the quality one) as
-   motion, and the LTF then averages misaligned taps: the still scene lost
-   5.6 dB in balanced and 10.6 in quality (28.90 dB against 39.53 with zero
-   motion given); with the light matched 37.21 and 37.24 dB (0.47 and 2.29
-   below zero motion). Checked in both presets: under the flicker knots are
-   matched, the frame gains at least 3 dB (still) or 0.5 dB (panning) over
-   light_match = -1, and the still one is within 3 dB of zero motion given
-   as a flow provider; under the constant light nothing is matched and the
-   bytes are those of light_match = -1; one worker gives the bytes of one
-   per core. */
+   lamp at 20 kHz, the key poll 60 where it changes fastest; for the still
+   scene also an eighth of a period later, "off centre"), photon noise 40
+   per threshold. The flow's constant brightness reads the knots' change of
+   light (up to 9% over the balanced window, 26% over the quality one) as
+   motion, and the LTF then averages misaligned taps; the still scene failed
+   the static test and lost 5.6 dB in balanced and 10.6 in quality (28.90
+   dB against 39.53 with zero motion given). Checked in both presets: under
+   the flicker flows are solved again with the light matched, the still
+   scene is static (its static test tried again at one light) and the
+   panning one is not; the frame gains at least 2 dB (still) or 0.5 dB
+   (panning) over light_match = -1, the still one is within 1 dB of zero
+   motion given as a flow provider, and off centre in quality at least
+   1.5 dB above it (a static frame under a changing light keeps fitted
+   weights: the plain average of the taps, which zero motion given takes,
+   is the window's light, not the key's; measured 35.26 against 32.32); the
+   still scene with every flow (force_full) gains at least 3 dB too (every
+   knot matched, and refined in quality); one worker gives the bytes of one
+   per core. Under the constant light nothing is matched and the bytes are
+   those of light_match = -1. */
 static spkr_result zero_motion_flow(void *user, int64_t poll0, int64_t poll1, const float *i0, const float *i1, int width,
                                     int height, float *u, float *v, float *confidence) {
     (void)user; (void)poll0; (void)poll1; (void)i0; (void)i1; (void)confidence;
@@ -1642,10 +1649,11 @@ static void light_change(void) {
     REQUIRE(seq != NULL);
     spkr_sim_test_scene(BW, BH, bg);
     for (pan = 0; pan <= 1; pan++)
-        for (flicker = 0; flicker <= 1; flicker++) {
+        for (flicker = 0; flicker <= 2 - pan; flicker++) { /* 2: the key an eighth of a period after */
             spkr_stream s;
             for (p = 0; p < PS_POLLS; p++) {
-                double light = 0.8 * (1.0 + (flicker ? 0.3 * sin(6.283185307179586 * (p - key) / 200.0) : 0.0));
+                double phase = 6.283185307179586 * (p - key) / 200.0 + (flicker == 2 ? 0.7853981633974483 : 0.0);
+                double light = 0.8 * (1.0 + (flicker ? 0.3 * sin(phase) : 0.0));
                 for (y = 0; y < PS_H; y++)
                     for (x = 0; x < PS_W; x++)
                         seq[((size_t)p * PS_H + y) * PS_W + x] =
@@ -1672,7 +1680,8 @@ static void light_change(void) {
                 }
                 if (getenv("SPKR_TEST_VERBOSE"))
                     fprintf(stderr, "  %s, %s, %s: %.2f dB (%d flows solved again, %d flows), off %.2f (%d flows), zero motion %.2f\n",
-                            pan ? "panning" : "still", flicker ? "flicker" : "constant light", name, p_on, st.light_matched,
+                            pan ? "panning" : "still", flicker ? (flicker == 2 ? "flicker, off centre" : "flicker") : "constant light",
+                            name, p_on, st.light_matched,
                             st.flows, p_off, st_off.flows, p_zero);
                 CHECKF(st_off.light_matched == 0, "%s: matched with light_match -1", name);
                 if (!flicker) {
@@ -1688,10 +1697,12 @@ static void light_change(void) {
                 REQUIRE_OK_ELSE(stream_polls(&s, &d, &key, 1, off, &st_off), (spkr_stream_free(&s), free(seq)));
                 CHECKF(memcmp(on, off, sizeof(on)) == 0 && st_off.light_matched == st.light_matched,
                        "%s: one worker gave other bytes", name);
-                CHECKF(p_on >= p_off + (pan ? 0.5 : 3.0), "%s: %.2f dB, without the matching %.2f", name, p_on, p_off);
-                if (!pan) {
+                CHECKF(p_on >= p_off + (pan ? 0.5 : 2.0), "%s: %.2f dB, without the matching %.2f", name, p_on, p_off);
+                if (!pan) CHECKF(p_on >= p_zero - 1.0, "%s: %.2f dB, zero motion given %.2f", name, p_on, p_zero);
+                if (flicker == 2 && preset == SPKR_PRESET_QUALITY) /* fitted weights, not the plain average */
+                    CHECKF(p_on >= p_zero + 1.5, "%s, off centre: %.2f dB, the static plain average %.2f", name, p_on, p_zero);
+                if (!pan && flicker == 1) {
                     double p_ff, p_ff_off;
-                    CHECKF(p_on >= p_zero - 1.0, "%s: %.2f dB, zero motion given %.2f", name, p_on, p_zero);
                     /* without the static test (force_full): every knot's flow, light matched, and refined */
                     d.mahtf.force_full = 1;
                     d.workers = 0;
